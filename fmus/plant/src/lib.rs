@@ -1,0 +1,3 @@
+//! The `PlanarArmPlant` FMU's shared library.
+use adaptive_jacobian_fmu::models::plant::Plant;
+adaptive_jacobian_fmu::export_fmi2!(Plant);

@@ -1,0 +1,198 @@
+//! `modelDescription.xml`, generated from a model's variable table (FMI 2.0.5 §2.2).
+
+use std::fmt::Write;
+
+use super::guid;
+use super::model::{Model, LOG_CATEGORIES};
+use super::variables::{unit_def, Causality, Initial, Kind, Variability, VarSpec};
+
+fn escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// A Real in xs:double form that parses back to the same value.
+fn real(value: f64) -> String {
+    format!("{value:?}")
+}
+
+/// Every scalar of the table in model-description order, with its 1-based index.
+pub fn scalars(variables: &'static [VarSpec]) -> Vec<(usize, &'static VarSpec, usize)> {
+    let mut out = Vec::new();
+    for spec in variables {
+        for element in 0..spec.len {
+            out.push((out.len() + 1, spec, element));
+        }
+    }
+    out
+}
+
+fn causality(c: Causality) -> &'static str {
+    match c {
+        Causality::Parameter => "parameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+    }
+}
+
+fn variability(v: Variability) -> &'static str {
+    match v {
+        Variability::Fixed => "fixed",
+        Variability::Tunable => "tunable",
+        Variability::Discrete => "discrete",
+        Variability::Continuous => "continuous",
+    }
+}
+
+/// The complete `modelDescription.xml` of model `M`.
+pub fn model_description<M: Model>() -> String {
+    let mut x = String::new();
+    let id = M::MODEL_IDENTIFIER;
+    let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    let _ = writeln!(
+        x,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{id}" guid="{}" description="{}" author="adaptive-jacobian-fmu" version="{}" generationTool="adaptive-jacobian-fmu {}" variableNamingConvention="structured" numberOfEventIndicators="0">"#,
+        guid::<M>(),
+        escape(M::DESCRIPTION),
+        env!("CARGO_PKG_VERSION"),
+        env!("CARGO_PKG_VERSION"),
+    );
+    let _ = writeln!(
+        x,
+        r#"  <CoSimulation modelIdentifier="{id}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#
+    );
+
+    // Units in order of first use.
+    let mut units: Vec<&str> = Vec::new();
+    for v in M::VARIABLES {
+        if let Kind::Real { unit } = v.kind {
+            if !units.contains(&unit) {
+                units.push(unit);
+            }
+        }
+    }
+    let _ = writeln!(x, "  <UnitDefinitions>");
+    for name in units {
+        let u = unit_def(name).unwrap_or_else(|| panic!("unit {name:?} is not in UNITS"));
+        let mut base = String::new();
+        for (attr, exp) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("A", u.a), ("rad", u.rad)] {
+            if exp != 0 {
+                let _ = write!(base, r#" {attr}="{exp}""#);
+            }
+        }
+        if base.is_empty() {
+            let _ = writeln!(x, r#"    <Unit name="{}"/>"#, escape(name));
+        } else {
+            let _ = writeln!(x, r#"    <Unit name="{}"><BaseUnit{base}/></Unit>"#, escape(name));
+        }
+    }
+    let _ = writeln!(x, "  </UnitDefinitions>");
+
+    if !M::ENUMERATIONS.is_empty() {
+        let _ = writeln!(x, "  <TypeDefinitions>");
+        for e in M::ENUMERATIONS {
+            let _ = writeln!(x, r#"    <SimpleType name="{}">"#, escape(e.name));
+            let _ = writeln!(x, "      <Enumeration>");
+            for (i, item) in e.items.iter().enumerate() {
+                let _ = writeln!(
+                    x,
+                    r#"        <Item name="{}" value="{}" description="{}"/>"#,
+                    escape(item.name),
+                    i + 1,
+                    escape(item.description)
+                );
+            }
+            let _ = writeln!(x, "      </Enumeration>");
+            let _ = writeln!(x, "    </SimpleType>");
+        }
+        let _ = writeln!(x, "  </TypeDefinitions>");
+    }
+
+    let _ = writeln!(x, "  <LogCategories>");
+    for (name, description) in LOG_CATEGORIES {
+        let _ = writeln!(
+            x,
+            r#"    <Category name="{name}" description="{}"/>"#,
+            escape(description)
+        );
+    }
+    let _ = writeln!(x, "  </LogCategories>");
+
+    let e = M::DEFAULT_EXPERIMENT;
+    let _ = writeln!(
+        x,
+        r#"  <DefaultExperiment startTime="{}" stopTime="{}" stepSize="{}"/>"#,
+        real(e.start_time),
+        real(e.stop_time),
+        real(e.step_size)
+    );
+
+    let all = scalars(M::VARIABLES);
+    let _ = writeln!(x, "  <ModelVariables>");
+    for &(index, spec, element) in &all {
+        let _ = writeln!(x, "    <!-- {index} -->");
+        let mut attrs = format!(
+            r#"name="{}" valueReference="{}" description="{}" causality="{}" variability="{}""#,
+            escape(&spec.element_name(element)),
+            spec.vr as usize + element,
+            escape(spec.description),
+            causality(spec.causality),
+            variability(spec.variability),
+        );
+        match spec.initial() {
+            Some(Initial::Exact) => attrs.push_str(r#" initial="exact""#),
+            Some(Initial::Calculated) => attrs.push_str(r#" initial="calculated""#),
+            None => {}
+        }
+        let typed = match spec.kind {
+            Kind::Real { unit } => match spec.real_start(element) {
+                Some(s) => format!(r#"<Real unit="{}" start="{}"/>"#, escape(unit), real(s)),
+                None => format!(r#"<Real unit="{}"/>"#, escape(unit)),
+            },
+            Kind::Enumeration { type_name } => match spec.integer_start(element) {
+                Some(s) => format!(r#"<Enumeration declaredType="{}" start="{s}"/>"#, escape(type_name)),
+                None => format!(r#"<Enumeration declaredType="{}"/>"#, escape(type_name)),
+            },
+            Kind::Boolean => match spec.boolean_start(element) {
+                Some(s) => format!(r#"<Boolean start="{s}"/>"#),
+                None => "<Boolean/>".to_string(),
+            },
+        };
+        let _ = writeln!(x, "    <ScalarVariable {attrs}>{typed}</ScalarVariable>");
+    }
+    let _ = writeln!(x, "  </ModelVariables>");
+
+    // Outputs depend on every input and parameter: dependencies are left out (§2.2.8).
+    let outputs: Vec<usize> = all
+        .iter()
+        .filter(|(_, s, _)| s.causality == Causality::Output)
+        .map(|(i, _, _)| *i)
+        .collect();
+    let _ = writeln!(x, "  <ModelStructure>");
+    if !outputs.is_empty() {
+        let _ = writeln!(x, "    <Outputs>");
+        for i in &outputs {
+            let _ = writeln!(x, r#"      <Unknown index="{i}"/>"#);
+        }
+        let _ = writeln!(x, "    </Outputs>");
+        let _ = writeln!(x, "    <InitialUnknowns>");
+        for i in &outputs {
+            let _ = writeln!(x, r#"      <Unknown index="{i}"/>"#);
+        }
+        let _ = writeln!(x, "    </InitialUnknowns>");
+    }
+    let _ = writeln!(x, "  </ModelStructure>");
+    let _ = writeln!(x, "</fmiModelDescription>");
+    x
+}

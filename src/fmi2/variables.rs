@@ -1,0 +1,281 @@
+//! The variable table: one `VarSpec` per scalar or array variable of a model. It is the
+//! single source of every variable's name, value reference, type, unit, causality,
+//! variability and start value: `modelDescription.xml` is generated from it, and the
+//! shared layer checks every get and set against it.
+
+/// `causality` attribute (FMI 2.0.5 §2.2.7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    Input,
+    Output,
+    Local,
+}
+
+/// `variability` attribute (FMI 2.0.5 §2.2.7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+/// `initial` attribute (FMI 2.0.5 §2.2.7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Calculated,
+}
+
+/// The base type of a variable and what goes with it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// A Real with a unit declared in [`UNITS`].
+    Real { unit: &'static str },
+    /// An Enumeration of the named [`EnumerationType`]; read and written as fmi2Integer.
+    Enumeration { type_name: &'static str },
+    /// A Boolean.
+    Boolean,
+}
+
+/// Base type of the value-reference space a variable lives in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BaseType {
+    Real,
+    Integer,
+    Boolean,
+}
+
+impl Kind {
+    /// Which value-reference space (and which fmi2Get/Set family) the variable uses.
+    pub const fn base_type(&self) -> BaseType {
+        match self {
+            Kind::Real { .. } => BaseType::Real,
+            Kind::Enumeration { .. } => BaseType::Integer,
+            Kind::Boolean => BaseType::Boolean,
+        }
+    }
+}
+
+/// Start values, one per element, or a single value used for every element.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Start {
+    None,
+    Real(&'static [f64]),
+    Integer(&'static [i32]),
+    Boolean(&'static [bool]),
+}
+
+/// One scalar variable (`len == 1`, named `name`) or an array of `len` scalars named
+/// `name[1]` .. `name[len]` with consecutive value references starting at `vr`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VarSpec {
+    pub name: &'static str,
+    pub len: usize,
+    pub vr: u32,
+    pub kind: Kind,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub start: Start,
+    pub description: &'static str,
+}
+
+impl VarSpec {
+    /// A fixed Real parameter (`initial="exact"`).
+    pub const fn parameter(
+        name: &'static str,
+        len: usize,
+        vr: u32,
+        unit: &'static str,
+        start: &'static [f64],
+        description: &'static str,
+    ) -> Self {
+        VarSpec {
+            name,
+            len,
+            vr,
+            kind: Kind::Real { unit },
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            start: Start::Real(start),
+            description,
+        }
+    }
+
+    /// A fixed Enumeration parameter.
+    pub const fn enum_parameter(
+        name: &'static str,
+        vr: u32,
+        type_name: &'static str,
+        start: i32,
+        description: &'static str,
+    ) -> Self {
+        VarSpec {
+            name,
+            len: 1,
+            vr,
+            kind: Kind::Enumeration { type_name },
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            start: Start::Integer(match start {
+                1 => &[1],
+                2 => &[2],
+                3 => &[3],
+                _ => &[0],
+            }),
+            description,
+        }
+    }
+
+    /// A continuous Real input with a start value (inputs need one, §2.2.7).
+    pub const fn input(
+        name: &'static str,
+        len: usize,
+        vr: u32,
+        unit: &'static str,
+        start: &'static [f64],
+        description: &'static str,
+    ) -> Self {
+        VarSpec {
+            name,
+            len,
+            vr,
+            kind: Kind::Real { unit },
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            start: Start::Real(start),
+            description,
+        }
+    }
+
+    /// A continuous Real output, `initial="calculated"` (no start value).
+    pub const fn output(
+        name: &'static str,
+        len: usize,
+        vr: u32,
+        unit: &'static str,
+        description: &'static str,
+    ) -> Self {
+        VarSpec {
+            name,
+            len,
+            vr,
+            kind: Kind::Real { unit },
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            start: Start::None,
+            description,
+        }
+    }
+
+    /// The `initial` attribute implied by causality (§2.2.7 table).
+    pub const fn initial(&self) -> Option<Initial> {
+        match self.causality {
+            Causality::Parameter => Some(Initial::Exact),
+            Causality::Output | Causality::Local => Some(Initial::Calculated),
+            Causality::Input => None,
+        }
+    }
+
+    /// Name of element `i` (0-based) as it appears in the model description.
+    pub fn element_name(&self, i: usize) -> String {
+        if self.len == 1 {
+            self.name.to_string()
+        } else {
+            format!("{}[{}]", self.name, i + 1)
+        }
+    }
+
+    /// Start value of element `i` as a Real, if the variable is a Real with a start.
+    pub fn real_start(&self, i: usize) -> Option<f64> {
+        match self.start {
+            Start::Real(v) if v.len() == 1 => Some(v[0]),
+            Start::Real(v) => v.get(i).copied(),
+            _ => None,
+        }
+    }
+
+    /// Start value of element `i` as an Integer (Enumerations too).
+    pub fn integer_start(&self, i: usize) -> Option<i32> {
+        match self.start {
+            Start::Integer(v) if v.len() == 1 => Some(v[0]),
+            Start::Integer(v) => v.get(i).copied(),
+            _ => None,
+        }
+    }
+
+    /// Start value of element `i` as a Boolean.
+    pub fn boolean_start(&self, i: usize) -> Option<bool> {
+        match self.start {
+            Start::Boolean(v) if v.len() == 1 => Some(v[0]),
+            Start::Boolean(v) => v.get(i).copied(),
+            _ => None,
+        }
+    }
+}
+
+/// One item of an Enumeration type; the value of the first item is 1.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EnumerationItem {
+    pub name: &'static str,
+    pub description: &'static str,
+}
+
+/// An `<Enumeration>` type definition.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EnumerationType {
+    pub name: &'static str,
+    pub items: &'static [EnumerationItem],
+}
+
+/// A unit and its SI base-unit exponents [kg, m, s, A, rad] (FMI 2.0.5 §2.2.2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UnitDef {
+    pub name: &'static str,
+    pub kg: i32,
+    pub m: i32,
+    pub s: i32,
+    pub a: i32,
+    pub rad: i32,
+}
+
+const fn unit(name: &'static str, kg: i32, m: i32, s: i32, a: i32, rad: i32) -> UnitDef {
+    UnitDef {
+        name,
+        kg,
+        m,
+        s,
+        a,
+        rad,
+    }
+}
+
+/// Every unit a model of this project may use.
+pub const UNITS: &[UnitDef] = &[
+    unit("1", 0, 0, 0, 0, 0),
+    unit("s", 0, 0, 1, 0, 0),
+    unit("1/s", 0, 0, -1, 0, 0),
+    unit("m", 0, 1, 0, 0, 0),
+    unit("m2", 0, 2, 0, 0, 0),
+    unit("m/s", 0, 1, -1, 0, 0),
+    unit("m/s2", 0, 1, -2, 0, 0),
+    unit("rad", 0, 0, 0, 0, 1),
+    unit("rad/s", 0, 0, -1, 0, 1),
+    unit("rad/s2", 0, 0, -2, 0, 1),
+    unit("1/rad", 0, 0, 0, 0, -1),
+    unit("A", 0, 0, 0, 1, 0),
+    unit("N.m", 1, 2, -2, 0, 0),
+    unit("N.m/A", 1, 2, -2, -1, 0),
+    unit("N.m.s/rad", 1, 2, -1, 0, -1),
+    unit("N.s/m", 1, 0, -1, 0, 0),
+    unit("N/m", 1, 0, -2, 0, 0),
+    unit("kg.m2", 1, 2, 0, 0, 0),
+    unit("kg.m2.s2/rad2", 1, 2, 2, 0, -2),
+    unit("1/(N.m.rad)", -1, -2, 2, 0, -1),
+];
+
+/// Looks a unit up in [`UNITS`].
+pub fn unit_def(name: &str) -> Option<&'static UnitDef> {
+    UNITS.iter().find(|u| u.name == name)
+}

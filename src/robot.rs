@@ -1,0 +1,456 @@
+//! Model of the 2-DOF planar arm of Zhou et al. (Complexity 2020), Sec. 2 and Sec. 4.1.
+//!
+//! * Dynamics (1) in the horizontal plane (G = 0), linear in the 4 dynamic parameters
+//!   ϕd = [a1, a2, a3, a4] (Property 3, eq. (4)):
+//!   M11 = a1 + 2 a3 c2 + 2 a4 s2, M12 = M21 = a2 + a3 c2 + a4 s2, M22 = a2,
+//!   h = a3 s2 - a4 c2, C = [[-h θ̇2, -h (θ̇1 + θ̇2)], [h θ̇1, 0]].
+//! * Kinematics (2), (3), linear in the 3 kinematic parameters
+//!   ϕk = [l1, l2 + lo cos θo, lo sin θo] (Property 4, eqs. (5), (40)):
+//!   x = ϕk1 [c1, s1] + ϕk2 [c12, s12] + ϕk3 [-s12, c12].
+//!
+//! Abbreviations: c1 = cos θ1, s1 = sin θ1, c2 = cos θ2, s2 = sin θ2,
+//! c12 = cos(θ1 + θ2), s12 = sin(θ1 + θ2).
+//!
+//! Every function takes the parameter vector explicitly, so the same code serves the
+//! true plant (true ϕk, ϕd) and the controller (estimates ϕ̂k, ϕ̂d).
+
+use nalgebra::{Matrix2, Matrix2x3, Matrix2x4, Vector2, Vector3, Vector4};
+
+/// True dynamic parameters ϕd = [a1, a2, a3, a4] of the paper's arm (Sec. 4.2.1), in kg m².
+pub const PAPER_PHI_D: [f64; 4] = [0.6278, 0.2875, 0.1162, 0.2013];
+
+/// Trigonometric terms shared by the kinematic expressions (2), (3), (40).
+#[derive(Clone, Copy)]
+struct Trig {
+    c1: f64,
+    s1: f64,
+    c12: f64,
+    s12: f64,
+}
+
+impl Trig {
+    #[inline]
+    fn new(theta: &Vector2<f64>) -> Self {
+        let (s1, c1) = theta[0].sin_cos();
+        let (s12, c12) = (theta[0] + theta[1]).sin_cos();
+        Self { c1, s1, c12, s12 }
+    }
+}
+
+/// Geometry of the arm holding a tool (Sec. 4.1): link lengths `l1`, `l2` (m), the
+/// equivalent length `lo` (m) of the grasped object and its grasp angle `theta_o` (rad).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmGeometry {
+    /// Length of link 1, m.
+    pub l1: f64,
+    /// Length of link 2, m.
+    pub l2: f64,
+    /// Equivalent length of the grasped object, m.
+    pub lo: f64,
+    /// Grasp angle of the object relative to link 2, rad.
+    pub theta_o: f64,
+}
+
+impl ArmGeometry {
+    /// The geometry stated in Sec. 4.1: l1 = 0.31 m, l2 = 0.35 m, lo = 0.10 m, θo = 45°.
+    ///
+    /// This (not the paper's inconsistent "actual" ϕk = [0.30, 0.31, 0.087]) defines the
+    /// true kinematics; see control-law.md, item 1.
+    #[inline]
+    pub fn paper() -> Self {
+        Self {
+            l1: 0.31,
+            l2: 0.35,
+            lo: 0.10,
+            theta_o: 45.0_f64.to_radians(),
+        }
+    }
+
+    /// Kinematic parameter vector ϕk = [l1, l2 + lo cos θo, lo sin θo] of (40).
+    #[inline]
+    pub fn phi_k(&self) -> Vector3<f64> {
+        let (so, co) = self.theta_o.sin_cos();
+        Vector3::new(self.l1, self.l2 + self.lo * co, self.lo * so)
+    }
+}
+
+/// Forward kinematics x = f(θ; ϕk) (2), in the parameterisation of (40):
+/// x = ϕk1 [c1, s1] + ϕk2 [c12, s12] + ϕk3 [-s12, c12].
+#[inline]
+pub fn forward_kinematics(theta: &Vector2<f64>, phi_k: &Vector3<f64>) -> Vector2<f64> {
+    let t = Trig::new(theta);
+    Vector2::new(
+        phi_k[0] * t.c1 + phi_k[1] * t.c12 - phi_k[2] * t.s12,
+        phi_k[0] * t.s1 + phi_k[1] * t.s12 + phi_k[2] * t.c12,
+    )
+}
+
+/// Manipulator Jacobian J(θ; ϕk) = ∂f/∂θ of (3), linear in ϕk (Property 4, (5), (40)).
+///
+/// Its determinant is det J = ϕk1 (ϕk2 s2 + ϕk3 c2).
+#[inline]
+pub fn jacobian(theta: &Vector2<f64>, phi_k: &Vector3<f64>) -> Matrix2<f64> {
+    let t = Trig::new(theta);
+    // Column 2: ∂x/∂θ2 = ϕk2 [-s12, c12] + ϕk3 [-c12, -s12].
+    let j12 = -phi_k[1] * t.s12 - phi_k[2] * t.c12;
+    let j22 = phi_k[1] * t.c12 - phi_k[2] * t.s12;
+    // Column 1: ∂x/∂θ1 = ϕk1 [-s1, c1] + column 2.
+    Matrix2::new(-phi_k[0] * t.s1 + j12, j12, phi_k[0] * t.c1 + j22, j22)
+}
+
+/// Total time derivative of the Jacobian along a motion in which both the joint angles and
+/// the kinematic parameters change, as needed by (17):
+///
+/// d/dt J(θ; ϕk) = (∂J/∂θ) θ̇ + J(θ; ϕ̇k)   (J is linear in ϕk).
+///
+/// With the estimate ϕ̂k and its adaptation rate (24) this is dĴ/dt of (17).
+#[inline]
+pub fn jacobian_time_derivative(
+    theta: &Vector2<f64>,
+    theta_dot: &Vector2<f64>,
+    phi_k: &Vector3<f64>,
+    phi_k_dot: &Vector3<f64>,
+) -> Matrix2<f64> {
+    let t = Trig::new(theta);
+    let w1 = theta_dot[0];
+    let w12 = theta_dot[0] + theta_dot[1];
+    // d/dt of column 2: (ϕk2 [-c12, -s12] + ϕk3 [s12, -c12]) (θ̇1 + θ̇2).
+    let d12 = (-phi_k[1] * t.c12 + phi_k[2] * t.s12) * w12;
+    let d22 = (-phi_k[1] * t.s12 - phi_k[2] * t.c12) * w12;
+    // d/dt of column 1: ϕk1 [-c1, -s1] θ̇1 + d/dt of column 2.
+    let partial = Matrix2::new(
+        -phi_k[0] * t.c1 * w1 + d12,
+        d12,
+        -phi_k[0] * t.s1 * w1 + d22,
+        d22,
+    );
+    partial + jacobian(theta, phi_k_dot)
+}
+
+/// Kinematic regressor Yk(θ, ζ) of (5), (40), a 2x3 matrix with Yk(θ, ζ) ϕk = J(θ; ϕk) ζ:
+/// Yk = [[-s1 ζ1, -s12 (ζ1+ζ2), -c12 (ζ1+ζ2)], [c1 ζ1, c12 (ζ1+ζ2), -s12 (ζ1+ζ2)]].
+#[inline]
+pub fn kinematic_regressor(theta: &Vector2<f64>, zeta: &Vector2<f64>) -> Matrix2x3<f64> {
+    let t = Trig::new(theta);
+    let z1 = zeta[0];
+    let z12 = zeta[0] + zeta[1];
+    Matrix2x3::new(
+        -t.s1 * z1,
+        -t.s12 * z12,
+        -t.c12 * z12,
+        t.c1 * z1,
+        t.c12 * z12,
+        -t.s12 * z12,
+    )
+}
+
+/// Dynamic regressor Yd(θ, θ̇, v, a) of (4), a 2x4 matrix with
+/// Yd(θ, θ̇, v, a) ϕd = M(θ; ϕd) a + C(θ, θ̇; ϕd) v (G = 0, horizontal plane).
+///
+/// In (21)-(25) it is evaluated at v = θ̇r, a = θ̈r.
+#[inline]
+pub fn dynamic_regressor(
+    theta: &Vector2<f64>,
+    theta_dot: &Vector2<f64>,
+    v: &Vector2<f64>,
+    a: &Vector2<f64>,
+) -> Matrix2x4<f64> {
+    let (s2, c2) = theta[1].sin_cos();
+    let w1 = theta_dot[0];
+    let w2 = theta_dot[1];
+    // Row 1: M11 a1 + M12 a2 - h θ̇2 v1 - h (θ̇1 + θ̇2) v2, with h = a3 s2 - a4 c2.
+    let cor1 = w2 * v[0] + (w1 + w2) * v[1];
+    // Row 2: M21 a1 + M22 a2 + h θ̇1 v1.
+    let cor2 = w1 * v[0];
+    Matrix2x4::new(
+        a[0],
+        a[1],
+        c2 * (2.0 * a[0] + a[1]) - s2 * cor1,
+        s2 * (2.0 * a[0] + a[1]) + c2 * cor1,
+        0.0,
+        a[0] + a[1],
+        c2 * a[0] + s2 * cor2,
+        s2 * a[0] - c2 * cor2,
+    )
+}
+
+/// Inertia matrix M(θ; ϕd) of (1): symmetric, and positive definite for physical ϕd
+/// (Property 1).
+#[inline]
+pub fn inertia(theta: &Vector2<f64>, phi_d: &Vector4<f64>) -> Matrix2<f64> {
+    let (s2, c2) = theta[1].sin_cos();
+    let m12 = phi_d[1] + phi_d[2] * c2 + phi_d[3] * s2;
+    Matrix2::new(
+        phi_d[0] + 2.0 * (phi_d[2] * c2 + phi_d[3] * s2),
+        m12,
+        m12,
+        phi_d[1],
+    )
+}
+
+/// Coriolis and centrifugal matrix C(θ, θ̇; ϕd) of (1), the Christoffel-consistent choice
+/// for which Ṁ - 2C is skew-symmetric (Property 2):
+/// C = [[-h θ̇2, -h (θ̇1 + θ̇2)], [h θ̇1, 0]], h = a3 s2 - a4 c2.
+#[inline]
+pub fn coriolis(
+    theta: &Vector2<f64>,
+    theta_dot: &Vector2<f64>,
+    phi_d: &Vector4<f64>,
+) -> Matrix2<f64> {
+    let (s2, c2) = theta[1].sin_cos();
+    let h = phi_d[2] * s2 - phi_d[3] * c2;
+    Matrix2::new(
+        -h * theta_dot[1],
+        -h * (theta_dot[0] + theta_dot[1]),
+        h * theta_dot[0],
+        0.0,
+    )
+}
+
+/// Time derivative Ṁ = (∂M/∂θ) θ̇ of the inertia matrix (Property 2):
+/// Ṁ11 = -2 h θ̇2, Ṁ12 = Ṁ21 = -h θ̇2, Ṁ22 = 0, h = a3 s2 - a4 c2.
+#[inline]
+pub fn inertia_time_derivative(
+    theta: &Vector2<f64>,
+    theta_dot: &Vector2<f64>,
+    phi_d: &Vector4<f64>,
+) -> Matrix2<f64> {
+    let (s2, c2) = theta[1].sin_cos();
+    let h = phi_d[2] * s2 - phi_d[3] * c2;
+    let m12_dot = -h * theta_dot[1];
+    Matrix2::new(2.0 * m12_dot, m12_dot, m12_dot, 0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Tiny deterministic xorshift64 generator for reproducible random samples.
+    struct Rng(u64);
+
+    impl Rng {
+        fn next_u64(&mut self) -> u64 {
+            let mut x = self.0;
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            self.0 = x;
+            x
+        }
+        /// Uniform in [lo, hi).
+        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+            let u = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+            lo + (hi - lo) * u
+        }
+        fn vec2(&mut self, r: f64) -> Vector2<f64> {
+            Vector2::new(self.uniform(-r, r), self.uniform(-r, r))
+        }
+        fn vec3(&mut self, r: f64) -> Vector3<f64> {
+            Vector3::new(
+                self.uniform(-r, r),
+                self.uniform(-r, r),
+                self.uniform(-r, r),
+            )
+        }
+        fn vec4(&mut self, r: f64) -> Vector4<f64> {
+            Vector4::new(
+                self.uniform(-r, r),
+                self.uniform(-r, r),
+                self.uniform(-r, r),
+                self.uniform(-r, r),
+            )
+        }
+    }
+
+    const SAMPLES: usize = 500;
+    const PI: f64 = std::f64::consts::PI;
+
+    fn assert_mat_close<const R: usize, const C: usize>(
+        a: &nalgebra::SMatrix<f64, R, C>,
+        b: &nalgebra::SMatrix<f64, R, C>,
+        tol: f64,
+        what: &str,
+    ) {
+        let err = (a - b).amax();
+        let scale = 1.0 + a.amax().max(b.amax());
+        assert!(
+            err <= tol * scale,
+            "{what}: |a - b| = {err:e}\n a = {a}\n b = {b}"
+        );
+    }
+
+    #[test]
+    fn dynamic_regressor_matches_m_a_plus_c_v() {
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        for _ in 0..SAMPLES {
+            let theta = rng.vec2(PI);
+            let theta_dot = rng.vec2(5.0);
+            let v = rng.vec2(5.0);
+            let a = rng.vec2(50.0);
+            let phi_d = rng.vec4(2.0);
+            let lhs = dynamic_regressor(&theta, &theta_dot, &v, &a) * phi_d;
+            let rhs = inertia(&theta, &phi_d) * a + coriolis(&theta, &theta_dot, &phi_d) * v;
+            assert_mat_close(&lhs, &rhs, 1e-13, "Yd phi_d vs M a + C v");
+        }
+    }
+
+    #[test]
+    fn kinematic_regressor_matches_jacobian() {
+        let mut rng = Rng(12345);
+        for _ in 0..SAMPLES {
+            let theta = rng.vec2(PI);
+            let zeta = rng.vec2(5.0);
+            let phi_k = rng.vec3(1.0);
+            let lhs = kinematic_regressor(&theta, &zeta) * phi_k;
+            let rhs = jacobian(&theta, &phi_k) * zeta;
+            assert_mat_close(&lhs, &rhs, 1e-14, "Yk phi_k vs J zeta");
+        }
+    }
+
+    #[test]
+    fn jacobian_matches_finite_difference_of_forward_kinematics() {
+        let mut rng = Rng(777);
+        let eps = 1e-6;
+        for _ in 0..SAMPLES {
+            let theta = rng.vec2(PI);
+            let phi_k = rng.vec3(1.0);
+            let j = jacobian(&theta, &phi_k);
+            let mut fd = Matrix2::zeros();
+            for col in 0..2 {
+                let mut e = Vector2::zeros();
+                e[col] = eps;
+                let d = (forward_kinematics(&(theta + e), &phi_k)
+                    - forward_kinematics(&(theta - e), &phi_k))
+                    / (2.0 * eps);
+                fd.set_column(col, &d);
+            }
+            assert_mat_close(&j, &fd, 1e-7, "J vs finite difference");
+        }
+    }
+
+    #[test]
+    fn jacobian_determinant_formula() {
+        let mut rng = Rng(4242);
+        for _ in 0..SAMPLES {
+            let theta = rng.vec2(PI);
+            let phi_k = rng.vec3(1.0);
+            let det = jacobian(&theta, &phi_k).determinant();
+            let expected = phi_k[0] * (phi_k[1] * theta[1].sin() + phi_k[2] * theta[1].cos());
+            assert!((det - expected).abs() < 1e-14, "det {det} vs {expected}");
+        }
+    }
+
+    #[test]
+    fn m_dot_minus_two_c_is_skew_symmetric() {
+        let mut rng = Rng(99);
+        for _ in 0..SAMPLES {
+            let theta = rng.vec2(PI);
+            let theta_dot = rng.vec2(5.0);
+            let phi_d = rng.vec4(2.0);
+            let n = inertia_time_derivative(&theta, &theta_dot, &phi_d)
+                - 2.0 * coriolis(&theta, &theta_dot, &phi_d);
+            assert_mat_close(&n, &(-n.transpose()), 1e-14, "Mdot - 2C skew");
+            // Property 2 in its quadratic form: X^T (Mdot - 2C) X = 0.
+            let x = rng.vec2(3.0);
+            assert!((x.transpose() * n * x)[0].abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn inertia_time_derivative_matches_finite_difference() {
+        let mut rng = Rng(31337);
+        let eps = 1e-6;
+        for _ in 0..SAMPLES {
+            let theta = rng.vec2(PI);
+            let theta_dot = rng.vec2(5.0);
+            let phi_d = rng.vec4(2.0);
+            let fd = (inertia(&(theta + eps * theta_dot), &phi_d)
+                - inertia(&(theta - eps * theta_dot), &phi_d))
+                / (2.0 * eps);
+            let md = inertia_time_derivative(&theta, &theta_dot, &phi_d);
+            assert_mat_close(&md, &fd, 1e-7, "Mdot vs finite difference");
+        }
+    }
+
+    #[test]
+    fn jacobian_time_derivative_matches_finite_difference() {
+        let mut rng = Rng(2718);
+        let eps = 1e-6;
+        for _ in 0..SAMPLES {
+            let theta = rng.vec2(PI);
+            let theta_dot = rng.vec2(5.0);
+            let phi_k = rng.vec3(1.0);
+            let phi_k_dot = rng.vec3(3.0);
+            let j_at = |t: f64| jacobian(&(theta + t * theta_dot), &(phi_k + t * phi_k_dot));
+            let fd = (j_at(eps) - j_at(-eps)) / (2.0 * eps);
+            let jd = jacobian_time_derivative(&theta, &theta_dot, &phi_k, &phi_k_dot);
+            assert_mat_close(&jd, &fd, 1e-7, "Jdot vs finite difference");
+        }
+    }
+
+    #[test]
+    fn jacobian_time_derivative_without_parameter_motion_is_partial_derivative() {
+        // With ϕ̇k = 0 the total derivative reduces to (∂J/∂θ) θ̇, which is linear in θ̇.
+        let mut rng = Rng(55);
+        for _ in 0..SAMPLES {
+            let theta = rng.vec2(PI);
+            let w = rng.vec2(5.0);
+            let phi_k = rng.vec3(1.0);
+            let z = Vector3::zeros();
+            let e1 = jacobian_time_derivative(&theta, &Vector2::new(1.0, 0.0), &phi_k, &z);
+            let e2 = jacobian_time_derivative(&theta, &Vector2::new(0.0, 1.0), &phi_k, &z);
+            let jd = jacobian_time_derivative(&theta, &w, &phi_k, &z);
+            assert_mat_close(
+                &jd,
+                &(w[0] * e1 + w[1] * e2),
+                1e-14,
+                "linearity in theta_dot",
+            );
+        }
+    }
+
+    #[test]
+    fn inertia_is_symmetric_positive_definite_for_paper_parameters() {
+        let phi_d = Vector4::from(PAPER_PHI_D);
+        let n = 2000;
+        for i in 0..n {
+            // θ1 does not enter M; sweep θ2 over a full turn and vary θ1 anyway.
+            let theta2 = -PI + 2.0 * PI * i as f64 / n as f64;
+            let theta = Vector2::new(0.37 * i as f64, theta2);
+            let m = inertia(&theta, &phi_d);
+            assert_eq!(m[(0, 1)], m[(1, 0)]);
+            assert!(m[(0, 0)] > 0.0, "M11 > 0 at theta2 = {theta2}");
+            assert!(m.determinant() > 0.0, "det M > 0 at theta2 = {theta2}");
+            let eig = m.symmetric_eigenvalues();
+            assert!(eig.min() > 0.0);
+        }
+    }
+
+    #[test]
+    fn forward_kinematics_matches_geometric_construction() {
+        // Independent construction: elbow at l1 [c1, s1], wrist at + l2 [c12, s12], tool tip
+        // at + lo [cos(θ1+θ2+θo), sin(θ1+θ2+θo)].
+        let g = ArmGeometry::paper();
+        let phi_k = g.phi_k();
+        let mut rng = Rng(8080);
+        for _ in 0..SAMPLES {
+            let theta = rng.vec2(PI);
+            let q12 = theta[0] + theta[1];
+            let q12o = q12 + g.theta_o;
+            let tip = Vector2::new(
+                g.l1 * theta[0].cos() + g.l2 * q12.cos() + g.lo * q12o.cos(),
+                g.l1 * theta[0].sin() + g.l2 * q12.sin() + g.lo * q12o.sin(),
+            );
+            assert_mat_close(&forward_kinematics(&theta, &phi_k), &tip, 1e-15, "tip");
+        }
+    }
+
+    #[test]
+    fn paper_geometry_gives_expected_phi_k() {
+        let phi_k = ArmGeometry::paper().phi_k();
+        let r = 0.5_f64.sqrt();
+        assert!((phi_k[0] - 0.31).abs() < 1e-15);
+        assert!((phi_k[1] - (0.35 + 0.1 * r)).abs() < 1e-15);
+        assert!((phi_k[2] - 0.1 * r).abs() < 1e-15);
+    }
+}

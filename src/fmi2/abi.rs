@@ -85,7 +85,9 @@ fn guarded<M: Model, R>(c: fmi2Component, on_panic: R, f: impl FnOnce() -> R) ->
             // SAFETY: same pointer the call was made with; only state and logger are used.
             if let Some(component) = unsafe { component::<M>(c) } {
                 let _ = catch_unwind(AssertUnwindSafe(|| {
-                    component.instance.fatal(&format!("internal error (panic): {what}"))
+                    component
+                        .instance
+                        .fatal(&format!("internal error (panic): {what}"))
                 }));
             }
             on_panic
@@ -138,7 +140,11 @@ unsafe fn string<'a>(s: fmi2String) -> Option<&'a str> {
         None
     } else {
         // SAFETY: per the contract above.
-        Some(unsafe { CStr::from_ptr(s) }.to_str().unwrap_or("<invalid UTF-8>"))
+        Some(
+            unsafe { CStr::from_ptr(s) }
+                .to_str()
+                .unwrap_or("<invalid UTF-8>"),
+        )
     }
 }
 
@@ -220,7 +226,11 @@ pub unsafe fn instantiate<M: Model>(
         };
         let mut sink = sink;
         let Some(name) = name else {
-            sink(Status::Error, "logStatusError", "fmi2Instantiate: instanceName is NULL");
+            sink(
+                Status::Error,
+                "logStatusError",
+                "fmi2Instantiate: instanceName is NULL",
+            );
             return std::ptr::null_mut();
         };
         if fmu_type != sys::fmi2Type_fmi2CoSimulation {
@@ -235,11 +245,19 @@ pub unsafe fn instantiate<M: Model>(
             return std::ptr::null_mut();
         }
         let Some(guid) = guid else {
-            sink(Status::Error, "logStatusError", "fmi2Instantiate: fmuGUID is NULL");
+            sink(
+                Status::Error,
+                "logStatusError",
+                "fmi2Instantiate: fmuGUID is NULL",
+            );
             return std::ptr::null_mut();
         };
         if name.is_empty() {
-            sink(Status::Error, "logStatusError", "fmi2Instantiate: instanceName is empty");
+            sink(
+                Status::Error,
+                "logStatusError",
+                "fmi2Instantiate: instanceName is empty",
+            );
             return std::ptr::null_mut();
         }
         match Instance::<M>::new(name, guid, logging_on != 0, sink) {
@@ -359,8 +377,14 @@ macro_rules! get_set {
         ) -> fmi2Status {
             with_instance::<M>(c, $get_name, |comp| {
                 // SAFETY: per the contract above.
-                let (Some(vrs), Some(values)) = (unsafe { slice(vr, n) }, unsafe { slice_mut(values, n) }) else {
-                    return null_argument(&mut comp.instance, $get_name, "vr or value with nvr > 0");
+                let (Some(vrs), Some(values)) =
+                    (unsafe { slice(vr, n) }, unsafe { slice_mut(values, n) })
+                else {
+                    return null_argument(
+                        &mut comp.instance,
+                        $get_name,
+                        "vr or value with nvr > 0",
+                    );
                 };
                 comp.instance.$iget(vrs, values)
             })
@@ -378,8 +402,14 @@ macro_rules! get_set {
         ) -> fmi2Status {
             with_instance::<M>(c, $set_name, |comp| {
                 // SAFETY: per the contract above.
-                let (Some(vrs), Some(values)) = (unsafe { slice(vr, n) }, unsafe { slice(values, n) }) else {
-                    return null_argument(&mut comp.instance, $set_name, "vr or value with nvr > 0");
+                let (Some(vrs), Some(values)) =
+                    (unsafe { slice(vr, n) }, unsafe { slice(values, n) })
+                else {
+                    return null_argument(
+                        &mut comp.instance,
+                        $set_name,
+                        "vr or value with nvr > 0",
+                    );
                 };
                 comp.instance.$iset(vrs, values)
             })
@@ -387,9 +417,33 @@ macro_rules! get_set {
     };
 }
 
-get_set!(get_real, set_real, fmi2Real, "fmi2GetReal", "fmi2SetReal", get_real, set_real);
-get_set!(get_integer, set_integer, fmi2Integer, "fmi2GetInteger", "fmi2SetInteger", get_integer, set_integer);
-get_set!(get_boolean, set_boolean, fmi2Boolean, "fmi2GetBoolean", "fmi2SetBoolean", get_boolean, set_boolean);
+get_set!(
+    get_real,
+    set_real,
+    fmi2Real,
+    "fmi2GetReal",
+    "fmi2SetReal",
+    get_real,
+    set_real
+);
+get_set!(
+    get_integer,
+    set_integer,
+    fmi2Integer,
+    "fmi2GetInteger",
+    "fmi2SetInteger",
+    get_integer,
+    set_integer
+);
+get_set!(
+    get_boolean,
+    set_boolean,
+    fmi2Boolean,
+    "fmi2GetBoolean",
+    "fmi2SetBoolean",
+    get_boolean,
+    set_boolean
+);
 
 /// `fmi2GetString` / `fmi2SetString` (no String variables).
 ///
@@ -451,7 +505,8 @@ pub fn unsupported<M: Model>(
         if let Err(s) = comp.instance.check_state(function, states) {
             return s;
         }
-        comp.instance.error(&format!("{function} is not supported: {why}"))
+        comp.instance
+            .error(&format!("{function} is not supported: {why}"))
     })
 }
 
@@ -477,7 +532,11 @@ pub unsafe fn get_status<M: Model>(
 ///
 /// # Safety
 /// `value` is NULL or writable.
-pub unsafe fn get_real_status<M: Model>(c: fmi2Component, kind: u32, value: *mut fmi2Real) -> fmi2Status {
+pub unsafe fn get_real_status<M: Model>(
+    c: fmi2Component,
+    kind: u32,
+    value: *mut fmi2Real,
+) -> fmi2Status {
     with_instance::<M>(c, "fmi2GetRealStatus", |comp| {
         if value.is_null() {
             return null_argument(&mut comp.instance, "fmi2GetRealStatus", "value");
@@ -620,7 +679,11 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstat
     })
 }
 
-fn serialized_bytes<M: Model>(comp: &mut Component<M>, function: &str, state: fmi2FMUstate) -> Result<usize, Status> {
+fn serialized_bytes<M: Model>(
+    comp: &mut Component<M>,
+    function: &str,
+    state: fmi2FMUstate,
+) -> Result<usize, Status> {
     comp.instance.check_fmu_state_call(function)?;
     let Some(p) = comp.own_state(state) else {
         return Err(comp.foreign_state(function));
@@ -686,7 +749,11 @@ pub unsafe fn serialize_fmu_state<M: Model>(
         }
         // SAFETY: the master provides `size` bytes.
         let Some(out) = (unsafe { slice_mut(bytes as *mut u8, n) }) else {
-            return null_argument(&mut comp.instance, "fmi2SerializeFMUstate", "serializedState");
+            return null_argument(
+                &mut comp.instance,
+                "fmi2SerializeFMUstate",
+                "serializedState",
+            );
         };
         if let Some((_, data)) = &comp.serialized {
             out.copy_from_slice(data);
@@ -706,7 +773,10 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
     with_instance::<M>(c, "fmi2DeSerializeFMUstate", |comp| {
-        if let Err(s) = comp.instance.check_fmu_state_call("fmi2DeSerializeFMUstate") {
+        if let Err(s) = comp
+            .instance
+            .check_fmu_state_call("fmi2DeSerializeFMUstate")
+        {
             return s;
         }
         if state.is_null() {
@@ -714,7 +784,11 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
         }
         // SAFETY: the master provides `size` bytes.
         let Some(data) = (unsafe { slice(bytes as *const u8, size) }) else {
-            return null_argument(&mut comp.instance, "fmi2DeSerializeFMUstate", "serializedState");
+            return null_argument(
+                &mut comp.instance,
+                "fmi2DeSerializeFMUstate",
+                "serializedState",
+            );
         };
         let snapshot = match comp.instance.deserialize(data) {
             Ok(s) => s,
@@ -751,92 +825,293 @@ macro_rules! export_fmi2 {
         mod fmi2_exports {
             #![allow(non_snake_case, clippy::missing_safety_doc)]
             use super::*;
-            use $crate::fmi2::abi as abi;
+            use std::ffi::{c_char, c_void};
+            use $crate::fmi2::abi;
             use $crate::fmi2::abi::sys::*;
             use $crate::fmi2::instance::allowed;
-            use std::ffi::{c_char, c_void};
             type M = $model;
 
             #[no_mangle]
-            pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char { abi::get_types_platform() }
+            pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+                abi::get_types_platform()
+            }
             #[no_mangle]
-            pub extern "C" fn fmi2GetVersion() -> *const c_char { abi::get_version() }
+            pub extern "C" fn fmi2GetVersion() -> *const c_char {
+                abi::get_version()
+            }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, categories: *const fmi2String) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetDebugLogging(
+                c: fmi2Component,
+                on: fmi2Boolean,
+                n: usize,
+                categories: *const fmi2String,
+            ) -> fmi2Status {
                 unsafe { abi::set_debug_logging::<M>(c, on, n, categories) }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2Instantiate(name: fmi2String, ty: fmi2Type, guid: fmi2String, resources: fmi2String, functions: *const fmi2CallbackFunctions, visible: fmi2Boolean, logging_on: fmi2Boolean) -> fmi2Component {
-                unsafe { abi::instantiate::<M>(name, ty, guid, resources, functions, visible, logging_on) }
+            pub unsafe extern "C" fn fmi2Instantiate(
+                name: fmi2String,
+                ty: fmi2Type,
+                guid: fmi2String,
+                resources: fmi2String,
+                functions: *const fmi2CallbackFunctions,
+                visible: fmi2Boolean,
+                logging_on: fmi2Boolean,
+            ) -> fmi2Component {
+                unsafe {
+                    abi::instantiate::<M>(name, ty, guid, resources, functions, visible, logging_on)
+                }
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) { unsafe { abi::free_instance::<M>(c) } }
+            pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+                unsafe { abi::free_instance::<M>(c) }
+            }
             #[no_mangle]
-            pub extern "C" fn fmi2SetupExperiment(c: fmi2Component, tol_defined: fmi2Boolean, tol: fmi2Real, start: fmi2Real, stop_defined: fmi2Boolean, stop: fmi2Real) -> fmi2Status {
+            pub extern "C" fn fmi2SetupExperiment(
+                c: fmi2Component,
+                tol_defined: fmi2Boolean,
+                tol: fmi2Real,
+                start: fmi2Real,
+                stop_defined: fmi2Boolean,
+                stop: fmi2Real,
+            ) -> fmi2Status {
                 abi::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop)
             }
             #[no_mangle]
-            pub extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status { abi::enter_initialization_mode::<M>(c) }
-            #[no_mangle]
-            pub extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status { abi::exit_initialization_mode::<M>(c) }
-            #[no_mangle]
-            pub extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status { abi::terminate::<M>(c) }
-            #[no_mangle]
-            pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status { abi::reset::<M>(c) }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status { unsafe { abi::get_real::<M>(c, vr, n, v) } }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Integer) -> fmi2Status { unsafe { abi::get_integer::<M>(c, vr, n, v) } }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Boolean) -> fmi2Status { unsafe { abi::get_boolean::<M>(c, vr, n, v) } }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2String) -> fmi2Status { unsafe { abi::string_access::<M>(c, "fmi2GetString", vr, n, v as *const c_void) } }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2Status { unsafe { abi::set_real::<M>(c, vr, n, v) } }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Integer) -> fmi2Status { unsafe { abi::set_integer::<M>(c, vr, n, v) } }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Boolean) -> fmi2Status { unsafe { abi::set_boolean::<M>(c, vr, n, v) } }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2Status { unsafe { abi::string_access::<M>(c, "fmi2SetString", vr, n, v as *const c_void) } }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { abi::get_fmu_state::<M>(c, s) } }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status { unsafe { abi::set_fmu_state::<M>(c, s) } }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { abi::free_fmu_state::<M>(c, s) } }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status { unsafe { abi::serialized_fmu_state_size::<M>(c, s, size) } }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, bytes: *mut fmi2Byte, size: usize) -> fmi2Status { unsafe { abi::serialize_fmu_state::<M>(c, s, bytes, size) } }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, bytes: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { abi::deserialize_fmu_state::<M>(c, bytes, size, s) } }
-            #[no_mangle]
-            pub extern "C" fn fmi2GetDirectionalDerivative(c: fmi2Component, _u: *const fmi2ValueReference, _nu: usize, _z: *const fmi2ValueReference, _nz: usize, _du: *const fmi2Real, _dz: *mut fmi2Real) -> fmi2Status {
-                abi::unsupported::<M>(c, "fmi2GetDirectionalDerivative", allowed::GET_DIRECTIONAL_DERIVATIVE, "providesDirectionalDerivative=\"false\"")
+            pub extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+                abi::enter_initialization_mode::<M>(c)
             }
             #[no_mangle]
-            pub extern "C" fn fmi2SetRealInputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _order: *const fmi2Integer, _v: *const fmi2Real) -> fmi2Status {
-                abi::unsupported::<M>(c, "fmi2SetRealInputDerivatives", allowed::SET_REAL_INPUT_DERIVATIVES, "canInterpolateInputs=\"false\"")
+            pub extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+                abi::exit_initialization_mode::<M>(c)
             }
             #[no_mangle]
-            pub extern "C" fn fmi2GetRealOutputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _order: *const fmi2Integer, _v: *mut fmi2Real) -> fmi2Status {
-                abi::unsupported::<M>(c, "fmi2GetRealOutputDerivatives", allowed::GET_REAL_OUTPUT_DERIVATIVES, "maxOutputDerivativeOrder=\"0\"")
+            pub extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
+                abi::terminate::<M>(c)
             }
             #[no_mangle]
-            pub extern "C" fn fmi2DoStep(c: fmi2Component, t: fmi2Real, h: fmi2Real, no_prior: fmi2Boolean) -> fmi2Status { abi::do_step::<M>(c, t, h, no_prior) }
+            pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
+                abi::reset::<M>(c)
+            }
             #[no_mangle]
-            pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status { abi::cancel_step::<M>(c) }
+            pub unsafe extern "C" fn fmi2GetReal(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2Real,
+            ) -> fmi2Status {
+                unsafe { abi::get_real::<M>(c, vr, n, v) }
+            }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, kind: fmi2StatusKind, v: *mut fmi2Status) -> fmi2Status { unsafe { abi::get_status::<M>(c, "fmi2GetStatus", kind, v as *mut c_void) } }
+            pub unsafe extern "C" fn fmi2GetInteger(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2Integer,
+            ) -> fmi2Status {
+                unsafe { abi::get_integer::<M>(c, vr, n, v) }
+            }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, kind: fmi2StatusKind, v: *mut fmi2Real) -> fmi2Status { unsafe { abi::get_real_status::<M>(c, kind, v) } }
+            pub unsafe extern "C" fn fmi2GetBoolean(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2Boolean,
+            ) -> fmi2Status {
+                unsafe { abi::get_boolean::<M>(c, vr, n, v) }
+            }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, kind: fmi2StatusKind, v: *mut fmi2Integer) -> fmi2Status { unsafe { abi::get_status::<M>(c, "fmi2GetIntegerStatus", kind, v as *mut c_void) } }
+            pub unsafe extern "C" fn fmi2GetString(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2String,
+            ) -> fmi2Status {
+                unsafe { abi::string_access::<M>(c, "fmi2GetString", vr, n, v as *const c_void) }
+            }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, kind: fmi2StatusKind, v: *mut fmi2Boolean) -> fmi2Status { unsafe { abi::get_boolean_status::<M>(c, kind, v) } }
+            pub unsafe extern "C" fn fmi2SetReal(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2Real,
+            ) -> fmi2Status {
+                unsafe { abi::set_real::<M>(c, vr, n, v) }
+            }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, kind: fmi2StatusKind, v: *mut fmi2String) -> fmi2Status { unsafe { abi::get_status::<M>(c, "fmi2GetStringStatus", kind, v as *mut c_void) } }
+            pub unsafe extern "C" fn fmi2SetInteger(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2Integer,
+            ) -> fmi2Status {
+                unsafe { abi::set_integer::<M>(c, vr, n, v) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetBoolean(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2Boolean,
+            ) -> fmi2Status {
+                unsafe { abi::set_boolean::<M>(c, vr, n, v) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetString(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2String,
+            ) -> fmi2Status {
+                unsafe { abi::string_access::<M>(c, "fmi2SetString", vr, n, v as *const c_void) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetFMUstate(
+                c: fmi2Component,
+                s: *mut fmi2FMUstate,
+            ) -> fmi2Status {
+                unsafe { abi::get_fmu_state::<M>(c, s) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetFMUstate(
+                c: fmi2Component,
+                s: fmi2FMUstate,
+            ) -> fmi2Status {
+                unsafe { abi::set_fmu_state::<M>(c, s) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2FreeFMUstate(
+                c: fmi2Component,
+                s: *mut fmi2FMUstate,
+            ) -> fmi2Status {
+                unsafe { abi::free_fmu_state::<M>(c, s) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+                c: fmi2Component,
+                s: fmi2FMUstate,
+                size: *mut usize,
+            ) -> fmi2Status {
+                unsafe { abi::serialized_fmu_state_size::<M>(c, s, size) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(
+                c: fmi2Component,
+                s: fmi2FMUstate,
+                bytes: *mut fmi2Byte,
+                size: usize,
+            ) -> fmi2Status {
+                unsafe { abi::serialize_fmu_state::<M>(c, s, bytes, size) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+                c: fmi2Component,
+                bytes: *const fmi2Byte,
+                size: usize,
+                s: *mut fmi2FMUstate,
+            ) -> fmi2Status {
+                unsafe { abi::deserialize_fmu_state::<M>(c, bytes, size, s) }
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2GetDirectionalDerivative(
+                c: fmi2Component,
+                _u: *const fmi2ValueReference,
+                _nu: usize,
+                _z: *const fmi2ValueReference,
+                _nz: usize,
+                _du: *const fmi2Real,
+                _dz: *mut fmi2Real,
+            ) -> fmi2Status {
+                abi::unsupported::<M>(
+                    c,
+                    "fmi2GetDirectionalDerivative",
+                    allowed::GET_DIRECTIONAL_DERIVATIVE,
+                    "providesDirectionalDerivative=\"false\"",
+                )
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2SetRealInputDerivatives(
+                c: fmi2Component,
+                _vr: *const fmi2ValueReference,
+                _n: usize,
+                _order: *const fmi2Integer,
+                _v: *const fmi2Real,
+            ) -> fmi2Status {
+                abi::unsupported::<M>(
+                    c,
+                    "fmi2SetRealInputDerivatives",
+                    allowed::SET_REAL_INPUT_DERIVATIVES,
+                    "canInterpolateInputs=\"false\"",
+                )
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2GetRealOutputDerivatives(
+                c: fmi2Component,
+                _vr: *const fmi2ValueReference,
+                _n: usize,
+                _order: *const fmi2Integer,
+                _v: *mut fmi2Real,
+            ) -> fmi2Status {
+                abi::unsupported::<M>(
+                    c,
+                    "fmi2GetRealOutputDerivatives",
+                    allowed::GET_REAL_OUTPUT_DERIVATIVES,
+                    "maxOutputDerivativeOrder=\"0\"",
+                )
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2DoStep(
+                c: fmi2Component,
+                t: fmi2Real,
+                h: fmi2Real,
+                no_prior: fmi2Boolean,
+            ) -> fmi2Status {
+                abi::do_step::<M>(c, t, h, no_prior)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
+                abi::cancel_step::<M>(c)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetStatus(
+                c: fmi2Component,
+                kind: fmi2StatusKind,
+                v: *mut fmi2Status,
+            ) -> fmi2Status {
+                unsafe { abi::get_status::<M>(c, "fmi2GetStatus", kind, v as *mut c_void) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetRealStatus(
+                c: fmi2Component,
+                kind: fmi2StatusKind,
+                v: *mut fmi2Real,
+            ) -> fmi2Status {
+                unsafe { abi::get_real_status::<M>(c, kind, v) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetIntegerStatus(
+                c: fmi2Component,
+                kind: fmi2StatusKind,
+                v: *mut fmi2Integer,
+            ) -> fmi2Status {
+                unsafe { abi::get_status::<M>(c, "fmi2GetIntegerStatus", kind, v as *mut c_void) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(
+                c: fmi2Component,
+                kind: fmi2StatusKind,
+                v: *mut fmi2Boolean,
+            ) -> fmi2Status {
+                unsafe { abi::get_boolean_status::<M>(c, kind, v) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetStringStatus(
+                c: fmi2Component,
+                kind: fmi2StatusKind,
+                v: *mut fmi2String,
+            ) -> fmi2Status {
+                unsafe { abi::get_status::<M>(c, "fmi2GetStringStatus", kind, v as *mut c_void) }
+            }
 
             // Every signature is the standard's own (fmi2FunctionTypes.h).
             const _: () = {

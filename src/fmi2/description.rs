@@ -4,7 +4,7 @@ use std::fmt::Write;
 
 use super::guid;
 use super::model::{Model, LOG_CATEGORIES};
-use super::variables::{unit_def, Causality, Initial, Kind, Variability, VarSpec};
+use super::variables::{unit_def, Causality, Initial, Kind, VarSpec, Variability};
 
 fn escape(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
@@ -86,7 +86,13 @@ pub fn model_description<M: Model>() -> String {
     for name in units {
         let u = unit_def(name).unwrap_or_else(|| panic!("unit {name:?} is not in UNITS"));
         let mut base = String::new();
-        for (attr, exp) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("A", u.a), ("rad", u.rad)] {
+        for (attr, exp) in [
+            ("kg", u.kg),
+            ("m", u.m),
+            ("s", u.s),
+            ("A", u.a),
+            ("rad", u.rad),
+        ] {
             if exp != 0 {
                 let _ = write!(base, r#" {attr}="{exp}""#);
             }
@@ -94,7 +100,11 @@ pub fn model_description<M: Model>() -> String {
         if base.is_empty() {
             let _ = writeln!(x, r#"    <Unit name="{}"/>"#, escape(name));
         } else {
-            let _ = writeln!(x, r#"    <Unit name="{}"><BaseUnit{base}/></Unit>"#, escape(name));
+            let _ = writeln!(
+                x,
+                r#"    <Unit name="{}"><BaseUnit{base}/></Unit>"#,
+                escape(name)
+            );
         }
     }
     let _ = writeln!(x, "  </UnitDefinitions>");
@@ -161,7 +171,10 @@ pub fn model_description<M: Model>() -> String {
                 None => format!(r#"<Real unit="{}"/>"#, escape(unit)),
             },
             Kind::Enumeration { type_name } => match spec.integer_start(element) {
-                Some(s) => format!(r#"<Enumeration declaredType="{}" start="{s}"/>"#, escape(type_name)),
+                Some(s) => format!(
+                    r#"<Enumeration declaredType="{}" start="{s}"/>"#,
+                    escape(type_name)
+                ),
                 None => format!(r#"<Enumeration declaredType="{}"/>"#, escape(type_name)),
             },
             Kind::Boolean => match spec.boolean_start(element) {
@@ -194,5 +207,73 @@ pub fn model_description<M: Model>() -> String {
     }
     let _ = writeln!(x, "  </ModelStructure>");
     let _ = writeln!(x, "</fmiModelDescription>");
+    x
+}
+
+/// The interface of model `M` as a Markdown table (README.md embeds it; a test checks
+/// that the copy there is current).
+pub fn interface_table<M: Model>() -> String {
+    let mut x = String::new();
+    let _ = writeln!(
+        x,
+        "| variable | causality | type, unit | start | description |"
+    );
+    let _ = writeln!(x, "|---|---|---|---|---|");
+    for spec in M::VARIABLES {
+        let name = if spec.len == 1 {
+            format!("`{}`", spec.name)
+        } else {
+            format!("`{}[1..{}]`", spec.name, spec.len)
+        };
+        let ty = match spec.kind {
+            Kind::Real { unit } => format!("Real, {unit}"),
+            Kind::Enumeration { type_name } => {
+                let items = M::ENUMERATIONS
+                    .iter()
+                    .find(|e| e.name == type_name)
+                    .map(|e| {
+                        e.items
+                            .iter()
+                            .enumerate()
+                            .map(|(i, item)| format!("{} = {}", i + 1, item.name))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    })
+                    .unwrap_or_default();
+                format!("Enumeration ({items})")
+            }
+            Kind::Boolean => "Boolean".into(),
+        };
+        let start = match spec.start {
+            super::variables::Start::None => String::new(),
+            super::variables::Start::Real(s) => s
+                .iter()
+                .map(|v| format!("{v}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            super::variables::Start::Integer(s) => s
+                .iter()
+                .map(|v| v.to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            super::variables::Start::Boolean(s) => s
+                .iter()
+                .map(|v| v.to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+        };
+        let causality = match (spec.causality, spec.variability) {
+            (Causality::Parameter, Variability::Fixed) => "parameter (fixed)",
+            (Causality::Parameter, _) => "parameter (tunable)",
+            (Causality::Input, _) => "input",
+            (Causality::Output, _) => "output",
+            (Causality::Local, _) => "local",
+        };
+        let _ = writeln!(
+            x,
+            "| {name} | {causality} | {ty} | {start} | {} |",
+            spec.description.replace('|', "\\|")
+        );
+    }
     x
 }

@@ -4,9 +4,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::guid;
 use super::model::{Category, Log, Model, StepOutcome, Store, LOG_CATEGORIES};
 use super::variables::{BaseType, Causality, Kind, VarSpec, Variability};
-use super::guid;
 
 /// `fmi2Status`, with the numeric values of the C enum.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -361,7 +361,9 @@ impl<M: Model> Instance<M> {
             return s;
         }
         if !start_time.is_finite() {
-            return self.error(&format!("fmi2SetupExperiment: startTime {start_time} is not finite"));
+            return self.error(&format!(
+                "fmi2SetupExperiment: startTime {start_time} is not finite"
+            ));
         }
         if let Some(stop) = stop_time {
             if stop.is_nan() || stop < start_time {
@@ -396,9 +398,10 @@ impl<M: Model> Instance<M> {
     /// `fmi2ExitInitializationMode`: the model checks its parameters and computes its
     /// outputs at the start time. A parameter that breaks a rule moves to `error`.
     pub fn exit_initialization_mode(&mut self) -> Status {
-        if let Err(s) =
-            self.check_state("fmi2ExitInitializationMode", allowed::EXIT_INITIALIZATION_MODE)
-        {
+        if let Err(s) = self.check_state(
+            "fmi2ExitInitializationMode",
+            allowed::EXIT_INITIALIZATION_MODE,
+        ) {
             return s;
         }
         if let Some(message) = self.non_finite_input() {
@@ -466,7 +469,10 @@ impl<M: Model> Instance<M> {
     fn check_get(&mut self, function: &str, base: BaseType, vrs: &[u32]) -> Result<(), Status> {
         self.check_state(function, allowed::GET)?;
         let slots = self.slots(base);
-        if let Some(&bad) = vrs.iter().find(|&&vr| slots.get(vr as usize).copied().flatten().is_none()) {
+        if let Some(&bad) = vrs
+            .iter()
+            .find(|&&vr| slots.get(vr as usize).copied().flatten().is_none())
+        {
             return Err(self.error(&format!(
                 "{function}: unknown value reference {bad} (no {base:?} variable has it)"
             )));
@@ -697,16 +703,18 @@ impl<M: Model> Instance<M> {
                     Status::Warning
                 }
             }
-            StepOutcome::Discard { message, terminate } => {
-                self.discard(&format!("fmi2DoStep at t = {current}: {message}"), terminate)
-            }
+            StepOutcome::Discard { message, terminate } => self.discard(
+                &format!("fmi2DoStep at t = {current}: {message}"),
+                terminate,
+            ),
         }
     }
 
     fn discard(&mut self, message: &str, terminate: bool) -> Status {
         self.state = State::StepFailed;
         self.terminate_requested = terminate;
-        self.logger.emit(Category::Discard, Status::Discard, message);
+        self.logger
+            .emit(Category::Discard, Status::Discard, message);
         Status::Discard
     }
 
@@ -747,7 +755,10 @@ impl<M: Model> Instance<M> {
     }
 
     /// `fmi2GetFMUstate`, into `reuse` when the master passes a state to overwrite.
-    pub fn get_fmu_state(&mut self, reuse: Option<&mut Snapshot<M>>) -> Result<Option<Snapshot<M>>, Status> {
+    pub fn get_fmu_state(
+        &mut self,
+        reuse: Option<&mut Snapshot<M>>,
+    ) -> Result<Option<Snapshot<M>>, Status> {
         self.check_state("fmi2GetFMUstate", allowed::GET_FMU_STATE)?;
         let snapshot = Snapshot {
             state: self.state,

@@ -28,10 +28,14 @@ pub fn guid<M: Model>() -> String {
     let mut feed = |bytes: &[u8]| {
         for &byte in bytes {
             a = (a ^ byte as u64).wrapping_mul(0x0000_0100_0000_01b3);
-            b = (b ^ byte as u64).wrapping_mul(0x0000_0100_0000_01b3).rotate_left(5);
+            b = (b ^ byte as u64)
+                .wrapping_mul(0x0000_0100_0000_01b3)
+                .rotate_left(5);
         }
         a = (a ^ 0xff).wrapping_mul(0x0000_0100_0000_01b3);
-        b = (b ^ 0xff).wrapping_mul(0x0000_0100_0000_01b3).rotate_left(5);
+        b = (b ^ 0xff)
+            .wrapping_mul(0x0000_0100_0000_01b3)
+            .rotate_left(5);
     };
     feed(M::MODEL_IDENTIFIER.as_bytes());
     feed(&instance::STATE_FORMAT_VERSION.to_le_bytes());

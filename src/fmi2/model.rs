@@ -99,8 +99,14 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ("logStatusError", "Refused calls and errors (fmi2Error)"),
     ("logStatusFatal", "Internal failures (fmi2Fatal)"),
     ("logStatusDiscard", "Discarded steps (fmi2Discard)"),
-    ("logStatusWarning", "Warnings (fmi2Warning), e.g. a nearly singular estimated Jacobian"),
-    ("logEvents", "Life-cycle events: initialization, reset, termination, FMU state"),
+    (
+        "logStatusWarning",
+        "Warnings (fmi2Warning), e.g. a nearly singular estimated Jacobian",
+    ),
+    (
+        "logEvents",
+        "Life-cycle events: initialization, reset, termination, FMU state",
+    ),
     ("logCalls", "Every call of an FMI function (verbose)"),
 ];
 
@@ -181,6 +187,11 @@ pub trait Model: Clone + Send + Serialize + for<'de> Deserialize<'de> + 'static 
 
     /// Advances the model from `time` over `step` (> 0). On `Discard` the model and the
     /// store must be left exactly as they were.
-    fn do_step(&mut self, store: &mut Store, time: f64, step: f64, log: &mut dyn Log)
-        -> StepOutcome;
+    fn do_step(
+        &mut self,
+        store: &mut Store,
+        time: f64,
+        step: f64,
+        log: &mut dyn Log,
+    ) -> StepOutcome;
 }

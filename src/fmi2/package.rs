@@ -19,8 +19,7 @@ pub fn write_fmu(
     }
     let file = std::fs::File::create(fmu_path)?;
     let mut zip = zip::ZipWriter::new(file);
-    let options =
-        SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+    let options = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
     zip.start_file("modelDescription.xml", options)?;
     zip.write_all(model_description.as_bytes())?;
     zip.add_directory("binaries/", options)?;

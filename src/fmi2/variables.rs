@@ -279,3 +279,95 @@ pub const UNITS: &[UnitDef] = &[
 pub fn unit_def(name: &str) -> Option<&'static UnitDef> {
     UNITS.iter().find(|u| u.name == name)
 }
+
+/// Checks a variable table for the mistakes the type system cannot catch: duplicate
+/// names, value references that overlap or leave holes, unknown units or enumeration
+/// types, start values of the wrong length or for the wrong causality.
+pub fn check_table(variables: &[VarSpec], enumerations: &[EnumerationType]) -> Result<(), String> {
+    let mut names = std::collections::HashSet::new();
+    for base in [BaseType::Real, BaseType::Integer, BaseType::Boolean] {
+        let mut taken: Vec<(u32, &str)> = Vec::new();
+        for v in variables.iter().filter(|v| v.kind.base_type() == base) {
+            for i in 0..v.len {
+                taken.push((v.vr + i as u32, v.name));
+            }
+        }
+        taken.sort();
+        for (expected, (vr, name)) in taken.iter().enumerate() {
+            if *vr as usize != expected {
+                return Err(format!(
+                    "{base:?} value references must be 0..n without holes or overlaps: \
+                     {name} has {vr}, expected {expected}"
+                ));
+            }
+        }
+    }
+    for v in variables {
+        if v.len == 0 {
+            return Err(format!("{}: len must be >= 1", v.name));
+        }
+        for i in 0..v.len {
+            if !names.insert(v.element_name(i)) {
+                return Err(format!("duplicate variable name {}", v.element_name(i)));
+            }
+        }
+        let start_len = match v.start {
+            Start::None => None,
+            Start::Real(s) => Some(s.len()),
+            Start::Integer(s) => Some(s.len()),
+            Start::Boolean(s) => Some(s.len()),
+        };
+        match (v.causality, start_len) {
+            (Causality::Output | Causality::Local, Some(_)) => {
+                return Err(format!("{}: a calculated variable has no start", v.name))
+            }
+            (Causality::Parameter | Causality::Input, None) => {
+                return Err(format!("{}: parameters and inputs need a start", v.name))
+            }
+            (_, Some(n)) if n != 1 && n != v.len => {
+                return Err(format!(
+                    "{}: {n} start values for {} elements",
+                    v.name, v.len
+                ))
+            }
+            _ => {}
+        }
+        match (v.kind, v.start) {
+            (Kind::Real { unit }, start) => {
+                if unit_def(unit).is_none() {
+                    return Err(format!("{}: unit {unit:?} is not in UNITS", v.name));
+                }
+                if let Start::Real(s) = start {
+                    if s.iter().any(|x| !x.is_finite()) {
+                        return Err(format!("{}: start values must be finite", v.name));
+                    }
+                } else if start != Start::None {
+                    return Err(format!("{}: a Real needs Real start values", v.name));
+                }
+            }
+            (Kind::Enumeration { type_name }, start) => {
+                let Some(e) = enumerations.iter().find(|e| e.name == type_name) else {
+                    return Err(format!(
+                        "{}: enumeration type {type_name} is not declared",
+                        v.name
+                    ));
+                };
+                let Start::Integer(s) = start else {
+                    return Err(format!(
+                        "{}: an Enumeration needs Integer start values",
+                        v.name
+                    ));
+                };
+                if s.iter().any(|&x| x < 1 || x as usize > e.items.len()) {
+                    return Err(format!("{}: start is not an item of {type_name}", v.name));
+                }
+            }
+            (Kind::Boolean, start) => {
+                if !matches!(start, Start::Boolean(_) | Start::None) {
+                    return Err(format!("{}: a Boolean needs Boolean start values", v.name));
+                }
+            }
+        }
+    }
+    Ok(())
+}

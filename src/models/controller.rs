@@ -69,7 +69,8 @@ const LAW_ITEMS: &[EnumerationItem] = &[
 const REFERENCE_ITEMS: &[EnumerationItem] = &[
     EnumerationItem {
         name: "internal_circle",
-        description: "The built-in circle xd(t) = center + radius [sin(phase + rate t), cos(phase + rate t)]",
+        description:
+            "The built-in circle xd(t) = center + radius [sin(phase + rate t), cos(phase + rate t)]",
     },
     EnumerationItem {
         name: "external",

@@ -23,7 +23,14 @@ impl Model for NullController {
         VarSpec::input("theta", 2, 0, "rad", &[0.0], "Joint angles (ignored)"),
         VarSpec::input("theta_dot", 2, 2, "rad/s", &[0.0], "Joint rates (ignored)"),
         VarSpec::input("x", 2, 4, "m", &[0.0], "End-effector position (ignored)"),
-        VarSpec::input("x_dot", 2, 6, "m/s", &[0.0], "End-effector velocity (ignored)"),
+        VarSpec::input(
+            "x_dot",
+            2,
+            6,
+            "m/s",
+            &[0.0],
+            "End-effector velocity (ignored)",
+        ),
         VarSpec::output("u", 2, 8, "A", "Always 0"),
     ];
 
@@ -31,7 +38,12 @@ impl Model for NullController {
         NullController {}
     }
 
-    fn exit_initialization(&mut self, _: &mut Store, _: f64, _: &mut dyn Log) -> Result<(), String> {
+    fn exit_initialization(
+        &mut self,
+        _: &mut Store,
+        _: f64,
+        _: &mut dyn Log,
+    ) -> Result<(), String> {
         Ok(())
     }
 

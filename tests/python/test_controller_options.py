@@ -1,0 +1,217 @@
+"""The controller FMU's options and its behaviour at the boundary, through fmpy:
+external reference, velocity from filtered position, damped inverse near a singular
+estimated Jacobian, variable step sizes, and refusals of bad parameters and inputs.
+
+Each test drives the packaged FMUs directly with fmpy's FMU2Slave (no project driver), so
+it checks what a user scripting fmpy sees.
+"""
+import math
+import pathlib
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from ctypes import byref
+
+from fmpy import calloc, free
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.logging import addLoggerProxy
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+CONTROLLER = ROOT / "target" / "fmu" / "AdaptiveJacobianController.fmu"
+PLANT = ROOT / "target" / "fmu" / "PlanarArmPlant.fmu"
+MEASURED = ["theta[1]", "theta[2]", "theta_dot[1]", "theta_dot[2]",
+            "x[1]", "x[2]", "x_dot[1]", "x_dot[2]"]
+_extracted = {}
+
+
+class Recorder:
+    """fmpy logger callback that keeps every message."""
+
+    def __init__(self):
+        self.messages = []
+
+    def __call__(self, env, instance, status, category, message):
+        self.messages.append((status, category.decode(), message.decode()))
+
+    def text(self):
+        return "\n".join(m for _, _, m in self.messages)
+
+
+def open_fmu(path, name, start=None, logger=None):
+    start = start or {}
+    md = read_model_description(path)
+    variables = {v.name: v for v in md.modelVariables}
+    if path not in _extracted:
+        _extracted[path] = extract(path)
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=_extracted[path],
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    if logger is None:
+        fmu.instantiate()
+    else:
+        # Our own callbacks; fmpy's C proxy expands the "%s" format before calling us.
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(cb))
+        fmu._test_callbacks = cb  # keep the ctypes objects alive
+        fmu.instantiate(loggingOn=True, callbacks=cb)
+    fmu.setupExperiment(startTime=0.0)
+    for key, value in start.items():
+        vr = [variables[key].valueReference]
+        if variables[key].type == "Enumeration":
+            fmu.setInteger(vr, [value])
+        else:
+            fmu.setReal(vr, [value])
+    fmu.enterInitializationMode()
+    return fmu, {k: v.valueReference for k, v in variables.items()}
+
+
+def closed_loop(seconds, controller_start=None, steps=None, reference=None, logger=None):
+    """Controller FMU + plant FMU, Gauss-Seidel. `steps` is a function k -> h;
+    `reference(t)` -> (xd, xd_dot, xd_ddot) feeds the external reference inputs."""
+    c, cv = open_fmu(CONTROLLER, "controller", controller_start, logger)
+    p, pv = open_fmu(PLANT, "plant")
+    p.exitInitializationMode()
+    plant_out = [pv[n] for n in MEASURED]
+    c_in = [cv[n] for n in MEASURED]
+    ref_in = [cv[n] for n in ("xd[1]", "xd[2]", "xd_dot[1]", "xd_dot[2]",
+                              "xd_ddot[1]", "xd_ddot[2]")]
+    u_out, u_in = [cv["u[1]"], cv["u[2]"]], [pv["u[1]"], pv["u[2]"]]
+    e_out = [cv["e[1]"], cv["e[2]"]]
+
+    def set_reference(t):
+        if reference is not None:
+            xd, xd_dot, xd_ddot = reference(t)
+            c.setReal(ref_in, list(xd) + list(xd_dot) + list(xd_ddot))
+
+    c.setReal(c_in, p.getReal(plant_out))
+    set_reference(0.0)
+    c.exitInitializationMode()
+    t, k, us, es, ts = 0.0, 0, [], [], []
+    while t < seconds - 1e-12:
+        h = steps(k) if steps else 1e-4
+        c.setReal(c_in, p.getReal(plant_out))
+        set_reference(t)
+        c.doStep(t, h)
+        u = c.getReal(u_out)
+        us.append(u)
+        es.append(c.getReal(e_out))
+        ts.append(t)
+        p.setReal(u_in, u)
+        p.doStep(t, h)
+        t += h
+        k += 1
+    for fmu in (c, p):
+        fmu.terminate()
+        fmu.freeInstance()
+    return np.array(ts), np.array(us), np.array(es)
+
+
+def paper_circle(t):
+    """xd(t) of control-law.md, written out here independently of the FMU."""
+    a = 0.54 + 3.0 * t
+    xd = (0.33 + 0.1 * math.sin(a), 0.41 + 0.1 * math.cos(a))
+    xd_dot = (0.3 * math.cos(a), -0.3 * math.sin(a))
+    xd_ddot = (-0.9 * math.sin(a), -0.9 * math.cos(a))
+    return xd, xd_dot, xd_ddot
+
+
+def test_external_reference_equals_builtin_circle():
+    _, u_int, _ = closed_loop(0.5)
+    _, u_ext, _ = closed_loop(0.5, {"reference": 2}, reference=paper_circle)
+    # Same equations, the circle evaluated by Python's libm instead of Rust's.
+    assert np.max(np.abs(u_int - u_ext)) <= 1e-9 * np.max(np.abs(u_int))
+
+
+def test_external_reference_is_used():
+    # A reference that differs from the built-in circle must change u.
+    shifted = lambda t: tuple(np.array(v) + d for v, d in zip(paper_circle(t), (0.05, 0, 0)))
+    _, u_int, _ = closed_loop(0.05)
+    _, u_ext, _ = closed_loop(0.05, {"reference": 2}, reference=shifted)
+    assert np.max(np.abs(u_int - u_ext)) > 1e-3
+
+
+def test_velocity_from_filtered_position_converges():
+    # For masters that have no task velocity: x is differentiated in the FMU.
+    ts, _, es = closed_loop(20.0, {"velocity_source": 2, "velocity_filter_time_constant": 0.002})
+    err = np.linalg.norm(es, axis=1)
+    assert err[-1] < 3e-3
+    late = err[ts >= 15.0]
+    early = err[(ts >= 5.0) & (ts < 10.0)]
+    assert np.sqrt(np.mean(late ** 2)) < np.sqrt(np.mean(early ** 2))
+
+
+def test_variable_step_sizes():
+    # Alternating steps of 1e-4 and 5e-5 s: the loop still converges, as with fixed steps.
+    ts, _, es = closed_loop(20.0, steps=lambda k: 1e-4 if k % 2 == 0 else 5e-5)
+    assert np.linalg.norm(es[-1]) < 3e-3
+
+
+def test_singular_estimated_jacobian_gives_finite_output_and_a_warning():
+    log = Recorder()
+    # phi_k_hat0 = [0.3, 0, 0]: det J_hat = 0.3 (0 s2 + 0 c2) = 0 for every theta.
+    c, cv = open_fmu(CONTROLLER, "controller", {"phi_k_hat0[1]": 0.3, "phi_k_hat0[2]": 0.0,
+                                                "phi_k_hat0[3]": 0.0}, log)
+    # The arm at rest at theta = [pi/2, pi/6] (x from the true kinematics).
+    c.setReal([cv[n] for n in MEASURED], [math.pi / 2, math.pi / 6, 0.0, 0.0,
+                                          -0.271592, 0.638991, 0.0, 0.0])
+    c.exitInitializationMode()
+    outputs = [cv[n] for n in ("u[1]", "u[2]", "s[1]", "s[2]", "phi_k_hat[1]",
+                               "phi_k_hat[2]", "phi_k_hat[3]")]
+    statuses = []
+    for k in range(100):
+        statuses.append(c._functions["fmi2DoStep"](c.component, k * 1e-4, 1e-4, 0))
+        assert all(math.isfinite(v) for v in c.getReal(outputs))
+    assert set(statuses) <= {0, 1}  # fmi2OK or fmi2Warning, never worse
+    warnings = [m for s, cat, m in log.messages if cat == "logStatusWarning"]
+    assert len(warnings) == 1 and "singular" in warnings[0]  # once per episode
+    c.freeInstance()
+
+
+@pytest.mark.parametrize("parameter, value, words", [
+    ("alpha", -1.0, ["alpha", "> 0"]),
+    ("phi", -0.1, ["phi", ">= 0"]),
+    ("phi", 0.5, ["alpha*phi <= 1"]),          # alpha = 3.2: alpha phi = 1.6 > 1
+    ("Kr[2]", 0.0, ["Kr[2]", "> 0"]),
+    ("K[1]", -0.8, ["K[1]", "> 0"]),
+    ("Gamma_d[3]", 0.0, ["Gamma_d[3]"]),
+    ("Gamma_a[1]", -1.0, ["Gamma_a[1]"]),
+    ("velocity_filter_time_constant", 0.0, ["velocity_filter_time_constant"]),
+    ("alpha", float("nan"), ["alpha", "finite"]),
+])
+def test_design_rule_violations_are_refused_with_the_parameter_named(parameter, value, words):
+    log = Recorder()
+    c, _ = open_fmu(CONTROLLER, "controller", {parameter: value}, log)
+    with pytest.raises(FMICallException):
+        c.exitInitializationMode()
+    errors = "\n".join(m for s, cat, m in log.messages if cat == "logStatusError")
+    for word in words:
+        assert word in errors, errors
+    # The instance is usable again after fmi2Reset, with the start values back.
+    c.reset()
+    c.setupExperiment(startTime=0.0)
+    c.enterInitializationMode()
+    c.exitInitializationMode()
+    c.doStep(0.0, 1e-4)
+    c.freeInstance()
+
+
+def test_nan_input_is_discarded_with_the_variable_named_and_nothing_changed():
+    log = Recorder()
+    c, cv = open_fmu(CONTROLLER, "controller", None, log)
+    c.exitInitializationMode()
+    c.doStep(0.0, 1e-4)
+    outputs = [cv[n] for n in ("u[1]", "u[2]", "phi_k_hat[1]", "phi_d_hat[2]", "phi_a_hat[1]")]
+    before = c.getReal(outputs)
+    c.setReal([cv["theta_dot[2]"]], [float("nan")])
+    status = c._functions["fmi2DoStep"](c.component, 1e-4, 1e-4, 0)
+    assert status == 2  # fmi2Discard
+    discards = [m for s, cat, m in log.messages if cat == "logStatusDiscard"]
+    assert discards and "theta_dot[2]" in discards[-1]
+    assert c.getReal(outputs) == before
+    assert c.getRealStatus(2) == pytest.approx(1e-4)  # fmi2LastSuccessfulTime
+    c.freeInstance()

@@ -33,7 +33,9 @@ pub enum Law {
     /// Transpose-Jacobian feedback (41):
     /// u = K⁻¹(-Ĵᵀ(Kv Δẋ + Kp Δx) + Yd ϕ̂d + diag(δo) ϕ̂a), with actuator adaptation (26).
     TransposeJacobian,
-    /// No actuator adaptation (42): u = K⁻¹(-Kr s + Yd ϕ̂d); ϕ̂a is unused and its rate is 0.
+    /// No actuator adaptation (42): u = K⁻¹(-Kr s + Yd ϕ̂d). ϕ̂a does not enter u; it is
+    /// still integrated by (26), as control-law.md says the comparison laws keep the same
+    /// adaptation laws (it only shows in the `phi_a_hat` output).
     NoActuatorAdaptation,
 }
 
@@ -383,7 +385,7 @@ fn rotation(angle: f64) -> Matrix2<f64> {
 /// dϕ̂k/dt = Γk Ykᵀ(θ, θ̇r)(φΔẋ + Δx) (24); dĴ/dt = (∂Ĵ/∂θ)θ̇ + J(θ; dϕ̂k/dt);
 /// θ̈r = Ĵ⁻¹(ẍr - (dĴ/dt)θ̇r) (17); s = θ̇ - θ̇r (9); Yd = Yd(θ, θ̇, θ̇r, θ̈r);
 /// δo = Kr s - Yd ϕ̂d (23); u from (22), (41) or (42) according to `law`;
-/// dϕ̂d/dt = -Γd Ydᵀ s (25); dϕ̂a/dt = -Γa diag(δo) s (26) for (22) and (41), 0 for (42).
+/// dϕ̂d/dt = -Γd Ydᵀ s (25); dϕ̂a/dt = -Γa diag(δo) s (26), for all three laws.
 ///
 /// When Ĵ is (nearly) singular the damped inverse replaces Ĵ⁻¹ in (16) and (17) and
 /// `jacobian_damped` is set; (17) is then no longer the exact derivative of (16).
@@ -448,12 +450,9 @@ pub fn evaluate(
     // (25) dynamic adaptation law.
     let phi_d_rate = -gains.gamma_d.component_mul(&(yd.transpose() * s));
     // (26) actuator adaptation law: Ya(δo)ᵀ s = diag(δo) s.
-    let phi_a_rate = match law {
-        Law::Proposed | Law::TransposeJacobian => {
-            -gains.gamma_a.component_mul(&delta_o.component_mul(&s))
-        }
-        Law::NoActuatorAdaptation => Vector2::zeros(),
-    };
+    // (26) actuator adaptation law: Ya(δo)ᵀ s = diag(δo) s; the comparison laws keep the
+    // same adaptation laws (control-law.md), so (42) integrates it although u ignores ϕ̂a.
+    let phi_a_rate = -gains.gamma_a.component_mul(&delta_o.component_mul(&s));
 
     ControlOutput {
         u,
@@ -650,8 +649,8 @@ mod tests {
                 THRESHOLD,
             );
             assert!(close(&p.u, &n.u, 1e-13));
-            assert_eq!(n.rates.phi_a, Vector2::zeros());
-            // Everything but u and the actuator rate is shared.
+            // Everything but u is shared, the adaptation laws included.
+            assert_eq!(p.rates.phi_a, n.rates.phi_a);
             assert_eq!(p.theta_ddot_r, n.theta_ddot_r);
             assert_eq!(p.rates.phi_k, n.rates.phi_k);
             assert_eq!(p.rates.phi_d, n.rates.phi_d);

@@ -1,6 +1,6 @@
 """The paper's 2-DOF planar arm with DC motors, (1)-(3), in plain Python floats.
 
-Written from docs/control-law.md, independently of the Rust plant FMU, so that the two can
+Written from control-law.md, independently of the Rust plant FMU, so that the two can
 be tested against each other:
 
     M(θ) θ̈ + C(θ, θ̇) θ̇ = KT u,   x = f(θ),   ẋ = J(θ) θ̇
@@ -148,7 +148,8 @@ PLANT_DEFAULTS = {
     "KT1[1]": 1.2, "KT1[2]": 1.0,
     "KT2[1]": 1.2, "KT2[2]": 1.0,
     "t_KT1": 5.0, "t_KT2": 13.0,
-    "max_substep": 1e-4,
+    "max_substep": 2.5e-5,
+    "max_joint_rate": 1e4,
 }
 
 
@@ -160,7 +161,7 @@ class PlanarArm:
     """Python twin of PlanarArmPlant.fmu.
 
     Parameters are given by their FMI names (e.g. ``{"KT1[1]": 2.0}``); unknown names are
-    an error. Use: ``initialize(t0)``, then per communication step ``set_u(u1, u2)``
+    an error. Use: ``initialize(t0)``, then per communication step ``set_u((u1, u2))``
     (and ``set_kt`` when kt_source = 2), ``do_step(t, h)``, ``outputs()``.
     """
 
@@ -179,6 +180,7 @@ class PlanarArm:
         )
         self.t_kt1, self.t_kt2 = float(p["t_KT1"]), float(p["t_KT2"])
         self.max_substep = float(p["max_substep"])
+        self.max_joint_rate = float(p["max_joint_rate"])
         self.u = (0.0, 0.0)
         self.kt_input = self.kt_segments[0]
         self.state = None
@@ -198,20 +200,28 @@ class PlanarArm:
         k0, k1, k2 = self.kt_segments
         return kt_schedule(t, k0, k1, k2, self.t_kt1, self.t_kt2)
 
-    def set_u(self, u1, u2):
-        self.u = (u1, u2)
+    def set_u(self, u):
+        """u = (u1, u2), held over the next step."""
+        self.u = (u[0], u[1])
 
-    def set_kt(self, k1, k2):
-        self.kt_input = (k1, k2)
+    def set_kt(self, kt):
+        """KT = (kt1, kt2) for the next step (used when kt_source = 2)."""
+        self.kt_input = (kt[0], kt[1])
 
     def do_step(self, t, h):
         """Advance over [t, t + h] with u held and KT evaluated at t + h/2."""
         kt = self.kt_at(t + 0.5 * h)
         self.kt = kt
         tau = (kt[0] * self.u[0], kt[1] * self.u[1])
-        new = rk4_interval(self.state, tau, h, substeps(h, self.max_substep), self.phid)
+        try:
+            new = rk4_interval(self.state, tau, h, substeps(h, self.max_substep), self.phid)
+        except (ValueError, OverflowError, ZeroDivisionError) as exc:  # cos(inf), ...
+            raise ArmDiverged(f"arm state non-finite in step at t = {t}: {exc}") from exc
         if not all(math.isfinite(v) for v in new):
             raise ArmDiverged(f"arm state non-finite at t = {t + h}: {new}")
+        if max(abs(new[2]), abs(new[3])) > self.max_joint_rate:
+            raise ArmDiverged(f"|θ̇| > max_joint_rate = {self.max_joint_rate} rad/s at "
+                              f"t = {t + h}: {new}")
         self.state = new
         self.t = t + h
 

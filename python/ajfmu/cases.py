@@ -1,4 +1,4 @@
-"""The paper's canonical cases (docs/control-law.md, "The canonical cases") as start values.
+"""The paper's canonical cases (control-law.md, "The canonical cases") as start values.
 
 `start_values(law, case)` returns the controller's and the plant's start values, by FMI
 name, for one of the laws ("proposed" (22), "41", "42") in case 1 or 2. Every parameter
@@ -77,8 +77,13 @@ def controller_start_values(law, case):
     return sv
 
 
+def kt_segments(case):
+    """The three KT diagonals of the schedule (on [0, 5), [5, 13), [13, 20] s)."""
+    return _CASE[case]["KT"]
+
+
 def plant_start_values(case):
-    kt0, kt1, kt2 = _CASE[case]["KT"]
+    kt0, kt1, kt2 = kt_segments(case)
     sv = {"l1": 0.31, "l2": 0.35, "lo": 0.10, "theta_o": math.pi / 4,
           "kt_source": 1, "t_KT1": 5.0, "t_KT2": 13.0, "max_substep": PLANT_MAX_SUBSTEP}
     sv.update(_vec("phi_d", (0.6278, 0.2875, 0.1162, 0.2013)))

@@ -1,6 +1,6 @@
 """The adaptive inverse-Jacobian controller, (6)-(26), (41), (42), in plain Python floats.
 
-An independent implementation of docs/control-law.md, used to cross-check the Rust
+An independent implementation of control-law.md, used to cross-check the Rust
 controller FMU and, through pythonfmu, as a benchmark. Same parameters (FMI names), same
 inputs and outputs, same sampled-data semantics as AdaptiveJacobianController.fmu:
 
@@ -59,7 +59,7 @@ CONTROLLER_DEFAULTS = {
     "circle_radius": 0.1, "circle_rate": 3.0, "circle_phase": 0.54,
     "reference": REFERENCE_INTERNAL,
     "velocity_source": VELOCITY_MEASURED,
-    "velocity_filter_time_constant": 0.01,
+    "velocity_filter_time_constant": 0.002,
     "singularity_threshold": 1e-6,
 }
 
@@ -202,9 +202,14 @@ class AdaptiveJacobianController:
             raise ValueError("phi must be >= 0")
         if self.alpha * self.phi > 1:
             raise ValueError("alpha * phi must be <= 1")
-        for name in ("Kr", "K", "Kv", "Kp", "Gk", "Gd", "Ga"):
+        for name in ("Kr", "K", "Kv", "Kp", "Gk", "Gd"):
             if not all(g > 0 for g in getattr(self, name)):
                 raise ValueError(f"{name} must be positive")
+        # Γa = 0 is allowed (as by the FMU): it freezes ϕ̂a, used in the ϕ̂a(0) study
+        if not all(g >= 0 for g in self.Ga):
+            raise ValueError("Gamma_a must be >= 0")
+        if self.velocity_source == VELOCITY_FILTERED and not self.tau_f > 0:
+            raise ValueError("velocity_filter_time_constant must be > 0")
 
     # --- inputs -------------------------------------------------------------------------
 
@@ -238,9 +243,11 @@ class AdaptiveJacobianController:
         for i in range(2):
             self.phi_a_hat[i] += h * da[i]
         if self.velocity_source == VELOCITY_FILTERED:
-            # first-order filter x_f' = (x - x_f) / τ, explicit Euler; ẋ ≈ (x - x_f) / τ
+            # first-order filter z' = (x - z) / τ, ẋ ≈ (x - z) / τ; exact discretisation
+            # with x held over the step (stable for any h)
+            decay = math.exp(-h / self.tau_f)
             for i in range(2):
-                self._x_filter[i] += h * (self.x[i] - self._x_filter[i]) / self.tau_f
+                self._x_filter[i] = self.x[i] + (self._x_filter[i] - self.x[i]) * decay
 
     def _measured_velocity(self):
         if self.velocity_source == VELOCITY_MEASURED:

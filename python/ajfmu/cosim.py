@@ -114,10 +114,14 @@ class FMUComponent:
         self._do_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double,
                                   ctypes.c_int]
         self._do_step.restype = ctypes.c_int
-        self.fmu.setupExperiment(startTime=t0)
-        self.set_start_values(start_values or {})
-        self.fmu.enterInitializationMode()
         self._initialized = False
+        try:
+            self.fmu.setupExperiment(startTime=t0)
+            self.set_start_values(start_values or {})
+            self.fmu.enterInitializationMode()
+        except BaseException:
+            self.close()
+            raise
 
     def vr(self, name):
         try:
@@ -259,12 +263,6 @@ class PythonPlant(PlanarArm):
             super().do_step(t, h)
         except ArmDiverged as exc:
             raise SimulationDiverged(str(exc), t) from exc
-
-    def set_u(self, u):
-        self.u = (u[0], u[1])
-
-    def outputs(self):
-        return PlanarArm.outputs(self)
 
     def get_tau(self):
         return self.tau
@@ -430,10 +428,11 @@ def run_case(law, case, controller="fmu", plant="fmu", h=cases.H_CANONICAL,
         try:
             try:
                 result = simulate(ctrl, pl, h=h, t_end=t_end, circle=cases.circle_from(csv))
-                result["diverged_at"] = None
+                result.update(diverged_at=None, diverged_because=None)
             except SimulationDiverged as exc:
                 result = exc.partial
-                result.update(diverged_at=exc.t, steps=None, wall_time=None)
+                result.update(diverged_at=exc.t, diverged_because=str(exc), steps=None,
+                              wall_time=None)
         finally:
             pl.close()
     finally:

@@ -2,7 +2,7 @@
 
     PYTHONPATH=python .venv/bin/python -m ajfmu.reproduce [--h 1e-4] [--out out]
 
-Runs the canonical cases of docs/control-law.md at h = 1e-4 s: the proposed law (22) and
+Runs the canonical cases of control-law.md at h = 1e-4 s: the proposed law (22) and
 the comparison laws (41) and (42), each in cases 1 and 2, with the controller FMU driving
 the plant FMU (Gauss-Seidel, fmpy). Every run is repeated with the independent Python
 models (controller and arm) as a cross-check. Prints the RMSE table (43) beside the
@@ -36,11 +36,12 @@ def canonical_specs(h=cases.H_CANONICAL, controller="fmu", plant="fmu"):
 def summarize(result):
     """The numbers of one run that go into the table."""
     diverged = result["diverged_at"]
-    rm = cosim.rmse(result) if diverged is None else np.array([math.nan, math.nan])
     return {
-        "rmse": [float(v) for v in rm],
+        # null for a run that diverged: it has no RMSE over 0..20 s
+        "rmse": [float(v) for v in cosim.rmse(result)] if diverged is None else [None, None],
         "error_at_20s": None if diverged is not None else cosim.error_norm_at_end(result),
         "diverged_at": diverged,
+        "diverged_because": result.get("diverged_because"),
         "max_abs_u": [float(v) for v in np.nanmax(np.abs(result["u"]), axis=0)],
         "wall_time": result.get("wall_time"),
     }
@@ -63,6 +64,7 @@ def table_rows(fmu_results, py_results, h):
             "h": h,
             "error_at_20s": s["error_at_20s"],
             "diverged_at": s["diverged_at"],
+            "diverged_because": s["diverged_because"],
             "max_abs_u": s["max_abs_u"],
             "wall_time_s": s["wall_time"],
             "python_models": sp and {"rmse": sp["rmse"], "error_at_20s": sp["error_at_20s"],
@@ -84,7 +86,7 @@ def reductions(rows):
     out = {}
     for law in ("41", "42"):
         other = by[(cases.LAW_LABELS[law], 2)]
-        out[law] = [100.0 * (1 - b / o) if o and not math.isnan(o) else None
+        out[law] = [100.0 * (1 - b / o) if b is not None and o else None
                     for b, o in zip(base, other)]
     return out
 
@@ -130,7 +132,7 @@ def _valid(r, u_limit=1e4):
     readable."""
     u = np.abs(r["u"]).max(axis=1)
     bad = ~(np.isfinite(u) & (u < u_limit) & np.isfinite(r["e"]).all(axis=1))
-    n = int(np.argmax(bad)) if bad.any() else len(e)
+    n = int(np.argmax(bad)) if bad.any() else len(u)
     return slice(0, n)
 
 

@@ -63,7 +63,9 @@ def test_u_valid_after_exit_initialization(controller_fmu):
 def test_fmu_u_matches_python_controller(controller_fmu, law, case):
     """0.5 s of closed loop (FMU controller + Python arm), the Python controller as a
     shadow on the same inputs at every step: u agrees to 1e-9 (relative, or absolute
-    below 1 A), and so do the estimates at the end."""
+    below 1 A), and so do the estimates at the end (for (42) too: ϕ̂a does not enter u
+    there, but control-law.md says the comparison laws keep the same adaptation laws, so
+    both implementations integrate (26))."""
     csv, psv = cases.start_values(law, case)
     ctrl = cosim.FMUController(controller_fmu, csv)
     shadow = cosim.PythonController(csv)
@@ -105,3 +107,34 @@ def test_fmu_u_matches_python_controller_variable_steps(controller_fmu):
                                    atol=1e-12)
     finally:
         ctrl.close()
+
+
+def test_fmu_u_matches_python_controller_filtered_velocity(controller_fmu):
+    """velocity_source = 2 (x differentiated by the first-order filter inside the
+    controller), 0.5 s of closed loop with the Python controller as a shadow."""
+    csv, psv = cases.start_values("proposed", 1)
+    csv.update(velocity_source=2, velocity_filter_time_constant=0.002)
+    ctrl = cosim.FMUController(controller_fmu, csv)
+    shadow = cosim.PythonController(csv)
+    try:
+        r = cosim.simulate(ctrl, cosim.PythonPlant(psv), t_end=0.5, shadow=shadow)
+    finally:
+        ctrl.close()
+    assert r["shadow_max_rel_du"] < 1e-9, r["shadow_max_abs_du"]
+    # the filter, not the x_dot input, is used: the run differs from the measured-ẋ run
+    csv["velocity_source"] = 1
+    ref = cosim.simulate(cosim.PythonController(csv), cosim.PythonPlant(psv), t_end=0.5)
+    assert np.abs(r["u"] - ref["u"]).max() > 1e-3
+
+
+def test_design_rule_violation_refused_by_fmu(controller_fmu):
+    """α φ > 1 breaks Sec. 3.3: fmi2ExitInitializationMode fails, as in the Python model."""
+    ctrl = cosim.FMUController(controller_fmu, {"alpha": 10.0, "phi": 0.11})
+    try:
+        ctrl.set_plant_outputs([0.0] * 8)
+        with pytest.raises(Exception):
+            ctrl.initialize(0.0)
+    finally:
+        ctrl.close()
+    with pytest.raises(ValueError):
+        cosim.PythonController({"alpha": 10.0, "phi": 0.11})

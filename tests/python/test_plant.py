@@ -78,9 +78,9 @@ def test_plant_fmu_kt_input(plant_fmu):
 
 
 def test_plant_fmu_tau_is_kt_u(plant_fmu):
-    fmu = cosim.FMUPlant(plant_fmu, cases.plant_start_values(2))
+    fmu = cosim.FMUPlant(plant_fmu, cases.plant_start_values(2), t0=6.0)
     try:
-        fmu.initialize(0.0)
+        fmu.initialize(6.0)
         fmu.set_u([0.7, -0.4])
         fmu.do_step(6.0, 1e-3)  # in the second segment, KT = diag(2, 1.2)
         assert fmu.get_tau() == pytest.approx([1.4, -0.48], rel=1e-12)

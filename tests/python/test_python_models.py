@@ -85,7 +85,7 @@ def test_kt_schedule_and_midpoint_rule():
     assert a.kt_at(12.999) == (2.0, 1.2)
     assert a.kt_at(13.0) == (4.0, 3.0)
     # a step [4.9999, 5.0] uses KT at its midpoint: the first segment
-    a.set_u(1.0, 1.0)
+    a.set_u((1.0, 1.0))
     a.do_step(5.0 - 1e-4, 1e-4)
     assert a.kt == (1.2, 1.0)
     a.do_step(5.0, 1e-4)
@@ -99,7 +99,7 @@ def test_kinetic_energy_conserved_with_zero_input():
     h = 1e-4
     drift = 0.0
     for k in range(round(5.0 / h)):
-        plant.set_u(0.0, 0.0)
+        plant.set_u((0.0, 0.0))
         plant.do_step(k * h, h)
         drift = max(drift, abs(plant.kinetic_energy() - e0) / e0)
     assert drift < 1e-9
@@ -119,7 +119,7 @@ def test_power_balance_with_input():
         t = k * h
         u = (math.sin(3 * t), 0.5 * math.cos(2 * t))
         w_before = plant.state[2:]
-        plant.set_u(*u)
+        plant.set_u(u)
         plant.do_step(t, h)
         w_after = plant.state[2:]
         tau = (1.5 * u[0], 0.7 * u[1])
@@ -135,7 +135,7 @@ def test_x_dot_is_derivative_of_x_along_motion():
     ys = []
     for k in range(3):
         ys.append(plant.outputs())
-        plant.set_u(0.3, -0.2)
+        plant.set_u((0.3, -0.2))
         plant.do_step(k * h, h)
     fd = ((ys[2][4] - ys[0][4]) / (2 * h), (ys[2][5] - ys[0][5]) / (2 * h))
     assert fd == pytest.approx(ys[1][6:8], abs=1e-8)
@@ -307,7 +307,7 @@ def test_adaptation_laws_explicit_euler():
 
 def test_design_rules_refused():
     for bad in ({"alpha": 0.0}, {"phi": -0.1}, {"alpha": 10.0, "phi": 0.11},
-                {"K[2]": 0.0}, {"Gamma_a[1]": -1.0}):
+                {"K[2]": 0.0}, {"Gamma_a[1]": -1.0}, {"Gamma_k[3]": 0.0}):
         with pytest.raises(ValueError):
             AdaptiveJacobianController(bad)
 

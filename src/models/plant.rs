@@ -359,7 +359,11 @@ impl Model for Plant {
             phi_d: store.vector(vr::PHI_D),
             torque: kt.component_mul(&u),
         };
-        let substeps = (step / store.real(vr::MAX_SUBSTEP)).ceil().max(1.0);
+        // The fewest equal sub-steps of at most max_substep; the factor keeps a ratio that
+        // rounding lifts just above an integer (1e-4 / 2.5e-5) from costing a sub-step more.
+        let substeps = (step / store.real(vr::MAX_SUBSTEP) * (1.0 - 1e-12))
+            .ceil()
+            .max(1.0);
         if substeps > 1e7 {
             return StepOutcome::Discard {
                 message: format!(

@@ -32,3 +32,15 @@ def test_readme_example_runs_and_tracks():
     # well below that (the math core's own closed loop reaches 3.4 cm at 2 s).
     e1, e2 = float(match.group(1)), float(match.group(2))
     assert (e1 * e1 + e2 * e2) ** 0.5 < 0.1
+
+
+def test_readme_results_are_the_committed_output_of_scripts_reproduce():
+    text = (ROOT / "README.md").read_text()
+    match = re.search(r"<!-- results -->\n(.*?)\n<!-- /results -->", text, re.S)
+    assert match, "README.md lost its results section"
+    produced = (ROOT / "docs" / "results" / "table1.md").read_text().strip()
+    assert match.group(1).strip() == produced, (
+        "README.md's results differ from docs/results/table1.md: rerun scripts/reproduce "
+        "and paste the table")
+    for figure in re.findall(r"\]\((docs/results/[^)]+\.png)\)", text):
+        assert (ROOT / figure).is_file(), figure

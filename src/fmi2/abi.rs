@@ -16,8 +16,21 @@ use sys::{
 use super::instance::{Instance, Sink, Snapshot, Status};
 use super::model::Model;
 
-const MAGIC: u64 = 0x4146_4d55_3230_4353; // "AFMU20CS"
 const MAGIC_FREED: u64 = 0xdead_dead_dead_dead;
+
+/// A tag at the start of every component, different per model (FNV-1a of the model
+/// identifier), so that a component of another of our FMUs, an FMU state or a freed
+/// instance passed as `fmi2Component` is refused instead of misread.
+const fn magic(model_identifier: &str) -> u64 {
+    let bytes = model_identifier.as_bytes();
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut i = 0;
+    while i < bytes.len() {
+        hash = (hash ^ bytes[i] as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        i += 1;
+    }
+    hash
+}
 
 /// What an `fmi2Component` points to.
 #[repr(C)]
@@ -106,7 +119,7 @@ unsafe fn component<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Component<
     let p = c as *mut Component<M>;
     // SAFETY: per the contract above; the magic number catches states passed as components.
     unsafe {
-        if (*p).magic != MAGIC {
+        if (*p).magic != const { magic(M::MODEL_IDENTIFIER) } {
             return None;
         }
         Some(&mut *p)
@@ -262,7 +275,7 @@ pub unsafe fn instantiate<M: Model>(
         }
         match Instance::<M>::new(name, guid, logging_on != 0, sink) {
             Ok(instance) => Box::into_raw(Box::new(Component {
-                magic: MAGIC,
+                magic: const { magic(M::MODEL_IDENTIFIER) },
                 instance,
                 states: Vec::new(),
                 serialized: None,

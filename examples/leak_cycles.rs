@@ -1,0 +1,112 @@
+//! Instantiate / set up / initialize / step / get-set-serialize FMU state / free, over
+//! and over, for both packaged FMUs (target/fmu/*.fmu, through the C ABI): the workload
+//! `scripts/leak-check` runs under valgrind to show that nothing leaks and no memory
+//! error happens. Every cycle also takes one of the less common paths (a refused call,
+//! a discarded step and fmi2Reset, an invalid parameter and the Error state, a refused
+//! instantiation, FMU states left for fmi2FreeInstance to free, logging on).
+//!
+//! Usage: leak_cycles [CYCLES (default 10000)] [STEPS per cycle (default 3)]
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use std::ffi::CString;
+use std::ptr::null;
+
+use common::*;
+
+fn cycle(fmu: &'static Fmu, i: usize, steps: usize) -> u32 {
+    let h = 1e-3;
+    let mut refused = 0;
+    if i.is_multiple_of(13) {
+        // A refused instantiation (wrong GUID): NULL, one message, nothing kept.
+        let log = LogSink::default();
+        let cb = callbacks(&log);
+        let name = CString::new("leak").unwrap();
+        let guid = CString::new("{not-the-guid}").unwrap();
+        // SAFETY: valid arguments.
+        let c = unsafe {
+            (fmu.api.fmi2Instantiate)(
+                name.as_ptr(),
+                CO_SIMULATION,
+                guid.as_ptr(),
+                null(),
+                &cb,
+                0,
+                0,
+            )
+        };
+        assert!(c.is_null());
+        refused += 1;
+    }
+    let inst = Instance::new(fmu, "leak", i.is_multiple_of(3));
+    if i.is_multiple_of(11) {
+        // An invalid parameter: exit -> Error, then fmi2Reset.
+        let (vr, bad) = match fmu.which {
+            Which::Controller => (controller::vr::ALPHA, -1.0),
+            Which::Plant => (plant::vr::MAX_SUBSTEP, 0.0),
+        };
+        assert_eq!(inst.setup(0.0, None), OK);
+        assert_eq!(inst.set_real(vr, bad), OK);
+        assert_eq!(inst.enter(), OK);
+        assert_eq!(inst.exit(), ERROR);
+        assert_eq!(inst.reset(), OK);
+    }
+    inst.initialize(0.0);
+    let mut t = 0.0;
+    for _ in 0..steps {
+        assert_eq!(inst.step(t, h), OK);
+        t += h;
+    }
+    let mut s = inst.get_state();
+    assert_eq!(inst.step(t, h), OK);
+    assert_eq!(inst.set_state(s), OK);
+    if i.is_multiple_of(2) {
+        let bytes = inst.serialize(s);
+        let mut d = inst.deserialize(&bytes).expect("own state");
+        assert_eq!(inst.set_state(d), OK);
+        assert_eq!(inst.free_state(&mut d), OK);
+        // A broken buffer: refused, nothing allocated.
+        assert_eq!(inst.deserialize(&bytes[..bytes.len() / 2]), Err(ERROR));
+        refused += 1;
+    }
+    if !i.is_multiple_of(3) {
+        assert_eq!(inst.free_state(&mut s), OK);
+    } // else: left for fmi2FreeInstance to free
+      // A refused call (logged although loggingOn may be false).
+    assert_eq!(inst.step(t + 1.0, h), ERROR);
+    refused += 1;
+    if i.is_multiple_of(7) {
+        // A discarded step, then fmi2Reset.
+        let vr = match fmu.which {
+            Which::Controller => controller::vr::THETA,
+            Which::Plant => plant::vr::U,
+        };
+        assert_eq!(inst.set_real(vr, f64::NAN), OK);
+        assert_eq!(inst.step(t, h), DISCARD);
+        assert_eq!(inst.reset(), OK);
+        inst.initialize(0.0);
+        assert_eq!(inst.step(0.0, h), OK);
+    }
+    assert_eq!(inst.terminate(), OK);
+    inst.free();
+    refused
+}
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let cycles: usize = args.next().map_or(10_000, |a| a.parse().expect("CYCLES"));
+    let steps: usize = args.next().map_or(3, |a| a.parse().expect("STEPS"));
+    let start = std::time::Instant::now();
+    let mut refused = 0;
+    for fmu in fmus() {
+        for i in 0..cycles {
+            refused += cycle(fmu, i, steps);
+        }
+    }
+    println!(
+        "leak_cycles: {cycles} cycles x 2 FMUs ({steps} steps each, {refused} refused calls) \
+         in {:.1} s",
+        start.elapsed().as_secs_f64()
+    );
+}

@@ -1,0 +1,820 @@
+//! Shared helpers of the conformance tests: they load the REAL packaged FMUs
+//! (`target/fmu/*.fmu`, built by `scripts/build-fmus`) and drive them through the C ABI
+//! only, as a master would. Nothing here links the models' Rust code into the test: the
+//! library crate is used only for value-reference constants and the variable table
+//! (the single source `modelDescription.xml` is generated from).
+//!
+//! Also included by `examples/leak_cycles.rs` (`#[path]`), which `scripts/leak-check`
+//! runs under valgrind.
+
+#![allow(dead_code, non_snake_case, clippy::missing_safety_doc)]
+
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::io::Read;
+use std::path::PathBuf;
+use std::sync::{Mutex, OnceLock};
+
+pub use adaptive_jacobian_fmu::fmi2::abi::sys;
+use adaptive_jacobian_fmu::fmi2::model::Model;
+use adaptive_jacobian_fmu::fmi2::variables::{BaseType, Causality, VarSpec};
+pub use adaptive_jacobian_fmu::models::controller::{self, Controller};
+pub use adaptive_jacobian_fmu::models::plant::{self, Plant};
+use libloading::Library;
+use sys::{
+    fmi2CallbackFunctions, fmi2Component, fmi2ComponentEnvironment, fmi2FMUstate, fmi2Status,
+    fmi2String,
+};
+
+/// `fmi2Status` values.
+pub const OK: u32 = sys::fmi2Status_fmi2OK;
+pub const WARNING: u32 = sys::fmi2Status_fmi2Warning;
+pub const DISCARD: u32 = sys::fmi2Status_fmi2Discard;
+pub const ERROR: u32 = sys::fmi2Status_fmi2Error;
+pub const FATAL: u32 = sys::fmi2Status_fmi2Fatal;
+pub const PENDING: u32 = sys::fmi2Status_fmi2Pending;
+/// `fmi2StatusKind` values.
+pub const DO_STEP_STATUS: u32 = sys::fmi2StatusKind_fmi2DoStepStatus;
+pub const PENDING_STATUS: u32 = sys::fmi2StatusKind_fmi2PendingStatus;
+pub const LAST_SUCCESSFUL_TIME: u32 = sys::fmi2StatusKind_fmi2LastSuccessfulTime;
+pub const TERMINATED: u32 = sys::fmi2StatusKind_fmi2Terminated;
+pub const CO_SIMULATION: u32 = sys::fmi2Type_fmi2CoSimulation;
+pub const MODEL_EXCHANGE: u32 = sys::fmi2Type_fmi2ModelExchange;
+
+/// Name of an `fmi2Status`, for messages.
+pub fn status_name(s: u32) -> &'static str {
+    match s {
+        OK => "fmi2OK",
+        WARNING => "fmi2Warning",
+        DISCARD => "fmi2Discard",
+        ERROR => "fmi2Error",
+        FATAL => "fmi2Fatal",
+        PENDING => "fmi2Pending",
+        _ => "<not an fmi2Status>",
+    }
+}
+
+/// `Option<fn>` (the bindings' `fmi2XxxTYPE`) -> `fn`.
+pub trait NonNull {
+    type Fn: Copy;
+}
+impl<F: Copy> NonNull for Option<F> {
+    type Fn = F;
+}
+
+macro_rules! api {
+    ($($name:ident: $ty:ident),* $(,)?) => {
+        /// Every function of the FMI 2.0 common and Co-Simulation API, resolved eagerly
+        /// from the FMU's shared library (a missing symbol fails the load).
+        pub struct Api {
+            $(pub $name: <sys::$ty as NonNull>::Fn,)*
+        }
+        /// The C names of the functions in [`Api`].
+        pub const API_FUNCTIONS: &[&str] = &[$(stringify!($name)),*];
+        impl Api {
+            /// # Safety
+            /// `lib` must be an FMI 2.0 FMU's shared library.
+            unsafe fn load(lib: &Library) -> Api {
+                Api {
+                    $($name: {
+                        let symbol = concat!(stringify!($name), "\0");
+                        // SAFETY: the symbol has the standard's type (fmi2FunctionTypes.h).
+                        let f: sys::$ty = unsafe {
+                            *lib.get::<sys::$ty>(symbol.as_bytes()).unwrap_or_else(|e| {
+                                panic!("{} is not exported: {e}", stringify!($name))
+                            })
+                        };
+                        f.expect(stringify!($name))
+                    },)*
+                }
+            }
+        }
+    };
+}
+
+api! {
+    fmi2GetTypesPlatform: fmi2GetTypesPlatformTYPE,
+    fmi2GetVersion: fmi2GetVersionTYPE,
+    fmi2SetDebugLogging: fmi2SetDebugLoggingTYPE,
+    fmi2Instantiate: fmi2InstantiateTYPE,
+    fmi2FreeInstance: fmi2FreeInstanceTYPE,
+    fmi2SetupExperiment: fmi2SetupExperimentTYPE,
+    fmi2EnterInitializationMode: fmi2EnterInitializationModeTYPE,
+    fmi2ExitInitializationMode: fmi2ExitInitializationModeTYPE,
+    fmi2Terminate: fmi2TerminateTYPE,
+    fmi2Reset: fmi2ResetTYPE,
+    fmi2GetReal: fmi2GetRealTYPE,
+    fmi2GetInteger: fmi2GetIntegerTYPE,
+    fmi2GetBoolean: fmi2GetBooleanTYPE,
+    fmi2GetString: fmi2GetStringTYPE,
+    fmi2SetReal: fmi2SetRealTYPE,
+    fmi2SetInteger: fmi2SetIntegerTYPE,
+    fmi2SetBoolean: fmi2SetBooleanTYPE,
+    fmi2SetString: fmi2SetStringTYPE,
+    fmi2GetFMUstate: fmi2GetFMUstateTYPE,
+    fmi2SetFMUstate: fmi2SetFMUstateTYPE,
+    fmi2FreeFMUstate: fmi2FreeFMUstateTYPE,
+    fmi2SerializedFMUstateSize: fmi2SerializedFMUstateSizeTYPE,
+    fmi2SerializeFMUstate: fmi2SerializeFMUstateTYPE,
+    fmi2DeSerializeFMUstate: fmi2DeSerializeFMUstateTYPE,
+    fmi2GetDirectionalDerivative: fmi2GetDirectionalDerivativeTYPE,
+    fmi2SetRealInputDerivatives: fmi2SetRealInputDerivativesTYPE,
+    fmi2GetRealOutputDerivatives: fmi2GetRealOutputDerivativesTYPE,
+    fmi2DoStep: fmi2DoStepTYPE,
+    fmi2CancelStep: fmi2CancelStepTYPE,
+    fmi2GetStatus: fmi2GetStatusTYPE,
+    fmi2GetRealStatus: fmi2GetRealStatusTYPE,
+    fmi2GetIntegerStatus: fmi2GetIntegerStatusTYPE,
+    fmi2GetBooleanStatus: fmi2GetBooleanStatusTYPE,
+    fmi2GetStringStatus: fmi2GetStringStatusTYPE,
+}
+
+/// Which of the project's FMUs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Which {
+    Controller,
+    Plant,
+}
+
+/// One packaged FMU, unpacked and loaded (once per process).
+pub struct Fmu {
+    pub which: Which,
+    pub identifier: &'static str,
+    /// The `guid` attribute of the packaged `modelDescription.xml`.
+    pub guid: CString,
+    pub model_description: String,
+    pub api: Api,
+    /// The variable table of the model (what `modelDescription.xml` was generated from).
+    pub variables: &'static [VarSpec],
+    _lib: Library,
+}
+
+// SAFETY: the API is a set of plain C function pointers; the FMUs keep no global
+// mutable state (checklist 8), so the library may be used from any thread.
+unsafe impl Sync for Fmu {}
+unsafe impl Send for Fmu {}
+
+fn repo_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The `name="value"` attribute in `xml` (first occurrence).
+pub fn attribute<'a>(xml: &'a str, name: &str) -> Option<&'a str> {
+    let key = format!(" {name}=\"");
+    let start = xml.find(&key)? + key.len();
+    let end = xml[start..].find('"')? + start;
+    Some(&xml[start..end])
+}
+
+fn load(which: Which) -> Fmu {
+    let (identifier, variables) = match which {
+        Which::Controller => (Controller::MODEL_IDENTIFIER, Controller::VARIABLES),
+        Which::Plant => (Plant::MODEL_IDENTIFIER, Plant::VARIABLES),
+    };
+    let path = repo_root()
+        .join("target/fmu")
+        .join(format!("{identifier}.fmu"));
+    let file = std::fs::File::open(&path).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e}; build the FMUs first with scripts/build-fmus",
+            path.display()
+        )
+    });
+    let mut zip = zip::ZipArchive::new(file).expect("the .fmu is a zip archive");
+    let mut model_description = String::new();
+    zip.by_name("modelDescription.xml")
+        .expect("modelDescription.xml at the root of the archive")
+        .read_to_string(&mut model_description)
+        .expect("readable modelDescription.xml");
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let so = dir.path().join(format!("{identifier}.so"));
+    {
+        let mut entry = zip
+            .by_name(&format!("binaries/linux64/{identifier}.so"))
+            .expect("binaries/linux64/<modelIdentifier>.so in the archive");
+        let mut out = std::fs::File::create(&so).expect("writable temporary file");
+        std::io::copy(&mut entry, &mut out).expect("unpacked shared library");
+    }
+    // SAFETY: loading the FMU's library runs no initialisers beyond Rust's std.
+    let lib = unsafe { Library::new(&so) }.expect("dlopen of the FMU's shared library");
+    // SAFETY: it is an FMI 2.0 FMU.
+    let api = unsafe { Api::load(&lib) };
+    // The mapping stays valid after the file is removed (the temporary directory goes).
+    drop(dir);
+    let guid = attribute(&model_description, "guid").expect("guid attribute");
+    Fmu {
+        which,
+        identifier,
+        guid: CString::new(guid).unwrap(),
+        model_description,
+        api,
+        variables,
+        _lib: lib,
+    }
+}
+
+/// The controller FMU, loaded once per process.
+pub fn controller_fmu() -> &'static Fmu {
+    static FMU: OnceLock<Fmu> = OnceLock::new();
+    FMU.get_or_init(|| load(Which::Controller))
+}
+
+/// The plant FMU, loaded once per process.
+pub fn plant_fmu() -> &'static Fmu {
+    static FMU: OnceLock<Fmu> = OnceLock::new();
+    FMU.get_or_init(|| load(Which::Plant))
+}
+
+/// Both FMUs.
+pub fn fmus() -> [&'static Fmu; 2] {
+    [controller_fmu(), plant_fmu()]
+}
+
+pub fn fmu(which: Which) -> &'static Fmu {
+    match which {
+        Which::Controller => controller_fmu(),
+        Which::Plant => plant_fmu(),
+    }
+}
+
+/// One message received by the logger callback.
+#[derive(Clone, Debug)]
+pub struct Message {
+    pub instance: String,
+    pub status: u32,
+    pub category: String,
+    /// The format argument as received; the FMUs always send "%s" plus one string.
+    pub fmt: String,
+    pub text: String,
+}
+
+/// Where the logger callback records the messages of one instance; its address is the
+/// instance's `componentEnvironment`.
+#[derive(Default)]
+pub struct LogSink {
+    messages: Mutex<Vec<Message>>,
+}
+
+impl LogSink {
+    pub fn messages(&self) -> Vec<Message> {
+        self.messages
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone()
+    }
+    pub fn clear(&self) {
+        self.messages
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clear();
+    }
+    pub fn len(&self) -> usize {
+        self.messages
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .len()
+    }
+}
+
+unsafe fn text(s: *const c_char) -> String {
+    if s.is_null() {
+        "<NULL>".into()
+    } else {
+        // SAFETY: the FMU passes NUL-terminated strings.
+        unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned()
+    }
+}
+
+/// The logger callback, written as a NON-variadic function with exactly the arguments
+/// the FMUs pass: format "%s" and ONE string. Stable Rust cannot define a C-variadic
+/// function, so [`logger`] transmutes this one to the variadic `fmi2CallbackLogger`
+/// type. On x86-64 System V (and AArch64 Linux) a variadic call passes its first six
+/// integer/pointer arguments in the same registers as a non-variadic call (the
+/// variadic caller only adds %al = number of vector registers used, which a
+/// non-variadic callee ignores), so for this call the two are ABI-compatible. If the
+/// format is not "%s" the sixth argument is not read (there may be none): the message
+/// is recorded with the format as its text, and the tests that check the format fail.
+unsafe extern "C" fn record(
+    environment: fmi2ComponentEnvironment,
+    instance_name: fmi2String,
+    status: fmi2Status,
+    category: fmi2String,
+    fmt: fmi2String,
+    message: fmi2String,
+) {
+    if environment.is_null() {
+        return;
+    }
+    // SAFETY: the environment is the LogSink the instance was created with, alive for
+    // the instance's lifetime; the strings are NUL-terminated (FMI 2.0.5 §2.1.5).
+    unsafe {
+        let sink = &*(environment as *const LogSink);
+        let fmt = text(fmt);
+        let text = if fmt == "%s" {
+            text(message)
+        } else {
+            fmt.clone()
+        };
+        let m = Message {
+            instance: self::text(instance_name),
+            status,
+            category: self::text(category),
+            fmt,
+            text,
+        };
+        sink.messages
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push(m);
+    }
+}
+
+/// [`record`] as the variadic `fmi2CallbackLogger` (see there for why this is sound).
+pub fn logger() -> sys::fmi2CallbackLogger {
+    #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+    compile_error!("the non-variadic logger is only known to be ABI-compatible on x86-64/AArch64");
+    type Plain = unsafe extern "C" fn(
+        fmi2ComponentEnvironment,
+        fmi2String,
+        fmi2Status,
+        fmi2String,
+        fmi2String,
+        fmi2String,
+    );
+    type Variadic = <sys::fmi2CallbackLogger as NonNull>::Fn;
+    let plain: Plain = record;
+    // SAFETY: ABI-compatible for "%s" + one string on this target, see `record`.
+    Some(unsafe { std::mem::transmute::<Plain, Variadic>(plain) })
+}
+
+/// Callbacks with the recording logger, no memory functions (as fmusim passes them).
+pub fn callbacks(sink: &LogSink) -> fmi2CallbackFunctions {
+    fmi2CallbackFunctions {
+        logger: logger(),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: sink as *const LogSink as *mut c_void,
+    }
+}
+
+/// One FMU instance, freed on drop.
+pub struct Instance {
+    pub fmu: &'static Fmu,
+    pub c: fmi2Component,
+    pub log: Box<LogSink>,
+    /// The instance name given to fmi2Instantiate.
+    pub name: String,
+}
+
+// SAFETY: an FMI instance may be used from any thread, one thread at a time; the
+// LogSink is behind a Mutex.
+unsafe impl Send for Instance {}
+
+impl Instance {
+    /// Instantiates `fmu` for Co-Simulation; panics if that fails.
+    pub fn new(fmu: &'static Fmu, name: &str, logging_on: bool) -> Instance {
+        let log = Box::<LogSink>::default();
+        let cb = callbacks(&log);
+        let cname = CString::new(name).unwrap();
+        // SAFETY: valid arguments; the callbacks struct is copied by the FMU.
+        let c = unsafe {
+            (fmu.api.fmi2Instantiate)(
+                cname.as_ptr(),
+                CO_SIMULATION,
+                fmu.guid.as_ptr(),
+                std::ptr::null(),
+                &cb,
+                0,
+                logging_on as i32,
+            )
+        };
+        assert!(
+            !c.is_null(),
+            "fmi2Instantiate of {} returned NULL: {:?}",
+            fmu.identifier,
+            log.messages()
+        );
+        Instance {
+            fmu,
+            c,
+            log,
+            name: name.into(),
+        }
+    }
+
+    pub fn api(&self) -> &'static Api {
+        &self.fmu.api
+    }
+
+    /// Frees the instance now.
+    pub fn free(mut self) {
+        self.free_now();
+    }
+
+    fn free_now(&mut self) {
+        if !self.c.is_null() {
+            // SAFETY: our component, not freed yet.
+            unsafe { (self.fmu.api.fmi2FreeInstance)(self.c) };
+            self.c = std::ptr::null_mut();
+        }
+    }
+
+    pub fn messages(&self) -> Vec<Message> {
+        self.log.messages()
+    }
+    pub fn clear_log(&self) {
+        self.log.clear()
+    }
+    /// The texts of the recorded messages.
+    pub fn texts(&self) -> Vec<String> {
+        self.messages().into_iter().map(|m| m.text).collect()
+    }
+    /// Panics unless every message arrived with format "%s", this instance's name and
+    /// a declared category.
+    pub fn assert_log_well_formed(&self) {
+        let declared = declared_categories(self.fmu);
+        for m in self.messages() {
+            assert_eq!(m.fmt, "%s", "message sent with format {:?}: {m:?}", m.fmt);
+            assert_eq!(m.instance, self.name, "{m:?}");
+            assert!(
+                declared.contains(&m.category),
+                "category {:?} is not declared in <LogCategories>: {m:?}",
+                m.category
+            );
+        }
+    }
+
+    pub fn setup(&self, start: f64, stop: Option<f64>) -> u32 {
+        // SAFETY: our component.
+        unsafe {
+            (self.api().fmi2SetupExperiment)(
+                self.c,
+                0,
+                0.0,
+                start,
+                stop.is_some() as i32,
+                stop.unwrap_or(0.0),
+            )
+        }
+    }
+    pub fn enter(&self) -> u32 {
+        // SAFETY: our component.
+        unsafe { (self.api().fmi2EnterInitializationMode)(self.c) }
+    }
+    pub fn exit(&self) -> u32 {
+        // SAFETY: our component.
+        unsafe { (self.api().fmi2ExitInitializationMode)(self.c) }
+    }
+    pub fn terminate(&self) -> u32 {
+        // SAFETY: our component.
+        unsafe { (self.api().fmi2Terminate)(self.c) }
+    }
+    pub fn reset(&self) -> u32 {
+        // SAFETY: our component.
+        unsafe { (self.api().fmi2Reset)(self.c) }
+    }
+    pub fn step(&self, t: f64, h: f64) -> u32 {
+        // SAFETY: our component.
+        unsafe { (self.api().fmi2DoStep)(self.c, t, h, 1) }
+    }
+    /// setupExperiment(t0) + enter + exit, each asserted OK.
+    pub fn initialize(&self, t0: f64) {
+        assert_eq!(self.setup(t0, None), OK);
+        assert_eq!(self.enter(), OK);
+        let s = self.exit();
+        assert_eq!(s, OK, "{:?}", self.texts());
+    }
+
+    pub fn get_reals_status(&self, vrs: &[u32]) -> (u32, Vec<f64>) {
+        let mut v = vec![f64::NAN; vrs.len()];
+        // SAFETY: arrays of nvr elements.
+        let s =
+            unsafe { (self.api().fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) };
+        (s, v)
+    }
+    /// GetReal, asserted OK.
+    pub fn get_reals(&self, vrs: &[u32]) -> Vec<f64> {
+        let (s, v) = self.get_reals_status(vrs);
+        assert_eq!(s, OK, "fmi2GetReal {vrs:?}: {:?}", self.texts());
+        v
+    }
+    pub fn get_real(&self, vr: u32) -> f64 {
+        self.get_reals(&[vr])[0]
+    }
+    /// `n` consecutive Reals from `vr`.
+    pub fn get_range(&self, vr: u32, n: u32) -> Vec<f64> {
+        self.get_reals(&(vr..vr + n).collect::<Vec<_>>())
+    }
+    pub fn set_reals(&self, vrs: &[u32], values: &[f64]) -> u32 {
+        assert_eq!(vrs.len(), values.len());
+        // SAFETY: arrays of nvr elements.
+        unsafe { (self.api().fmi2SetReal)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+    pub fn set_real(&self, vr: u32, value: f64) -> u32 {
+        self.set_reals(&[vr], &[value])
+    }
+    pub fn get_integers_status(&self, vrs: &[u32]) -> (u32, Vec<i32>) {
+        let mut v = vec![i32::MIN; vrs.len()];
+        // SAFETY: arrays of nvr elements.
+        let s =
+            unsafe { (self.api().fmi2GetInteger)(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) };
+        (s, v)
+    }
+    pub fn get_integers(&self, vrs: &[u32]) -> Vec<i32> {
+        let (s, v) = self.get_integers_status(vrs);
+        assert_eq!(s, OK, "fmi2GetInteger {vrs:?}: {:?}", self.texts());
+        v
+    }
+    pub fn set_integers(&self, vrs: &[u32], values: &[i32]) -> u32 {
+        assert_eq!(vrs.len(), values.len());
+        // SAFETY: arrays of nvr elements.
+        unsafe { (self.api().fmi2SetInteger)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+    pub fn get_real_status(&self, kind: u32) -> (u32, f64) {
+        let mut v = f64::NAN;
+        // SAFETY: our component, a writable value.
+        let s = unsafe { (self.api().fmi2GetRealStatus)(self.c, kind, &mut v) };
+        (s, v)
+    }
+    pub fn get_boolean_status(&self, kind: u32) -> (u32, i32) {
+        let mut v = -1;
+        // SAFETY: our component, a writable value.
+        let s = unsafe { (self.api().fmi2GetBooleanStatus)(self.c, kind, &mut v) };
+        (s, v)
+    }
+    pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> u32 {
+        let owned: Vec<CString> = categories
+            .iter()
+            .map(|c| CString::new(*c).unwrap())
+            .collect();
+        let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
+        // SAFETY: nCategories strings.
+        unsafe { (self.api().fmi2SetDebugLogging)(self.c, on as i32, ptrs.len(), ptrs.as_ptr()) }
+    }
+
+    /// fmi2GetFMUstate into a new state, asserted OK.
+    pub fn get_state(&self) -> fmi2FMUstate {
+        let mut s: fmi2FMUstate = std::ptr::null_mut();
+        // SAFETY: our component, a NULL state to allocate.
+        let st = unsafe { (self.api().fmi2GetFMUstate)(self.c, &mut s) };
+        assert_eq!(st, OK, "fmi2GetFMUstate: {:?}", self.texts());
+        assert!(!s.is_null());
+        s
+    }
+    pub fn set_state(&self, s: fmi2FMUstate) -> u32 {
+        // SAFETY: any state pointer is checked against the instance's list.
+        unsafe { (self.api().fmi2SetFMUstate)(self.c, s) }
+    }
+    pub fn free_state(&self, s: &mut fmi2FMUstate) -> u32 {
+        // SAFETY: as above.
+        unsafe { (self.api().fmi2FreeFMUstate)(self.c, s) }
+    }
+    /// SerializedFMUstateSize + SerializeFMUstate, asserted OK.
+    pub fn serialize(&self, s: fmi2FMUstate) -> Vec<u8> {
+        let mut size = 0usize;
+        // SAFETY: as above.
+        let st = unsafe { (self.api().fmi2SerializedFMUstateSize)(self.c, s, &mut size) };
+        assert_eq!(st, OK, "fmi2SerializedFMUstateSize: {:?}", self.texts());
+        let mut bytes = vec![0u8; size];
+        // SAFETY: a buffer of `size` bytes.
+        let st = unsafe {
+            (self.api().fmi2SerializeFMUstate)(self.c, s, bytes.as_mut_ptr() as *mut c_char, size)
+        };
+        assert_eq!(st, OK, "fmi2SerializeFMUstate: {:?}", self.texts());
+        bytes
+    }
+    /// DeSerializeFMUstate into a new state.
+    pub fn deserialize(&self, bytes: &[u8]) -> Result<fmi2FMUstate, u32> {
+        let mut s: fmi2FMUstate = std::ptr::null_mut();
+        // SAFETY: `bytes.len()` readable bytes.
+        let st = unsafe {
+            (self.api().fmi2DeSerializeFMUstate)(
+                self.c,
+                bytes.as_ptr() as *const c_char,
+                bytes.len(),
+                &mut s,
+            )
+        };
+        if st == OK {
+            assert!(!s.is_null());
+            Ok(s)
+        } else {
+            assert!(s.is_null(), "a refused deserialization wrote a state");
+            Err(st)
+        }
+    }
+    /// Everything the instance holds (state machine state, every variable, the model's
+    /// internal state, time, stop time, last successful time), as the serialized bytes
+    /// of a fresh FMU state. Two equal snapshots mean nothing observable changed.
+    pub fn snapshot(&self) -> Vec<u8> {
+        let mut s = self.get_state();
+        let bytes = self.serialize(s);
+        assert_eq!(self.free_state(&mut s), OK);
+        assert!(s.is_null(), "fmi2FreeFMUstate sets the state to NULL");
+        bytes
+    }
+
+    /// Parameters of the model: (base type, vr, start value as f64), scalar by scalar.
+    pub fn parameters(&self) -> Vec<(BaseType, u32, f64)> {
+        scalars(self.fmu.variables, Causality::Parameter)
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        self.free_now();
+    }
+}
+
+/// Scalars of `causality` in `variables`: (base type, vr, start value as f64).
+pub fn scalars(variables: &[VarSpec], causality: Causality) -> Vec<(BaseType, u32, f64)> {
+    let mut out = Vec::new();
+    for v in variables.iter().filter(|v| v.causality == causality) {
+        for i in 0..v.len {
+            let base = v.kind.base_type();
+            let start = match base {
+                BaseType::Real => v.real_start(i).unwrap_or(0.0),
+                BaseType::Integer => v.integer_start(i).unwrap_or(0) as f64,
+                BaseType::Boolean => v.boolean_start(i).unwrap_or(false) as i32 as f64,
+            };
+            out.push((base, v.vr + i as u32, start));
+        }
+    }
+    out
+}
+
+/// Number of Real value references of an FMU (one past the largest).
+pub fn real_count(fmu: &Fmu) -> u32 {
+    count(fmu, BaseType::Real)
+}
+/// Number of Integer value references of an FMU.
+pub fn integer_count(fmu: &Fmu) -> u32 {
+    count(fmu, BaseType::Integer)
+}
+fn count(fmu: &Fmu, base: BaseType) -> u32 {
+    fmu.variables
+        .iter()
+        .filter(|v| v.kind.base_type() == base)
+        .map(|v| v.vr + v.len as u32)
+        .max()
+        .unwrap_or(0)
+}
+
+/// The `<LogCategories>` of the packaged model description.
+pub fn declared_categories(fmu: &Fmu) -> Vec<String> {
+    let md = &fmu.model_description;
+    let Some(start) = md.find("<LogCategories>") else {
+        return Vec::new();
+    };
+    let end = md[start..].find("</LogCategories>").unwrap() + start;
+    md[start..end]
+        .split("<Category ")
+        .skip(1)
+        .filter_map(|c| attribute(&format!(" {c}"), "name").map(str::to_string))
+        .collect()
+}
+
+/// Controller Real value references of the plant measurements, in plant output order.
+pub const MEASUREMENTS: u32 = 8; // theta[2], theta_dot[2], x[2], x_dot[2]
+
+/// The paper's case 1 closed loop: the controller FMU (defaults = case 1) driving the
+/// plant FMU (defaults, with `max_substep = h`), coupled here in Rust the same way as
+/// `python/ajfmu/cosim.py`: at each step the controller samples the plant outputs,
+/// steps, and its `u` is held by the plant over the step.
+pub struct ClosedLoop {
+    pub ctrl: Instance,
+    pub plant: Instance,
+    pub h: f64,
+    pub k: u64,
+    /// Controller parameters set before initialization, beyond the defaults.
+    pub ctrl_parameters: Vec<(u32, f64)>,
+    pub plant_parameters: Vec<(u32, f64)>,
+}
+
+/// What one closed-loop step produces: every output of both FMUs, as bit patterns.
+pub type Sample = Vec<u64>;
+
+impl ClosedLoop {
+    pub const H: f64 = 1e-4;
+
+    /// Fresh instances (instantiated, not initialized).
+    pub fn new(name: &str, alpha: f64) -> ClosedLoop {
+        let ctrl = Instance::new(controller_fmu(), &format!("{name}.controller"), false);
+        let plant = Instance::new(plant_fmu(), &format!("{name}.plant"), false);
+        ClosedLoop::with(ctrl, plant, alpha)
+    }
+
+    /// The loop over existing instances (in state instantiated).
+    pub fn with(ctrl: Instance, plant: Instance, alpha: f64) -> ClosedLoop {
+        ClosedLoop {
+            ctrl,
+            plant,
+            h: Self::H,
+            k: 0,
+            ctrl_parameters: vec![(controller::vr::ALPHA, alpha)],
+            plant_parameters: vec![(plant::vr::MAX_SUBSTEP, Self::H)],
+        }
+    }
+
+    /// setupExperiment, parameters, initialization of both (plant first, then the
+    /// controller with the plant's initial outputs as its inputs).
+    pub fn initialize(&mut self) {
+        self.k = 0;
+        for (inst, params) in [
+            (&self.plant, &self.plant_parameters),
+            (&self.ctrl, &self.ctrl_parameters),
+        ] {
+            assert_eq!(inst.setup(0.0, None), OK);
+            for &(vr, v) in params.iter() {
+                assert_eq!(inst.set_real(vr, v), OK, "{:?}", inst.texts());
+            }
+            assert_eq!(inst.enter(), OK);
+        }
+        assert_eq!(self.plant.exit(), OK, "{:?}", self.plant.texts());
+        let y = self.plant.get_range(plant::vr::THETA, MEASUREMENTS);
+        assert_eq!(
+            self.ctrl
+                .set_reals(&(0..MEASUREMENTS).collect::<Vec<_>>(), &y),
+            OK
+        );
+        assert_eq!(self.ctrl.exit(), OK, "{:?}", self.ctrl.texts());
+    }
+
+    pub fn time(&self) -> f64 {
+        self.k as f64 * self.h
+    }
+
+    /// One communication step of both; returns every output after it.
+    pub fn step(&mut self) -> Sample {
+        let t = self.time();
+        let y = self.plant.get_range(plant::vr::THETA, MEASUREMENTS);
+        let vrs: Vec<u32> = (controller::vr::THETA..controller::vr::THETA + MEASUREMENTS).collect();
+        assert_eq!(self.ctrl.set_reals(&vrs, &y), OK);
+        let s = self.ctrl.step(t, self.h);
+        assert!(
+            s == OK || s == WARNING,
+            "controller step at {t}: {}",
+            status_name(s)
+        );
+        let u = self.ctrl.get_range(controller::vr::U, 2);
+        assert_eq!(
+            self.plant.set_reals(&[plant::vr::U, plant::vr::U + 1], &u),
+            OK
+        );
+        let s = self.plant.step(t, self.h);
+        assert!(
+            s == OK || s == WARNING,
+            "plant step at {t}: {}",
+            status_name(s)
+        );
+        self.k += 1;
+        self.outputs()
+    }
+
+    /// Every output of both FMUs now (bit patterns).
+    pub fn outputs(&self) -> Sample {
+        let c = self
+            .ctrl
+            .get_range(controller::vr::U, controller::vr::ALPHA - controller::vr::U);
+        let p = self
+            .plant
+            .get_range(plant::vr::THETA, plant::vr::PHI_D - plant::vr::THETA);
+        c.iter().chain(p.iter()).map(|v| v.to_bits()).collect()
+    }
+
+    /// `n` steps; the samples.
+    pub fn run(&mut self, n: usize) -> Vec<Sample> {
+        (0..n).map(|_| self.step()).collect()
+    }
+}
+
+/// Seeded xorshift64* generator (no dependency; the seed is printed by its users).
+#[derive(Clone, Debug)]
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Rng {
+        Rng(seed.max(1))
+    }
+    pub fn next_u64(&mut self) -> u64 {
+        let mut x = self.0;
+        x ^= x >> 12;
+        x ^= x << 25;
+        x ^= x >> 27;
+        self.0 = x;
+        x.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+    /// Uniform in 0..n (n > 0).
+    pub fn below(&mut self, n: u64) -> u64 {
+        self.next_u64() % n
+    }
+    pub fn chance(&mut self, percent: u64) -> bool {
+        self.below(100) < percent
+    }
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+    pub fn pick<'a, T>(&mut self, items: &'a [T]) -> &'a T {
+        &items[self.below(items.len() as u64) as usize]
+    }
+}

@@ -12,7 +12,9 @@ use core::fmt;
 
 use nalgebra::{Matrix2, Vector2, Vector3, Vector4};
 
-use crate::robot::{dynamic_regressor, jacobian, jacobian_time_derivative, kinematic_regressor};
+use crate::robot::{
+    dynamic_regressor_at, jacobian_at, jacobian_time_derivative_at, kinematic_regressor_at, Trig,
+};
 use crate::trajectory::DesiredState;
 
 /// A suggested value for the `singularity_threshold` of [`evaluate`] and
@@ -25,7 +27,7 @@ const FALLBACK_DAMPING: f64 = 1e-12;
 
 /// Which control law [`evaluate`] computes. All three share (6)-(17), (23) and the
 /// adaptation laws (24), (25); see the variants for u and (26).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Law {
     /// The proposed inverse-Jacobian law (22): u = K⁻¹(-Kr s + Yd ϕ̂d + diag(δo) ϕ̂a),
     /// with actuator adaptation (26).
@@ -40,7 +42,7 @@ pub enum Law {
 }
 
 /// Controller gains (Sec. 3.3, 4.2). Diagonal matrices are given by their diagonals.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Gains {
     /// α in (7): task-space position-error gain, α > 0.
     pub alpha: f64,
@@ -315,7 +317,7 @@ pub fn inverse_or_damped(j: &Matrix2<f64>, singularity_threshold: f64) -> (Matri
         det != 0.0
     };
     if use_exact {
-        let inv = Matrix2::new(j[(1, 1)], -j[(0, 1)], -j[(1, 0)], j[(0, 0)]) / det;
+        let inv = Matrix2::new(j[(1, 1)], -j[(0, 1)], -j[(1, 0)], j[(0, 0)]) * det.recip();
         if inv.iter().all(|v| v.is_finite()) {
             return (inv, false);
         }
@@ -400,7 +402,9 @@ pub fn evaluate(
 ) -> ControlOutput {
     let theta = &meas.theta;
     let theta_dot = &meas.theta_dot;
-    let j_hat = jacobian(theta, &est.phi_k);
+    // One set of sin/cos of the joint angles serves Ĵ, Yk, dĴ/dt and Yd.
+    let trig = Trig::new(theta);
+    let j_hat = jacobian_at(&trig, &est.phi_k);
 
     // (6) task-space errors.
     let dx = meas.x - desired.x;
@@ -414,20 +418,20 @@ pub fn evaluate(
     let theta_dot_r = j_inv * xr_dot;
 
     // (24) kinematic adaptation law; its rate enters dĴ/dt in (17).
-    let yk = kinematic_regressor(theta, &theta_dot_r);
+    let yk = kinematic_regressor_at(&trig, &theta_dot_r);
     let phi_k_rate = gains
         .gamma_k
         .component_mul(&(yk.transpose() * (gains.phi * dx_dot + dx)));
 
     // (17) joint reference acceleration with the total derivative of Ĵ.
-    let j_hat_dot = jacobian_time_derivative(theta, theta_dot, &est.phi_k, &phi_k_rate);
+    let j_hat_dot = jacobian_time_derivative_at(&trig, theta_dot, &est.phi_k, &phi_k_rate);
     let theta_ddot_r = j_inv * (xr_ddot - j_hat_dot * theta_dot_r);
 
     // (9) sliding vector.
     let s = theta_dot - theta_dot_r;
 
     // (4), (21) dynamic regressor at ξ = θ̇r; (23) δo.
-    let yd = dynamic_regressor(theta, theta_dot, &theta_dot_r, &theta_ddot_r);
+    let yd = dynamic_regressor_at(&trig, theta_dot, &theta_dot_r, &theta_ddot_r);
     let yd_phi_d = yd * est.phi_d;
     let kr_s = gains.kr.component_mul(&s);
     let delta_o = kr_s - yd_phi_d;
@@ -485,6 +489,7 @@ pub fn advance_estimates(est: &mut Estimates, rates: &Estimates, h: f64) {
 mod tests {
     use super::*;
     use crate::robot::{coriolis, forward_kinematics, inertia, ArmGeometry, PAPER_PHI_D};
+    use crate::robot::{dynamic_regressor, jacobian, kinematic_regressor};
     use crate::trajectory::Circle;
 
     /// Tiny deterministic xorshift64 generator for reproducible random samples.

@@ -19,21 +19,32 @@ use nalgebra::{Matrix2, Matrix2x3, Matrix2x4, Vector2, Vector3, Vector4};
 /// True dynamic parameters ϕd = [a1, a2, a3, a4] of the paper's arm (Sec. 4.2.1), in kg m².
 pub const PAPER_PHI_D: [f64; 4] = [0.6278, 0.2875, 0.1162, 0.2013];
 
-/// Trigonometric terms shared by the kinematic expressions (2), (3), (40).
-#[derive(Clone, Copy)]
-struct Trig {
+/// Trigonometric terms of the joint angles shared by (2)-(5), (40): computed once per
+/// controller step (two sin/cos pairs; those of θ1 + θ2 by the addition theorem).
+#[derive(Clone, Copy, Debug)]
+pub struct Trig {
     c1: f64,
     s1: f64,
+    c2: f64,
+    s2: f64,
     c12: f64,
     s12: f64,
 }
 
 impl Trig {
+    /// The terms of `theta`.
     #[inline]
-    fn new(theta: &Vector2<f64>) -> Self {
+    pub fn new(theta: &Vector2<f64>) -> Self {
         let (s1, c1) = theta[0].sin_cos();
-        let (s12, c12) = (theta[0] + theta[1]).sin_cos();
-        Self { c1, s1, c12, s12 }
+        let (s2, c2) = theta[1].sin_cos();
+        Self {
+            c1,
+            s1,
+            c2,
+            s2,
+            c12: c1 * c2 - s1 * s2,
+            s12: s1 * c2 + c1 * s2,
+        }
     }
 }
 
@@ -90,7 +101,12 @@ pub fn forward_kinematics(theta: &Vector2<f64>, phi_k: &Vector3<f64>) -> Vector2
 /// Its determinant is det J = ϕk1 (ϕk2 s2 + ϕk3 c2).
 #[inline]
 pub fn jacobian(theta: &Vector2<f64>, phi_k: &Vector3<f64>) -> Matrix2<f64> {
-    let t = Trig::new(theta);
+    jacobian_at(&Trig::new(theta), phi_k)
+}
+
+/// [`jacobian`] from precomputed [`Trig`] terms.
+#[inline]
+pub fn jacobian_at(t: &Trig, phi_k: &Vector3<f64>) -> Matrix2<f64> {
     // Column 2: ∂x/∂θ2 = ϕk2 [-s12, c12] + ϕk3 [-c12, -s12].
     let j12 = -phi_k[1] * t.s12 - phi_k[2] * t.c12;
     let j22 = phi_k[1] * t.c12 - phi_k[2] * t.s12;
@@ -111,7 +127,17 @@ pub fn jacobian_time_derivative(
     phi_k: &Vector3<f64>,
     phi_k_dot: &Vector3<f64>,
 ) -> Matrix2<f64> {
-    let t = Trig::new(theta);
+    jacobian_time_derivative_at(&Trig::new(theta), theta_dot, phi_k, phi_k_dot)
+}
+
+/// [`jacobian_time_derivative`] from precomputed [`Trig`] terms.
+#[inline]
+pub fn jacobian_time_derivative_at(
+    t: &Trig,
+    theta_dot: &Vector2<f64>,
+    phi_k: &Vector3<f64>,
+    phi_k_dot: &Vector3<f64>,
+) -> Matrix2<f64> {
     let w1 = theta_dot[0];
     let w12 = theta_dot[0] + theta_dot[1];
     // d/dt of column 2: (ϕk2 [-c12, -s12] + ϕk3 [s12, -c12]) (θ̇1 + θ̇2).
@@ -124,14 +150,19 @@ pub fn jacobian_time_derivative(
         -phi_k[0] * t.s1 * w1 + d22,
         d22,
     );
-    partial + jacobian(theta, phi_k_dot)
+    partial + jacobian_at(t, phi_k_dot)
 }
 
 /// Kinematic regressor Yk(θ, ζ) of (5), (40), a 2x3 matrix with Yk(θ, ζ) ϕk = J(θ; ϕk) ζ:
 /// Yk = [[-s1 ζ1, -s12 (ζ1+ζ2), -c12 (ζ1+ζ2)], [c1 ζ1, c12 (ζ1+ζ2), -s12 (ζ1+ζ2)]].
 #[inline]
 pub fn kinematic_regressor(theta: &Vector2<f64>, zeta: &Vector2<f64>) -> Matrix2x3<f64> {
-    let t = Trig::new(theta);
+    kinematic_regressor_at(&Trig::new(theta), zeta)
+}
+
+/// [`kinematic_regressor`] from precomputed [`Trig`] terms.
+#[inline]
+pub fn kinematic_regressor_at(t: &Trig, zeta: &Vector2<f64>) -> Matrix2x3<f64> {
     let z1 = zeta[0];
     let z12 = zeta[0] + zeta[1];
     Matrix2x3::new(
@@ -155,7 +186,18 @@ pub fn dynamic_regressor(
     v: &Vector2<f64>,
     a: &Vector2<f64>,
 ) -> Matrix2x4<f64> {
-    let (s2, c2) = theta[1].sin_cos();
+    dynamic_regressor_at(&Trig::new(theta), theta_dot, v, a)
+}
+
+/// [`dynamic_regressor`] from precomputed [`Trig`] terms.
+#[inline]
+pub fn dynamic_regressor_at(
+    t: &Trig,
+    theta_dot: &Vector2<f64>,
+    v: &Vector2<f64>,
+    a: &Vector2<f64>,
+) -> Matrix2x4<f64> {
+    let (s2, c2) = (t.s2, t.c2);
     let w1 = theta_dot[0];
     let w2 = theta_dot[1];
     // Row 1: M11 a1 + M12 a2 - h θ̇2 v1 - h (θ̇1 + θ̇2) v2, with h = a3 s2 - a4 c2.
@@ -219,6 +261,33 @@ pub fn inertia_time_derivative(
     let h = phi_d[2] * s2 - phi_d[3] * c2;
     let m12_dot = -h * theta_dot[1];
     Matrix2::new(2.0 * m12_dot, m12_dot, m12_dot, 0.0)
+}
+
+/// Forward dynamics of (1): θ̈ = M(θ)⁻¹ (τ - C(θ, θ̇) θ̇), with one sin/cos of θ2 and the
+/// 2x2 inverse written out (the plant's RK4 evaluates this four times per sub-step).
+/// `None` where M is not positive definite or the result is not finite.
+#[inline]
+pub fn forward_dynamics(
+    theta: &Vector2<f64>,
+    theta_dot: &Vector2<f64>,
+    phi_d: &Vector4<f64>,
+    torque: &Vector2<f64>,
+) -> Option<Vector2<f64>> {
+    let (s2, c2) = theta[1].sin_cos();
+    let (a1, a2, a3, a4) = (phi_d[0], phi_d[1], phi_d[2], phi_d[3]);
+    let m12 = a2 + a3 * c2 + a4 * s2;
+    let m11 = a1 + 2.0 * (a3 * c2 + a4 * s2);
+    let h = a3 * s2 - a4 * c2;
+    let (w1, w2) = (theta_dot[0], theta_dot[1]);
+    // τ - C θ̇, C = [[-h θ̇2, -h (θ̇1 + θ̇2)], [h θ̇1, 0]].
+    let r1 = torque[0] + h * (w2 * w1 + (w1 + w2) * w2);
+    let r2 = torque[1] - h * w1 * w1;
+    let det = m11 * a2 - m12 * m12;
+    if det.is_nan() || det <= 0.0 {
+        return None;
+    }
+    let acc = Vector2::new((a2 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det);
+    acc.iter().all(|v| v.is_finite()).then_some(acc)
 }
 
 #[cfg(test)]
@@ -452,5 +521,34 @@ mod tests {
         assert!((phi_k[0] - 0.31).abs() < 1e-15);
         assert!((phi_k[1] - (0.35 + 0.1 * r)).abs() < 1e-15);
         assert!((phi_k[2] - 0.1 * r).abs() < 1e-15);
+    }
+
+    #[test]
+    fn forward_dynamics_solves_the_equation_of_motion() {
+        // M θ̈ + C θ̇ = τ with M and C from their own functions.
+        let mut rng = Rng(77);
+        let phi_d = Vector4::from(PAPER_PHI_D);
+        for _ in 0..1000 {
+            let theta = Vector2::new(rng.uniform(-4.0, 4.0), rng.uniform(-4.0, 4.0));
+            let theta_dot = Vector2::new(rng.uniform(-5.0, 5.0), rng.uniform(-5.0, 5.0));
+            let torque = Vector2::new(rng.uniform(-20.0, 20.0), rng.uniform(-20.0, 20.0));
+            let acc = forward_dynamics(&theta, &theta_dot, &phi_d, &torque).unwrap();
+            let residual = inertia(&theta, &phi_d) * acc
+                + coriolis(&theta, &theta_dot, &phi_d) * theta_dot
+                - torque;
+            assert!(
+                residual.amax() < 1e-10 * (1.0 + torque.amax()),
+                "{residual}"
+            );
+        }
+        // A singular "inertia" (a2 = 0) is refused, not divided by.
+        let singular = Vector4::new(1.0, 0.0, 0.0, 0.0);
+        assert!(forward_dynamics(
+            &Vector2::zeros(),
+            &Vector2::zeros(),
+            &singular,
+            &Vector2::zeros()
+        )
+        .is_none());
     }
 }

@@ -15,7 +15,7 @@ pub struct DesiredState {
 }
 
 /// Circular reference xd(t) = center + radius [sin(phase + rate t), cos(phase + rate t)].
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Circle {
     /// Centre of the circle, m.
     pub center: Vector2<f64>,

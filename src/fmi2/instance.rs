@@ -130,6 +130,8 @@ struct Layout {
     real: Vec<Option<Slot>>,
     integer: Vec<Option<Slot>>,
     boolean: Vec<Option<Slot>>,
+    /// Value references of the Real inputs, checked for finiteness at every step.
+    real_inputs: Vec<u32>,
 }
 
 impl Layout {
@@ -138,6 +140,7 @@ impl Layout {
             real: vec![None; store.reals.len()],
             integer: vec![None; store.integers.len()],
             boolean: vec![None; store.booleans.len()],
+            real_inputs: Vec::new(),
         };
         for spec in variables {
             let slots = match spec.kind.base_type() {
@@ -147,6 +150,11 @@ impl Layout {
             };
             for element in 0..spec.len {
                 slots[spec.vr as usize + element] = Some(Slot { spec, element });
+            }
+            if spec.causality == Causality::Input && spec.kind.base_type() == BaseType::Real {
+                layout
+                    .real_inputs
+                    .extend((0..spec.len as u32).map(|i| spec.vr + i));
             }
         }
         layout
@@ -648,16 +656,17 @@ impl<M: Model> Instance<M> {
 
     /// The first input that is not finite, as a message naming it.
     fn non_finite_input(&self) -> Option<String> {
-        self.layout.real.iter().enumerate().find_map(|(vr, slot)| {
-            let slot = (*slot)?;
-            let value = self.store.reals[vr];
-            (slot.spec.causality == Causality::Input && !value.is_finite()).then(|| {
-                format!(
-                    "input {} (vr {vr}) = {value} is not finite",
-                    slot.spec.element_name(slot.element)
-                )
-            })
-        })
+        let &vr = self
+            .layout
+            .real_inputs
+            .iter()
+            .find(|&&vr| !self.store.reals[vr as usize].is_finite())?;
+        let slot = self.layout.real[vr as usize]?;
+        Some(format!(
+            "input {} (vr {vr}) = {} is not finite",
+            slot.spec.element_name(slot.element),
+            self.store.reals[vr as usize]
+        ))
     }
 
     /// `fmi2DoStep`.

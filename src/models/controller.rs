@@ -93,10 +93,38 @@ const LAW_TRANSPOSE: i32 = 2;
 const REFERENCE_INTERNAL: i32 = 1;
 const VELOCITY_MEASURED: i32 = 1;
 
+/// The parameters, fixed from `fmi2ExitInitializationMode` on, in the math core's types
+/// (read once there instead of from the store at every step).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+struct Config {
+    law: Law,
+    gains: Gains,
+    /// `None`: the reference comes from the inputs xd, xd_dot, xd_ddot.
+    circle: Option<Circle>,
+    /// `Some(τ)`: ẋ is estimated by the filter of time constant τ instead of measured.
+    filter_time_constant: Option<f64>,
+    singularity_threshold: f64,
+}
+
+impl Config {
+    fn from_store(store: &Store) -> Config {
+        Config {
+            law: law(store),
+            gains: gains(store),
+            circle: (store.integer(vr::REFERENCE) == REFERENCE_INTERNAL).then(|| circle(store)),
+            filter_time_constant: (store.integer(vr::VELOCITY_SOURCE) != VELOCITY_MEASURED)
+                .then(|| store.real(vr::VELOCITY_FILTER_TIME_CONSTANT)),
+            singularity_threshold: store.real(vr::SINGULARITY_THRESHOLD),
+        }
+    }
+}
+
 /// The controller model. Everything that is a variable lives in the [`Store`]; this
 /// struct holds only the state that is not a variable.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Controller {
+    /// Set by `exit_initialization`.
+    config: Option<Config>,
     /// State z of the velocity filter ż = (x - z)/τ; the estimate of ẋ is (x - z)/τ.
     filter_state: [f64; 2],
     /// A warning about a nearly singular Ĵ was logged and Ĵ has not recovered since.
@@ -143,24 +171,22 @@ fn circle(store: &Store) -> Circle {
 }
 
 impl Controller {
-    fn desired(store: &Store, time: f64) -> DesiredState {
-        if store.integer(vr::REFERENCE) == REFERENCE_INTERNAL {
-            circle(store).sample(time)
-        } else {
-            DesiredState {
+    fn desired(config: &Config, store: &Store, time: f64) -> DesiredState {
+        match &config.circle {
+            Some(circle) => circle.sample(time),
+            None => DesiredState {
                 x: store.vector(vr::XD),
                 x_dot: store.vector(vr::XD_DOT),
                 x_ddot: store.vector(vr::XD_DDOT),
-            }
+            },
         }
     }
 
-    fn measurement(&self, store: &Store) -> Measurement {
+    fn measurement(&self, config: &Config, store: &Store) -> Measurement {
         let x: Vector2<f64> = store.vector(vr::X);
-        let x_dot = if store.integer(vr::VELOCITY_SOURCE) == VELOCITY_MEASURED {
-            store.vector(vr::X_DOT)
-        } else {
-            (x - Vector2::from(self.filter_state)) / store.real(vr::VELOCITY_FILTER_TIME_CONSTANT)
+        let x_dot = match config.filter_time_constant {
+            None => store.vector(vr::X_DOT),
+            Some(tau) => (x - Vector2::from(self.filter_state)) / tau,
         };
         Measurement {
             theta: store.vector(vr::THETA),
@@ -171,14 +197,14 @@ impl Controller {
     }
 
     /// Evaluates the law at the samples in `store` and the estimates at `time`.
-    fn evaluate(&self, store: &Store, time: f64) -> control::ControlOutput {
+    fn evaluate(&self, config: &Config, store: &Store, time: f64) -> control::ControlOutput {
         control::evaluate(
-            law(store),
-            &gains(store),
+            config.law,
+            &config.gains,
             &estimates(store),
-            &self.measurement(store),
-            &Self::desired(store, time),
-            store.real(vr::SINGULARITY_THRESHOLD),
+            &self.measurement(config, store),
+            &Self::desired(config, store, time),
+            config.singularity_threshold,
         )
     }
 
@@ -279,6 +305,7 @@ impl Model for Controller {
 
     fn new() -> Self {
         Controller {
+            config: None,
             filter_state: [0.0; 2],
             singular_warned: false,
         }
@@ -328,7 +355,9 @@ impl Model for Controller {
         let x: Vector2<f64> = store.vector(vr::X);
         self.filter_state = [x[0], x[1]];
         self.singular_warned = false;
-        let out = self.evaluate(store, time);
+        let config = Config::from_store(store);
+        self.config = Some(config);
+        let out = self.evaluate(&config, store, time);
         if !out.u.iter().all(|v| v.is_finite()) {
             return Err("the initial motor current u is not finite".into());
         }
@@ -344,7 +373,14 @@ impl Model for Controller {
         step: f64,
         log: &mut dyn Log,
     ) -> StepOutcome {
-        let out = self.evaluate(store, time);
+        let Some(config) = self.config.as_ref() else {
+            return StepOutcome::Discard {
+                message: "the controller is not initialized".into(),
+                terminate: true,
+            };
+        };
+        let filter_time_constant = config.filter_time_constant;
+        let out = self.evaluate(config, store, time);
         let mut next = estimates(store);
         control::advance_estimates(&mut next, &out.rates, step);
         let finite = out.u.iter().all(|v| v.is_finite())
@@ -365,9 +401,9 @@ impl Model for Controller {
         store.set_vector(vr::PHI_K_HAT, &next.phi_k);
         store.set_vector(vr::PHI_D_HAT, &next.phi_d);
         store.set_vector(vr::PHI_A_HAT, &next.phi_a);
-        if store.integer(vr::VELOCITY_SOURCE) != VELOCITY_MEASURED {
+        if let Some(tau) = filter_time_constant {
             // Exact discretisation of ż = (x - z)/τ with x held over the step.
-            let decay = (-step / store.real(vr::VELOCITY_FILTER_TIME_CONSTANT)).exp();
+            let decay = (-step / tau).exp();
             let x: Vector2<f64> = store.vector(vr::X);
             for i in 0..2 {
                 self.filter_state[i] = x[i] + (self.filter_state[i] - x[i]) * decay;

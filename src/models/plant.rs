@@ -63,10 +63,9 @@ struct Arm {
 
 impl Arm {
     /// θ̈ = M⁻¹ (KT u - C θ̇), (1); `None` where M is not invertible.
+    #[inline]
     fn acceleration(&self, theta: &Vector2<f64>, theta_dot: &Vector2<f64>) -> Option<Vector2<f64>> {
-        let m = robot::inertia(theta, &self.phi_d);
-        let c = robot::coriolis(theta, theta_dot, &self.phi_d);
-        m.lu().solve(&(self.torque - c * theta_dot))
+        robot::forward_dynamics(theta, theta_dot, &self.phi_d, &self.torque)
     }
 
     /// One classical RK4 step of (θ, θ̇) over `h`.

@@ -1,0 +1,457 @@
+//! Loading packaged FMUs and driving them through their C ABI, for the step benchmark
+//! (benches/fmu_step/main.rs) and the profile driver (examples/step_profile.rs).
+
+#![allow(dead_code)]
+
+use std::ffi::{c_void, CString};
+use std::hint::black_box;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+pub use adaptive_jacobian_fmu::fmi2::abi::sys;
+use criterion::Bencher;
+
+pub const H: f64 = 1e-4;
+pub const STEPS: usize = 20_000;
+pub const OK: u32 = sys::fmi2Status_fmi2OK;
+
+pub const MEASUREMENTS: [&str; 8] = [
+    "theta[1]",
+    "theta[2]",
+    "theta_dot[1]",
+    "theta_dot[2]",
+    "x[1]",
+    "x[2]",
+    "x_dot[1]",
+    "x_dot[2]",
+];
+pub const CURRENTS: [&str; 2] = ["u[1]", "u[2]"];
+
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Pointer of the `Option<fn>` types of fmi-sys (`fmi2XxxTYPE`).
+macro_rules! symbol {
+    ($lib:expr, $name:literal, $ty:ty) => {{
+        // SAFETY: the FMI 2.0 function of that name has the standard's signature.
+        let s: libloading::Symbol<$ty> = unsafe { $lib.get(concat!($name, "\0").as_bytes()) }
+            .unwrap_or_else(|e| panic!("{}: {e}", $name));
+        (*s).unwrap_or_else(|| panic!("{} is NULL", $name))
+    }};
+}
+
+/// The FMI functions of one loaded FMU.
+pub struct Api {
+    pub instantiate: unsafe extern "C" fn(
+        sys::fmi2String,
+        sys::fmi2Type,
+        sys::fmi2String,
+        sys::fmi2String,
+        *const sys::fmi2CallbackFunctions,
+        sys::fmi2Boolean,
+        sys::fmi2Boolean,
+    ) -> sys::fmi2Component,
+    pub free_instance: unsafe extern "C" fn(sys::fmi2Component),
+    pub setup_experiment: unsafe extern "C" fn(
+        sys::fmi2Component,
+        sys::fmi2Boolean,
+        f64,
+        f64,
+        sys::fmi2Boolean,
+        f64,
+    ) -> sys::fmi2Status,
+    pub enter_initialization_mode: unsafe extern "C" fn(sys::fmi2Component) -> sys::fmi2Status,
+    pub exit_initialization_mode: unsafe extern "C" fn(sys::fmi2Component) -> sys::fmi2Status,
+    pub terminate: unsafe extern "C" fn(sys::fmi2Component) -> sys::fmi2Status,
+    pub set_real: unsafe extern "C" fn(
+        sys::fmi2Component,
+        *const sys::fmi2ValueReference,
+        usize,
+        *const f64,
+    ) -> sys::fmi2Status,
+    pub get_real: unsafe extern "C" fn(
+        sys::fmi2Component,
+        *const sys::fmi2ValueReference,
+        usize,
+        *mut f64,
+    ) -> sys::fmi2Status,
+    pub set_integer: unsafe extern "C" fn(
+        sys::fmi2Component,
+        *const sys::fmi2ValueReference,
+        usize,
+        *const i32,
+    ) -> sys::fmi2Status,
+    pub do_step:
+        unsafe extern "C" fn(sys::fmi2Component, f64, f64, sys::fmi2Boolean) -> sys::fmi2Status,
+}
+
+/// A packaged FMU, unzipped and loaded.
+pub struct Fmu {
+    pub api: Api,
+    pub guid: CString,
+    pub resources: CString,
+    pub variables: Vec<(String, u32)>,
+    pub _lib: libloading::Library,
+    pub _dir: tempfile::TempDir,
+}
+
+/// The value of attribute `name` in an XML start tag.
+pub fn attribute<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
+    let key = format!(" {name}=\"");
+    let start = tag.find(&key)? + key.len();
+    let len = tag[start..].find('"')?;
+    Some(&tag[start..start + len])
+}
+
+impl Fmu {
+    pub fn load(path: &Path) -> Fmu {
+        let file = std::fs::File::open(path).unwrap_or_else(|e| {
+            panic!(
+                "{}: {e} (build it with scripts/build-fmus or scripts/bench)",
+                path.display()
+            )
+        });
+        let dir = tempfile::Builder::new()
+            .prefix("fmu-bench-")
+            .tempdir()
+            .unwrap();
+        let mut archive = zip::ZipArchive::new(file).unwrap();
+        archive.extract(dir.path()).unwrap();
+        let mut xml = String::new();
+        std::fs::File::open(dir.path().join("modelDescription.xml"))
+            .unwrap()
+            .read_to_string(&mut xml)
+            .unwrap();
+        let root = &xml[xml.find("<fmiModelDescription").unwrap()..];
+        let guid = attribute(root, "guid").unwrap().to_string();
+        let cs = &xml[xml.find("<CoSimulation").unwrap()..];
+        let identifier = attribute(cs, "modelIdentifier").unwrap().to_string();
+        let mut variables = Vec::new();
+        for chunk in xml.split("<ScalarVariable").skip(1) {
+            let tag = format!(" {}", &chunk[..chunk.find('>').unwrap()]);
+            let name = attribute(&tag, "name").unwrap().to_string();
+            let vr = attribute(&tag, "valueReference").unwrap().parse().unwrap();
+            variables.push((name, vr));
+        }
+        let so = dir
+            .path()
+            .join("binaries/linux64")
+            .join(format!("{identifier}.so"));
+        // SAFETY: loading an FMU's binary runs its initializers, as any master does.
+        let lib = unsafe { libloading::Library::new(&so) }
+            .unwrap_or_else(|e| panic!("{}: {e}", so.display()));
+        let api = Api {
+            instantiate: symbol!(lib, "fmi2Instantiate", sys::fmi2InstantiateTYPE),
+            free_instance: symbol!(lib, "fmi2FreeInstance", sys::fmi2FreeInstanceTYPE),
+            setup_experiment: symbol!(lib, "fmi2SetupExperiment", sys::fmi2SetupExperimentTYPE),
+            enter_initialization_mode: symbol!(
+                lib,
+                "fmi2EnterInitializationMode",
+                sys::fmi2EnterInitializationModeTYPE
+            ),
+            exit_initialization_mode: symbol!(
+                lib,
+                "fmi2ExitInitializationMode",
+                sys::fmi2ExitInitializationModeTYPE
+            ),
+            terminate: symbol!(lib, "fmi2Terminate", sys::fmi2TerminateTYPE),
+            set_real: symbol!(lib, "fmi2SetReal", sys::fmi2SetRealTYPE),
+            get_real: symbol!(lib, "fmi2GetReal", sys::fmi2GetRealTYPE),
+            set_integer: symbol!(lib, "fmi2SetInteger", sys::fmi2SetIntegerTYPE),
+            do_step: symbol!(lib, "fmi2DoStep", sys::fmi2DoStepTYPE),
+        };
+        let resources = format!("file://{}/resources", dir.path().display());
+        Fmu {
+            api,
+            guid: CString::new(guid).unwrap(),
+            resources: CString::new(resources).unwrap(),
+            variables,
+            _lib: lib,
+            _dir: dir,
+        }
+    }
+
+    pub fn vr(&self, name: &str) -> u32 {
+        self.variables
+            .iter()
+            .find(|(n, _)| n == name)
+            .unwrap_or_else(|| panic!("no variable {name}"))
+            .1
+    }
+
+    pub fn vrs<const N: usize>(&self, names: [&str; N]) -> [u32; N] {
+        names.map(|n| self.vr(n))
+    }
+}
+
+unsafe extern "C" {
+    fn calloc(n: usize, size: usize) -> *mut c_void;
+    fn free(p: *mut c_void);
+}
+
+pub fn callbacks() -> sys::fmi2CallbackFunctions {
+    sys::fmi2CallbackFunctions {
+        logger: Some(sys::logger::callback_logger_handler),
+        allocateMemory: Some(calloc),
+        freeMemory: Some(free),
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    }
+}
+
+pub fn check(call: &str, status: sys::fmi2Status) {
+    assert_eq!(status, OK, "{call} returned {status}");
+}
+
+/// Parameters set before initialization.
+#[derive(Clone, Default)]
+pub struct Parameters {
+    pub reals: Vec<(String, f64)>,
+    pub integers: Vec<(String, i32)>,
+}
+
+impl Parameters {
+    /// The controller's parameters for law 1, 2 or 3 (see the module doc).
+    pub fn law(law: i32) -> Parameters {
+        let mut p = Parameters {
+            integers: vec![("law".into(), law)],
+            ..Default::default()
+        };
+        if law != 1 {
+            p.reals = vec![
+                ("alpha".into(), 3.5),
+                ("Gamma_k[1]".into(), 2.5),
+                ("Gamma_k[2]".into(), 2.5),
+                ("Gamma_k[3]".into(), 2.5),
+                ("Kp[1]".into(), 3.5 * 3.5),
+                ("Kp[2]".into(), 3.5 * 3.5),
+            ];
+        }
+        p
+    }
+
+    /// The plant with the sub-step of the project's canonical runs (python/ajfmu/cases.py:
+    /// max_substep = 1e-4 s, one RK4 step per communication step) instead of its default
+    /// 2.5e-5 s.
+    pub fn canonical_plant() -> Parameters {
+        Parameters {
+            reals: vec![("max_substep".into(), 1e-4)],
+            ..Default::default()
+        }
+    }
+}
+
+/// One live instance of an FMU.
+pub struct Instance<'a> {
+    pub fmu: &'a Fmu,
+    pub c: sys::fmi2Component,
+    pub _callbacks: Box<sys::fmi2CallbackFunctions>,
+}
+
+impl<'a> Instance<'a> {
+    /// Instantiated, parameters set, in initialization mode.
+    pub fn new(fmu: &'a Fmu, name: &str, parameters: &Parameters) -> Instance<'a> {
+        let callbacks = Box::new(callbacks());
+        let name = CString::new(name).unwrap();
+        // SAFETY: pointers to live, NUL-terminated data; the callbacks outlive the
+        // instance.
+        unsafe {
+            let c = (fmu.api.instantiate)(
+                name.as_ptr(),
+                sys::fmi2Type_fmi2CoSimulation,
+                fmu.guid.as_ptr(),
+                fmu.resources.as_ptr(),
+                &*callbacks,
+                0,
+                0,
+            );
+            assert!(!c.is_null(), "fmi2Instantiate returned NULL");
+            check(
+                "fmi2SetupExperiment",
+                (fmu.api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0),
+            );
+            for (n, v) in &parameters.reals {
+                check(n, (fmu.api.set_real)(c, &fmu.vr(n), 1, v));
+            }
+            for (n, v) in &parameters.integers {
+                check(n, (fmu.api.set_integer)(c, &fmu.vr(n), 1, v));
+            }
+            check(
+                "fmi2EnterInitializationMode",
+                (fmu.api.enter_initialization_mode)(c),
+            );
+            Instance {
+                fmu,
+                c,
+                _callbacks: callbacks,
+            }
+        }
+    }
+
+    pub fn set(&self, vrs: &[u32], values: &[f64]) {
+        // SAFETY: equal lengths, live component.
+        check("fmi2SetReal", unsafe {
+            (self.fmu.api.set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr())
+        });
+    }
+
+    pub fn get(&self, vrs: &[u32], values: &mut [f64]) {
+        // SAFETY: equal lengths, live component.
+        check("fmi2GetReal", unsafe {
+            (self.fmu.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+        });
+    }
+
+    pub fn exit_initialization(&self) {
+        // SAFETY: live component.
+        check("fmi2ExitInitializationMode", unsafe {
+            (self.fmu.api.exit_initialization_mode)(self.c)
+        });
+    }
+
+    pub fn step(&self, t: f64) {
+        // SAFETY: live component.
+        check("fmi2DoStep", unsafe {
+            (self.fmu.api.do_step)(self.c, t, H, 1)
+        });
+    }
+}
+
+impl Drop for Instance<'_> {
+    fn drop(&mut self) {
+        // SAFETY: the component is live and freed once.
+        unsafe {
+            (self.fmu.api.terminate)(self.c);
+            (self.fmu.api.free_instance)(self.c);
+        }
+    }
+}
+
+/// A closed-loop run: plant outputs y_k and controller outputs u_k, k = 0..STEPS.
+pub struct Recording {
+    pub y: Vec<[f64; 8]>,
+    pub u: Vec<[f64; 2]>,
+}
+
+pub fn record(controller: &Fmu, plant: &Fmu, parameters: &Parameters) -> Recording {
+    record_with(controller, plant, parameters, &Parameters::default())
+}
+
+/// [`record`] with plant parameters.
+pub fn record_with(
+    controller: &Fmu,
+    plant: &Fmu,
+    parameters: &Parameters,
+    plant_parameters: &Parameters,
+) -> Recording {
+    let c = Instance::new(controller, "controller", parameters);
+    let p = Instance::new(plant, "plant", plant_parameters);
+    let (cy, cu) = (controller.vrs(MEASUREMENTS), controller.vrs(CURRENTS));
+    let (pu, py) = (plant.vrs(CURRENTS), plant.vrs(MEASUREMENTS));
+    let (mut y, mut u) = ([0.0; 8], [0.0; 2]);
+    let mut rec = Recording {
+        y: Vec::with_capacity(STEPS),
+        u: Vec::with_capacity(STEPS),
+    };
+    p.exit_initialization();
+    p.get(&py, &mut y);
+    c.set(&cy, &y);
+    c.exit_initialization();
+    for k in 0..STEPS {
+        let t = k as f64 * H;
+        c.set(&cy, &y);
+        c.step(t);
+        c.get(&cu, &mut u);
+        rec.y.push(y);
+        rec.u.push(u);
+        p.set(&pu, &u);
+        p.step(t);
+        p.get(&py, &mut y);
+    }
+    rec
+}
+
+/// Replays recorded inputs into one FMU, one communication step per iteration.
+pub struct Replay<'a, const NI: usize, const NO: usize> {
+    pub fmu: &'a Fmu,
+    pub parameters: Parameters,
+    pub inputs_vr: [u32; NI],
+    pub outputs_vr: [u32; NO],
+    pub inputs: Vec<[f64; NI]>,
+    /// Expected outputs (the recording), and the relative tolerance of the check done
+    /// at the end of each replay chunk.
+    pub expected: Option<(Vec<[f64; NO]>, f64)>,
+    pub instance: Option<Instance<'a>>,
+    pub k: usize,
+}
+
+impl<'a, const NI: usize, const NO: usize> Replay<'a, NI, NO> {
+    pub fn restart(&mut self) {
+        self.instance = None;
+        let i = Instance::new(self.fmu, "bench", &self.parameters);
+        i.set(&self.inputs_vr, &self.inputs[0]);
+        i.exit_initialization();
+        self.instance = Some(i);
+        self.k = 0;
+    }
+
+    /// Runs `n` steps (k .. k + n), timed; returns the time.
+    pub fn run(&mut self, n: usize) -> Duration {
+        let inst = self.instance.as_ref().unwrap();
+        let api = &self.fmu.api;
+        let c = inst.c;
+        let mut out = [0.0; NO];
+        let mut status = OK;
+        let start = Instant::now();
+        for k in self.k..self.k + n {
+            // SAFETY: live component, arrays of the announced lengths.
+            unsafe {
+                status |= (api.set_real)(c, self.inputs_vr.as_ptr(), NI, self.inputs[k].as_ptr());
+                status |= (api.do_step)(c, k as f64 * H, H, 1);
+                status |= (api.get_real)(c, self.outputs_vr.as_ptr(), NO, out.as_mut_ptr());
+            }
+            black_box(&out);
+        }
+        let elapsed = start.elapsed();
+        assert_eq!(
+            status,
+            OK,
+            "a call failed during steps {}..{}",
+            self.k,
+            self.k + n
+        );
+        self.k += n;
+        if let Some((expected, tol)) = &self.expected {
+            let want = &expected[self.k - 1];
+            for i in 0..NO {
+                let d = (out[i] - want[i]).abs() / want[i].abs().max(1.0);
+                assert!(
+                    d <= *tol,
+                    "step {}: output {i} = {} instead of {} (replay diverged)",
+                    self.k - 1,
+                    out[i],
+                    want[i]
+                );
+            }
+        }
+        elapsed
+    }
+
+    pub fn bench(&mut self, b: &mut Bencher) {
+        b.iter_custom(|iters| {
+            let mut elapsed = Duration::ZERO;
+            let mut remaining = iters as usize;
+            while remaining > 0 {
+                if self.instance.is_none() || self.k == self.inputs.len() {
+                    self.restart();
+                }
+                let n = remaining.min(self.inputs.len() - self.k);
+                elapsed += self.run(n);
+                remaining -= n;
+            }
+            elapsed
+        });
+    }
+}

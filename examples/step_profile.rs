@@ -1,0 +1,289 @@
+//! The benchmark's step loop (benches/fmu_step) as a plain program, for profilers and for
+//! a look at how the cost of a step varies along the closed-loop run:
+//!
+//!     cargo run --release --example step_profile -- [controller|plant|null] [--law 1|2|3] \
+//!         [--steps N] [--repeat R] [--chunk C]
+//!
+//! Records the closed loop of case 1 (law 1; laws 2 and 3 with the case-2 gains) with
+//! the packaged FMUs, then replays the recorded inputs into the chosen FMU R times
+//! (default 1) and prints the mean cost per step of each chunk of C steps (default 2000).
+//! scripts/bench runs it under `valgrind --tool=callgrind --toggle-collect=*Replay*run*`,
+//! so that only the replayed steps are counted.
+//!
+//!     cargo run --release --example step_profile -- ab [--rounds R] [--chunk C] [--json F]
+//!
+//! measures side by side instead: R rounds (default 200), each replaying C steps
+//! (default 2000) of the controller (each law), of NullController (same calls), of the
+//! plant (default and canonical max_substep) and of NullController in the plant's shape, interleaved, on instances created
+//! outside the timing; prints the median ns/step and writes every round's ns/step to F
+//! (JSON) for bench/report.py.
+
+#[path = "../benches/fmu_step/fmu.rs"]
+mod fmu;
+
+use fmu::{record, record_with, repo, Fmu, Parameters, Replay, CURRENTS, MEASUREMENTS, STEPS};
+
+fn main() {
+    let mut which = "controller".to_string();
+    let mut law = 1;
+    let mut steps = STEPS;
+    let mut repeat = 1;
+    let mut chunk = 2000;
+    let mut rounds = 200;
+    let mut json: Option<String> = None;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        let mut value = || {
+            args.next()
+                .and_then(|v| v.parse::<usize>().ok())
+                .expect("a number")
+        };
+        match a.as_str() {
+            "--law" => law = value() as i32,
+            "--steps" => steps = value().min(STEPS),
+            "--repeat" => repeat = value(),
+            "--chunk" => chunk = value().max(1),
+            "--rounds" => rounds = value(),
+            "--json" => json = args.next(),
+            "controller" | "plant" | "null" | "ab" => which = a,
+            _ => panic!("unknown argument {a}"),
+        }
+    }
+    let dir = repo().join("target/fmu");
+    let controller = Fmu::load(&dir.join("AdaptiveJacobianController.fmu"));
+    let plant = Fmu::load(&dir.join("PlanarArmPlant.fmu"));
+    let null = Fmu::load(&dir.join("NullController.fmu"));
+    if which == "ab" {
+        side_by_side(&controller, &plant, &null, rounds, chunk, json);
+        return;
+    }
+    let parameters = Parameters::law(law);
+    let rec = record(&controller, &plant, &parameters);
+
+    let report = |name: &str, times: Vec<(usize, std::time::Duration)>| {
+        let total: std::time::Duration = times.iter().map(|(_, d)| *d).sum();
+        let n: usize = times.iter().map(|(n, _)| *n).sum();
+        println!(
+            "{name}: {:.1} ns/step over {n} steps",
+            total.as_nanos() as f64 / n as f64
+        );
+        for (i, (n, d)) in times.iter().enumerate().take(steps.div_ceil(chunk)) {
+            println!(
+                "  steps {:>6}..{:<6} {:8.1} ns/step",
+                i * chunk,
+                i * chunk + n / repeat,
+                d.as_nanos() as f64 / *n as f64
+            );
+        }
+    };
+    match which.as_str() {
+        "plant" => {
+            let mut r = Replay {
+                fmu: &plant,
+                parameters: Parameters::default(),
+                inputs_vr: plant.vrs(CURRENTS),
+                outputs_vr: plant.vrs(MEASUREMENTS),
+                inputs: rec.u[..steps].to_vec(),
+                expected: None,
+                instance: None,
+                k: 0,
+            };
+            report("plant", chunks(&mut r, steps, chunk, repeat));
+        }
+        "null" => {
+            let mut r = Replay {
+                fmu: &null,
+                parameters: Parameters::default(),
+                inputs_vr: null.vrs(MEASUREMENTS),
+                outputs_vr: null.vrs(CURRENTS),
+                inputs: rec.y[..steps].to_vec(),
+                expected: None,
+                instance: None,
+                k: 0,
+            };
+            report("null", chunks(&mut r, steps, chunk, repeat));
+        }
+        _ => {
+            let mut r = Replay {
+                fmu: &controller,
+                parameters,
+                inputs_vr: controller.vrs(MEASUREMENTS),
+                outputs_vr: controller.vrs(CURRENTS),
+                inputs: rec.y[..steps].to_vec(),
+                expected: None,
+                instance: None,
+                k: 0,
+            };
+            report(
+                &format!("controller law {law}"),
+                chunks(&mut r, steps, chunk, repeat),
+            );
+        }
+    }
+}
+
+/// Runs `repeat` replays of `steps` steps in chunks; per chunk index, (steps, time)
+/// summed over the replays.
+fn chunks<const NI: usize, const NO: usize>(
+    r: &mut Replay<'_, NI, NO>,
+    steps: usize,
+    chunk: usize,
+    repeat: usize,
+) -> Vec<(usize, std::time::Duration)> {
+    let mut out = vec![(0, std::time::Duration::ZERO); steps.div_ceil(chunk)];
+    for _ in 0..repeat {
+        r.restart();
+        let mut k = 0;
+        let mut i = 0;
+        while k < steps {
+            let n = chunk.min(steps - k);
+            let d = r.run(n);
+            out[i].0 += n;
+            out[i].1 += d;
+            k += n;
+            i += 1;
+        }
+    }
+    out
+}
+
+/// The `ab` mode: every FMU's replay, interleaved, `rounds` times.
+fn side_by_side(
+    controller: &Fmu,
+    plant: &Fmu,
+    null: &Fmu,
+    rounds: usize,
+    chunk: usize,
+    json: Option<String>,
+) {
+    let chunk = chunk.min(STEPS - 1);
+    let mut names = Vec::new();
+    let mut runners: Vec<Box<dyn FnMut() -> f64 + '_>> = Vec::new();
+    let mut case1 = None;
+    for (law, name) in [
+        (1, "controller_proposed"),
+        (2, "controller_41"),
+        (3, "controller_42"),
+    ] {
+        let parameters = Parameters::law(law);
+        let rec = record(controller, plant, &parameters);
+        let mut r = Replay {
+            fmu: controller,
+            parameters,
+            inputs_vr: controller.vrs(MEASUREMENTS),
+            outputs_vr: controller.vrs(CURRENTS),
+            inputs: rec.y[..chunk].to_vec(),
+            expected: Some((rec.u[..chunk].to_vec(), 0.0)),
+            instance: None,
+            k: 0,
+        };
+        names.push(name);
+        runners.push(Box::new(move || {
+            r.restart();
+            r.run(chunk).as_nanos() as f64 / chunk as f64
+        }));
+        if law == 1 {
+            case1 = Some(rec);
+        }
+    }
+    let rec = case1.unwrap();
+    let mut floor = Replay {
+        fmu: null,
+        parameters: Parameters::default(),
+        inputs_vr: null.vrs(MEASUREMENTS),
+        outputs_vr: null.vrs(CURRENTS),
+        inputs: rec.y[..chunk].to_vec(),
+        expected: None,
+        instance: None,
+        k: 0,
+    };
+    names.push("floor_null");
+    runners.push(Box::new(move || {
+        floor.restart();
+        floor.run(chunk).as_nanos() as f64 / chunk as f64
+    }));
+    let mut plant_replay = Replay {
+        fmu: plant,
+        parameters: Parameters::default(),
+        inputs_vr: plant.vrs(CURRENTS),
+        outputs_vr: plant.vrs(MEASUREMENTS),
+        inputs: rec.u[..chunk].to_vec(),
+        expected: Some((rec.y[1..=chunk].to_vec(), 0.0)),
+        instance: None,
+        k: 0,
+    };
+    names.push("plant");
+    runners.push(Box::new(move || {
+        plant_replay.restart();
+        plant_replay.run(chunk).as_nanos() as f64 / chunk as f64
+    }));
+    let mut floor_plant = Replay {
+        fmu: null,
+        parameters: Parameters::default(),
+        inputs_vr: null.vrs(["theta[1]", "theta[2]"]),
+        outputs_vr: null.vrs(MEASUREMENTS),
+        inputs: rec.u[..chunk].to_vec(),
+        expected: None,
+        instance: None,
+        k: 0,
+    };
+    let canonical = Parameters::canonical_plant();
+    let rec_c = record_with(controller, plant, &Parameters::law(1), &canonical);
+    let mut plant_canonical = Replay {
+        fmu: plant,
+        parameters: canonical,
+        inputs_vr: plant.vrs(CURRENTS),
+        outputs_vr: plant.vrs(MEASUREMENTS),
+        inputs: rec_c.u[..chunk].to_vec(),
+        expected: Some((rec_c.y[1..=chunk].to_vec(), 0.0)),
+        instance: None,
+        k: 0,
+    };
+    names.push("plant_canonical");
+    runners.push(Box::new(move || {
+        plant_canonical.restart();
+        plant_canonical.run(chunk).as_nanos() as f64 / chunk as f64
+    }));
+    names.push("floor_null_plant_shape");
+    runners.push(Box::new(move || {
+        floor_plant.restart();
+        floor_plant.run(chunk).as_nanos() as f64 / chunk as f64
+    }));
+
+    let mut results = vec![Vec::with_capacity(rounds); runners.len()];
+    for round in 0..rounds {
+        // alternate the order, so that no FMU always follows the same one
+        let order: Vec<usize> = if round % 2 == 0 {
+            (0..runners.len()).collect()
+        } else {
+            (0..runners.len()).rev().collect()
+        };
+        for i in order {
+            results[i].push(runners[i]());
+        }
+    }
+    let median = |v: &[f64]| {
+        let mut v = v.to_vec();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    for (name, r) in names.iter().zip(&results) {
+        println!("{name:>24}: median {:8.1} ns/step", median(r));
+    }
+    if let Some(path) = json {
+        let body: Vec<String> = names
+            .iter()
+            .zip(&results)
+            .map(|(n, r)| {
+                let values: Vec<String> = r.iter().map(|v| format!("{v:.3}")).collect();
+                format!("  \"{n}\": [{}]", values.join(", "))
+            })
+            .collect();
+        let text = format!(
+            "{{\n  \"chunk\": {chunk},\n  \"rounds\": {rounds},\n  \"ns_per_step\": {{\n{}\n  }}\n}}\n",
+            body.join(",\n")
+        );
+        std::fs::write(&path, text).expect("cannot write the JSON file");
+        println!("wrote {path}");
+    }
+}

@@ -400,7 +400,16 @@ impl<M: Model> Instance<M> {
             return s;
         }
         self.state = State::InitializationMode;
+        self.update_initial_outputs();
         Status::Ok
+    }
+
+    /// In initialization mode the outputs follow every set at once, so that a get reads
+    /// them (FMI 2.0.5 §4.2.4) and never changes anything itself.
+    fn update_initial_outputs(&mut self) {
+        if self.state == State::InitializationMode {
+            self.model.initial_outputs(&mut self.store, self.time);
+        }
     }
 
     /// `fmi2ExitInitializationMode`: the model checks its parameters and computes its
@@ -561,6 +570,7 @@ impl<M: Model> Instance<M> {
         for (&value, &vr) in values.iter().zip(vrs) {
             self.store.reals[vr as usize] = value;
         }
+        self.update_initial_outputs();
         Status::Ok
     }
 
@@ -610,6 +620,7 @@ impl<M: Model> Instance<M> {
         for (&value, &vr) in values.iter().zip(vrs) {
             self.store.integers[vr as usize] = value;
         }
+        self.update_initial_outputs();
         Status::Ok
     }
 
@@ -632,6 +643,7 @@ impl<M: Model> Instance<M> {
         for (&value, &vr) in values.iter().zip(vrs) {
             self.store.booleans[vr as usize] = value != 0;
         }
+        self.update_initial_outputs();
         Status::Ok
     }
 

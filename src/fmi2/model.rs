@@ -176,8 +176,14 @@ pub trait Model: Clone + Send + Serialize + for<'de> Deserialize<'de> + 'static 
     /// A model in its state before initialization.
     fn new() -> Self;
 
-    /// Checks the parameters and computes the outputs at the start time. An `Err` names
-    /// the parameter and the rule it breaks; it is logged and returned as fmi2Error.
+    /// Computes the outputs (the `<InitialUnknowns>`) at the start time from the current
+    /// parameters and inputs, without judging the parameters: in initialization mode
+    /// `fmi2GetXXX` of an output must return it (FMI 2.0.5 §4.2.4).
+    fn initial_outputs(&mut self, store: &mut Store, time: f64);
+
+    /// Checks the parameters and computes the outputs at the start time (through
+    /// [`Model::initial_outputs`]). An `Err` names the parameter and the rule it breaks;
+    /// it is logged and returned as fmi2Error.
     fn exit_initialization(
         &mut self,
         store: &mut Store,

@@ -9,7 +9,7 @@ use nalgebra::{Vector2, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::control::{self, Estimates, Gains, Law, Measurement};
-use crate::fmi2::model::{DefaultExperiment, Log, Model, StepOutcome, Store};
+use crate::fmi2::model::{Category, DefaultExperiment, Log, Model, StepOutcome, Store};
 use crate::fmi2::variables::{EnumerationItem, EnumerationType, VarSpec};
 use crate::trajectory::{Circle, DesiredState};
 
@@ -208,6 +208,24 @@ impl Controller {
         )
     }
 
+    /// The estimates at their initial values, the filter at rest at x, and u, e, s from
+    /// the current inputs; returns whether Ĵ needed the damped inverse.
+    fn initial_outputs_and_damping(&mut self, store: &mut Store, time: f64) -> bool {
+        let phi_k: Vector3<f64> = store.vector(vr::PHI_K_HAT0);
+        let phi_d: Vector4<f64> = store.vector(vr::PHI_D_HAT0);
+        let phi_a: Vector2<f64> = store.vector(vr::PHI_A_HAT0);
+        store.set_vector(vr::PHI_K_HAT, &phi_k);
+        store.set_vector(vr::PHI_D_HAT, &phi_d);
+        store.set_vector(vr::PHI_A_HAT, &phi_a);
+        let x: Vector2<f64> = store.vector(vr::X);
+        self.filter_state = [x[0], x[1]];
+        let config = Config::from_store(store);
+        self.config = Some(config);
+        let out = self.evaluate(&config, store, time);
+        Self::write_outputs(store, &out);
+        out.jacobian_damped
+    }
+
     fn write_outputs(store: &mut Store, out: &control::ControlOutput) {
         store.set_vector(vr::U, &out.u);
         store.set_vector(vr::E, &out.task_error);
@@ -218,11 +236,13 @@ impl Controller {
     fn note_singularity(&mut self, damped: bool, time: f64, log: &mut dyn Log) -> bool {
         if damped && !self.singular_warned {
             self.singular_warned = true;
-            log.warning(&format!(
-                "t = {time}: the estimated Jacobian J(theta; phi_k_hat) is nearly singular \
+            if log.enabled(Category::Warning) {
+                log.warning(&format!(
+                    "t = {time}: the estimated Jacobian J(theta; phi_k_hat) is nearly singular \
                  (|det| < singularity_threshold); using the damped inverse J^T (J J^T + \
                  threshold I)^-1 until it recovers"
-            ));
+                ));
+            }
             return true;
         }
         if !damped {
@@ -311,6 +331,10 @@ impl Model for Controller {
         }
     }
 
+    fn initial_outputs(&mut self, store: &mut Store, time: f64) {
+        self.initial_outputs_and_damping(store, time);
+    }
+
     fn exit_initialization(
         &mut self,
         store: &mut Store,
@@ -346,23 +370,12 @@ impl Model for Controller {
                 "singularity_threshold = {threshold} must be finite and >= 0"
             ));
         }
-        let phi_k: Vector3<f64> = store.vector(vr::PHI_K_HAT0);
-        let phi_d: Vector4<f64> = store.vector(vr::PHI_D_HAT0);
-        let phi_a: Vector2<f64> = store.vector(vr::PHI_A_HAT0);
-        store.set_vector(vr::PHI_K_HAT, &phi_k);
-        store.set_vector(vr::PHI_D_HAT, &phi_d);
-        store.set_vector(vr::PHI_A_HAT, &phi_a);
-        let x: Vector2<f64> = store.vector(vr::X);
-        self.filter_state = [x[0], x[1]];
-        self.singular_warned = false;
-        let config = Config::from_store(store);
-        self.config = Some(config);
-        let out = self.evaluate(&config, store, time);
-        if !out.u.iter().all(|v| v.is_finite()) {
+        let damped = self.initial_outputs_and_damping(store, time);
+        if !store.vector::<2>(vr::U).iter().all(|v| v.is_finite()) {
             return Err("the initial motor current u is not finite".into());
         }
-        self.note_singularity(out.jacobian_damped, time, log);
-        Self::write_outputs(store, &out);
+        self.singular_warned = false;
+        self.note_singularity(damped, time, log);
         Ok(())
     }
 

@@ -38,6 +38,8 @@ impl Model for NullController {
         NullController {}
     }
 
+    fn initial_outputs(&mut self, _: &mut Store, _: f64) {}
+
     fn exit_initialization(
         &mut self,
         _: &mut Store,

@@ -280,6 +280,16 @@ impl Model for Plant {
         Plant {}
     }
 
+    fn initial_outputs(&mut self, store: &mut Store, time: f64) {
+        let theta0: Vector2<f64> = store.vector(vr::THETA0);
+        let theta_dot0: Vector2<f64> = store.vector(vr::THETA_DOT0);
+        store.set_vector(vr::THETA, &theta0);
+        store.set_vector(vr::THETA_DOT, &theta_dot0);
+        let u: Vector2<f64> = store.vector(vr::U);
+        let torque = actuator_gain(store, time).component_mul(&u);
+        write_outputs(store, &torque);
+    }
+
     fn exit_initialization(
         &mut self,
         store: &mut Store,
@@ -333,13 +343,7 @@ impl Model for Plant {
         if bound.is_nan() || bound <= 0.0 {
             return Err(format!("max_joint_rate = {bound} must be > 0"));
         }
-        let theta0: Vector2<f64> = store.vector(vr::THETA0);
-        let theta_dot0: Vector2<f64> = store.vector(vr::THETA_DOT0);
-        store.set_vector(vr::THETA, &theta0);
-        store.set_vector(vr::THETA_DOT, &theta_dot0);
-        let u: Vector2<f64> = store.vector(vr::U);
-        let torque = actuator_gain(store, time).component_mul(&u);
-        write_outputs(store, &torque);
+        self.initial_outputs(store, time);
         Ok(())
     }
 

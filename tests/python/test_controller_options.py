@@ -215,3 +215,25 @@ def test_nan_input_is_discarded_with_the_variable_named_and_nothing_changed():
     assert c.getReal(outputs) == before
     assert c.getRealStatus(2) == pytest.approx(1e-4)  # fmi2LastSuccessfulTime
     c.freeInstance()
+
+
+def test_outputs_are_computed_in_initialization_mode():
+    # FMI 2.0.5 §4.2.4: in initialization mode the outputs (the InitialUnknowns) can be
+    # read, after the inputs and parameters they depend on are set. Masters such as
+    # libcosim read them there to initialize connected FMUs.
+    p, pv = open_fmu(PLANT, "plant", {"theta0[1]": 1.0, "theta0[2]": 0.5})
+    theta, x = p.getReal([pv["theta[1]"], pv["theta[2]"]]), p.getReal([pv["x[1]"], pv["x[2]"]])
+    assert theta == [1.0, 0.5]
+    phi_k = (0.31, 0.35 + 0.1 * math.cos(math.pi / 4), 0.1 * math.sin(math.pi / 4))
+    expected = (phi_k[0] * math.cos(1.0) + phi_k[1] * math.cos(1.5) - phi_k[2] * math.sin(1.5),
+                phi_k[0] * math.sin(1.0) + phi_k[1] * math.sin(1.5) + phi_k[2] * math.cos(1.5))
+    assert x == pytest.approx(expected, abs=1e-15)
+    c, cv = open_fmu(CONTROLLER, "controller")
+    measured = p.getReal([pv[n] for n in MEASURED])
+    c.setReal([cv[n] for n in MEASURED], measured)
+    u_init = c.getReal([cv["u[1]"], cv["u[2]"]])
+    c.exitInitializationMode()
+    u_after = c.getReal([cv["u[1]"], cv["u[2]"]])
+    assert u_init == u_after and abs(u_init[0]) > 1.0
+    for fmu in (c, p):
+        fmu.freeInstance()

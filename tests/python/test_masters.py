@@ -266,8 +266,10 @@ def test_libcosim_agrees_with_fmpy_and_fmi_crate_under_its_jacobi_scheme(
 
 
 def test_libcosim_is_jacobi_not_gauss_seidel(libcosim_trace, fmpy_gauss_seidel):
-    # Step 0 samples the same initial plant outputs in both schemes ...
-    assert max_relative_difference(libcosim_trace[:1], fmpy_gauss_seidel[:1]) <= TOLERANCE
+    # Steps 0 and 1 sample the same plant outputs in both schemes: libcosim reads u in
+    # initialization mode (the FMU computes it there), so the plant's first step uses
+    # u(t0) in both ...
+    assert max_relative_difference(libcosim_trace[:2], fmpy_gauss_seidel[:2]) <= TOLERANCE
     # ... from then on the plant lags u by one step under libcosim.
-    assert max_relative_difference(libcosim_trace[1:2], fmpy_gauss_seidel[1:2]) > 1e-2
+    assert max_relative_difference(libcosim_trace[2:3], fmpy_gauss_seidel[2:3]) > 1e-2
     assert max_relative_difference(libcosim_trace, fmpy_gauss_seidel) > 1e-2

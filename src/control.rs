@@ -492,42 +492,7 @@ mod tests {
     use crate::robot::{dynamic_regressor, jacobian, kinematic_regressor};
     use crate::trajectory::Circle;
 
-    /// Tiny deterministic xorshift64 generator for reproducible random samples.
-    struct Rng(u64);
-
-    impl Rng {
-        fn next_u64(&mut self) -> u64 {
-            let mut x = self.0;
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            self.0 = x;
-            x
-        }
-        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-            let u = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-            lo + (hi - lo) * u
-        }
-        fn vec2(&mut self, r: f64) -> Vector2<f64> {
-            Vector2::new(self.uniform(-r, r), self.uniform(-r, r))
-        }
-        fn vec4(&mut self, r: f64) -> Vector4<f64> {
-            Vector4::new(
-                self.uniform(-r, r),
-                self.uniform(-r, r),
-                self.uniform(-r, r),
-                self.uniform(-r, r),
-            )
-        }
-        fn mat2(&mut self, r: f64) -> Matrix2<f64> {
-            Matrix2::new(
-                self.uniform(-r, r),
-                self.uniform(-r, r),
-                self.uniform(-r, r),
-                self.uniform(-r, r),
-            )
-        }
-    }
+    use crate::test_rng::Rng;
 
     const SAMPLES: usize = 300;
     const THRESHOLD: f64 = 1e-9;

@@ -11,3 +11,53 @@ pub mod fmi2;
 pub mod models;
 pub mod robot;
 pub mod trajectory;
+
+/// A tiny deterministic xorshift64 generator for the unit tests' random samples.
+#[cfg(test)]
+pub(crate) mod test_rng {
+    use nalgebra::{Matrix2, Vector2, Vector3, Vector4};
+
+    pub struct Rng(pub u64);
+
+    impl Rng {
+        pub fn next_u64(&mut self) -> u64 {
+            let mut x = self.0;
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            self.0 = x;
+            x
+        }
+        /// Uniform in [lo, hi).
+        pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+            let u = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+            lo + (hi - lo) * u
+        }
+        pub fn vec2(&mut self, r: f64) -> Vector2<f64> {
+            Vector2::new(self.uniform(-r, r), self.uniform(-r, r))
+        }
+        pub fn vec3(&mut self, r: f64) -> Vector3<f64> {
+            Vector3::new(
+                self.uniform(-r, r),
+                self.uniform(-r, r),
+                self.uniform(-r, r),
+            )
+        }
+        pub fn vec4(&mut self, r: f64) -> Vector4<f64> {
+            Vector4::new(
+                self.uniform(-r, r),
+                self.uniform(-r, r),
+                self.uniform(-r, r),
+                self.uniform(-r, r),
+            )
+        }
+        pub fn mat2(&mut self, r: f64) -> Matrix2<f64> {
+            Matrix2::new(
+                self.uniform(-r, r),
+                self.uniform(-r, r),
+                self.uniform(-r, r),
+                self.uniform(-r, r),
+            )
+        }
+    }
+}

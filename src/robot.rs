@@ -294,42 +294,7 @@ pub fn forward_dynamics(
 mod tests {
     use super::*;
 
-    /// Tiny deterministic xorshift64 generator for reproducible random samples.
-    struct Rng(u64);
-
-    impl Rng {
-        fn next_u64(&mut self) -> u64 {
-            let mut x = self.0;
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            self.0 = x;
-            x
-        }
-        /// Uniform in [lo, hi).
-        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-            let u = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-            lo + (hi - lo) * u
-        }
-        fn vec2(&mut self, r: f64) -> Vector2<f64> {
-            Vector2::new(self.uniform(-r, r), self.uniform(-r, r))
-        }
-        fn vec3(&mut self, r: f64) -> Vector3<f64> {
-            Vector3::new(
-                self.uniform(-r, r),
-                self.uniform(-r, r),
-                self.uniform(-r, r),
-            )
-        }
-        fn vec4(&mut self, r: f64) -> Vector4<f64> {
-            Vector4::new(
-                self.uniform(-r, r),
-                self.uniform(-r, r),
-                self.uniform(-r, r),
-                self.uniform(-r, r),
-            )
-        }
-    }
+    use crate::test_rng::Rng;
 
     const SAMPLES: usize = 500;
     const PI: f64 = std::f64::consts::PI;

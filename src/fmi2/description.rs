@@ -4,7 +4,7 @@ use std::fmt::Write;
 
 use super::guid;
 use super::model::{Model, LOG_CATEGORIES};
-use super::variables::{unit_def, Causality, Initial, Kind, VarSpec, Variability};
+use super::variables::{unit_def, Causality, EnumerationType, Initial, Kind, VarSpec, Variability};
 
 fn escape(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
@@ -228,17 +228,8 @@ pub fn interface_table<M: Model>() -> String {
         let ty = match spec.kind {
             Kind::Real { unit } => format!("Real, {unit}"),
             Kind::Enumeration { type_name } => {
-                let items = M::ENUMERATIONS
-                    .iter()
-                    .find(|e| e.name == type_name)
-                    .map(|e| {
-                        e.items
-                            .iter()
-                            .enumerate()
-                            .map(|(i, item)| format!("{} = {}", i + 1, item.name))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    })
+                let items = EnumerationType::find(M::ENUMERATIONS, type_name)
+                    .map(EnumerationType::item_list)
                     .unwrap_or_default();
                 format!("Enumeration ({items})")
             }

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::guid;
 use super::model::{Category, Log, Model, StepOutcome, Store, LOG_CATEGORIES};
-use super::variables::{BaseType, Causality, Kind, VarSpec, Variability};
+use super::variables::{BaseType, Causality, EnumerationType, Kind, VarSpec, Variability};
 
 /// `fmi2Status`, with the numeric values of the C enum.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -593,26 +593,15 @@ impl<M: Model> Instance<M> {
         for (&value, &vr) in values.iter().zip(vrs) {
             let slot = self.layout.integer[vr as usize].expect("checked");
             if let Kind::Enumeration { type_name } = slot.spec.kind {
-                let count = M::ENUMERATIONS
-                    .iter()
-                    .find(|e| e.name == type_name)
-                    .map_or(0, |e| e.items.len());
+                let enumeration = EnumerationType::find(M::ENUMERATIONS, type_name);
+                let count = enumeration.map_or(0, |e| e.items.len());
                 if value < 1 || value as usize > count {
-                    let items: Vec<String> = M::ENUMERATIONS
-                        .iter()
-                        .find(|e| e.name == type_name)
-                        .map(|e| {
-                            e.items
-                                .iter()
-                                .enumerate()
-                                .map(|(i, item)| format!("{} = {}", i + 1, item.name))
-                                .collect()
-                        })
-                        .unwrap_or_default();
                     return self.error(&format!(
                         "fmi2SetInteger: {} = {value} is not an item of {type_name} ({})",
                         slot.spec.name,
-                        items.join(", ")
+                        enumeration
+                            .map(EnumerationType::item_list)
+                            .unwrap_or_default()
                     ));
                 }
             }

@@ -229,6 +229,23 @@ pub struct EnumerationType {
     pub items: &'static [EnumerationItem],
 }
 
+impl EnumerationType {
+    /// The type named `name` among `types`.
+    pub fn find<'a>(types: &'a [EnumerationType], name: &str) -> Option<&'a EnumerationType> {
+        types.iter().find(|e| e.name == name)
+    }
+
+    /// "1 = first, 2 = second, ...", for log messages and documentation.
+    pub fn item_list(&self) -> String {
+        self.items
+            .iter()
+            .enumerate()
+            .map(|(i, item)| format!("{} = {}", i + 1, item.name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
 /// A unit and its SI base-unit exponents [kg, m, s, A, rad] (FMI 2.0.5 §2.2.2).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UnitDef {

@@ -581,10 +581,10 @@ fn variables_are_settable_only_as_the_standard_says() {
             ),
         };
         let inst = Instance::new(fmu, "args", false);
-        // instantiated: parameters yes (condition 1), inputs and outputs no.
+        // instantiated: parameters yes (condition 1); inputs also, deliberately (fmpy's
+        // simulate_fmu sets input start values here; docs/design.md); outputs no.
         assert_eq!(inst.set_real(param, 0.3), OK);
-        let s = inst.set_real(input, 0.1);
-        assert_refused(&inst, s, &["fmi2SetReal", "Instantiated"], "an input");
+        assert_eq!(inst.set_real(input, 0.1), OK);
         let s = inst.set_real(output, 0.1);
         assert_refused(&inst, s, &["fmi2SetReal", "calculated"], "an output");
         // An Enumeration takes one of its items only; all or nothing.

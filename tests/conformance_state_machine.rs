@@ -188,7 +188,8 @@ fn probe(inst: &Instance) -> S {
     let set = inst.set_real(in_vr, in_start) == OK;
     let terminate = inst.terminate() == OK;
     match (get, status, set, terminate) {
-        (false, false, false, false) => S::Instantiated,
+        // Inputs are settable in instantiated too (docs/design.md).
+        (false, false, true, false) => S::Instantiated,
         (true, false, true, false) => S::InitializationMode,
         (true, true, true, true) => S::StepComplete,
         (true, true, false, true) => S::StepFailed,

@@ -501,8 +501,13 @@ impl<M: Model> Instance<M> {
     fn refuse_set(&self, slot: Slot) -> Option<&'static str> {
         let spec = slot.spec;
         let settable = match self.state {
-            // (1): variability != constant and initial = exact/approx: parameters.
-            State::Instantiated => spec.causality == Causality::Parameter,
+            // (1): variability != constant and initial = exact/approx: parameters. Inputs
+            // too: §4.2.4 lists them for initialization mode only, but fmpy's
+            // simulate_fmu (and other masters) set their start values here, and a value
+            // set early changes nothing the standard's order would not.
+            State::Instantiated => {
+                matches!(spec.causality, Causality::Parameter | Causality::Input)
+            }
             // (3): initial = exact, or an input.
             State::InitializationMode => {
                 matches!(spec.causality, Causality::Parameter | Causality::Input)
@@ -521,9 +526,6 @@ impl<M: Model> Instance<M> {
         Some(match (spec.causality, self.state) {
             (Causality::Output, _) | (Causality::Local, _) => {
                 "it is calculated by the FMU (causality output/local)"
-            }
-            (Causality::Input, State::Instantiated) => {
-                "inputs can be set from initialization mode on (FMI 2.0.5 §4.2.4)"
             }
             (Causality::Parameter, _) => {
                 "it is a fixed parameter and the FMU is initialized (fmi2Reset to change it)"

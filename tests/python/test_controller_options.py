@@ -237,3 +237,20 @@ def test_outputs_are_computed_in_initialization_mode():
     assert u_init == u_after and abs(u_init[0]) > 1.0
     for fmu in (c, p):
         fmu.freeInstance()
+
+
+def test_fmpy_simulate_fmu_with_start_values():
+    # The first thing many users try: fmpy.simulate_fmu with start values, which fmpy sets
+    # in the instantiated state (inputs included) and in initialization mode.
+    from fmpy import simulate_fmu
+    r = simulate_fmu(str(PLANT), stop_time=0.5, step_size=1e-3,
+                     start_values={"u[1]": 0.5, "theta0[1]": 0.3, "kt_source": 1})
+    assert r["time"][-1] == pytest.approx(0.5)
+    assert r["theta[1]"][0] == 0.3 and r["theta[1]"][-1] != 0.3
+    assert np.all(np.isfinite(r["theta[2]"]))
+    # The arm at rest on the paper's start point: the controller's u is the one it
+    # computes there, whatever master sets the inputs.
+    r = simulate_fmu(str(CONTROLLER), stop_time=1e-3, step_size=1e-4,
+                     start_values={"law": 2, "theta[1]": math.pi / 2, "theta[2]": math.pi / 6,
+                                   "x[1]": -0.271592, "x[2]": 0.638991})
+    assert np.all(np.isfinite(r["u[1]"])) and abs(r["u[1]"][0]) > 1.0

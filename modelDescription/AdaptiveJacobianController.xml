@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AdaptiveJacobianController" guid="{8be83544-e21c-f2e4-08ff-dcda92b7e740}" description="Adaptive inverse-Jacobian tracking controller for a 2-DOF arm with uncertain kinematics, dynamics and actuator gains (Zhou et al., Complexity 2020, 5070354): laws (22), (41), (42) with adaptation (24)-(26)" author="adaptive-jacobian-fmu" version="0.1.0" generationTool="adaptive-jacobian-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AdaptiveJacobianController" guid="{e1967dcd-9cd5-72d3-fac3-ed17ec0d1fe3}" description="Adaptive inverse-Jacobian tracking controller for a 2-DOF arm with uncertain kinematics, dynamics and actuator gains (Zhou et al., Complexity 2020, 5070354): laws (22), (41), (42) with adaptation (24)-(26)" author="adaptive-jacobian-fmu" version="0.1.0" generationTool="adaptive-jacobian-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AdaptiveJacobianController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
@@ -21,27 +21,6 @@
     <Unit name="1/(N.m.rad)"><BaseUnit kg="-1" m="-2" s="2" rad="-1"/></Unit>
     <Unit name="m2"><BaseUnit m="2"/></Unit>
   </UnitDefinitions>
-  <TypeDefinitions>
-    <SimpleType name="Law">
-      <Enumeration>
-        <Item name="proposed" value="1" description="Adaptive inverse-Jacobian law with actuator adaptation, (22)"/>
-        <Item name="transpose_jacobian" value="2" description="Comparison law (41): transpose-Jacobian task-space feedback"/>
-        <Item name="no_actuator_adaptation" value="3" description="Comparison law (42): no actuator-gain adaptation"/>
-      </Enumeration>
-    </SimpleType>
-    <SimpleType name="Reference">
-      <Enumeration>
-        <Item name="internal_circle" value="1" description="The built-in circle xd(t) = center + radius [sin(phase + rate t), cos(phase + rate t)]"/>
-        <Item name="external" value="2" description="The inputs xd, xd_dot, xd_ddot"/>
-      </Enumeration>
-    </SimpleType>
-    <SimpleType name="VelocitySource">
-      <Enumeration>
-        <Item name="measured" value="1" description="The input x_dot (measured task velocity)"/>
-        <Item name="filtered_position" value="2" description="x differentiated inside the FMU by a first-order filter"/>
-      </Enumeration>
-    </SimpleType>
-  </TypeDefinitions>
   <LogCategories>
     <Category name="logStatusError" description="Refused calls and errors (fmi2Error)"/>
     <Category name="logStatusFatal" description="Internal failures (fmi2Fatal)"/>
@@ -181,11 +160,11 @@
     <!-- 64 -->
     <ScalarVariable name="singularity_threshold" valueReference="63" description="Below this |det J_hat| the damped inverse is used (with a warning); &gt;= 0" causality="parameter" variability="fixed" initial="exact"><Real unit="m2" start="1e-6"/></ScalarVariable>
     <!-- 65 -->
-    <ScalarVariable name="law" valueReference="0" description="Control law: proposed (22), transpose_jacobian (41), no_actuator_adaptation (42)" causality="parameter" variability="fixed" initial="exact"><Enumeration declaredType="Law" start="1"/></ScalarVariable>
+    <ScalarVariable name="law" valueReference="0" description="Control law: proposed (22), transpose_jacobian (41), no_actuator_adaptation (42) (1 = proposed, 2 = transpose_jacobian, 3 = no_actuator_adaptation)" causality="parameter" variability="fixed" initial="exact"><Integer start="1" min="1" max="3"/></ScalarVariable>
     <!-- 66 -->
-    <ScalarVariable name="reference" valueReference="1" description="Desired trajectory: built-in circle or the xd inputs" causality="parameter" variability="fixed" initial="exact"><Enumeration declaredType="Reference" start="1"/></ScalarVariable>
+    <ScalarVariable name="reference" valueReference="1" description="Desired trajectory: built-in circle or the xd inputs (1 = internal_circle, 2 = external)" causality="parameter" variability="fixed" initial="exact"><Integer start="1" min="1" max="2"/></ScalarVariable>
     <!-- 67 -->
-    <ScalarVariable name="velocity_source" valueReference="2" description="Task velocity: the x_dot input, or x differentiated by a filter" causality="parameter" variability="fixed" initial="exact"><Enumeration declaredType="VelocitySource" start="1"/></ScalarVariable>
+    <ScalarVariable name="velocity_source" valueReference="2" description="Task velocity: the x_dot input, or x differentiated by a filter (1 = measured, 2 = filtered_position)" causality="parameter" variability="fixed" initial="exact"><Integer start="1" min="1" max="2"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="PlanarArmPlant" guid="{c9cdccaa-8a32-89bd-6ec9-74a3d141bb04}" description="2-DOF planar arm in a horizontal plane with DC motors, M(theta) theta_ddot + C theta_dot = KT u (Zhou et al., Complexity 2020, 5070354, (1)-(3)), KT piecewise constant in time or an input" author="adaptive-jacobian-fmu" version="0.1.0" generationTool="adaptive-jacobian-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="PlanarArmPlant" guid="{cc309b8b-59ee-a8ce-9f88-fab6f759df67}" description="2-DOF planar arm in a horizontal plane with DC motors, M(theta) theta_ddot + C theta_dot = KT u (Zhou et al., Complexity 2020, 5070354, (1)-(3)), KT piecewise constant in time or an input" author="adaptive-jacobian-fmu" version="0.1.0" generationTool="adaptive-jacobian-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="PlanarArmPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="A"><BaseUnit A="1"/></Unit>
@@ -12,14 +12,6 @@
     <Unit name="kg.m2"><BaseUnit kg="1" m="2"/></Unit>
     <Unit name="s"><BaseUnit s="1"/></Unit>
   </UnitDefinitions>
-  <TypeDefinitions>
-    <SimpleType name="ActuatorGainSource">
-      <Enumeration>
-        <Item name="schedule" value="1" description="KT0 before t_KT1, KT1 until t_KT2, KT2 after (parameters)"/>
-        <Item name="input" value="2" description="The input KT"/>
-      </Enumeration>
-    </SimpleType>
-  </TypeDefinitions>
   <LogCategories>
     <Category name="logStatusError" description="Refused calls and errors (fmi2Error)"/>
     <Category name="logStatusFatal" description="Internal failures (fmi2Fatal)"/>
@@ -103,7 +95,7 @@
     <!-- 36 -->
     <ScalarVariable name="max_joint_rate" valueReference="35" description="A joint rate beyond this counts as divergence: the step is discarded" causality="parameter" variability="fixed" initial="exact"><Real unit="rad/s" start="10000.0"/></ScalarVariable>
     <!-- 37 -->
-    <ScalarVariable name="kt_source" valueReference="0" description="Where KT comes from: the schedule parameters or the KT input" causality="parameter" variability="fixed" initial="exact"><Enumeration declaredType="ActuatorGainSource" start="1"/></ScalarVariable>
+    <ScalarVariable name="kt_source" valueReference="0" description="Where KT comes from: the schedule parameters or the KT input (1 = schedule, 2 = input)" causality="parameter" variability="fixed" initial="exact"><Integer start="1" min="1" max="2"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

@@ -109,25 +109,9 @@ pub fn model_description<M: Model>() -> String {
     }
     let _ = writeln!(x, "  </UnitDefinitions>");
 
-    if !M::ENUMERATIONS.is_empty() {
-        let _ = writeln!(x, "  <TypeDefinitions>");
-        for e in M::ENUMERATIONS {
-            let _ = writeln!(x, r#"    <SimpleType name="{}">"#, escape(e.name));
-            let _ = writeln!(x, "      <Enumeration>");
-            for (i, item) in e.items.iter().enumerate() {
-                let _ = writeln!(
-                    x,
-                    r#"        <Item name="{}" value="{}" description="{}"/>"#,
-                    escape(item.name),
-                    i + 1,
-                    escape(item.description)
-                );
-            }
-            let _ = writeln!(x, "      </Enumeration>");
-            let _ = writeln!(x, "    </SimpleType>");
-        }
-        let _ = writeln!(x, "  </TypeDefinitions>");
-    }
+    // Enumerations are declared as Integers with min and max, their items named in the
+    // description: libcosim (DNV Open Simulation Platform) ignores Enumeration variables,
+    // which would leave `law` unsettable there; every master handles Integers.
 
     let _ = writeln!(x, "  <LogCategories>");
     for (name, description) in LOG_CATEGORIES {
@@ -152,11 +136,21 @@ pub fn model_description<M: Model>() -> String {
     let _ = writeln!(x, "  <ModelVariables>");
     for &(index, spec, element) in &all {
         let _ = writeln!(x, "    <!-- {index} -->");
+        let description = match spec.kind {
+            Kind::Enumeration { type_name } => format!(
+                "{} ({})",
+                spec.description,
+                EnumerationType::find(M::ENUMERATIONS, type_name)
+                    .map(EnumerationType::item_list)
+                    .unwrap_or_default()
+            ),
+            _ => spec.description.to_string(),
+        };
         let mut attrs = format!(
             r#"name="{}" valueReference="{}" description="{}" causality="{}" variability="{}""#,
             escape(&spec.element_name(element)),
             spec.vr as usize + element,
-            escape(spec.description),
+            escape(&description),
             causality(spec.causality),
             variability(spec.variability),
         );
@@ -170,13 +164,14 @@ pub fn model_description<M: Model>() -> String {
                 Some(s) => format!(r#"<Real unit="{}" start="{}"/>"#, escape(unit), real(s)),
                 None => format!(r#"<Real unit="{}"/>"#, escape(unit)),
             },
-            Kind::Enumeration { type_name } => match spec.integer_start(element) {
-                Some(s) => format!(
-                    r#"<Enumeration declaredType="{}" start="{s}"/>"#,
-                    escape(type_name)
-                ),
-                None => format!(r#"<Enumeration declaredType="{}"/>"#, escape(type_name)),
-            },
+            Kind::Enumeration { type_name } => {
+                let max =
+                    EnumerationType::find(M::ENUMERATIONS, type_name).map_or(0, |e| e.items.len());
+                match spec.integer_start(element) {
+                    Some(s) => format!(r#"<Integer start="{s}" min="1" max="{max}"/>"#),
+                    None => format!(r#"<Integer min="1" max="{max}"/>"#),
+                }
+            }
             Kind::Boolean => match spec.boolean_start(element) {
                 Some(s) => format!(r#"<Boolean start="{s}"/>"#),
                 None => "<Boolean/>".to_string(),
@@ -231,7 +226,7 @@ pub fn interface_table<M: Model>() -> String {
                 let items = EnumerationType::find(M::ENUMERATIONS, type_name)
                     .map(EnumerationType::item_list)
                     .unwrap_or_default();
-                format!("Enumeration ({items})")
+                format!("Integer ({items})")
             }
             Kind::Boolean => "Boolean".into(),
         };

@@ -46,7 +46,10 @@ pub fn guid<M: Model>() -> String {
         feed(format!("{:?}{:?}", v.causality, v.variability).as_bytes());
         match v.kind {
             Kind::Real { unit } => feed(unit.as_bytes()),
-            Kind::Enumeration { type_name } => feed(type_name.as_bytes()),
+            Kind::Enumeration { type_name } => {
+                feed(b"Integer");
+                feed(type_name.as_bytes())
+            }
             Kind::Boolean => feed(b"Boolean"),
         }
         match v.start {

@@ -33,7 +33,9 @@ pub enum Initial {
 pub enum Kind {
     /// A Real with a unit declared in [`UNITS`].
     Real { unit: &'static str },
-    /// An Enumeration of the named [`EnumerationType`]; read and written as fmi2Integer.
+    /// One of the items of the named [`EnumerationType`]: declared in the model
+    /// description as an Integer with min = 1 and max = the number of items (see
+    /// `description.rs` for why), read and written as fmi2Integer, checked on set.
     Enumeration { type_name: &'static str },
     /// A Boolean.
     Boolean,

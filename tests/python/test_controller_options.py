@@ -62,7 +62,7 @@ def open_fmu(path, name, start=None, logger=None):
     fmu.setupExperiment(startTime=0.0)
     for key, value in start.items():
         vr = [variables[key].valueReference]
-        if variables[key].type == "Enumeration":
+        if variables[key].type in ("Integer", "Enumeration"):
             fmu.setInteger(vr, [value])
         else:
             fmu.setReal(vr, [value])

@@ -61,7 +61,7 @@ def max_relative_difference(a, b):
 class FmpySlave:
     """An FMU through fmpy's FMU2Slave, in initialization mode after construction."""
 
-    def __init__(self, path, name):
+    def __init__(self, path, name, integers=None):
         from fmpy import extract, read_model_description
         from fmpy.fmi2 import FMU2Slave
 
@@ -73,6 +73,8 @@ class FmpySlave:
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
         self.fmu.instantiate()
         self.fmu.setupExperiment(startTime=0.0)
+        for key, value in (integers or {}).items():
+            self.fmu.setInteger([self.vr[key]], [value])
         self.fmu.enterInitializationMode()
 
     def vrs(self, names):
@@ -84,9 +86,9 @@ class FmpySlave:
         shutil.rmtree(self.unzipdir, ignore_errors=True)
 
 
-def run_fmpy(controller_fmu, plant_fmu, scheme, steps=STEPS):
+def run_fmpy(controller_fmu, plant_fmu, scheme, steps=STEPS, controller_integers=None):
     """u after each controller step, (steps, 2)."""
-    c = FmpySlave(controller_fmu, "controller")
+    c = FmpySlave(controller_fmu, "controller", controller_integers)
     p = FmpySlave(plant_fmu, "plant")
     cy, cu = c.vrs(MEASUREMENTS), c.vrs(CURRENTS)
     pu, py = p.vrs(CURRENTS), p.vrs(MEASUREMENTS)
@@ -134,7 +136,7 @@ def run_fmpy(controller_fmu, plant_fmu, scheme, steps=STEPS):
 # libcosim
 # ---------------------------------------------------------------------------------------
 
-def run_libcosim(controller_fmu, plant_fmu, steps=STEPS):
+def run_libcosim(controller_fmu, plant_fmu, steps=STEPS, controller_integers=None):
     """u after each libcosim step (fixed_step_algorithm, h = 1e5 ns), (steps, 2)."""
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
@@ -142,8 +144,8 @@ def run_libcosim(controller_fmu, plant_fmu, steps=STEPS):
     from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy.CosimSlave import CosimLocalSlave
 
-    # libcosim warns that it ignores Enumeration variables (law, reference, ...): they
-    # keep their start values, which is case 1.
+    # libcosim ignores Enumeration variables, so the FMUs declare their options (law,
+    # reference, ...) as Integers with min and max; they are set here as initial values.
     log_output_level(CosimLogLevel.ERROR)
     execution = CosimExecution.from_step_size(step_size=H_NS)
     c = execution.add_local_slave(CosimLocalSlave(fmu_path=str(controller_fmu),
@@ -156,6 +158,8 @@ def run_libcosim(controller_fmu, plant_fmu, steps=STEPS):
         return {v.name.decode(): v.reference for v in execution.slave_variables(index)}
 
     cv, pv = refs(c), refs(p)
+    for key, value in (controller_integers or {}).items():
+        assert execution.integer_initial_value(c, cv[key], value), key
     for name in MEASUREMENTS:
         assert execution.connect_real_variables(p, pv[name], c, cv[name]) == 0, name
     for name in CURRENTS:
@@ -273,3 +277,16 @@ def test_libcosim_is_jacobi_not_gauss_seidel(libcosim_trace, fmpy_gauss_seidel):
     # ... from then on the plant lags u by one step under libcosim.
     assert max_relative_difference(libcosim_trace[2:3], fmpy_gauss_seidel[2:3]) > 1e-2
     assert max_relative_difference(libcosim_trace, fmpy_gauss_seidel) > 1e-2
+
+
+
+def test_libcosim_sets_the_law_parameter(controller_fmu, plant_fmu):
+    """The options are Integers, so libcosim can select law (41); it then agrees with fmpy
+    running the same scheme, and differs from the proposed law."""
+    steps = 2000
+    law41 = {"law": 2}
+    cosim_41 = run_libcosim(controller_fmu, plant_fmu, steps, law41)
+    fmpy_41 = run_fmpy(controller_fmu, plant_fmu, "jacobi", steps, law41)
+    assert max_relative_difference(cosim_41, fmpy_41) <= TOLERANCE
+    cosim_22 = run_libcosim(controller_fmu, plant_fmu, steps)
+    assert max_relative_difference(cosim_41, cosim_22) > 1e-3

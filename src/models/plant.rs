@@ -53,7 +53,11 @@ const KT_FROM_SCHEDULE: i32 = 1;
 
 /// The plant model; its state (θ, θ̇) lives in the store's outputs.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
-pub struct Plant {}
+pub struct Plant {
+    /// The true kinematic parameters ϕk of (40), from the fixed geometry parameters
+    /// (computed once at initialization, not at every step).
+    phi_k: [f64; 3],
+}
 
 /// The arm's constants for one step.
 struct Arm {
@@ -107,12 +111,11 @@ fn actuator_gain(store: &Store, t: f64) -> Vector2<f64> {
 }
 
 /// Writes x, ẋ (true kinematics) and τ for the state in the store.
-fn write_outputs(store: &mut Store, torque: &Vector2<f64>) {
-    let phi_k: Vector3<f64> = geometry(store).phi_k();
+fn write_outputs(store: &mut Store, phi_k: &Vector3<f64>, torque: &Vector2<f64>) {
     let theta: Vector2<f64> = store.vector(vr::THETA);
     let theta_dot: Vector2<f64> = store.vector(vr::THETA_DOT);
-    store.set_vector(vr::X, &robot::forward_kinematics(&theta, &phi_k));
-    store.set_vector(vr::X_DOT, &(robot::jacobian(&theta, &phi_k) * theta_dot));
+    store.set_vector(vr::X, &robot::forward_kinematics(&theta, phi_k));
+    store.set_vector(vr::X_DOT, &(robot::jacobian(&theta, phi_k) * theta_dot));
     store.set_vector(vr::TAU, torque);
 }
 
@@ -277,7 +280,7 @@ impl Model for Plant {
     ];
 
     fn new() -> Self {
-        Plant {}
+        Plant::default()
     }
 
     fn initial_outputs(&mut self, store: &mut Store, time: f64) {
@@ -287,7 +290,9 @@ impl Model for Plant {
         store.set_vector(vr::THETA_DOT, &theta_dot0);
         let u: Vector2<f64> = store.vector(vr::U);
         let torque = actuator_gain(store, time).component_mul(&u);
-        write_outputs(store, &torque);
+        let phi_k = geometry(store).phi_k();
+        self.phi_k = [phi_k[0], phi_k[1], phi_k[2]];
+        write_outputs(store, &phi_k, &torque);
     }
 
     fn exit_initialization(
@@ -399,7 +404,7 @@ impl Model for Plant {
         }
         store.set_vector(vr::THETA, &theta);
         store.set_vector(vr::THETA_DOT, &theta_dot);
-        write_outputs(store, &arm.torque);
+        write_outputs(store, &Vector3::from(self.phi_k), &arm.torque);
         StepOutcome::Ok
     }
 }

@@ -89,7 +89,12 @@ impl ArmGeometry {
 /// x = ϕk1 [c1, s1] + ϕk2 [c12, s12] + ϕk3 [-s12, c12].
 #[inline]
 pub fn forward_kinematics(theta: &Vector2<f64>, phi_k: &Vector3<f64>) -> Vector2<f64> {
-    let t = Trig::new(theta);
+    forward_kinematics_at(&Trig::new(theta), phi_k)
+}
+
+/// [`forward_kinematics`] from precomputed [`Trig`] terms.
+#[inline]
+pub fn forward_kinematics_at(t: &Trig, phi_k: &Vector3<f64>) -> Vector2<f64> {
     Vector2::new(
         phi_k[0] * t.c1 + phi_k[1] * t.c12 - phi_k[2] * t.s12,
         phi_k[0] * t.s1 + phi_k[1] * t.s12 + phi_k[2] * t.c12,

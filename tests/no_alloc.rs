@@ -67,19 +67,10 @@ fn allocations_per_run(law: i32) -> usize {
     );
     let plant_u = [plant::vr::U, plant::vr::U + 1];
 
-    let callbacks = support::callbacks();
     let (name, guid) = support::c_strings("controller", &guid::<Controller>());
     // SAFETY: every pointer below points to live data of the right length.
     unsafe {
-        let c = fmu::fmi2Instantiate(
-            name.as_ptr(),
-            sys::fmi2Type_fmi2CoSimulation,
-            guid.as_ptr(),
-            c"file:///tmp".as_ptr(),
-            &callbacks,
-            0,
-            0,
-        );
+        let c = support::instantiate(Some(fmu::fmi2Instantiate), &name, &guid);
         assert!(!c.is_null(), "fmi2Instantiate returned NULL");
         ok(
             "fmi2SetupExperiment",
@@ -142,18 +133,9 @@ fn allocations_per_run(law: i32) -> usize {
 
 #[test]
 fn the_counter_sees_allocations_inside_the_exported_functions() {
-    let callbacks = support::callbacks();
     let (name, guid) = support::c_strings("controller", &guid::<Controller>());
     let (c, n) = count_allocations(|| unsafe {
-        fmu::fmi2Instantiate(
-            name.as_ptr(),
-            sys::fmi2Type_fmi2CoSimulation,
-            guid.as_ptr(),
-            c"file:///tmp".as_ptr(),
-            &callbacks,
-            0,
-            0,
-        )
+        support::instantiate(Some(fmu::fmi2Instantiate), &name, &guid)
     });
     assert!(!c.is_null());
     assert!(n > 0, "fmi2Instantiate allocates: the counter must see it");

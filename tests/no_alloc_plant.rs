@@ -14,7 +14,7 @@ use adaptive_jacobian_fmu::fmi2::instance::{Instance, Status};
 use adaptive_jacobian_fmu::models::controller::{self, Controller};
 use adaptive_jacobian_fmu::models::plant::{vr, Plant};
 
-use support::{count_allocations, ok, sys, H, STEPS};
+use support::{count_allocations, ok, H, STEPS};
 
 #[global_allocator]
 static ALLOCATOR: support::CountingAllocator = support::CountingAllocator;
@@ -24,18 +24,9 @@ use fmi2_exports as fmu;
 
 #[test]
 fn the_counter_sees_allocations_inside_the_exported_functions() {
-    let callbacks = support::callbacks();
     let (name, guid) = support::c_strings("plant", &guid::<Plant>());
     let (c, n) = count_allocations(|| unsafe {
-        fmu::fmi2Instantiate(
-            name.as_ptr(),
-            sys::fmi2Type_fmi2CoSimulation,
-            guid.as_ptr(),
-            c"file:///tmp".as_ptr(),
-            &callbacks,
-            0,
-            0,
-        )
+        support::instantiate(Some(fmu::fmi2Instantiate), &name, &guid)
     });
     assert!(!c.is_null());
     assert!(n > 0, "fmi2Instantiate allocates: the counter must see it");
@@ -68,19 +59,10 @@ fn plant_step_allocates_nothing_after_initialization() {
     assert_eq!(ctrl.setup_experiment(None, 0.0, None), Status::Ok);
     assert_eq!(ctrl.enter_initialization_mode(), Status::Ok);
 
-    let callbacks = support::callbacks();
     let (name, guid) = support::c_strings("plant", &guid::<Plant>());
     // SAFETY: every pointer below points to live data of the right length.
     let total = unsafe {
-        let c = fmu::fmi2Instantiate(
-            name.as_ptr(),
-            sys::fmi2Type_fmi2CoSimulation,
-            guid.as_ptr(),
-            c"file:///tmp".as_ptr(),
-            &callbacks,
-            0,
-            0,
-        );
+        let c = support::instantiate(Some(fmu::fmi2Instantiate), &name, &guid);
         assert!(!c.is_null(), "fmi2Instantiate returned NULL");
         ok(
             "fmi2SetupExperiment",

@@ -197,11 +197,17 @@ impl Controller {
     }
 
     /// Evaluates the law at the samples in `store` and the estimates at `time`.
-    fn evaluate(&self, config: &Config, store: &Store, time: f64) -> control::ControlOutput {
+    fn evaluate(
+        &self,
+        config: &Config,
+        est: &Estimates,
+        store: &Store,
+        time: f64,
+    ) -> control::ControlOutput {
         control::evaluate(
             config.law,
             &config.gains,
-            &estimates(store),
+            est,
             &self.measurement(config, store),
             &Self::desired(config, store, time),
             config.singularity_threshold,
@@ -221,7 +227,7 @@ impl Controller {
         self.filter_state = [x[0], x[1]];
         let config = Config::from_store(store);
         self.config = Some(config);
-        let out = self.evaluate(&config, store, time);
+        let out = self.evaluate(&config, &estimates(store), store, time);
         Self::write_outputs(store, &out);
         out.jacobian_damped
     }
@@ -393,8 +399,8 @@ impl Model for Controller {
             };
         };
         let filter_time_constant = config.filter_time_constant;
-        let out = self.evaluate(config, store, time);
         let mut next = estimates(store);
+        let out = self.evaluate(config, &next, store, time);
         control::advance_estimates(&mut next, &out.rates, step);
         let finite = out.u.iter().all(|v| v.is_finite())
             && out.sliding.iter().all(|v| v.is_finite())

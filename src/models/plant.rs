@@ -114,8 +114,9 @@ fn actuator_gain(store: &Store, t: f64) -> Vector2<f64> {
 fn write_outputs(store: &mut Store, phi_k: &Vector3<f64>, torque: &Vector2<f64>) {
     let theta: Vector2<f64> = store.vector(vr::THETA);
     let theta_dot: Vector2<f64> = store.vector(vr::THETA_DOT);
-    store.set_vector(vr::X, &robot::forward_kinematics(&theta, phi_k));
-    store.set_vector(vr::X_DOT, &(robot::jacobian(&theta, phi_k) * theta_dot));
+    let trig = robot::Trig::new(&theta);
+    store.set_vector(vr::X, &robot::forward_kinematics_at(&trig, phi_k));
+    store.set_vector(vr::X_DOT, &(robot::jacobian_at(&trig, phi_k) * theta_dot));
     store.set_vector(vr::TAU, torque);
 }
 

@@ -87,6 +87,33 @@ pub fn c_strings(name: &str, guid: &str) -> (CString, CString) {
     (CString::new(name).unwrap(), CString::new(guid).unwrap())
 }
 
+/// Calls an exported `fmi2Instantiate` for Co-Simulation with [`callbacks`] (the FMU
+/// copies the callbacks and the name, so nothing here has to outlive the call). Makes
+/// no heap allocation of its own: the strings come from [`c_strings`], made beforehand,
+/// so that a counted call sees only the FMU's allocations.
+///
+/// # Safety
+/// `instantiate` is an `fmi2Instantiate` of this test binary.
+pub unsafe fn instantiate(
+    instantiate: sys::fmi2InstantiateTYPE,
+    name: &CString,
+    guid: &CString,
+) -> sys::fmi2Component {
+    let callbacks = callbacks();
+    // SAFETY: live NUL-terminated strings and callbacks for the duration of the call.
+    unsafe {
+        instantiate.expect("fmi2Instantiate")(
+            name.as_ptr(),
+            sys::fmi2Type_fmi2CoSimulation,
+            guid.as_ptr(),
+            c"file:///tmp".as_ptr(),
+            &callbacks,
+            0,
+            0,
+        )
+    }
+}
+
 /// Panics unless `status` is fmi2OK.
 pub fn ok(call: &str, status: sys::fmi2Status) {
     assert_eq!(status, sys::fmi2Status_fmi2OK, "{call} returned {status}");

@@ -4,12 +4,14 @@
 //!
 //! - [`robot`], [`trajectory`], [`control`]: the pure math core, no FMI;
 //! - [`fmi2`]: the FMI 2.0 layer shared by every FMU;
-//! - [`models`]: the FMUs' models (controller, plant, and the no-math floor).
+//! - [`models`]: the FMUs' models (controller, plant, and the no-math floor);
+//! - [`ssp`]: the closed loop as an SSP 1.0 system (SSD, parameter sets, checks).
 
 pub mod control;
 pub mod fmi2;
 pub mod models;
 pub mod robot;
+pub mod ssp;
 pub mod trajectory;
 
 /// A tiny deterministic xorshift64 generator for the unit tests' random samples.

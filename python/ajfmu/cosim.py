@@ -1,4 +1,4 @@
-"""Co-simulation of the controller and the plant on fmpy, Gauss-Seidel, fixed step.
+"""Co-simulation of the controller and the plant on fmpy, fixed step, Gauss-Seidel (or libcosim's Jacobi sequence).
 
 Each communication step k (t = t0 + k h):
 
@@ -298,7 +298,7 @@ RECORDED = {  # name -> number of columns
 
 
 def simulate(controller, plant, h=cases.H_CANONICAL, t_end=cases.T_END, t0=0.0,
-             record_dt=1e-3, circle=None, shadow=None):
+             record_dt=1e-3, circle=None, shadow=None, scheme="gauss-seidel"):
     """Run the closed loop from t0 to t_end with communication step h.
 
     `controller` and `plant` are fresh components (constructed, not initialized); they are
@@ -312,7 +312,17 @@ def simulate(controller, plant, h=cases.H_CANONICAL, t_end=cases.T_END, t0=0.0,
     "shadow_max_rel_du" (|Δu| / max(|u|, 1), maximised over steps and components).
     If a component refuses a step, SimulationDiverged is raised with the samples so far
     in its `partial` attribute.
+
+    `scheme`: "gauss-seidel" (the default, control-law.md: the plant is driven over
+    [t_k, t_k + h] by the u computed from the samples at t_k) or "jacobi", the sequence of
+    libcosim's fixed-step master: both components step from the values exchanged before
+    the step, so the plant is driven by the u of the previous controller step (by the u of
+    initialization in the first step), and the communication points are libcosim's,
+    t_k = (t0_ns + k h_ns) / 1e9 with integer nanoseconds, each step t_(k+1) - t_k.
     """
+    if scheme not in ("gauss-seidel", "jacobi"):
+        raise ValueError(f"scheme {scheme!r}: use 'gauss-seidel' or 'jacobi'")
+    jacobi = scheme == "jacobi"
     n_steps = round((t_end - t0) / h)
     if not math.isclose(n_steps * h, t_end - t0, rel_tol=1e-9):
         raise ValueError(f"h = {h} does not divide [{t0}, {t_end}]")
@@ -337,32 +347,40 @@ def simulate(controller, plant, h=cases.H_CANONICAL, t_end=cases.T_END, t0=0.0,
     if shadow is not None:
         shadow.set_plant_outputs(y)
         shadow.initialize(t0)
+    if jacobi:
+        t0_ns, h_ns = round(t0 * 1e9), round(h * 1e9)
+        u = ctrl_u()  # what libcosim passes to the plant in the first step
     k = 0
     try:
         for k in range(n_steps + 1):
-            t = t0 + k * h
+            if jacobi:
+                t = (t0_ns + k * h_ns) / 1e9
+                h_k = (t0_ns + (k + 1) * h_ns) / 1e9 - t
+                u_held = u
+            else:
+                t, h_k = t0 + k * h, h
             ctrl_set(y)
             if k % every == 0:
                 est = controller.get_estimates()
-                ctrl_step(t, h)
+                ctrl_step(t, h_k)
                 out = controller.get_outputs()
                 u = out[0:2]
                 rows.append((t, *y, *circle_reference(t, center, radius, rate, phase)[0],
                              *out, *est))
             else:
-                ctrl_step(t, h)
+                ctrl_step(t, h_k)
                 u = ctrl_u()
             if shadow is not None:
                 shadow.set_plant_outputs(y)
-                shadow.do_step(t, h)
+                shadow.do_step(t, h_k)
                 us = shadow.get_u()
                 for a, b in zip(u, us):
                     d = abs(a - b)
                     max_abs = max(max_abs, d)
                     max_rel = max(max_rel, d / max(abs(a), 1.0))
             if k < n_steps:
-                plant_set(u)
-                plant_step(t, h)
+                plant_set(u_held if jacobi else u)
+                plant_step(t, h_k)
                 y = plant_out()
     except SimulationDiverged as exc:
         exc.partial = _to_arrays(rows)
@@ -413,7 +431,7 @@ def error_norm_at_end(result):
 
 def run_case(law, case, controller="fmu", plant="fmu", h=cases.H_CANONICAL,
              t_end=cases.T_END, controller_overrides=None, plant_overrides=None,
-             controller_path=CONTROLLER_FMU, plant_path=PLANT_FMU):
+             controller_path=CONTROLLER_FMU, plant_path=PLANT_FMU, scheme="gauss-seidel"):
     """Build the components for (law, case), run, close them, return the result.
 
     A top-level function so that it can run in a worker process. If the run diverges the
@@ -427,7 +445,8 @@ def run_case(law, case, controller="fmu", plant="fmu", h=cases.H_CANONICAL,
         pl = make_plant(plant, psv, plant_path)
         try:
             try:
-                result = simulate(ctrl, pl, h=h, t_end=t_end, circle=cases.circle_from(csv))
+                result = simulate(ctrl, pl, h=h, t_end=t_end, circle=cases.circle_from(csv),
+                                  scheme=scheme)
                 result.update(diverged_at=None, diverged_because=None)
             except SimulationDiverged as exc:
                 result = exc.partial

@@ -1,9 +1,13 @@
 //! Packs the built shared libraries into `.fmu` archives.
 //!
-//! Usage: `package-fmus [--profile release|debug] [--out DIR] [--write-descriptions]`,
-//! or `package-fmus --interface-tables` (the Markdown tables of README.md)
+//! Usage: `package-fmus [--profile release|debug] [--out DIR] [--ssp-out FILE]
+//! [--write-descriptions]`, or `package-fmus --interface-tables` (the Markdown tables of
+//! README.md), or `package-fmus --check-ssp FILE.ssp` (check an SSP archive's SSD and
+//! parameter sets against its FMUs; exit status 1 and one line per problem if any)
 //! (run by `scripts/build-fmus` after `cargo build`). `--write-descriptions` also
 //! regenerates `modelDescription/*.xml`, which a test compares with the variable tables.
+//! After the FMUs it writes the closed loop as an SSP (default
+//! `target/ssp/PlanarArmTracking.ssp`) from the FMUs just written, and checks it.
 
 use std::path::{Path, PathBuf};
 
@@ -11,6 +15,7 @@ use adaptive_jacobian_fmu::fmi2::description::model_description;
 use adaptive_jacobian_fmu::fmi2::model::Model;
 use adaptive_jacobian_fmu::fmi2::package::write_fmu;
 use adaptive_jacobian_fmu::models::{controller::Controller, null::NullController, plant::Plant};
+use adaptive_jacobian_fmu::ssp;
 
 fn pack<M: Model>(
     root: &Path,
@@ -36,16 +41,52 @@ fn pack<M: Model>(
     Ok(fmu)
 }
 
+/// Writes the SSP from the FMUs in `fmu_dir`, then checks the archive as written; a bad
+/// archive is removed.
+fn write_ssp(fmu_dir: &Path, ssp: &Path) -> Result<(), Vec<String>> {
+    let spec = ssp::planar_arm_tracking().map_err(|e| vec![e])?;
+    ssp::write::write_ssp(&spec, fmu_dir, ssp).map_err(|e| vec![e])?;
+    ssp::check::check_archive(ssp).inspect_err(|_| {
+        let _ = std::fs::remove_file(ssp);
+    })
+}
+
+fn check_ssp(path: &Path) -> ! {
+    match ssp::check::check_archive(path) {
+        Ok(()) => {
+            println!("{}: SSD and parameter sets match the FMUs", path.display());
+            std::process::exit(0)
+        }
+        Err(errors) => {
+            for e in &errors {
+                eprintln!("package-fmus: {e}");
+            }
+            eprintln!(
+                "package-fmus: {} refused ({} problem(s))",
+                path.display(),
+                errors.len()
+            );
+            std::process::exit(1)
+        }
+    }
+}
+
 fn main() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let mut profile = "release".to_string();
     let mut out = root.join("target").join("fmu");
+    let mut ssp_out = root
+        .join("target")
+        .join("ssp")
+        .join(format!("{}.ssp", ssp::SYSTEM_NAME));
     let mut write_descriptions = false;
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         match arg.as_str() {
             "--profile" => profile = args.next().expect("--profile needs a value"),
             "--out" => out = PathBuf::from(args.next().expect("--out needs a value")),
+            "--ssp-out" => ssp_out = PathBuf::from(args.next().expect("--ssp-out needs a value")),
+            "--check-ssp" => check_ssp(Path::new(&args.next().expect("--check-ssp needs a file"))),
             "--write-descriptions" => write_descriptions = true,
             "--interface-tables" => {
                 use adaptive_jacobian_fmu::fmi2::description::interface_table;
@@ -88,5 +129,14 @@ fn main() {
     }
     if failed {
         std::process::exit(1);
+    }
+    match write_ssp(&out, &ssp_out) {
+        Ok(()) => println!("wrote {}", ssp_out.display()),
+        Err(errors) => {
+            for e in errors {
+                eprintln!("package-fmus: {e}");
+            }
+            std::process::exit(1);
+        }
     }
 }

@@ -1,5 +1,6 @@
 """The closed loop as an SSP (target/ssp/PlanarArmTracking.ssp, written by
-scripts/build-fmus): valid against the SSP 1.0 schemas, its parameter sets equal to the
+scripts/build-fmus): valid against the SSP 1.0 schemas (lxml with the schemas fmpy ships,
+and pyssp-standard), its parameter sets equal to the
 canonical cases of python/ajfmu/cases.py, its FMUs the ones built and clean under
 `fmpy validate`, and it runs unchanged in two engines that are not ours:
 
@@ -9,7 +10,8 @@ canonical cases of python/ajfmu/cases.py, its FMUs the ones built and clean unde
   our Gauss-Seidel runs); case 2, selected by applying resources/case2.ssv, likewise.
 - fmpy (`fmpy.ssp.simulation.simulate_ssp`): fmpy 0.3.32 does not apply the SSD's
   parameter bindings, so the .ssv is read and passed as `parameter_set`. Its master is
-  pure Python (about 0.2 ms per step here), so it runs 0.5 s (5000 steps) of each case,
+  pure Python (about 0.15 ms per step here, 30 s for the 20 s case), so it runs the
+  first 2 s (20,000 steps, the transient that dominates the RMSE) of each case,
   compared to 1e-12 with the same sequence driven through our own fast FMU wrappers:
   fmpy steps every component from the connector values of the previous step (Jacobi),
   the connector values start at 0 (the first step sees zero inputs), and time advances
@@ -19,11 +21,11 @@ Finally `package-fmus --check-ssp` refuses archives with a connection to an unkn
 connector, a unit mismatch across a connection, or an unknown parameter.
 """
 
+import contextlib
 import io
 import json
-import math
 import os
-import shutil
+import re
 import subprocess
 import zipfile
 from pathlib import Path
@@ -126,6 +128,30 @@ def test_valid_against_the_ssp_1_0_schemas(ssp, member, xsd):
     s = schema(xsd)
     doc = etree.parse(io.BytesIO(read_member(ssp, member)))
     assert s.validate(doc), "\n".join(str(e) for e in s.error_log)
+
+
+def test_pyssp_standard_validates_the_archive(ssp):
+    """A second validator: pyssp-standard (xmlschema, not libxml2) on the SSD and every
+    .ssv, and its check of the connections' semantics (output -> input, one source per
+    input, connectors that exist)."""
+    import warnings
+
+    from pyssp_standard.ssp import SSP as PysspArchive
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        with PysspArchive(str(ssp), mode="r") as archive:
+            assert sorted(archive.resources) == sorted(
+                ["AdaptiveJacobianController.fmu", "PlanarArmPlant.fmu", "case1.ssv",
+                 "case2.ssv"])
+            with archive.system_structure as ssd:
+                ssd.__check_compliance__()  # raises on a schema violation
+                assert ssd.system.check_connections(connector_not_in_system=True) == []
+            sets = archive.ssv
+            assert len(sets) == 2
+            for ssv in sets:
+                ssv.__check_compliance__()
+                assert len(ssv.parameters) == len(parameter_set(ssp, 1))
 
 
 def test_a_broken_ssd_fails_the_schema(ssp):
@@ -318,7 +344,7 @@ def test_libcosim_case2_from_case2_ssv_is_table1_within_2_percent(ssp):
 # fmpy
 # ---------------------------------------------------------------------------------------
 
-FMPY_STOP = 0.5
+FMPY_STOP = 2.0
 
 
 def fmpy_parameter_set(ssp_path, case, fmu_variables):
@@ -427,3 +453,30 @@ def test_check_ssp_refuses_bad_input_with_a_clear_message(ssp, tmp_path, member,
     assert proc.returncode == 1
     assert message in proc.stderr, proc.stderr
     assert "refused" in proc.stderr
+
+
+# ---------------------------------------------------------------------------------------
+# README.md's libcosim example, run verbatim
+# ---------------------------------------------------------------------------------------
+
+def test_readme_ssp_example_runs_case1_in_libcosim(ssp):
+    text = (REPO / "README.md").read_text()
+    match = re.search(r"<!-- ssp-example -->\s*```python\n(.*?)```", text, re.S)
+    assert match, "README.md lost its marked libcosim example"
+    out = io.StringIO()
+    cwd = os.getcwd()
+    os.chdir(REPO)
+    try:
+        with contextlib.redirect_stdout(out):
+            exec(compile(match.group(1), "README.md SSP example", "exec"),
+                 {"__name__": "__readme__"})
+    finally:
+        os.chdir(cwd)
+    printed = out.getvalue()
+    found = re.search(r"tracking error at t = 20\.0 s: ([-+0-9.]+) mm, ([-+0-9.]+) mm",
+                      printed)
+    assert found, printed
+    # Table 1's run ends 1.4 mm from the circle (Gauss-Seidel); libcosim's Jacobi run
+    # must end as close (the arm starts 0.67 m away)
+    e1, e2 = float(found.group(1)), float(found.group(2))
+    assert (e1 * e1 + e2 * e2) ** 0.5 < 3.0

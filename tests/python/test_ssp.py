@@ -17,13 +17,13 @@ canonical cases of python/ajfmu/cases.py, its FMUs the ones built and clean unde
   the connector values start at 0 (the first step sees zero inputs), and time advances
   by repeated addition of the step.
 
-Finally `package-fmus --check-ssp` refuses archives with a connection to an unknown
+A third engine, ecos (ecospy), runs both cases for 20 s as well. Finally
+`package-fmus --check-ssp` refuses archives with a connection to an unknown
 connector, a unit mismatch across a connection, or an unknown parameter.
 """
 
 import contextlib
 import io
-import json
 import os
 import re
 import subprocess
@@ -34,75 +34,29 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from ajfmu import cases, cosim
-from ajfmu.controller import circle_reference
+from ajfmu import cases
+from ajfmu import ssp as ssp_run
 
 REPO = Path(__file__).resolve().parents[2]
-SSP = REPO / "target" / "ssp" / "PlanarArmTracking.ssp"
 PACKER = REPO / "target" / "release" / "package-fmus"
-H = 1e-4
-H_NS = 100_000
-STEPS = 200_000  # 20 s
+H, H_NS, STEPS = ssp_run.H, ssp_run.H_NS, ssp_run.STEPS
 TOLERANCE = 1e-12  # on |a - b| / max(|a|, 1)
-SSD_NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
-          "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
-          "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
-COMPONENTS = {"controller": "resources/AdaptiveJacobianController.fmu",
-              "plant": "resources/PlanarArmPlant.fmu"}
-
-
-def max_relative_difference(a, b):
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    assert a.shape == b.shape, (a.shape, b.shape)
-    return float(np.max(np.abs(a - b) / np.maximum(np.abs(a), 1.0)))
+SSD_NS = ssp_run.NS
+COMPONENTS = ssp_run.COMPONENTS
+max_relative_difference = ssp_run.max_relative_difference
+read_member = ssp_run.read_member
+parameter_set = ssp_run.parameter_set
 
 
 @pytest.fixture(scope="module")
 def ssp():
-    assert SSP.is_file(), f"{SSP} is missing: scripts/build-fmus writes it"
-    return SSP
-
-
-def read_member(ssp_path, name):
-    with zipfile.ZipFile(ssp_path) as z:
-        return z.read(name)
+    assert ssp_run.SSP.is_file(), f"{ssp_run.SSP} is missing: scripts/build-fmus writes it"
+    return ssp_run.SSP
 
 
 def schema(name):
     import fmpy
     return etree.XMLSchema(file=str(Path(fmpy.__file__).parent / "ssp" / "schema" / name))
-
-
-def parameter_set(ssp_path, case):
-    """{name: value} of resources/case<N>.ssv, Integers as int, Reals as float."""
-    root = etree.fromstring(read_member(ssp_path, f"resources/case{case}.ssv"))
-    out = {}
-    for p in root.iterfind("ssv:Parameters/ssv:Parameter", SSD_NS):
-        (typed,) = list(p)
-        kind = etree.QName(typed).localname
-        out[p.get("name")] = int(typed.get("value")) if kind == "Integer" else float(
-            typed.get("value"))
-    return out
-
-
-def split_by_component(values, variables):
-    """{component: {name: value}} by which FMU has the variable (exactly one does)."""
-    out = {c: {} for c in variables}
-    for name, value in values.items():
-        owners = [c for c, names in variables.items() if name in names]
-        assert len(owners) == 1, (name, owners)
-        out[owners[0]][name] = value
-    return out
-
-
-@pytest.fixture(scope="module")
-def fmu_variables(ssp):
-    from fmpy import read_model_description
-    out = {}
-    for component, source in COMPONENTS.items():
-        md = read_model_description(io.BytesIO(read_member(ssp, source)))
-        out[component] = {v.name for v in md.modelVariables}
-    return out
 
 
 # ---------------------------------------------------------------------------------------
@@ -211,91 +165,10 @@ def test_fmpy_validate_is_clean_on_each_fmu_inside(ssp, tmp_path):
 # libcosim
 # ---------------------------------------------------------------------------------------
 
-def run_libcosim(ssp_path, steps=STEPS, step_size=H_NS, parameters=None):
-    """x and u of libcosim's run of the .ssp, every step from 0: (t, x (n, 2), u (n, 2)).
-
-    `parameters`: {name: value} applied as initial values after loading (a parameter set
-    other than the SSD's default)."""
-    from libcosimpy.CosimEnums import CosimVariableType
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
-
-    # ERROR: libcosim warns about each name of the shared parameter set that a
-    # component does not have (SSP 1.0 says such names are ignored).
-    log_output_level(CosimLogLevel.ERROR)
-    kwargs = {} if step_size is None else {"step_size": step_size}
-    execution = CosimExecution.from_ssp_file(str(ssp_path), **kwargs)
-    index = {s.name.decode(): s.index for s in execution.slave_infos()}
-    assert sorted(index) == ["controller", "plant"]
-    variables = {c: {v.name.decode(): v for v in execution.slave_variables(i)}
-                 for c, i in index.items()}
-    for component, values in split_by_component(
-            parameters or {}, {c: set(v) for c, v in variables.items()}).items():
-        for name, value in values.items():
-            ref = variables[component][name].reference
-            if isinstance(value, int):
-                assert execution.integer_initial_value(index[component], ref, value), name
-            else:
-                assert execution.real_initial_value(index[component], ref, value), name
-    observer = CosimObserver.create_time_series(buffer_size=steps + 10)
-    assert execution.add_observer(observer)
-    series = [("plant", "x[1]"), ("plant", "x[2]"), ("controller", "u[1]"),
-              ("controller", "u[2]")]
-    for c, n in series:
-        observer.start_time_series(index[c], variables[c][n].reference, CosimVariableType.REAL)
-    assert execution.step(steps), "libcosim step failed"
-    assert execution.status().current_time == steps * H_NS
-    columns = []
-    for c, n in series:
-        # libcosimpy 0.0.6 returns one sample less than asked for when from_step = 0:
-        # step 0 (the values after initialization) and steps 1..n are read separately
-        ref = variables[c][n].reference
-        t0, s0, v0 = observer.time_series_real_samples(index[c], ref, from_step=0,
-                                                       sample_count=2)
-        times, step_numbers, values = observer.time_series_real_samples(
-            index[c], ref, from_step=1, sample_count=steps)
-        times, step_numbers, values = (list(t0) + list(times), list(s0) + list(step_numbers),
-                                       list(v0) + list(values))
-        assert step_numbers == list(range(steps + 1)), (c, n)
-        columns.append(values)
-    t = np.asarray(times, dtype=float) / 1e9
-    data = np.array(columns).T
-    return t, data[:, 0:2], data[:, 2:4]
-
-
-def run_our_jacobi(ssp_path, case, t_end=cases.T_END):
-    """Our driver (cosim.simulate), libcosim's Jacobi sequence, the .ssv's parameters."""
-    from fmpy import read_model_description
-    values = parameter_set(ssp_path, case)
-    names = {c: {v.name for v in read_model_description(str(path)).modelVariables}
-             for c, path in (("controller", cosim.CONTROLLER_FMU), ("plant", cosim.PLANT_FMU))}
-    by = split_by_component(values, names)
-    controller = cosim.FMUController(cosim.CONTROLLER_FMU, by["controller"])
-    try:
-        plant = cosim.FMUPlant(cosim.PLANT_FMU, by["plant"])
-        try:
-            return cosim.simulate(controller, plant, h=H, t_end=t_end,
-                                  circle=cases.circle_from(values), scheme="jacobi")
-        finally:
-            plant.close()
-    finally:
-        controller.close()
-
-
-def libcosim_rmse(t, x, values):
-    """RMSE (43) over the 1 ms samples 0..20 s of x - xd, xd from the parameter set."""
-    every = 10
-    center, radius, rate, phase = cases.circle_from(values)
-    ts, xs = t[::every], x[::every]
-    xd = np.array([circle_reference(ti, center, radius, rate, phase)[0] for ti in ts])
-    return np.sqrt(np.mean((xs - xd) ** 2, axis=0))
-
-
-def table1(name):
-    rows = json.loads((REPO / "docs" / "results" / "table1.json").read_text())
-    (row,) = [r for r in rows if r["name"] == name]
-    return np.array(row["rmse"])
+run_libcosim = ssp_run.run_libcosim
+run_our_jacobi = ssp_run.run_our_jacobi
+libcosim_rmse = ssp_run.rmse
+table1 = ssp_run.table1
 
 
 @pytest.fixture(scope="module")
@@ -347,63 +220,41 @@ def test_libcosim_case2_from_case2_ssv_is_table1_within_2_percent(ssp):
 FMPY_STOP = 2.0
 
 
-def fmpy_parameter_set(ssp_path, case, fmu_variables):
-    """resources/case<N>.ssv as fmpy's simulate_ssp wants it: system-level names
-    ("controller.alpha"), since fmpy 0.3.32 does not apply the SSD's bindings."""
-    from fmpy.ssp.ssd import read_ssv
-    ps = read_ssv(str(ssp_path), resource=f"resources/case{case}.ssv")
-    for p in ps.parameters:
-        (component,) = [c for c, names in fmu_variables.items() if p.name in names]
-        p.name = f"{component}.{p.name}"
-    return ps
-
-
-def fmpy_sequence(ssp_path, case, stop_time):
-    """fmpy's simulate_ssp sequence through our FMU wrappers: Jacobi, connector values
-    starting at 0, t accumulated. Rows: (t, plant x after the step, controller u after)."""
-    from fmpy import read_model_description
-    values = parameter_set(ssp_path, case)
-    names = {c: {v.name for v in read_model_description(str(path)).modelVariables}
-             for c, path in (("controller", cosim.CONTROLLER_FMU), ("plant", cosim.PLANT_FMU))}
-    by = split_by_component(values, names)
-    c = cosim.FMUController(cosim.CONTROLLER_FMU, by["controller"])
-    p = cosim.FMUPlant(cosim.PLANT_FMU, by["plant"])
-    try:
-        p.initialize()
-        c.initialize()
-        y, u = [0.0] * 8, [0.0] * 2
-        t, rows = 0.0, []
-        get_x = p.real_getter(["x[1]", "x[2]"])
-        while t < stop_time:
-            c.set_plant_outputs(y)
-            c.do_step(t, H)
-            u_next = c.get_u()
-            p.set_u(u)
-            p.do_step(t, H)
-            y, u = p.outputs(), u_next
-            rows.append((t, *get_x(), *u))
-            t += H
-    finally:
-        c.close()
-        p.close()
-    return np.array(rows)
-
-
 @pytest.mark.parametrize("case", [1, 2])
-def test_fmpy_simulate_ssp_runs_the_ssp_with_the_ssv(ssp, fmu_variables, case):
-    from fmpy.ssp.simulation import simulate_ssp
-    ps = fmpy_parameter_set(ssp, case, fmu_variables)
-    result = simulate_ssp(str(ssp), stop_time=FMPY_STOP, step_size=H, parameter_set=ps)
-    expected = fmpy_sequence(ssp, case, FMPY_STOP)
-    got = np.column_stack([result["time"], result["plant.x[1]"], result["plant.x[2]"],
-                           result["controller.u[1]"], result["controller.u[2]"]])
+def test_fmpy_simulate_ssp_runs_the_ssp_with_the_ssv(ssp, case):
+    got = ssp_run.run_fmpy(ssp, case, FMPY_STOP)
+    expected = ssp_run.fmpy_sequence(ssp, case, FMPY_STOP)
     assert got.shape == expected.shape
+    # t accumulates rounding, so `while t < stop` makes one step more than stop / h
+    assert len(got) == round(FMPY_STOP / H) + 1
     assert max_relative_difference(got, expected) <= TOLERANCE
     # the parameter set made the difference: without it the FMUs' defaults run
     if case == 2:
+        from fmpy.ssp.simulation import simulate_ssp
         default = simulate_ssp(str(ssp), stop_time=0.05, step_size=H)
         assert max_relative_difference(default["controller.u[1]"],
-                                       result["controller.u[1]"][:len(default)]) > 1e-6
+                                       got[:len(default), 3]) > 1e-6
+
+
+# ---------------------------------------------------------------------------------------
+# ecos (ecospy), a third engine
+# ---------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("case", [1, 2])
+def test_ecos_runs_both_cases_for_20_s_like_libcosim(ssp, case):
+    """ecos applies case1.ssv when `init` names the bound set, and case2.ssv set value by
+    value before `init`. Its master is Jacobi like libcosim's, but it advances time by
+    repeated addition (3e-11 s off libcosim's integer-ns points after 20 s), so it agrees
+    with our Jacobi driver to 1e-9 instead of bit for bit."""
+    values = parameter_set(ssp, case)
+    t, x = ssp_run.run_ecos(ssp, case)
+    assert len(t) == STEPS // 10 + 1
+    rmse = libcosim_rmse(t, x, values, every=1)
+    reference = table1(f"proposed case {case}")
+    assert np.all(np.abs(rmse / reference - 1) <= 0.02), (rmse, reference)
+    ours = run_our_jacobi(ssp, case)
+    assert np.max(np.abs(t - ours["t"])) < 1e-9
+    assert max_relative_difference(x, ours["x"]) <= 1e-9
 
 
 # ---------------------------------------------------------------------------------------

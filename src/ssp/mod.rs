@@ -23,7 +23,8 @@ use crate::models::{controller::Controller, plant::Plant};
 
 /// Name of the system (the archive is `<SYSTEM_NAME>.ssp`).
 pub const SYSTEM_NAME: &str = "PlanarArmTracking";
-/// The SSD at the archive's root (the name SSP 1.0 §6 gives the default variant).
+/// The SSD at the archive's root: the name SSP 1.0 gives the archive's default system
+/// structure, and the one libcosim and fmpy open.
 pub const SSD_FILE: &str = "SystemStructure.ssd";
 /// Communication step of the closed loop: control-law.md, "Discretisation" (h = 0.1 ms).
 pub const COMMUNICATION_STEP: f64 = 1e-4;
@@ -198,6 +199,7 @@ pub(crate) fn connector_kind(c: Causality) -> &'static str {
         Causality::Input => "input",
         Causality::Output => "output",
         Causality::Parameter => "parameter",
+        // not coupled in this system; observable like an output
         Causality::Local => "output",
     }
 }

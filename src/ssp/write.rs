@@ -12,7 +12,7 @@ use std::path::Path;
 use zip::write::SimpleFileOptions;
 
 use super::{connector_kind, unit_of, ComponentSpec, ParameterSet, SystemSpec, Value, SSD_FILE};
-use crate::fmi2::variables::{unit_def, BaseType, Causality, UnitDef, Variability};
+use crate::fmi2::variables::{unit_def, BaseType, Causality, UnitDef};
 
 pub const NS_SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
 pub const NS_SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
@@ -220,8 +220,8 @@ pub fn ssd(spec: &SystemSpec) -> Result<String, String> {
     Ok(x)
 }
 
-/// The text of a parameter set's `.ssv`. Each name must be a parameter (fixed or tunable,
-/// initial exact) of exactly one component, with a value of its type.
+/// The text of a parameter set's `.ssv`. Each name must be a parameter of exactly one
+/// component, with a value of its type.
 pub fn ssv(set: &ParameterSet, components: &[ComponentSpec]) -> Result<String, String> {
     let mut units = BTreeSet::new();
     let mut body = String::new();
@@ -254,7 +254,7 @@ pub fn ssv(set: &ParameterSet, components: &[ComponentSpec]) -> Result<String, S
                 ))
             }
         };
-        if v.causality != Causality::Parameter || v.variability == Variability::Continuous {
+        if v.causality != Causality::Parameter {
             return Err(format!(
                 "parameter set {}: {}.{name} is not a parameter",
                 set.name, component.name

@@ -7,6 +7,7 @@
 //! - [`models`]: the FMUs' models (controller, plant, and the no-math floor);
 //! - [`ssp`]: the closed loop as an SSP 1.0 system (SSD, parameter sets, checks).
 
+pub mod chain;
 pub mod control;
 pub mod fmi2;
 pub mod models;

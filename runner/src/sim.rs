@@ -1,0 +1,265 @@
+//! One closed-loop run of the controller FMU and the plant FMU, and its metrics.
+//!
+//! The loop is python/ajfmu/cosim.py's `simulate` (Gauss-Seidel), so that the metrics
+//! equal the fmpy driver's: at t_k = k h, k = 0..n (n = T / h), the controller gets the
+//! plant's outputs at t_k and steps; for k < n the plant gets the new u and integrates
+//! [t_k, t_k + h]. At k = n only the controller steps, so that u(T) and e(T) exist.
+//! With Jacobi coupling the plant integrates [t_k, t_k + h] with the u of step k - 1
+//! (over the first step: the u of initialization), initialized as libcosim does
+//! (examples/fmi_crate_case1/case.rs).
+//!
+//! Metrics (the columns after the key values):
+//! - `rmse_x1`, `rmse_x2`: RMSE (43) of e = x - xd (the controller's output e after its
+//!   step at t_k, computed from the x it sampled at t_k) over the samples
+//!   t_k = 0, record_dt, 2 record_dt, ... <= T (record_dt = 1 ms unless the spec says),
+//!   as `ajfmu.cosim.rmse`;
+//! - `err_T`: |e(T)|, as `ajfmu.cosim.error_norm_at_end`;
+//! - `max_abs_u`: max over k = 0..n and both joints of |u_i| after the controller's step;
+//! - `min_abs_det_J_hat`: min over k = 0..n of |det Ĵ(θ(t_k), ϕ̂k(t_k))|, the estimated
+//!   Jacobian the controller inverts; det Ĵ = ϕ̂k1 (ϕ̂k2 sin θ2 + ϕ̂k3 cos θ2) for the
+//!   paper's arm (src/robot.rs, `jacobian`), from the controller's output `phi_k_hat` and
+//!   the measured θ2 (the controller FMU has no det output). ϕ̂k(t_k) is read after the
+//!   controller's step k - 1 (the estimate it advanced to t_k), and at k = 0 after
+//!   initialization.
+//! - `diverged_at`: empty if the run reached T; otherwise the t of the fmi2DoStep that
+//!   an FMU refused (fmi2Discard or fmi2Error). The other metrics then cover the samples
+//!   and steps before it, except `err_T`, which is empty.
+//! - `wall_s`: wall time of the run, instantiation to free.
+
+use std::fmt::Write as _;
+use std::time::Instant;
+
+use crate::fmu::{Component, LoadedFmu, Refused};
+use crate::spec::{Coupling, Run, Spec};
+
+/// The controller inputs that come from the plant and the plant outputs that feed them
+/// (same names on both sides).
+const MEASUREMENTS: [&str; 8] = [
+    "theta[1]",
+    "theta[2]",
+    "theta_dot[1]",
+    "theta_dot[2]",
+    "x[1]",
+    "x[2]",
+    "x_dot[1]",
+    "x_dot[2]",
+];
+
+pub const METRICS: [&str; 7] = [
+    "rmse_x1",
+    "rmse_x2",
+    "err_T",
+    "max_abs_u",
+    "min_abs_det_J_hat",
+    "diverged_at",
+    "wall_s",
+];
+
+/// Value references of the coupled variables, from the modelDescription.xml files.
+pub struct Ports {
+    controller_inputs: [u32; 8],
+    /// u[1], u[2], phi_k_hat[1..3]: read after every controller step.
+    controller_step_outputs: [u32; 5],
+    controller_e: [u32; 2],
+    plant_u: [u32; 2],
+    plant_outputs: [u32; 8],
+}
+
+impl Ports {
+    pub fn new(controller: &LoadedFmu, plant: &LoadedFmu) -> Result<Ports, String> {
+        let c = &controller.variables;
+        let p = &plant.variables;
+        Ok(Ports {
+            controller_inputs: c.real_vrs(MEASUREMENTS)?,
+            controller_step_outputs: c.real_vrs([
+                "u[1]",
+                "u[2]",
+                "phi_k_hat[1]",
+                "phi_k_hat[2]",
+                "phi_k_hat[3]",
+            ])?,
+            controller_e: c.real_vrs(["e[1]", "e[2]"])?,
+            plant_u: p.real_vrs(["u[1]", "u[2]"])?,
+            plant_outputs: p.real_vrs(MEASUREMENTS)?,
+        })
+    }
+}
+
+pub struct Outcome {
+    pub rmse: [f64; 2],
+    pub err_t: Option<f64>,
+    pub max_abs_u: f64,
+    pub min_abs_det_j_hat: f64,
+    pub diverged_at: Option<f64>,
+    /// Why the run stopped early (for stderr).
+    pub message: Option<String>,
+    pub wall_s: f64,
+}
+
+/// Samples of the time series (with `--series`): t, θ, x, e, u, ϕ̂k, det Ĵ at record_dt.
+pub const SERIES_HEADER: &str =
+    "t,theta1,theta2,x1,x2,e1,e2,u1,u2,phi_k_hat1,phi_k_hat2,phi_k_hat3,det_J_hat";
+
+/// det Ĵ(θ, ϕ̂k) of the paper's arm, src/robot.rs: det J = ϕk1 (ϕk2 s2 + ϕk3 c2).
+fn det_j_hat(theta2: f64, phi_k: &[f64]) -> f64 {
+    phi_k[0] * (phi_k[1] * theta2.sin() + phi_k[2] * theta2.cos())
+}
+
+struct Accumulator {
+    sum_sq: [f64; 2],
+    samples: usize,
+    max_abs_u: f64,
+    min_abs_det: f64,
+    err_t: Option<f64>,
+}
+
+impl Accumulator {
+    fn det(&mut self, theta2: f64, phi_k: &[f64]) -> f64 {
+        let d = det_j_hat(theta2, phi_k);
+        self.min_abs_det = self.min_abs_det.min(d.abs());
+        d
+    }
+}
+
+/// Runs `run` from t = 0 to T. `series`, if given, receives the samples as CSV rows.
+pub fn simulate(
+    spec: &Spec,
+    run: &Run,
+    controller_fmu: &LoadedFmu,
+    plant_fmu: &LoadedFmu,
+    ports: &Ports,
+    mut series: Option<&mut String>,
+) -> Outcome {
+    let wall = Instant::now();
+    let mut acc = Accumulator {
+        sum_sq: [0.0; 2],
+        samples: 0,
+        max_abs_u: 0.0,
+        min_abs_det: f64::INFINITY,
+        err_t: None,
+    };
+    let result = (|| -> Result<(), Refused> {
+        let mut controller = controller_fmu.instantiate("controller").map_err(Refused::Call)?;
+        let mut plant = plant_fmu.instantiate("plant").map_err(Refused::Call)?;
+        for s in &run.settings {
+            match s.component {
+                Component::Controller => controller.set(s.value_reference, s.value)?,
+                Component::Plant => plant.set(s.value_reference, s.value)?,
+            }
+        }
+        let (h, n, every) = (spec.h, spec.steps, spec.record_every);
+        let mut y = [0.0; 8];
+        // u then ϕ̂k, as read after a controller step.
+        let mut out = [0.0; 5];
+        let mut u_prev = [0.0; 2];
+        let mut e = [0.0; 2];
+        controller.enter_initialization()?;
+        plant.enter_initialization()?;
+        match spec.coupling {
+            Coupling::GaussSeidel => {
+                plant.exit_initialization()?;
+                plant.get_real(&ports.plant_outputs, &mut y)?;
+                controller.set_real(&ports.controller_inputs, &y)?;
+                controller.exit_initialization()?;
+            }
+            Coupling::Jacobi => {
+                for _ in 0..2 {
+                    plant.get_real(&ports.plant_outputs, &mut y)?;
+                    controller.get_real(&ports.controller_step_outputs, &mut out)?;
+                    controller.set_real(&ports.controller_inputs, &y)?;
+                    plant.set_real(&ports.plant_u, &out[..2])?;
+                }
+                controller.exit_initialization()?;
+                plant.exit_initialization()?;
+                plant.get_real(&ports.plant_outputs, &mut y)?;
+            }
+        }
+        controller.get_real(&ports.controller_step_outputs, &mut out)?;
+        u_prev.copy_from_slice(&out[..2]);
+        let mut det = acc.det(y[1], &out[2..]);
+        for k in 0..=n {
+            let t = k as f64 * h;
+            let phi_k = [out[2], out[3], out[4]];
+            controller.set_real(&ports.controller_inputs, &y)?;
+            if spec.coupling == Coupling::Jacobi && k < n {
+                plant.set_real(&ports.plant_u, &u_prev)?;
+            }
+            controller.do_step(t, h)?;
+            controller.get_real(&ports.controller_step_outputs, &mut out)?;
+            acc.max_abs_u = acc.max_abs_u.max(out[0].abs()).max(out[1].abs());
+            let sample = k % every == 0;
+            if sample || k == n {
+                controller.get_real(&ports.controller_e, &mut e)?;
+            }
+            if sample {
+                acc.sum_sq[0] += e[0] * e[0];
+                acc.sum_sq[1] += e[1] * e[1];
+                acc.samples += 1;
+                if let Some(s) = series.as_deref_mut() {
+                    let _ = writeln!(
+                        s,
+                        "{t},{},{},{},{},{},{},{},{},{},{},{},{det}",
+                        y[0], y[1], y[4], y[5], e[0], e[1], out[0], out[1], phi_k[0], phi_k[1],
+                        phi_k[2]
+                    );
+                }
+            }
+            if k == n {
+                acc.err_t = Some(e[0].hypot(e[1]));
+                break;
+            }
+            if spec.coupling == Coupling::GaussSeidel {
+                plant.set_real(&ports.plant_u, &out[..2])?;
+            }
+            plant.do_step(t, h)?;
+            plant.get_real(&ports.plant_outputs, &mut y)?;
+            u_prev.copy_from_slice(&out[..2]);
+            det = acc.det(y[1], &out[2..]);
+        }
+        controller.terminate();
+        plant.terminate();
+        Ok(())
+    })();
+    let (diverged_at, message) = match result {
+        Ok(()) => (None, None),
+        Err(Refused::Step { t, message }) => (Some(t), Some(message)),
+        // A run whose FMUs refuse their settings or initialization stops at t = 0.
+        Err(Refused::Call(message)) => (Some(0.0), Some(message)),
+    };
+    let rmse = acc.sum_sq.map(|s| (s / acc.samples as f64).sqrt());
+    Outcome {
+        rmse,
+        err_t: if diverged_at.is_none() { acc.err_t } else { None },
+        max_abs_u: acc.max_abs_u,
+        min_abs_det_j_hat: acc.min_abs_det,
+        diverged_at,
+        message,
+        wall_s: wall.elapsed().as_secs_f64(),
+    }
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map(|v| v.to_string()).unwrap_or_default()
+}
+
+/// The CSV header: `run`, the key columns, the metrics.
+pub fn header(spec: &Spec) -> String {
+    let mut cols = vec!["run".to_string()];
+    cols.extend(spec.key_names.iter().cloned());
+    cols.extend(METRICS.iter().map(|s| s.to_string()));
+    cols.join(",")
+}
+
+/// One CSV row. Numbers in Rust's shortest round-trip form, so a row is bit-exact.
+pub fn row(run: &Run, o: &Outcome) -> String {
+    let mut cols = vec![run.id.to_string()];
+    cols.extend(run.key_values.iter().cloned());
+    cols.push(o.rmse[0].to_string());
+    cols.push(o.rmse[1].to_string());
+    cols.push(opt(o.err_t));
+    cols.push(o.max_abs_u.to_string());
+    cols.push(o.min_abs_det_j_hat.to_string());
+    cols.push(opt(o.diverged_at));
+    cols.push(format!("{:.6}", o.wall_s));
+    cols.join(",")
+}

@@ -1,0 +1,376 @@
+//! The sweep spec (issue 10), shared by `ajfmu-run` and `scripts/sweep`:
+//!
+//! ```json
+//! {"controller": "target/fmu/AdaptiveJacobianController.fmu",
+//!  "plant": "target/fmu/PlanarArmPlant.fmu",
+//!  "h": 1e-4, "T": 20.0, "coupling": "gauss-seidel",
+//!  "base": {"controller.alpha": 3.2, "plant.max_substep": 1e-4},
+//!  "grid": {"plant.theta0[1]": [0.5, 1.0, 1.5], "plant.theta0[2]": [0.3, 0.6]},
+//!  "cases": [{"controller.law": 3}]}
+//! ```
+//!
+//! The runs are the Cartesian product of `grid` (the first key varies slowest), times
+//! each of `cases` (innermost); run `i` is the i-th of that order, whatever subset of runs
+//! a process executes, so that a run is identified by its id and its key values alike.
+//! `base` applies to every run, then the grid values, then the case values. Every key is
+//! `<component>.<variable name>` and is checked against the component's
+//! modelDescription.xml (name, causality, type, declared min/max) before any run.
+
+use std::collections::HashSet;
+use std::path::PathBuf;
+
+use serde_json::{Map, Number, Value};
+
+use crate::fmu::{Component, ModelVariables, VarType};
+
+/// How the master couples the two FMUs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Coupling {
+    /// At each t_k the controller gets the plant's outputs at t_k and steps, then the
+    /// plant gets the new u and steps (the project's scheme, python/ajfmu/cosim.py).
+    GaussSeidel,
+    /// Both step from the values exchanged after the previous step: the plant integrates
+    /// [t_k, t_k + h] with the u computed at t_(k-1) (what libcosim's fixed-step
+    /// algorithm does).
+    Jacobi,
+}
+
+/// A value to set: a key resolved against a modelDescription.xml.
+#[derive(Clone, Debug)]
+pub struct Setting {
+    pub component: Component,
+    pub value_reference: u32,
+    pub value: SetValue,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SetValue {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+}
+
+/// One run: its id, the values of the grid and case keys (in column order) as they are
+/// written, and every setting (base, grid, case) in the order they are applied.
+#[derive(Clone, Debug)]
+pub struct Run {
+    pub id: usize,
+    pub key_values: Vec<String>,
+    pub settings: Vec<Setting>,
+}
+
+#[derive(Debug)]
+pub struct Spec {
+    pub controller: PathBuf,
+    pub plant: PathBuf,
+    pub h: f64,
+    /// Number of communication steps, T / h (checked to be an integer).
+    pub steps: usize,
+    /// Samples for the RMSE every `record_every` steps (1 ms, as python/ajfmu).
+    pub record_every: usize,
+    pub coupling: Coupling,
+    /// The grid keys then the case keys: the key columns of the output.
+    pub key_names: Vec<String>,
+    base: Vec<(String, Value)>,
+    grid: Vec<(String, Vec<Value>)>,
+    cases: Vec<Vec<(String, Value)>>,
+}
+
+const TOP_LEVEL: [&str; 9] = [
+    "controller",
+    "plant",
+    "h",
+    "T",
+    "coupling",
+    "record_dt",
+    "base",
+    "grid",
+    "cases",
+];
+
+fn number(obj: &Map<String, Value>, key: &str, default: Option<f64>) -> Result<f64, String> {
+    match obj.get(key) {
+        None => default.ok_or_else(|| format!("the spec has no \"{key}\"")),
+        Some(v) => v
+            .as_f64()
+            .filter(|x| x.is_finite() && *x > 0.0)
+            .ok_or_else(|| format!("\"{key}\" = {v} must be a positive number")),
+    }
+}
+
+fn object<'a>(v: &'a Value, what: &str) -> Result<&'a Map<String, Value>, String> {
+    v.as_object()
+        .ok_or_else(|| format!("{what} must be an object of \"<component>.<variable>\": value"))
+}
+
+/// Integer n with n * step = span to 1e-9 relative, as python/ajfmu/cosim.py requires.
+fn whole_multiple(span: f64, step: f64, what: &str) -> Result<usize, String> {
+    let n = (span / step).round();
+    if n < 1.0 || ((n * step - span).abs() > 1e-9 * span.abs()) {
+        return Err(format!("{what}: {step} does not divide {span}"));
+    }
+    Ok(n as usize)
+}
+
+impl Spec {
+    /// Parses the spec text (structure only: the keys are checked by [`Spec::runs`]).
+    pub fn parse(text: &str) -> Result<Spec, String> {
+        let root: Value =
+            serde_json::from_str(text).map_err(|e| format!("the spec is not JSON: {e}"))?;
+        let obj = object(&root, "the spec")?;
+        for key in obj.keys() {
+            if !TOP_LEVEL.contains(&key.as_str()) {
+                return Err(format!(
+                    "unknown spec entry \"{key}\" (known: {})",
+                    TOP_LEVEL.join(", ")
+                ));
+            }
+        }
+        let path = |key: &str| -> Result<PathBuf, String> {
+            obj.get(key)
+                .and_then(Value::as_str)
+                .map(PathBuf::from)
+                .ok_or_else(|| format!("\"{key}\" must be the path of the {key} FMU"))
+        };
+        let h = number(obj, "h", None)?;
+        let t_end = number(obj, "T", None)?;
+        let record_dt = number(obj, "record_dt", Some(1e-3))?;
+        let steps = whole_multiple(t_end, h, "h")?;
+        let record_every = whole_multiple(record_dt, h, "h does not divide record_dt")?;
+        let coupling = match obj.get("coupling").map(|v| v.as_str()) {
+            None | Some(Some("gauss-seidel")) => Coupling::GaussSeidel,
+            Some(Some("jacobi")) => Coupling::Jacobi,
+            Some(_) => {
+                return Err(format!(
+                    "\"coupling\" = {} must be \"gauss-seidel\" or \"jacobi\"",
+                    obj["coupling"]
+                ))
+            }
+        };
+        let pairs = |v: Option<&Value>, what: &str| -> Result<Vec<(String, Value)>, String> {
+            match v {
+                None => Ok(Vec::new()),
+                Some(v) => Ok(object(v, what)?
+                    .iter()
+                    .map(|(k, v)| (k.clone(), v.clone()))
+                    .collect()),
+            }
+        };
+        let base = pairs(obj.get("base"), "\"base\"")?;
+        let mut grid = Vec::new();
+        for (key, values) in pairs(obj.get("grid"), "\"grid\"")? {
+            let values = values
+                .as_array()
+                .filter(|a| !a.is_empty())
+                .ok_or_else(|| format!("grid \"{key}\" must be a non-empty list of values"))?
+                .clone();
+            grid.push((key, values));
+        }
+        let cases = match obj.get("cases") {
+            None => vec![Vec::new()],
+            Some(Value::Array(list)) if !list.is_empty() => list
+                .iter()
+                .enumerate()
+                .map(|(i, c)| pairs(Some(c), &format!("cases[{i}]")))
+                .collect::<Result<_, _>>()?,
+            Some(_) => return Err("\"cases\" must be a non-empty list of objects".into()),
+        };
+        let mut key_names: Vec<String> = grid.iter().map(|(k, _)| k.clone()).collect();
+        for case in &cases {
+            for (key, _) in case {
+                if !key_names.contains(key) {
+                    key_names.push(key.clone());
+                } else if grid.iter().any(|(g, _)| g == key) {
+                    return Err(format!("\"{key}\" is both a grid key and a case key"));
+                }
+            }
+        }
+        Ok(Spec {
+            controller: path("controller")?,
+            plant: path("plant")?,
+            h,
+            steps,
+            record_every,
+            coupling,
+            key_names,
+            base,
+            grid,
+            cases,
+        })
+    }
+
+    /// Number of runs: product of the grid sizes times the number of cases.
+    pub fn run_count(&self) -> usize {
+        self.grid.iter().map(|(_, v)| v.len()).product::<usize>() * self.cases.len()
+    }
+
+    /// Every run, each key checked against the FMUs' variables; the first error names
+    /// the key (and the value) that is refused.
+    pub fn runs(&self, controller: &ModelVariables, plant: &ModelVariables) -> Result<Vec<Run>, String> {
+        let resolve = |key: &str, value: &Value, what: &str| -> Result<(Setting, String), String> {
+            resolve(key, value, controller, plant).map_err(|e| format!("{what}: {e}"))
+        };
+        let base: Vec<Setting> = self
+            .base
+            .iter()
+            .map(|(k, v)| resolve(k, v, "base").map(|(s, _)| s))
+            .collect::<Result<_, _>>()?;
+        let grid: Vec<Vec<(Setting, String)>> = self
+            .grid
+            .iter()
+            .map(|(k, values)| {
+                values
+                    .iter()
+                    .map(|v| resolve(k, v, "grid"))
+                    .collect::<Result<Vec<_>, _>>()
+            })
+            .collect::<Result<_, _>>()?;
+        let cases: Vec<Vec<(usize, Setting, String)>> = self
+            .cases
+            .iter()
+            .enumerate()
+            .map(|(i, case)| {
+                case.iter()
+                    .map(|(k, v)| {
+                        let column = self.key_names.iter().position(|n| n == k).unwrap();
+                        resolve(k, v, &format!("cases[{i}]")).map(|(s, text)| (column, s, text))
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+            })
+            .collect::<Result<_, _>>()?;
+        let mut runs = Vec::with_capacity(self.run_count());
+        let grid_points: usize = grid.iter().map(Vec::len).product();
+        for point in 0..grid_points {
+            // Mixed-radix digits of `point`, the last grid key fastest.
+            let mut digits = vec![0; grid.len()];
+            let mut rest = point;
+            for (d, values) in digits.iter_mut().zip(&grid).rev() {
+                *d = rest % values.len();
+                rest /= values.len();
+            }
+            for case in &cases {
+                let mut settings = base.clone();
+                let mut key_values = vec![String::new(); self.key_names.len()];
+                for (column, (d, values)) in digits.iter().zip(&grid).enumerate() {
+                    settings.push(values[*d].0.clone());
+                    key_values[column] = values[*d].1.clone();
+                }
+                for (column, setting, text) in case {
+                    settings.push(setting.clone());
+                    key_values[*column] = text.clone();
+                }
+                runs.push(Run {
+                    id: runs.len(),
+                    key_values,
+                    settings,
+                });
+            }
+        }
+        Ok(runs)
+    }
+}
+
+/// `<component>.<variable>` = value, checked against the component's variables.
+fn resolve(
+    key: &str,
+    value: &Value,
+    controller: &ModelVariables,
+    plant: &ModelVariables,
+) -> Result<(Setting, String), String> {
+    let (component, name) = match key.split_once('.') {
+        Some(("controller", name)) => (Component::Controller, name),
+        Some(("plant", name)) => (Component::Plant, name),
+        _ => {
+            return Err(format!(
+                "key \"{key}\" must be \"controller.<variable>\" or \"plant.<variable>\""
+            ))
+        }
+    };
+    let vars = match component {
+        Component::Controller => controller,
+        Component::Plant => plant,
+    };
+    let var = vars.get(name).ok_or_else(|| {
+        format!(
+            "\"{key}\": {} has no variable \"{name}\"",
+            vars.model_name
+        )
+    })?;
+    if !matches!(var.causality.as_str(), "parameter" | "input") {
+        return Err(format!(
+            "\"{key}\": {name} is a {} of {}, only parameters and inputs can be set",
+            var.causality, vars.model_name
+        ));
+    }
+    let out_of_range = |x: f64| -> Option<String> {
+        match (var.min, var.max) {
+            (Some(lo), _) if x < lo => Some(format!("below its min {lo}")),
+            (_, Some(hi)) if x > hi => Some(format!("above its max {hi}")),
+            _ => None,
+        }
+    };
+    let set = match (var.var_type, value) {
+        (VarType::Real, Value::Number(n)) => {
+            let x = n.as_f64().unwrap();
+            if let Some(why) = out_of_range(x) {
+                return Err(format!("\"{key}\" = {n} is {why}"));
+            }
+            SetValue::Real(x)
+        }
+        (VarType::Integer, Value::Number(n)) => {
+            let i = integer(n).ok_or_else(|| format!("\"{key}\" = {n} must be an integer"))?;
+            if let Some(why) = out_of_range(f64::from(i)) {
+                return Err(format!("\"{key}\" = {n} is {why}"));
+            }
+            SetValue::Integer(i)
+        }
+        (VarType::Boolean, Value::Bool(b)) => SetValue::Boolean(*b),
+        (t, v) => {
+            return Err(format!(
+                "\"{key}\" = {v}: {name} is a {t:?} variable of {}",
+                vars.model_name
+            ))
+        }
+    };
+    Ok((
+        Setting {
+            component,
+            value_reference: var.value_reference,
+            value: set,
+        },
+        value.to_string(),
+    ))
+}
+
+fn integer(n: &Number) -> Option<i32> {
+    if let Some(i) = n.as_i64() {
+        return i32::try_from(i).ok();
+    }
+    let x = n.as_f64()?;
+    (x.fract() == 0.0 && x.abs() <= f64::from(i32::MAX)).then_some(x as i32)
+}
+
+/// Parses `--runs 0,3,5-9` into run ids, each < `count`.
+pub fn parse_run_ids(text: &str, count: usize) -> Result<Vec<usize>, String> {
+    let mut ids = Vec::new();
+    let mut seen = HashSet::new();
+    for part in text.split(',').filter(|p| !p.is_empty()) {
+        let bad = || format!("--runs: \"{part}\" is not a run id or range a-b");
+        let (lo, hi) = match part.split_once('-') {
+            Some((a, b)) => (a.parse().map_err(|_| bad())?, b.parse().map_err(|_| bad())?),
+            None => {
+                let i: usize = part.parse().map_err(|_| bad())?;
+                (i, i)
+            }
+        };
+        for id in lo..=hi {
+            if id >= count {
+                return Err(format!("--runs: run {id} does not exist (the spec has {count} runs)"));
+            }
+            if seen.insert(id) {
+                ids.push(id);
+            }
+        }
+    }
+    Ok(ids)
+}

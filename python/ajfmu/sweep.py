@@ -88,8 +88,19 @@ def run_batch(spec, ids, runner):
     return p.stdout
 
 
+def drop_cut_row(out):
+    """Truncates `out` after its last newline: a row cut by an interruption is run again."""
+    if not out.exists():
+        return
+    data = out.read_bytes()
+    if data and not data.endswith(b"\n"):
+        with out.open("r+b") as f:
+            f.truncate(data.rfind(b"\n") + 1)
+
+
 def read_done(out, header, key_of_id):
     """Run ids already in `out` (resume). Refuses a file of another sweep."""
+    drop_cut_row(out)
     if not out.exists() or out.stat().st_size == 0:
         return set()
     with out.open(newline="") as f:
@@ -101,7 +112,7 @@ def read_done(out, header, key_of_id):
     n_keys = len(key_of_id[0]) if key_of_id else 0
     for row in rows[1:]:
         if len(row) != len(header):
-            continue  # a row cut by an interruption: run again
+            continue  # not a complete row: run again
         run = int(row[0])
         if key_of_id.get(run) != tuple(row[1:1 + n_keys]):
             raise SweepError(f"{out}: run {run} has keys {row[1:1 + n_keys]}, this "

@@ -58,7 +58,9 @@ impl ModelVariables {
             .descendants()
             .filter(|n| n.has_tag_name("ScalarVariable"))
         {
-            let name = sv.attribute("name").ok_or("a ScalarVariable without name")?;
+            let name = sv
+                .attribute("name")
+                .ok_or("a ScalarVariable without name")?;
             let value_reference = sv
                 .attribute("valueReference")
                 .and_then(|v| v.parse().ok())

@@ -12,10 +12,12 @@
 //! - `--runs 0,4,7-9`: only these run ids (what `scripts/sweep` sends as a batch);
 //! - `--series DIR`: also DIR/run-<id>.csv, the 1 ms samples (t, θ, x, e, u, ϕ̂k, det Ĵ);
 //! - `--list`: the run table (`run` and the key columns) without running;
-//! - `--check`: validate the spec and exit.
+//! - `--check`: validate the spec and exit;
+//! - `--bench ROUNDS`: the master's overhead per step on run 0 (runner/src/bench.rs).
 //!
 //! Spec and metrics: runner/src/spec.rs and runner/src/sim.rs; README, "Sweeps".
 
+mod bench;
 mod fmu;
 mod sim;
 mod spec;
@@ -37,6 +39,7 @@ struct Args {
     series: Option<PathBuf>,
     list: bool,
     check: bool,
+    bench: Option<usize>,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -48,6 +51,7 @@ fn parse_args() -> Result<Args, String> {
         series: None,
         list: false,
         check: false,
+        bench: None,
     };
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
@@ -58,6 +62,10 @@ fn parse_args() -> Result<Args, String> {
             "--series" => a.series = Some(PathBuf::from(value("--series")?)),
             "--list" => a.list = true,
             "--check" => a.check = true,
+            "--bench" => {
+                let v = value("--bench")?;
+                a.bench = Some(v.parse().map_err(|_| format!("--bench {v}: not a count"))?);
+            }
             "-h" | "--help" => return Err(String::new()),
             _ if spec.is_none() && !arg.starts_with("--") => spec = Some(PathBuf::from(arg)),
             _ => return Err(format!("unexpected argument {arg:?}")),
@@ -88,8 +96,8 @@ fn main() -> ExitCode {
 }
 
 fn run(args: &Args) -> Result<(), String> {
-    let text = std::fs::read_to_string(&args.spec)
-        .map_err(|e| format!("{}: {e}", args.spec.display()))?;
+    let text =
+        std::fs::read_to_string(&args.spec).map_err(|e| format!("{}: {e}", args.spec.display()))?;
     let spec = Spec::parse(&text).map_err(|e| format!("{}: {e}", args.spec.display()))?;
     let controller = LoadedFmu::load(&spec.controller)?;
     let plant = LoadedFmu::load(&spec.plant)?;
@@ -99,6 +107,11 @@ fn run(args: &Args) -> Result<(), String> {
         .map_err(|e| format!("{}: {e}", args.spec.display()))?;
     if args.check {
         eprintln!("{}: {} runs, valid", args.spec.display(), runs.len());
+        return Ok(());
+    }
+    if let Some(rounds) = args.bench {
+        let json = bench::bench(&spec, &runs[0], &controller, &plant, &ports, rounds)?;
+        println!("{json}");
         return Ok(());
     }
     let ids = match &args.runs {
@@ -133,7 +146,7 @@ fn run(args: &Args) -> Result<(), String> {
             .series
             .as_ref()
             .map(|_| format!("{}\n", sim::SERIES_HEADER));
-        let outcome = sim::simulate(&spec, r, &controller, &plant, &ports, series.as_mut());
+        let outcome = sim::simulate(&spec, r, &controller, &plant, &ports, series.as_mut(), None);
         if let Some(message) = &outcome.message {
             eprintln!("ajfmu-run: run {id} stopped: {message}");
         }

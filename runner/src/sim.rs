@@ -29,7 +29,7 @@
 use std::fmt::Write as _;
 use std::time::Instant;
 
-use crate::fmu::{Component, LoadedFmu, Refused};
+use crate::fmu::{Component, LoadedFmu, Refused, Slave};
 use crate::spec::{Coupling, Run, Spec};
 
 /// The controller inputs that come from the plant and the plant outputs that feed them
@@ -57,12 +57,12 @@ pub const METRICS: [&str; 7] = [
 
 /// Value references of the coupled variables, from the modelDescription.xml files.
 pub struct Ports {
-    controller_inputs: [u32; 8],
+    pub controller_inputs: [u32; 8],
     /// u[1], u[2], phi_k_hat[1..3]: read after every controller step.
-    controller_step_outputs: [u32; 5],
-    controller_e: [u32; 2],
-    plant_u: [u32; 2],
-    plant_outputs: [u32; 8],
+    pub controller_step_outputs: [u32; 5],
+    pub controller_e: [u32; 2],
+    pub plant_u: [u32; 2],
+    pub plant_outputs: [u32; 8],
 }
 
 impl Ports {
@@ -121,7 +121,35 @@ impl Accumulator {
     }
 }
 
-/// Runs `run` from t = 0 to T. `series`, if given, receives the samples as CSV rows.
+/// The values exchanged in a run (for `--bench`): the plant outputs the controller got
+/// at each step, k = 0..n, and the u the plant got, k = 0..n-1.
+#[derive(Default)]
+pub struct Trace {
+    pub y: Vec<[f64; 8]>,
+    pub u: Vec<[f64; 2]>,
+}
+
+/// Instantiates both FMUs of `run` with its settings applied (not initialized).
+pub fn instantiate(
+    run: &Run,
+    controller_fmu: &LoadedFmu,
+    plant_fmu: &LoadedFmu,
+) -> Result<(Slave, Slave), Refused> {
+    let mut controller = controller_fmu
+        .instantiate("controller")
+        .map_err(Refused::Call)?;
+    let mut plant = plant_fmu.instantiate("plant").map_err(Refused::Call)?;
+    for s in &run.settings {
+        match s.component {
+            Component::Controller => controller.set(s.value_reference, s.value)?,
+            Component::Plant => plant.set(s.value_reference, s.value)?,
+        }
+    }
+    Ok((controller, plant))
+}
+
+/// Runs `run` from t = 0 to T. `series`, if given, receives the samples as CSV rows;
+/// `trace`, if given, the exchanged values.
 pub fn simulate(
     spec: &Spec,
     run: &Run,
@@ -129,6 +157,7 @@ pub fn simulate(
     plant_fmu: &LoadedFmu,
     ports: &Ports,
     mut series: Option<&mut String>,
+    mut trace: Option<&mut Trace>,
 ) -> Outcome {
     let wall = Instant::now();
     let mut acc = Accumulator {
@@ -139,14 +168,7 @@ pub fn simulate(
         err_t: None,
     };
     let result = (|| -> Result<(), Refused> {
-        let mut controller = controller_fmu.instantiate("controller").map_err(Refused::Call)?;
-        let mut plant = plant_fmu.instantiate("plant").map_err(Refused::Call)?;
-        for s in &run.settings {
-            match s.component {
-                Component::Controller => controller.set(s.value_reference, s.value)?,
-                Component::Plant => plant.set(s.value_reference, s.value)?,
-            }
-        }
+        let (mut controller, mut plant) = instantiate(run, controller_fmu, plant_fmu)?;
         let (h, n, every) = (spec.h, spec.steps, spec.record_every);
         let mut y = [0.0; 8];
         // u then ϕ̂k, as read after a controller step.
@@ -181,6 +203,9 @@ pub fn simulate(
             let t = k as f64 * h;
             let phi_k = [out[2], out[3], out[4]];
             controller.set_real(&ports.controller_inputs, &y)?;
+            if let Some(tr) = trace.as_deref_mut() {
+                tr.y.push(y);
+            }
             if spec.coupling == Coupling::Jacobi && k < n {
                 plant.set_real(&ports.plant_u, &u_prev)?;
             }
@@ -199,7 +224,16 @@ pub fn simulate(
                     let _ = writeln!(
                         s,
                         "{t},{},{},{},{},{},{},{},{},{},{},{},{det}",
-                        y[0], y[1], y[4], y[5], e[0], e[1], out[0], out[1], phi_k[0], phi_k[1],
+                        y[0],
+                        y[1],
+                        y[4],
+                        y[5],
+                        e[0],
+                        e[1],
+                        out[0],
+                        out[1],
+                        phi_k[0],
+                        phi_k[1],
                         phi_k[2]
                     );
                 }
@@ -210,6 +244,12 @@ pub fn simulate(
             }
             if spec.coupling == Coupling::GaussSeidel {
                 plant.set_real(&ports.plant_u, &out[..2])?;
+            }
+            if let Some(tr) = trace.as_deref_mut() {
+                tr.u.push(match spec.coupling {
+                    Coupling::GaussSeidel => [out[0], out[1]],
+                    Coupling::Jacobi => u_prev,
+                });
             }
             plant.do_step(t, h)?;
             plant.get_real(&ports.plant_outputs, &mut y)?;
@@ -229,7 +269,11 @@ pub fn simulate(
     let rmse = acc.sum_sq.map(|s| (s / acc.samples as f64).sqrt());
     Outcome {
         rmse,
-        err_t: if diverged_at.is_none() { acc.err_t } else { None },
+        err_t: if diverged_at.is_none() {
+            acc.err_t
+        } else {
+            None
+        },
         max_abs_u: acc.max_abs_u,
         min_abs_det_j_hat: acc.min_abs_det,
         diverged_at,

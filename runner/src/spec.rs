@@ -206,7 +206,11 @@ impl Spec {
 
     /// Every run, each key checked against the FMUs' variables; the first error names
     /// the key (and the value) that is refused.
-    pub fn runs(&self, controller: &ModelVariables, plant: &ModelVariables) -> Result<Vec<Run>, String> {
+    pub fn runs(
+        &self,
+        controller: &ModelVariables,
+        plant: &ModelVariables,
+    ) -> Result<Vec<Run>, String> {
         let resolve = |key: &str, value: &Value, what: &str| -> Result<(Setting, String), String> {
             resolve(key, value, controller, plant).map_err(|e| format!("{what}: {e}"))
         };
@@ -290,12 +294,9 @@ fn resolve(
         Component::Controller => controller,
         Component::Plant => plant,
     };
-    let var = vars.get(name).ok_or_else(|| {
-        format!(
-            "\"{key}\": {} has no variable \"{name}\"",
-            vars.model_name
-        )
-    })?;
+    let var = vars
+        .get(name)
+        .ok_or_else(|| format!("\"{key}\": {} has no variable \"{name}\"", vars.model_name))?;
     if !matches!(var.causality.as_str(), "parameter" | "input") {
         return Err(format!(
             "\"{key}\": {name} is a {} of {}, only parameters and inputs can be set",
@@ -365,7 +366,9 @@ pub fn parse_run_ids(text: &str, count: usize) -> Result<Vec<usize>, String> {
         };
         for id in lo..=hi {
             if id >= count {
-                return Err(format!("--runs: run {id} does not exist (the spec has {count} runs)"));
+                return Err(format!(
+                    "--runs: run {id} does not exist (the spec has {count} runs)"
+                ));
             }
             if seen.insert(id) {
                 ids.push(id);

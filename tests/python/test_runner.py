@@ -1,0 +1,192 @@
+"""The native runner `ajfmu-run` (issue 10) against the fmpy driver, and its spec checks.
+
+The runner and python/ajfmu/cosim.py are two independent masters of the same packaged
+FMUs with the same Gauss-Seidel coupling; they must give the same metrics to 1e-12:
+RMSE (43) over the 1 ms samples and |e(T)| from the full 20 s case 1 (the session's
+fmpy run of conftest), the peak |u| and the min |det Ĵ| over every step from a 1 s run
+recorded at every step by fmpy (det Ĵ computed here from the recorded θ2 and ϕ̂k with
+the closed form of src/robot.rs), and the time of the refused step of a diverging run.
+"""
+
+import csv
+import io
+import json
+import math
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ajfmu import cases, cosim
+
+REPO = Path(__file__).resolve().parents[2]
+RUNNER = REPO / "target" / "release" / "ajfmu-run"
+TOL = 1e-12
+
+
+def case_base(law, case):
+    """The start values of cosim.run_case(law, case) as spec keys."""
+    csv_, psv = cases.start_values(law, case)
+    base = {f"controller.{k}": v for k, v in csv_.items()}
+    base.update({f"plant.{k}": v for k, v in psv.items()})
+    return base
+
+
+def write_spec(tmp_path, name="spec.json", **spec):
+    spec.setdefault("controller", str(cosim.CONTROLLER_FMU))
+    spec.setdefault("plant", str(cosim.PLANT_FMU))
+    spec.setdefault("h", 1e-4)
+    path = tmp_path / name
+    path.write_text(json.dumps(spec))
+    return path
+
+
+def run_runner(spec_path, *args, check=True):
+    assert RUNNER.is_file(), f"{RUNNER} is missing: build it with scripts/build-fmus"
+    p = subprocess.run([str(RUNNER), str(spec_path), *args], capture_output=True, text=True)
+    if check:
+        assert p.returncode == 0, p.stderr
+    return p
+
+
+def rows_of(text):
+    return list(csv.DictReader(io.StringIO(text)))
+
+
+def rel(a, b):
+    return abs(a - b) / max(abs(b), 1e-300)
+
+
+def test_case1_rmse_and_final_error_equal_fmpy(tmp_path, case1_fmu_controller_fmu_plant):
+    spec = write_spec(tmp_path, T=20.0, coupling="gauss-seidel",
+                      base=case_base("proposed", 1))
+    (row,) = rows_of(run_runner(spec).stdout)
+    fm = case1_fmu_controller_fmu_plant
+    r = cosim.rmse(fm)
+    assert row["diverged_at"] == ""
+    assert rel(float(row["rmse_x1"]), r[0]) < TOL, (row["rmse_x1"], r[0])
+    assert rel(float(row["rmse_x2"]), r[1]) < TOL, (row["rmse_x2"], r[1])
+    assert rel(float(row["err_T"]), cosim.error_norm_at_end(fm)) < TOL
+    # and these are the numbers of the README's Table 1 row "proposed case 1"
+    assert round(float(row["rmse_x1"]), 4) == 0.0376
+
+
+def test_peak_u_and_min_det_equal_fmpy_every_step(tmp_path, controller_fmu, plant_fmu):
+    t_end, h = 1.0, 1e-4
+    base = case_base("proposed", 1)
+    spec = write_spec(tmp_path, T=t_end, base=base)
+    (row,) = rows_of(run_runner(spec).stdout)
+    csv_, psv = cases.start_values("proposed", 1)
+    ctrl, plant = cosim.FMUController(controller_fmu, csv_), cosim.FMUPlant(plant_fmu, psv)
+    try:
+        fm = cosim.simulate(ctrl, plant, h=h, t_end=t_end, record_dt=h,
+                            circle=cases.circle_from(csv_))
+    finally:
+        ctrl.close()
+        plant.close()
+    assert len(fm["t"]) == round(t_end / h) + 1
+    peak = float(np.max(np.abs(fm["u"])))
+    phi, th2 = fm["phi_k_hat"], fm["theta"][:, 1]
+    det = phi[:, 0] * (phi[:, 1] * np.sin(th2) + phi[:, 2] * np.cos(th2))
+    assert rel(float(row["max_abs_u"]), peak) < TOL, (row["max_abs_u"], peak)
+    assert rel(float(row["min_abs_det_J_hat"]), float(np.min(np.abs(det)))) < TOL
+
+
+def test_det_j_hat_closed_form_is_the_jacobian_determinant():
+    """The closed form the runner and the test use, against the determinant of Ĵ
+    built entry by entry from (5) of the paper (x = ϕk1 [c1, s1] + ϕk2 [c12, s12]
+    + ϕk3 [-s12, c12]), by central differences."""
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        th = rng.uniform(-3, 3, 2)
+        phi = rng.uniform(0.05, 0.5, 3)
+
+        def x(t):
+            c1, s1, c12, s12 = math.cos(t[0]), math.sin(t[0]), math.cos(t[0] + t[1]), \
+                math.sin(t[0] + t[1])
+            return np.array([phi[0] * c1 + phi[1] * c12 - phi[2] * s12,
+                             phi[0] * s1 + phi[1] * s12 + phi[2] * c12])
+
+        eps = 1e-6
+        J = np.column_stack([(x(th + eps * e) - x(th - eps * e)) / (2 * eps)
+                             for e in np.eye(2)])
+        closed = phi[0] * (phi[1] * math.sin(th[1]) + phi[2] * math.cos(th[1]))
+        assert abs(np.linalg.det(J) - closed) < 1e-8
+
+
+def test_refused_step_is_recorded_and_the_sweep_goes_on(tmp_path):
+    """(42) in case 1 diverges (README): the runner records the same refused step as
+    the fmpy driver, and runs the next case to T."""
+    base = case_base("42", 1)
+    spec = write_spec(tmp_path, T=2.0, base=base,
+                      cases=[{"controller.law": 3}, {"controller.law": 1}])
+    rows = rows_of(run_runner(spec).stdout)
+    assert [r["controller.law"] for r in rows] == ["3", "1"]
+    fm = cosim.run_case("42", 1, t_end=2.0)
+    assert fm["diverged_at"] is not None
+    assert float(rows[0]["diverged_at"]) == fm["diverged_at"]
+    assert rows[0]["err_T"] == ""
+    assert rows[1]["diverged_at"] == "" and float(rows[1]["err_T"]) > 0
+
+
+@pytest.mark.parametrize("entry, message", [
+    ({"base": {"controller.alpah": 3.0}}, '"controller.alpah": AdaptiveJacobianController '
+                                          'has no variable "alpah"'),
+    ({"grid": {"plant.theta0[3]": [0.1]}}, 'has no variable "theta0[3]"'),
+    ({"cases": [{"controller.law": 4}]}, '"controller.law" = 4 is above its max 3'),
+    ({"cases": [{"controller.law": 0}]}, '"controller.law" = 0 is below its min 1'),
+    ({"base": {"controller.law": 1.5}}, '"controller.law" = 1.5 must be an integer'),
+    ({"base": {"controller.u[1]": 0.0}}, "only parameters and inputs can be set"),
+    ({"base": {"arm.l1": 0.3}}, 'key "arm.l1" must be'),
+    ({"grdi": {}}, 'unknown spec entry "grdi"'),
+])
+def test_bad_spec_is_refused_before_any_run(tmp_path, entry, message):
+    spec = dict(T=0.01, grid={"plant.theta0[1]": [1.0, 1.2]})
+    spec.update(entry)
+    path = write_spec(tmp_path, **spec)
+    p = run_runner(path, check=False)
+    assert p.returncode != 0
+    assert message in p.stderr, p.stderr
+    assert p.stdout == ""
+
+
+def test_range_from_the_model_description(tmp_path):
+    """The declared min/max are read from the FMU: a Real with a declared range (if the
+    FMUs declare any) is refused outside it, and accepted at its bounds."""
+    from fmpy import read_model_description
+
+    md = read_model_description(str(cosim.CONTROLLER_FMU))
+    law = next(v for v in md.modelVariables if v.name == "law")
+    path = write_spec(tmp_path, T=0.01, grid={"controller.law": [int(law.min), int(law.max)]})
+    assert len(rows_of(run_runner(path).stdout)) == 2
+    for md_path, comp in ((cosim.CONTROLLER_FMU, "controller"), (cosim.PLANT_FMU, "plant")):
+        md = read_model_description(str(md_path))
+        for v in md.modelVariables:
+            if v.type == "Real" and v.causality == "parameter" and v.max is not None:
+                bad = write_spec(tmp_path, name="bad.json", T=0.01,
+                                 base={f"{comp}.{v.name}": float(v.max) * 2 + 1})
+                p = run_runner(bad, check=False)
+                assert p.returncode != 0 and f"{comp}.{v.name}" in p.stderr
+
+
+def test_rows_do_not_depend_on_batching(tmp_path):
+    spec = write_spec(tmp_path, T=0.2, base={"plant.max_substep": 1e-4},
+                      grid={"plant.theta0[1]": [1.2, 1.5, 1.8], "plant.theta0[2]": [0.4, 0.6]},
+                      cases=[{"controller.law": 1}, {"controller.law": 2}])
+    listed = rows_of(run_runner(spec, "--list").stdout)
+    assert len(listed) == 12
+    # the first grid key varies slowest, cases innermost
+    assert [(r["plant.theta0[1]"], r["plant.theta0[2]"], r["controller.law"])
+            for r in listed[:4]] == [("1.2", "0.4", "1"), ("1.2", "0.4", "2"),
+                                     ("1.2", "0.6", "1"), ("1.2", "0.6", "2")]
+    whole = run_runner(spec).stdout.splitlines()
+    parts = (run_runner(spec, "--runs", "7-11,0").stdout.splitlines()
+             + run_runner(spec, "--runs", "3,1,2,4-6").stdout.splitlines()[1:])
+
+    def strip(lines):
+        return sorted(line.rsplit(",", 1)[0] for line in lines[1:])
+
+    assert parts[0] == whole[0]
+    assert strip(parts) == strip(whole)
+    assert len(set(strip(whole))) == 12

@@ -6,6 +6,7 @@ Inputs (all under target/, written by scripts/bench in the same run):
   bench/fmpy.json                       bench/fmpy_bench.py (fmpy loops, paper case)
   bench/callgrind.<fmu>.txt             callgrind_annotate --inclusive=yes of step_profile
   bench/machine.json                    machine, versions, load, command
+  bench/sweep.json                      bench/sweep_bench.py (runner, Dask sweep; issue 10)
 
     .venv/bin/python bench/report.py > BENCHMARKS.md
 """
@@ -15,6 +16,8 @@ import re
 import statistics
 import sys
 from pathlib import Path
+
+import report_sweep
 
 REPO = Path(__file__).resolve().parents[1]
 TARGET = REPO / "target"
@@ -214,6 +217,9 @@ def main():
             w(f"| Paper case (20 s, h = 1e-4 s) through fmpy ≤ {MAX_CASE_RATIO}x fmpy's floor "
               f"({label}) | {ratio(r['median'])} | {verdict(ok)}"
               + ("" if ok else f" by {r['median'] / MAX_CASE_RATIO:.2f}x (see §4)") + " |")
+    sweep = report_sweep.load(TARGET)
+    if sweep:
+        out.extend(report_sweep.verdict_rows(sweep))
     w("")
 
     # ----------------------------------------------------------------- criterion
@@ -453,6 +459,8 @@ def main():
               "Real value reference of the model to find the inputs. Checking a precomputed "
               "list of the input value references would scale it with the inputs.")
             w("")
+    if sweep:
+        out.extend(report_sweep.section(sweep))
     w("## How to rerun")
     w("")
     w("```")

@@ -1,0 +1,166 @@
+"""Maps over the initial pose θ(0) (issue 10, item 6), produced by scripts/sweep.
+
+    scripts/pose-map [--n1 25] [--n2 25] [--scheduler tcp://HOST:PORT]
+
+The proposed law (22) and law (42), the paper's case 1 otherwise (python/ajfmu/cases.py,
+h = 1e-4 s, 20 s, both FMUs through the native runner), over a grid of initial joint
+angles θ(0) ∈ [-π, π] x [-3, 3] rad (θ̇(0) = 0). Writes out/sweeps/pose-map.json (the
+spec), out/sweeps/pose-map.csv (scripts/sweep's rows; resumable), and
+docs/results/pose_map.png (outcome, RMSE of |x - xd| and peak |u| over the grid, one
+row of maps per law) and docs/pose-map.md.
+
+Outcome: "diverged" if an FMU refused a step before 20 s, "converged" if |x - xd| at
+20 s is below 3 mm (the criterion of scripts/studies, without its second condition,
+which needs the time series), else "bounded".
+"""
+
+import argparse
+import csv
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from . import cases, cosim
+
+REPO = Path(__file__).resolve().parents[2]
+OUT = REPO / "out" / "sweeps"
+DOCS = REPO / "docs"
+CONVERGED_MM = 3.0
+LAWS = (("proposed", "proposed law (22)"), ("42", "law (42)"))
+COMMAND = "scripts/pose-map"
+
+
+def spec(n1, n2):
+    csv_, psv = cases.start_values("proposed", 1)
+    base = {f"controller.{k}": v for k, v in csv_.items() if k != "law"}
+    base.update({f"plant.{k}": v for k, v in psv.items()})
+    return {"controller": str(cosim.CONTROLLER_FMU.relative_to(REPO)),
+            "plant": str(cosim.PLANT_FMU.relative_to(REPO)),
+            "h": cases.H_CANONICAL, "T": cases.T_END, "coupling": "gauss-seidel",
+            "base": base,
+            "grid": {"plant.theta0[1]": [float(x) for x in np.linspace(-math.pi, math.pi, n1)],
+                     "plant.theta0[2]": [float(x) for x in np.linspace(-3.0, 3.0, n2)]},
+            "cases": [{"controller.law": cases.LAW_NUMBERS[law]} for law, _ in LAWS]}
+
+
+def outcome(row):
+    if row["diverged_at"]:
+        return 0  # diverged
+    return 2 if float(row["err_T"]) < CONVERGED_MM * 1e-3 else 1
+
+
+def maps(rows, sp):
+    th1, th2 = sp["grid"]["plant.theta0[1]"], sp["grid"]["plant.theta0[2]"]
+    idx1 = {json.dumps(v): i for i, v in enumerate(th1)}
+    idx2 = {json.dumps(v): i for i, v in enumerate(th2)}
+    out = {}
+    for law, _ in LAWS:
+        num = str(cases.LAW_NUMBERS[law])
+        m = {k: np.full((len(th2), len(th1)), np.nan) for k in ("outcome", "rmse", "peak_u")}
+        for r in rows:
+            if r["controller.law"] != num:
+                continue
+            i, j = idx1[r["plant.theta0[1]"]], idx2[r["plant.theta0[2]"]]
+            m["outcome"][j, i] = outcome(r)
+            if not r["diverged_at"]:
+                m["rmse"][j, i] = math.hypot(float(r["rmse_x1"]), float(r["rmse_x2"]))
+            m["peak_u"][j, i] = float(r["max_abs_u"])
+        out[law] = m
+    return np.array(th1), np.array(th2), out
+
+
+def plot(th1, th2, m, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import BoundaryNorm, ListedColormap, LogNorm
+
+    fig, axes = plt.subplots(len(LAWS), 3, figsize=(14, 4.3 * len(LAWS)), squeeze=False)
+    ext = [th1[0], th1[-1], th2[0], th2[-1]]
+    cmap = ListedColormap(["#b2182b", "#f4a582", "#4393c3"])
+    for row, (law, label) in zip(axes, LAWS):
+        d = m[law]
+        im = row[0].imshow(d["outcome"], origin="lower", extent=ext, aspect="auto", cmap=cmap,
+                           norm=BoundaryNorm([-0.5, 0.5, 1.5, 2.5], 3))
+        cb = fig.colorbar(im, ax=row[0], ticks=[0, 1, 2])
+        cb.ax.set_yticklabels(["diverged", "bounded", f"< {CONVERGED_MM:g} mm"])
+        row[0].set_title(f"{label}: outcome at 20 s")
+        rm = d["rmse"]
+        im = row[1].imshow(rm, origin="lower", extent=ext, aspect="auto", cmap="viridis",
+                           norm=LogNorm(vmin=np.nanmin(rm), vmax=np.nanmax(rm))
+                           if np.isfinite(rm).any() else None)
+        fig.colorbar(im, ax=row[1], label="m")
+        row[1].set_title(f"{label}: RMSE of |x - xd| over 0-20 s")
+        pu = np.clip(d["peak_u"], 1e-3, 1e12)
+        im = row[2].imshow(pu, origin="lower", extent=ext, aspect="auto", cmap="magma",
+                           norm=LogNorm(vmin=np.nanmin(pu), vmax=np.nanmax(pu)))
+        fig.colorbar(im, ax=row[2], label="A")
+        row[2].set_title(f"{label}: peak |u|")
+        for ax in row:
+            ax.set_xlabel("θ1(0) (rad)")
+            ax.set_ylabel("θ2(0) (rad)")
+            ax.plot([math.pi / 2], [math.pi / 6], "k+", ms=10)
+    fig.suptitle("Case 1 over the initial pose θ(0) (+: the paper case's θ(0) = [π/2, π/6]); "
+                 f"{COMMAND}", fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def write_doc(rows, sp, m, path):
+    n = len(rows) // len(LAWS)
+    lines = ["# Initial-pose maps", "",
+             f"Generated by `{COMMAND}` (python/ajfmu/pose_map.py) through `scripts/sweep` "
+             "and the native runner: do not edit by hand. The paper's case 1 (h = 1e-4 s, "
+             "20 s, both FMUs, Gauss-Seidel, the start values of python/ajfmu/cases.py) with "
+             f"θ(0) on a {len(sp['grid']['plant.theta0[1]'])} x "
+             f"{len(sp['grid']['plant.theta0[2]'])} grid over [-π, π] x [-3, 3] rad "
+             f"({n} runs per law). Outcome: diverged (an FMU refused a step), converged "
+             f"(|x - xd| at 20 s < {CONVERGED_MM:g} mm) or bounded. Spec: "
+             "out/sweeps/pose-map.json; rows: out/sweeps/pose-map.csv.", "",
+             "| law | converged | bounded | diverged | median RMSE of converged runs (m) | "
+             "median peak |u| (A) |", "|---|---|---|---|---|---|"]
+    for law, label in LAWS:
+        d = m[law]
+        o = d["outcome"]
+        conv = d["rmse"][o == 2]
+        lines.append(f"| {label} | {int((o == 2).sum())} | {int((o == 1).sum())} | "
+                     f"{int((o == 0).sum())} | "
+                     f"{np.median(conv):.4f} | " if conv.size else "- | ")
+        lines[-1] += f"{np.nanmedian(d['peak_u']):.3g} |"
+    lines += ["", "![Initial-pose maps](results/pose_map.png)", ""]
+    path.write_text("\n".join(lines))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog=COMMAND)
+    ap.add_argument("--n1", type=int, default=25)
+    ap.add_argument("--n2", type=int, default=25)
+    ap.add_argument("--scheduler", default=None)
+    a = ap.parse_args(argv)
+    OUT.mkdir(parents=True, exist_ok=True)
+    sp = spec(a.n1, a.n2)
+    spec_path = OUT / "pose-map.json"
+    if not spec_path.exists() or json.loads(spec_path.read_text()) != sp:
+        spec_path.write_text(json.dumps(sp, indent=1))
+        (OUT / "pose-map.csv").unlink(missing_ok=True)  # another sweep: start afresh
+    cmd = [str(REPO / "scripts" / "sweep"), str(spec_path), "--out", str(OUT / "pose-map.csv")]
+    if a.scheduler:
+        cmd += ["--scheduler", a.scheduler]
+    subprocess.run(cmd, check=True, cwd=REPO)
+    with (OUT / "pose-map.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    th1, th2, m = maps(rows, sp)
+    (DOCS / "results").mkdir(parents=True, exist_ok=True)
+    plot(th1, th2, m, DOCS / "results" / "pose_map.png")
+    write_doc(rows, sp, m, DOCS / "pose-map.md")
+    print(f"wrote {DOCS / 'results' / 'pose_map.png'} and {DOCS / 'pose-map.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -19,6 +19,7 @@
 
 mod bench;
 mod fmu;
+mod json;
 mod sim;
 mod spec;
 

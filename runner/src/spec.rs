@@ -19,7 +19,9 @@
 use std::collections::HashSet;
 use std::path::PathBuf;
 
-use serde_json::{Map, Number, Value};
+use serde_json::{Number, Value};
+
+use crate::json::Json;
 
 use crate::fmu::{Component, ModelVariables, VarType};
 
@@ -88,19 +90,26 @@ const TOP_LEVEL: [&str; 9] = [
     "cases",
 ];
 
-fn number(obj: &Map<String, Value>, key: &str, default: Option<f64>) -> Result<f64, String> {
+fn number(obj: &Json, key: &str, default: Option<f64>) -> Result<f64, String> {
     match obj.get(key) {
         None => default.ok_or_else(|| format!("the spec has no \"{key}\"")),
         Some(v) => v
+            .to_value()
             .as_f64()
             .filter(|x| x.is_finite() && *x > 0.0)
             .ok_or_else(|| format!("\"{key}\" = {v} must be a positive number")),
     }
 }
 
-fn object<'a>(v: &'a Value, what: &str) -> Result<&'a Map<String, Value>, String> {
-    v.as_object()
-        .ok_or_else(|| format!("{what} must be an object of \"<component>.<variable>\": value"))
+/// The members of an object, in their order.
+fn members(v: Option<&Json>, what: &str) -> Result<Vec<(String, Value)>, String> {
+    match v {
+        None => Ok(Vec::new()),
+        Some(Json::Object(m)) => Ok(m.iter().map(|(k, v)| (k.clone(), v.to_value())).collect()),
+        Some(_) => Err(format!(
+            "{what} must be an object of \"<component>.<variable>\": value"
+        )),
+    }
 }
 
 /// Integer n with n * step = span to 1e-9 relative, as python/ajfmu/cosim.py requires.
@@ -115,10 +124,11 @@ fn whole_multiple(span: f64, step: f64, what: &str) -> Result<usize, String> {
 impl Spec {
     /// Parses the spec text (structure only: the keys are checked by [`Spec::runs`]).
     pub fn parse(text: &str) -> Result<Spec, String> {
-        let root: Value =
-            serde_json::from_str(text).map_err(|e| format!("the spec is not JSON: {e}"))?;
-        let obj = object(&root, "the spec")?;
-        for key in obj.keys() {
+        let root = Json::parse(text).map_err(|e| format!("the spec is not JSON: {e}"))?;
+        let Json::Object(entries) = &root else {
+            return Err("the spec must be a JSON object".into());
+        };
+        for (key, _) in entries {
             if !TOP_LEVEL.contains(&key.as_str()) {
                 return Err(format!(
                     "unknown spec entry \"{key}\" (known: {})",
@@ -126,10 +136,10 @@ impl Spec {
                 ));
             }
         }
+        let obj = &root;
         let path = |key: &str| -> Result<PathBuf, String> {
             obj.get(key)
-                .and_then(Value::as_str)
-                .map(PathBuf::from)
+                .and_then(|v| v.to_value().as_str().map(PathBuf::from))
                 .ok_or_else(|| format!("\"{key}\" must be the path of the {key} FMU"))
         };
         let h = number(obj, "h", None)?;
@@ -137,28 +147,19 @@ impl Spec {
         let record_dt = number(obj, "record_dt", Some(1e-3))?;
         let steps = whole_multiple(t_end, h, "h")?;
         let record_every = whole_multiple(record_dt, h, "h does not divide record_dt")?;
-        let coupling = match obj.get("coupling").map(|v| v.as_str()) {
-            None | Some(Some("gauss-seidel")) => Coupling::GaussSeidel,
-            Some(Some("jacobi")) => Coupling::Jacobi,
-            Some(_) => {
+        let coupling = match obj.get("coupling").map(Json::to_value) {
+            None => Coupling::GaussSeidel,
+            Some(Value::String(c)) if c == "gauss-seidel" => Coupling::GaussSeidel,
+            Some(Value::String(c)) if c == "jacobi" => Coupling::Jacobi,
+            Some(c) => {
                 return Err(format!(
-                    "\"coupling\" = {} must be \"gauss-seidel\" or \"jacobi\"",
-                    obj["coupling"]
+                    "\"coupling\" = {c} must be \"gauss-seidel\" or \"jacobi\""
                 ))
             }
         };
-        let pairs = |v: Option<&Value>, what: &str| -> Result<Vec<(String, Value)>, String> {
-            match v {
-                None => Ok(Vec::new()),
-                Some(v) => Ok(object(v, what)?
-                    .iter()
-                    .map(|(k, v)| (k.clone(), v.clone()))
-                    .collect()),
-            }
-        };
-        let base = pairs(obj.get("base"), "\"base\"")?;
+        let base = members(obj.get("base"), "\"base\"")?;
         let mut grid = Vec::new();
-        for (key, values) in pairs(obj.get("grid"), "\"grid\"")? {
+        for (key, values) in members(obj.get("grid"), "\"grid\"")? {
             let values = values
                 .as_array()
                 .filter(|a| !a.is_empty())
@@ -168,10 +169,10 @@ impl Spec {
         }
         let cases = match obj.get("cases") {
             None => vec![Vec::new()],
-            Some(Value::Array(list)) if !list.is_empty() => list
+            Some(Json::Array(list)) if !list.is_empty() => list
                 .iter()
                 .enumerate()
-                .map(|(i, c)| pairs(Some(c), &format!("cases[{i}]")))
+                .map(|(i, c)| members(Some(c), &format!("cases[{i}]")))
                 .collect::<Result<_, _>>()?,
             Some(_) => return Err("\"cases\" must be a non-empty list of objects".into()),
         };

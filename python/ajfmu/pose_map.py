@@ -122,16 +122,16 @@ def write_doc(rows, sp, m, path):
              f"({n} runs per law). Outcome: diverged (an FMU refused a step), converged "
              f"(|x - xd| at 20 s < {CONVERGED_MM:g} mm) or bounded. Spec: "
              "out/sweeps/pose-map.json; rows: out/sweeps/pose-map.csv.", "",
-             "| law | converged | bounded | diverged | median RMSE of converged runs (m) | "
-             "median peak |u| (A) |", "|---|---|---|---|---|---|"]
+             "| law | converged | bounded | diverged | median RMSE of the converged runs (m) | "
+             "median peak \\|u\\| of the converged runs (A) |", "|---|---|---|---|---|---|"]
     for law, label in LAWS:
         d = m[law]
         o = d["outcome"]
-        conv = d["rmse"][o == 2]
-        lines.append(f"| {label} | {int((o == 2).sum())} | {int((o == 1).sum())} | "
-                     f"{int((o == 0).sum())} | "
-                     f"{np.median(conv):.4f} | " if conv.size else "- | ")
-        lines[-1] += f"{np.nanmedian(d['peak_u']):.3g} |"
+        conv = o == 2
+        med = (lambda a, f: f.format(np.median(a)) if a.size else "-")
+        lines.append(f"| {label} | {int(conv.sum())} | {int((o == 1).sum())} | "
+                     f"{int((o == 0).sum())} | {med(d['rmse'][conv], '{:.4f}')} | "
+                     f"{med(d['peak_u'][conv], '{:.3g}')} |")
     lines += ["", "![Initial-pose maps](results/pose_map.png)", ""]
     path.write_text("\n".join(lines))
 

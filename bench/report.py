@@ -469,9 +469,10 @@ def main():
     w("")
     w("It installs what is missing (scripts/setup), builds the FMUs (scripts/build-fmus) and "
       "the pythonfmu FMU, runs `cargo bench --bench fmu_step` (criterion; results in "
-      "target/criterion/step/), `step_profile ab`, bench/fmpy_bench.py and the callgrind "
-      "profiles (raw results in target/bench/), then writes this file with bench/report.py. "
-      "About 2 minutes once everything is built.")
+      "target/criterion/step/), `step_profile ab`, bench/fmpy_bench.py, bench/sweep_bench.py "
+      "(§6) and the callgrind profiles (raw results in target/bench/), then writes this file "
+      "with bench/report.py. About 5 minutes once everything is built (the 1000-run sweep "
+      "takes about a minute of it on 2 idle cores).")
     print("\n".join(out))
 
 

@@ -28,7 +28,10 @@ def _numbers(s):
     achieved = sw["runs"] / sw["wall_s"]
     fm = s["fmpy"]
     fm_run = statistics.mean(fm["run_s"])
-    return dict(ratio=ratio, run_s=run_s, ctrl_s=ctrl_s, plant_s=plant_s, steps=o["steps"],
+    busy = sum(sw["run_wall_s_in_sweep"]) / (s["cores"] * sw["wall_s"])
+    slowdown = statistics.median(sw["run_wall_s_in_sweep"]) / statistics.median(
+        sw["single_runs_wall_s"])
+    return dict(busy=busy, slowdown=slowdown, ratio=ratio, run_s=run_s, ctrl_s=ctrl_s, plant_s=plant_s, steps=o["steps"],
                 rounds=len(rounds), single=single, ideal=ideal, achieved=achieved,
                 scaling=achieved / ideal, fm_run=fm_run,
                 fm_1000=sw["runs"] * fm_run / s["cores"],
@@ -111,8 +114,20 @@ def section(s):
     w.append(f"| cores x single-run throughput | {s['cores']} x {1 / n['single']:.2f} = "
              f"{n['ideal']:.1f} runs/s |")
     w.append(f"| **achieved / (cores x single run)** | **{100 * n['scaling']:.0f} %** |")
-    w.append(f"| median wall_s of a run inside the sweep | "
-             f"{statistics.median(sw['run_wall_s_in_sweep']) * 1e3:.0f} ms |")
+    w.append(f"| median wall_s of a run inside the sweep / of a serial run | "
+             f"{statistics.median(sw['run_wall_s_in_sweep']) * 1e3:.0f} ms / "
+             f"{statistics.median(sw['single_runs_wall_s']) * 1e3:.0f} ms "
+             f"= {n['slowdown']:.2f}x |")
+    w.append(f"| time the workers spent inside runs / ({s['cores']} x sweep wall) | "
+             f"{100 * n['busy']:.0f} % |")
+    w.append("")
+    w.append("The two last rows split the shortfall: the second is what Dask and the "
+             "batching leave idle (scheduling, the runner's start and unzip per batch, the "
+             "cluster's start-up within the wall time); the first is how much slower each "
+             "run went while both cores were in use than when one process ran alone, "
+             "which with the load average above 2 on this 2-core machine is most likely the other "
+             "processes competing for "
+             "the cores (a run shares nothing with another run but the machine).")
     w.append("")
     w.append("### The same through fmpy")
     w.append("")

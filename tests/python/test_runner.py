@@ -206,3 +206,70 @@ def test_example_specs_are_valid_and_the_readme_shows_one():
     block = section.split("```json\n", 1)[1].split("```", 1)[0]
     example = REPO / "examples" / "sweeps" / "initial-pose.json"
     assert json.loads(block) == json.loads(example.read_text())
+
+
+def test_jacobi_coupling_equals_an_fmpy_jacobi_loop(tmp_path, controller_fmu, plant_fmu):
+    """Jacobi (as libcosim, tests/python/test_masters.py, with t_k = k h): the runner's u at
+    the 1 ms samples (--series) equal an fmpy loop's to 1e-12, and its RMSE is computed
+    from the same samples; Gauss-Seidel gives clearly different u."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    h, steps = 1e-4, 5000
+    names = cosim.CONTROLLER_INPUTS
+
+    def slave(path, name):
+        md = read_model_description(str(path))
+        vr = {v.name: v.valueReference for v in md.modelVariables}
+        s = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+        s.instantiate()
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        return s, vr
+
+    c, cv = slave(controller_fmu, "controller")
+    p, pv = slave(plant_fmu, "plant")
+    cy, cu = [cv[n] for n in names], [cv["u[1]"], cv["u[2]"]]
+    py, pu = [pv[n] for n in names], [pv["u[1]"], pv["u[2]"]]
+    ce = [cv["e[1]"], cv["e[2]"]]
+    try:
+        for _ in range(2):
+            y, u = p.getReal(py), c.getReal(cu)
+            c.setReal(cy, y)
+            p.setReal(pu, u)
+        c.exitInitializationMode()
+        p.exitInitializationMode()
+        y, u = p.getReal(py), c.getReal(cu)
+        us, es = [], []
+        for k in range(steps + 1):
+            t = k * h
+            c.setReal(cy, y)
+            c.doStep(t, h)
+            if k % 10 == 0:
+                us.append(c.getReal(cu))
+                es.append(c.getReal(ce))
+            if k == steps:
+                break
+            p.setReal(pu, u)
+            p.doStep(t, h)
+            y, u = p.getReal(py), c.getReal(cu)
+    finally:
+        for s in (c, p):
+            s.terminate()
+            s.freeInstance()
+    rows = {}
+    for coupling in ("jacobi", "gauss-seidel"):
+        spec = write_spec(tmp_path, name=f"{coupling}.json", T=steps * h, coupling=coupling)
+        series = tmp_path / coupling
+        (rows[coupling],) = rows_of(run_runner(spec, "--series", str(series)).stdout)
+        data = np.genfromtxt(series / "run-0.csv", delimiter=",", names=True)
+        rows[coupling + "_u"] = np.column_stack([data["u1"], data["u2"]])
+    us, es = np.array(us), np.array(es)
+    du = np.max(np.abs(rows["jacobi_u"] - us) / np.maximum(np.abs(us), 1.0))
+    assert du < TOL, du
+    rmse = np.sqrt(np.mean(es * es, axis=0))
+    assert rel(float(rows["jacobi"]["rmse_x1"]), rmse[0]) < TOL
+    assert rel(float(rows["jacobi"]["rmse_x2"]), rmse[1]) < TOL
+    dgs = np.max(np.abs(rows["gauss-seidel_u"] - us) / np.maximum(np.abs(us), 1.0))
+    assert dgs > 1e-6, dgs

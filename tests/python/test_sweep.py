@@ -104,12 +104,13 @@ def free_port():
 class Processes:
     """Processes this test starts, each in its own session; all ended at exit."""
 
-    def __init__(self):
+    def __init__(self, cwd):
         self.procs = []
+        self.cwd = cwd
 
-    def start(self, cmd, log):
+    def start(self, cmd, log, env=None):
         p = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,
-                             start_new_session=True, cwd=REPO)
+                             start_new_session=True, cwd=self.cwd, env=env)
         self.procs.append(p)
         return p
 
@@ -153,13 +154,16 @@ def test_killed_worker_every_run_exactly_once(tmp_path):
     out = tmp_path / "out.csv"
     logs = {name: open(tmp_path / f"{name}.log", "w") for name in
             ("scheduler", "worker1", "worker2", "sweep")}
+    # The scheduler and workers run without the project's Python package on their path:
+    # scripts/sweep ships its task function by value.
+    bare = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     try:
-        with Processes() as procs:
+        with Processes(tmp_path) as procs:
             procs.start([str(VENV_BIN / "dask"), "scheduler", "--host", "127.0.0.1",
-                         "--port", str(port), "--no-dashboard"], logs["scheduler"])
+                         "--port", str(port), "--no-dashboard"], logs["scheduler"], bare)
             workers = [procs.start([str(VENV_BIN / "dask"), "worker", address,
                                     "--host", "127.0.0.1", "--nthreads", "1", "--no-nanny",
-                                    "--no-dashboard", "--name", name], logs[name])
+                                    "--no-dashboard", "--name", name], logs[name], bare)
                        for name in ("worker1", "worker2")]
             with Client(address, timeout=60) as client:
                 client.wait_for_workers(2, timeout=120)

@@ -273,3 +273,33 @@ def test_jacobi_coupling_equals_an_fmpy_jacobi_loop(tmp_path, controller_fmu, pl
     assert rel(float(rows["jacobi"]["rmse_x2"]), rmse[1]) < TOL
     dgs = np.max(np.abs(rows["gauss-seidel_u"] - us) / np.maximum(np.abs(us), 1.0))
     assert dgs > 1e-6, dgs
+
+
+def test_real_ranges_come_from_the_fmus_model_description(tmp_path):
+    """A copy of the controller FMU whose modelDescription.xml declares a range for the
+    Real `alpha` (min 1, max 10): the runner refuses 10.5 and 0.5, naming the key, and
+    accepts the bounds, so ranges are read from each FMU, not built into the runner."""
+    import re
+    import zipfile
+
+    src = cosim.CONTROLLER_FMU
+    fmu = tmp_path / "AdaptiveJacobianController.fmu"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                xml = data.decode()
+                m = re.search(r'<ScalarVariable name="alpha"[^>]*>\s*<Real [^>]*>', xml)
+                real = re.sub(r'\s(min|max)="[^"]*"', "", m.group(0))
+                real = real.replace("<Real ", '<Real min="1.0" max="10.0" ')
+                xml = xml[:m.start()] + real + xml[m.end():]
+                data = xml.encode()
+            zout.writestr(item, data)
+    for value, ok, why in ((10.5, False, "above its max 10"), (0.5, False, "below its min 1"),
+                           (10.0, True, ""), (1.0, True, "")):
+        spec = write_spec(tmp_path, controller=str(fmu), T=0.01,
+                          base={"controller.alpha": value})
+        p = run_runner(spec, "--check", check=False)
+        assert (p.returncode == 0) == ok, p.stderr
+        if not ok:
+            assert f'"controller.alpha" = {value} is {why}' in p.stderr, p.stderr

@@ -198,8 +198,8 @@ pub fn bilinear_coefficients(u: &Vector6<f64>, w: &Vector6<f64>) -> InertialPara
 /// body b's frame and turned into coefficients by [`bilinear_coefficients`]. With (all sums
 /// over indices ≤ b) V = Σ S_k θ̇_k, Vr = Σ S_j θ̇r_j, V_{>i}, V_{<i} the partial sums,
 /// P = Σ_j (V_{>j} × S_j) θ̇r_j and Q = Σ_k (Vr_{>k} × S_k) θ̇_k, row i ≤ b of block b is
-/// K(S_i, Σ S_j θ̈r_j) + K(S_i, [0; -gravity]) + ½ [-K(V_{>i} × S_i, Vr) - K(S_i, P)
-/// - K(Vr_{>i} × S_i, V) - K(S_i, Q) + K(S_i × Vr_{<i}, V) + K(Vr, S_i × V_{<i})],
+/// K(S_i, Σ S_j θ̈r_j) + K(S_i, [0; -gravity]) + ½ [-K(V_{>i} × S_i, Vr) - K(S_i, P) -
+/// K(Vr_{>i} × S_i, V) - K(S_i, Q) + K(S_i × Vr_{<i}, V) + K(Vr, S_i × V_{<i})],
 /// the Christoffel sum Σ_jk Γ_ijk θ̇_k θ̇r_j written out with the ∂M of the module docs.
 pub fn dynamic_regressor<const N: usize>(
     chain: &Chain<N>,

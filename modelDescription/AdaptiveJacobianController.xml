@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AdaptiveJacobianController" guid="{e1967dcd-9cd5-72d3-fac3-ed17ec0d1fe3}" description="Adaptive inverse-Jacobian tracking controller for a 2-DOF arm with uncertain kinematics, dynamics and actuator gains (Zhou et al., Complexity 2020, 5070354): laws (22), (41), (42) with adaptation (24)-(26)" author="adaptive-jacobian-fmu" version="0.1.0" generationTool="adaptive-jacobian-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AdaptiveJacobianController" guid="{5adfc281-4313-625c-a01f-ce7239cebd41}" description="Adaptive inverse-Jacobian tracking controller for a 2-DOF arm with uncertain kinematics, dynamics and actuator gains (Zhou et al., Complexity 2020, 5070354): laws (22), (41), (42) with adaptation (24)-(26)" author="adaptive-jacobian-fmu" version="0.1.0" generationTool="adaptive-jacobian-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AdaptiveJacobianController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
@@ -28,6 +28,7 @@
     <Category name="logStatusWarning" description="Warnings (fmi2Warning), e.g. a nearly singular estimated Jacobian"/>
     <Category name="logEvents" description="Life-cycle events: initialization, reset, termination, FMU state"/>
     <Category name="logCalls" description="Every call of an FMI function (verbose)"/>
+    <Category name="logStepSize" description="Warnings (fmi2Warning) of the step-size check: the communication step exceeds the estimated stability bound of the sampled loop"/>
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.0001"/>
   <ModelVariables>
@@ -40,9 +41,9 @@
     <!-- 4 -->
     <ScalarVariable name="theta_dot[2]" valueReference="3" description="Joint rates theta_dot" causality="input" variability="continuous"><Real unit="rad/s" start="0.0"/></ScalarVariable>
     <!-- 5 -->
-    <ScalarVariable name="x[1]" valueReference="4" description="Measured end-effector position x" causality="input" variability="continuous"><Real unit="m" start="0.0"/></ScalarVariable>
+    <ScalarVariable name="x[1]" valueReference="4" description="Measured end-effector position x (start: the forward kinematics of the start theta for the paper&apos;s arm)" causality="input" variability="continuous"><Real unit="m" start="-0.27159258262890673"/></ScalarVariable>
     <!-- 6 -->
-    <ScalarVariable name="x[2]" valueReference="5" description="Measured end-effector position x" causality="input" variability="continuous"><Real unit="m" start="0.0"/></ScalarVariable>
+    <ScalarVariable name="x[2]" valueReference="5" description="Measured end-effector position x (start: the forward kinematics of the start theta for the paper&apos;s arm)" causality="input" variability="continuous"><Real unit="m" start="0.6389907958348058"/></ScalarVariable>
     <!-- 7 -->
     <ScalarVariable name="x_dot[1]" valueReference="6" description="Measured end-effector velocity x_dot (used when velocity_source = measured)" causality="input" variability="continuous"><Real unit="m/s" start="0.0"/></ScalarVariable>
     <!-- 8 -->
@@ -160,10 +161,40 @@
     <!-- 64 -->
     <ScalarVariable name="singularity_threshold" valueReference="63" description="Below this |det J_hat| the damped inverse is used (with a warning); &gt;= 0" causality="parameter" variability="fixed" initial="exact"><Real unit="m2" start="1e-6"/></ScalarVariable>
     <!-- 65 -->
-    <ScalarVariable name="law" valueReference="0" description="Control law: proposed (22), transpose_jacobian (41), no_actuator_adaptation (42) (1 = proposed, 2 = transpose_jacobian, 3 = no_actuator_adaptation)" causality="parameter" variability="fixed" initial="exact"><Integer start="1" min="1" max="3"/></ScalarVariable>
+    <ScalarVariable name="u_max[1]" valueReference="64" description="Current limit: |u_i| &lt;= u_max_i; while a channel is limited the adaptation (24)-(26) stops (anti-windup); &gt; 0, INF = no limit" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="INF"/></ScalarVariable>
     <!-- 66 -->
-    <ScalarVariable name="reference" valueReference="1" description="Desired trajectory: built-in circle or the xd inputs (1 = internal_circle, 2 = external)" causality="parameter" variability="fixed" initial="exact"><Integer start="1" min="1" max="2"/></ScalarVariable>
+    <ScalarVariable name="u_max[2]" valueReference="65" description="Current limit: |u_i| &lt;= u_max_i; while a channel is limited the adaptation (24)-(26) stops (anti-windup); &gt; 0, INF = no limit" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="INF"/></ScalarVariable>
     <!-- 67 -->
+    <ScalarVariable name="phi_k_min[1]" valueReference="66" description="Lower corner of the box that the projection keeps phi_k_hat in; &lt; phi_k_max, -INF = unbounded" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="-INF"/></ScalarVariable>
+    <!-- 68 -->
+    <ScalarVariable name="phi_k_min[2]" valueReference="67" description="Lower corner of the box that the projection keeps phi_k_hat in; &lt; phi_k_max, -INF = unbounded" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="-INF"/></ScalarVariable>
+    <!-- 69 -->
+    <ScalarVariable name="phi_k_min[3]" valueReference="68" description="Lower corner of the box that the projection keeps phi_k_hat in; &lt; phi_k_max, -INF = unbounded" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="-INF"/></ScalarVariable>
+    <!-- 70 -->
+    <ScalarVariable name="phi_k_max[1]" valueReference="69" description="Upper corner of the box that the projection keeps phi_k_hat in; &gt; phi_k_min, INF = unbounded" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="INF"/></ScalarVariable>
+    <!-- 71 -->
+    <ScalarVariable name="phi_k_max[2]" valueReference="70" description="Upper corner of the box that the projection keeps phi_k_hat in; &gt; phi_k_min, INF = unbounded" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="INF"/></ScalarVariable>
+    <!-- 72 -->
+    <ScalarVariable name="phi_k_max[3]" valueReference="71" description="Upper corner of the box that the projection keeps phi_k_hat in; &gt; phi_k_min, INF = unbounded" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="INF"/></ScalarVariable>
+    <!-- 73 -->
+    <ScalarVariable name="blend_time" valueReference="72" description="Smooth start: the built-in circle is entered from x(t0) at rest by a quintic blend over this time; &gt;= 0, 0 = off" causality="parameter" variability="fixed" initial="exact"><Real unit="s" start="0.0"/></ScalarVariable>
+    <!-- 74 -->
+    <ScalarVariable name="step_check_KT[1]" valueReference="73" description="Largest motor gain KT the step-size check assumes (not used by the law); &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="N.m/A" start="1.2"/></ScalarVariable>
+    <!-- 75 -->
+    <ScalarVariable name="step_check_KT[2]" valueReference="74" description="Largest motor gain KT the step-size check assumes (not used by the law); &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="N.m/A" start="1.0"/></ScalarVariable>
+    <!-- 76 -->
+    <ScalarVariable name="step_check_phi_d[1]" valueReference="75" description="Nominal dynamic parameters the step-size check assumes (not used by the law); M(theta) positive definite" causality="parameter" variability="fixed" initial="exact"><Real unit="kg.m2" start="0.6278"/></ScalarVariable>
+    <!-- 77 -->
+    <ScalarVariable name="step_check_phi_d[2]" valueReference="76" description="Nominal dynamic parameters the step-size check assumes (not used by the law); M(theta) positive definite" causality="parameter" variability="fixed" initial="exact"><Real unit="kg.m2" start="0.2875"/></ScalarVariable>
+    <!-- 78 -->
+    <ScalarVariable name="step_check_phi_d[3]" valueReference="77" description="Nominal dynamic parameters the step-size check assumes (not used by the law); M(theta) positive definite" causality="parameter" variability="fixed" initial="exact"><Real unit="kg.m2" start="0.1162"/></ScalarVariable>
+    <!-- 79 -->
+    <ScalarVariable name="step_check_phi_d[4]" valueReference="78" description="Nominal dynamic parameters the step-size check assumes (not used by the law); M(theta) positive definite" causality="parameter" variability="fixed" initial="exact"><Real unit="kg.m2" start="0.2013"/></ScalarVariable>
+    <!-- 80 -->
+    <ScalarVariable name="law" valueReference="0" description="Control law: proposed (22), transpose_jacobian (41), no_actuator_adaptation (42) (1 = proposed, 2 = transpose_jacobian, 3 = no_actuator_adaptation)" causality="parameter" variability="fixed" initial="exact"><Integer start="1" min="1" max="3"/></ScalarVariable>
+    <!-- 81 -->
+    <ScalarVariable name="reference" valueReference="1" description="Desired trajectory: built-in circle or the xd inputs (1 = internal_circle, 2 = external)" causality="parameter" variability="fixed" initial="exact"><Integer start="1" min="1" max="2"/></ScalarVariable>
+    <!-- 82 -->
     <ScalarVariable name="velocity_source" valueReference="2" description="Task velocity: the x_dot input, or x differentiated by a filter (1 = measured, 2 = filtered_position)" causality="parameter" variability="fixed" initial="exact"><Integer start="1" min="1" max="2"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>

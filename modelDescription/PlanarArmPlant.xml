@@ -19,6 +19,7 @@
     <Category name="logStatusWarning" description="Warnings (fmi2Warning), e.g. a nearly singular estimated Jacobian"/>
     <Category name="logEvents" description="Life-cycle events: initialization, reset, termination, FMU state"/>
     <Category name="logCalls" description="Every call of an FMI function (verbose)"/>
+    <Category name="logStepSize" description="Warnings (fmi2Warning) of the step-size check: the communication step exceeds the estimated stability bound of the sampled loop"/>
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.0001"/>
   <ModelVariables>

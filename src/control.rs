@@ -15,6 +15,7 @@ use nalgebra::{Matrix2, Vector2, Vector3, Vector4};
 use crate::robot::{
     dynamic_regressor_at, jacobian_at, jacobian_time_derivative_at, kinematic_regressor_at, Trig,
 };
+use crate::robust::Robustness;
 use crate::trajectory::DesiredState;
 
 /// A suggested value for the `singularity_threshold` of [`evaluate`] and
@@ -287,6 +288,9 @@ pub struct ControlOutput {
     pub rates: Estimates,
     /// True when the damped inverse of Ĵ was used (see [`inverse_or_damped`]).
     pub jacobian_damped: bool,
+    /// True when u was limited to the current limit ([`evaluate_robust`]); the rates
+    /// are then 0 (conditional integration).
+    pub saturated: bool,
 }
 
 /// Inverse of a 2x2 Jacobian, or a damped least-squares inverse near a singularity.
@@ -400,6 +404,35 @@ pub fn evaluate(
     desired: &DesiredState,
     singularity_threshold: f64,
 ) -> ControlOutput {
+    evaluate_robust(
+        law,
+        gains,
+        &Robustness::off(),
+        est,
+        meas,
+        desired,
+        singularity_threshold,
+    )
+}
+
+/// [`evaluate`] with the robust options of [`Robustness`] (issue 9; docs/design.md,
+/// "Robust options"):
+///
+/// * the rate (24) of ϕ̂k is projected ([`crate::robust::project_rate`]) before it enters
+///   dĴ/dt in (17) and the update, so that ϕ̂k stays in its box;
+/// * u is saturated to |u_i| ≤ u_max,i; while any channel is saturated, all rates
+///   (24)-(26) are 0 (conditional integration: the estimates are frozen, no wind-up).
+///
+/// With [`Robustness::off`] the result is [`evaluate`]'s, bit for bit.
+pub fn evaluate_robust(
+    law: Law,
+    gains: &Gains,
+    robust: &Robustness,
+    est: &Estimates,
+    meas: &Measurement,
+    desired: &DesiredState,
+    singularity_threshold: f64,
+) -> ControlOutput {
     let theta = &meas.theta;
     let theta_dot = &meas.theta_dot;
     // One set of sin/cos of the joint angles serves Ĵ, Yk, dĴ/dt and Yd.
@@ -419,9 +452,13 @@ pub fn evaluate(
 
     // (24) kinematic adaptation law; its rate enters dĴ/dt in (17).
     let yk = kinematic_regressor_at(&trig, &theta_dot_r);
-    let phi_k_rate = gains
-        .gamma_k
-        .component_mul(&(yk.transpose() * (gains.phi * dx_dot + dx)));
+    let phi_k_rate = crate::robust::project_rate(
+        &gains
+            .gamma_k
+            .component_mul(&(yk.transpose() * (gains.phi * dx_dot + dx))),
+        &est.phi_k,
+        robust,
+    );
 
     // (17) joint reference acceleration with the total derivative of Ĵ.
     let j_hat_dot = jacobian_time_derivative_at(&trig, theta_dot, &est.phi_k, &phi_k_rate);
@@ -449,7 +486,7 @@ pub fn evaluate(
         // (42)
         Law::NoActuatorAdaptation => -kr_s + yd_phi_d,
     };
-    let u = k_u.component_div(&gains.k);
+    let (u, saturated) = crate::robust::saturate(&k_u.component_div(&gains.k), &robust.u_max);
 
     // (25) dynamic adaptation law.
     let phi_d_rate = -gains.gamma_d.component_mul(&(yd.transpose() * s));
@@ -457,6 +494,20 @@ pub fn evaluate(
     // (26) actuator adaptation law: Ya(δo)ᵀ s = diag(δo) s; the comparison laws keep the
     // same adaptation laws (control-law.md), so (42) integrates it although u ignores ϕ̂a.
     let phi_a_rate = -gains.gamma_a.component_mul(&delta_o.component_mul(&s));
+    let rates = if saturated {
+        // Conditional integration (anti-windup): no adaptation while u is limited.
+        Estimates {
+            phi_k: Vector3::zeros(),
+            phi_d: Vector4::zeros(),
+            phi_a: Vector2::zeros(),
+        }
+    } else {
+        Estimates {
+            phi_k: phi_k_rate,
+            phi_d: phi_d_rate,
+            phi_a: phi_a_rate,
+        }
+    };
 
     ControlOutput {
         u,
@@ -466,12 +517,9 @@ pub fn evaluate(
         theta_dot_r,
         theta_ddot_r,
         delta_o,
-        rates: Estimates {
-            phi_k: phi_k_rate,
-            phi_d: phi_d_rate,
-            phi_a: phi_a_rate,
-        },
+        rates,
         jacobian_damped,
+        saturated,
     }
 }
 

@@ -10,6 +10,7 @@ pub mod control;
 pub mod fmi2;
 pub mod models;
 pub mod robot;
+pub mod robust;
 pub mod trajectory;
 
 /// A tiny deterministic xorshift64 generator for the unit tests' random samples.

@@ -54,6 +54,44 @@ impl Circle {
     }
 }
 
+/// Smooth start (issue 9): the desired trajectory leaves the initial position `start`
+/// at rest and blends into a target trajectory over [t0, t0 + duration] with the quintic
+/// σ(τ) = 10τ³ - 15τ⁴ + 6τ⁵, τ = (t - t0)/duration:
+///     xd = x0 + σ (c - x0),  ẋd = σ̇ (c - x0) + σ ċ,  ẍd = σ̈ (c - x0) + 2 σ̇ ċ + σ c̈,
+/// where c(t) is the target. σ(0) = σ̇(0) = σ̈(0) = 0 and σ(1) = 1, σ̇(1) = σ̈(1) = 0, so
+/// xd starts at x0 with zero velocity and acceleration and joins c(t) with continuous
+/// position, velocity and acceleration. `duration` ≤ 0 means no blend.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SmoothStart {
+    /// x0: the measured position at the start time, m.
+    pub start: Vector2<f64>,
+    /// t0, s.
+    pub start_time: f64,
+    /// Blend duration, s.
+    pub duration: f64,
+}
+
+impl SmoothStart {
+    /// The blended desired state at `t`, given the target's state `target` at `t`.
+    #[inline]
+    pub fn apply(&self, t: f64, target: DesiredState) -> DesiredState {
+        if self.duration.is_nan() || self.duration <= 0.0 || t >= self.start_time + self.duration {
+            return target;
+        }
+        let tau = ((t - self.start_time) / self.duration).max(0.0);
+        let one = 1.0 - tau;
+        let sigma = tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau);
+        let sigma_dot = 30.0 * tau * tau * one * one / self.duration;
+        let sigma_ddot = 60.0 * tau * one * (1.0 - 2.0 * tau) / (self.duration * self.duration);
+        let offset = target.x - self.start;
+        DesiredState {
+            x: self.start + sigma * offset,
+            x_dot: sigma_dot * offset + sigma * target.x_dot,
+            x_ddot: sigma_ddot * offset + 2.0 * sigma_dot * target.x_dot + sigma * target.x_ddot,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -103,5 +141,48 @@ mod tests {
         let b = circle.sample(0.3 + period);
         assert!(close(&a.x, &b.x, 1e-14));
         assert!(close(&a.x_dot, &b.x_dot, 1e-13));
+    }
+    #[test]
+    fn smooth_start_is_continuous_and_differentiable() {
+        let circle = Circle::paper();
+        let blend = SmoothStart {
+            start: Vector2::new(0.05, 0.62),
+            start_time: 0.5,
+            duration: 2.0,
+        };
+        let at = |t: f64| blend.apply(t, circle.sample(t));
+        // starts at x0, at rest
+        let d0 = at(0.5);
+        assert!(close(&d0.x, &blend.start, 1e-15));
+        assert!(close(&d0.x_dot, &Vector2::zeros(), 1e-15));
+        assert!(close(&d0.x_ddot, &Vector2::zeros(), 1e-15));
+        // derivatives match central differences inside and across the end of the blend
+        let eps = 1e-6;
+        for i in 1..400 {
+            let t = 0.5 + 0.006 * i as f64;
+            let (d, p, m) = (at(t), at(t + eps), at(t - eps));
+            assert!(
+                close(&d.x_dot, &((p.x - m.x) / (2.0 * eps)), 1e-7),
+                "v at {t}"
+            );
+            assert!(
+                close(&d.x_ddot, &((p.x_dot - m.x_dot) / (2.0 * eps)), 1e-6),
+                "a at {t}"
+            );
+        }
+        // position, velocity and acceleration continuous at t0 + duration
+        let end = 2.5;
+        let (l, r) = (at(end - 1e-9), at(end + 1e-9));
+        assert!(close(&l.x, &r.x, 1e-9));
+        assert!(close(&l.x_dot, &r.x_dot, 1e-8));
+        assert!(close(&l.x_ddot, &r.x_ddot, 1e-6));
+        // the circle itself from then on
+        assert_eq!(at(3.0), circle.sample(3.0));
+        // no blend: the target, bit for bit
+        let off = SmoothStart {
+            duration: 0.0,
+            ..blend
+        };
+        assert_eq!(off.apply(0.7, circle.sample(0.7)), circle.sample(0.7));
     }
 }

@@ -276,7 +276,7 @@ fn null_component_is_an_error_for_every_function() {
 fn stepped(fmu: &'static Fmu) -> Instance {
     let inst = Instance::new(fmu, "args", false);
     inst.initialize(0.0);
-    assert_eq!(inst.step(0.0, 1e-3), OK);
+    assert_eq!(inst.step(0.0, 1e-4), OK);
     inst.clear_log();
     inst
 }
@@ -643,7 +643,7 @@ fn variables_are_settable_only_as_the_standard_says() {
         let s = inst.set_real(output, 0.1);
         assert_refused(&inst, s, &["fmi2SetReal", "calculated"], "an output");
         assert_eq!(inst.get_real(output).to_bits(), out_before.to_bits());
-        assert_eq!(inst.step(0.0, 1e-3), OK);
+        assert_eq!(inst.step(0.0, 1e-4), OK);
         // terminated: nothing.
         assert_eq!(inst.terminate(), OK);
         let s = inst.set_real(input, 0.0);
@@ -683,7 +683,8 @@ fn setup_experiment_checks_its_arguments() {
         assert_eq!(inst.enter(), OK);
         assert_eq!(inst.exit(), OK);
         assert_eq!(inst.get_real_status(LAST_SUCCESSFUL_TIME), (OK, 2.0));
-        assert_eq!(inst.step(2.0, 0.5), OK);
+        // 0.5 s is far beyond the controller's step-size bound: fmi2Warning, done anyway.
+        assert!(matches!(inst.step(2.0, 0.5), OK | WARNING));
     }
 }
 
@@ -693,7 +694,7 @@ fn setup_experiment_checks_its_arguments() {
 fn do_step_refuses_bad_communication_points_and_step_sizes() {
     for fmu in fmus() {
         let inst = Instance::new(fmu, "args", false);
-        let h = 1e-3;
+        let h = 1e-4; // below the controller's step-size bound (no fmi2Warning)
         let stop = 10.0 * h;
         assert_eq!(inst.setup(0.0, Some(stop)), OK);
         assert_eq!(inst.enter(), OK);

@@ -236,7 +236,7 @@ fn serialized(fmu: &'static Fmu) -> Vec<u8> {
     let inst = Instance::new(fmu, "bytes", false);
     inst.initialize(0.0);
     for k in 0..5 {
-        assert_eq!(inst.step(k as f64 * 1e-3, 1e-3), OK);
+        assert_eq!(inst.step(k as f64 * 1e-4, 1e-4), OK);
     }
     inst.snapshot()
 }
@@ -266,7 +266,7 @@ fn broken_serialized_states_are_errors() {
     ] {
         let inst = Instance::new(fmu, "broken", false);
         inst.initialize(0.0);
-        assert_eq!(inst.step(0.0, 1e-3), OK);
+        assert_eq!(inst.step(0.0, 1e-4), OK);
         let before = inst.snapshot();
         // The intact buffer works.
         let mut s = inst.deserialize(own).expect("intact buffer");
@@ -299,7 +299,7 @@ fn broken_serialized_states_are_errors() {
                     let mut t = other.deserialize(&b).expect("same bytes");
                     let status = other.set_state(t);
                     assert!(status == OK || status == ERROR);
-                    let step = other.step(0.005, 1e-3);
+                    let step = other.step(5e-4, 1e-4);
                     assert!(step <= DISCARD || step == ERROR, "{}", status_name(step));
                     assert_eq!(other.free_state(&mut t), OK);
                     assert_eq!(inst.free_state(&mut s), OK);
@@ -350,7 +350,7 @@ fn broken_serialized_states_are_errors() {
         inst.assert_log_well_formed();
         // Nothing changed, and the instance goes on.
         assert_eq!(inst.snapshot(), before);
-        assert_eq!(inst.step(1e-3, 1e-3), OK);
+        assert_eq!(inst.step(1e-4, 1e-4), OK);
     }
 }
 

@@ -99,7 +99,7 @@ fn allowed(row: &str, state: S) -> bool {
 }
 
 /// Communication step used to prepare and probe.
-const H: f64 = 1e-3;
+const H: f64 = 1e-4; // below the controller's step-size bound: steps return fmi2OK
 
 /// A Real input of the model and its start value.
 fn input(fmu: &Fmu) -> (u32, f64) {

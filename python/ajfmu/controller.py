@@ -24,6 +24,16 @@ One evaluation of the law at time t, with the estimates ϕ̂k, ϕ̂d, ϕ̂a:
     u = K⁻¹ (-Kr s + Yd ϕ̂d)                                    (42), law 3
     dϕ̂d/dt = -Γd Ydᵀ s                                         (25)
     dϕ̂a/dt = -Γa diag(δo) s                                    (26)
+
+The robust options of issue 9 (docs/design.md, "Robust options"), off by default:
+
+* current limit ``u_max``: u is clipped to [-u_max, u_max]; while any channel is clipped
+  the rates (24)-(26) are 0 (conditional integration);
+* box ``phi_k_min`` < ϕ̂k < ``phi_k_max``: a component of (24) that points out of the box
+  from its boundary is 0 (projection), and ϕ̂k is clipped to the box after the Euler step;
+* ``blend_time`` T > 0: the internal circle c(t) is entered from x(t0) by
+  xd = x0 + σ (c - x0), σ(τ) = 10τ³ - 15τ⁴ + 6τ⁵, τ = (t - t0)/T (derivatives by the
+  product rule).
 """
 
 import math
@@ -61,6 +71,14 @@ CONTROLLER_DEFAULTS = {
     "velocity_source": VELOCITY_MEASURED,
     "velocity_filter_time_constant": 0.002,
     "singularity_threshold": 1e-6,
+    "u_max[1]": math.inf, "u_max[2]": math.inf,
+    "phi_k_min[1]": -math.inf, "phi_k_min[2]": -math.inf, "phi_k_min[3]": -math.inf,
+    "phi_k_max[1]": math.inf, "phi_k_max[2]": math.inf, "phi_k_max[3]": math.inf,
+    "blend_time": 0.0,
+    # used by the FMU's step-size check only
+    "step_check_KT[1]": 1.2, "step_check_KT[2]": 1.0,
+    "step_check_phi_d[1]": 0.6278, "step_check_phi_d[2]": 0.2875,
+    "step_check_phi_d[3]": 0.1162, "step_check_phi_d[4]": 0.2013,
 }
 
 
@@ -171,6 +189,11 @@ class AdaptiveJacobianController:
         self.velocity_source = int(p["velocity_source"])
         self.tau_f = float(p["velocity_filter_time_constant"])
         self.threshold = float(p["singularity_threshold"])
+        self.u_max = vec("u_max", 2)
+        self.pk_min, self.pk_max = vec("phi_k_min", 3), vec("phi_k_max", 3)
+        self.blend_time = float(p["blend_time"])
+        self._blend_from = None  # (x0, t0) of the smooth start
+        self.saturated = False
         self._check_design_rules()
 
         # estimates
@@ -210,6 +233,12 @@ class AdaptiveJacobianController:
             raise ValueError("Gamma_a must be >= 0")
         if self.velocity_source == VELOCITY_FILTERED and not self.tau_f > 0:
             raise ValueError("velocity_filter_time_constant must be > 0")
+        if not all(v > 0 for v in self.u_max):
+            raise ValueError("u_max must be > 0")
+        if not all(lo < hi for lo, hi in zip(self.pk_min, self.pk_max)):
+            raise ValueError("phi_k_min must be < phi_k_max")
+        if not (math.isfinite(self.blend_time) and self.blend_time >= 0):
+            raise ValueError("blend_time must be finite and >= 0")
 
     # --- inputs -------------------------------------------------------------------------
 
@@ -230,6 +259,7 @@ class AdaptiveJacobianController:
     def initialize(self, t0=0.0):
         """= fmi2ExitInitializationMode: outputs from the current inputs."""
         self._x_filter = list(self.x)
+        self._blend_from = (tuple(self.x), t0)
         self._evaluate(t0, self._measured_velocity())
 
     def do_step(self, t, h):
@@ -242,6 +272,8 @@ class AdaptiveJacobianController:
             self.phi_d_hat[i] += h * dd[i]
         for i in range(2):
             self.phi_a_hat[i] += h * da[i]
+        for i in range(3):  # projection onto the box (a no-op inside it)
+            self.phi_k_hat[i] = min(max(self.phi_k_hat[i], self.pk_min[i]), self.pk_max[i])
         if self.velocity_source == VELOCITY_FILTERED:
             # first-order filter z' = (x - z) / τ, ẋ ≈ (x - z) / τ; exact discretisation
             # with x held over the step (stable for any h)
@@ -263,6 +295,8 @@ class AdaptiveJacobianController:
         if self.reference == REFERENCE_INTERNAL:
             xd, xdd, xddd = circle_reference(t, self.center, self.radius, self.rate,
                                              self.phase)
+            if self.blend_time > 0:
+                xd, xdd, xddd = self._blend(t, xd, xdd, xddd)
         else:
             xd, xdd, xddd = self.xd, self.xd_dot, self.xd_ddot
         alpha = self.alpha
@@ -281,6 +315,9 @@ class AdaptiveJacobianController:
         ek = (self.phi * dxd[0] + dx[0], self.phi * dxd[1] + dx[1])
         Yk = yk_regressor(th, thr_d)
         dk = tuple(g * y for g, y in zip(self.Gk, _tmv(Yk, ek)))
+        # projection: no rate out of the box from its boundary
+        dk = tuple(0.0 if (pk[i] >= self.pk_max[i] and dk[i] > 0)
+                   or (pk[i] <= self.pk_min[i] and dk[i] < 0) else dk[i] for i in range(3))
         # (17), total derivative of Ĵ
         Jr = jacobian_rate(th, thd, pk)
         Jk = jacobian(th, dk)
@@ -310,7 +347,9 @@ class AdaptiveJacobianController:
             v = (-Kr[0] * s[0] + ydp[0], -Kr[1] * s[1] + ydp[1])
         else:
             raise ValueError(f"unknown law {self.law}")
-        self.u = (v[0] / K[0], v[1] / K[1])
+        u = (v[0] / K[0], v[1] / K[1])
+        self.u = tuple(min(max(u[i], -self.u_max[i]), self.u_max[i]) for i in range(2))
+        self.saturated = any(abs(u[i]) > self.u_max[i] for i in range(2))
         self.e = dx
         self.s = s
         self.theta_r_dot, self.theta_r_ddot, self.delta_o = thr_d, thr_dd, delta
@@ -318,7 +357,25 @@ class AdaptiveJacobianController:
         ydts = _tmv(Yd, s)
         dd = tuple(-g * y for g, y in zip(self.Gd, ydts))
         da = (-self.Ga[0] * delta[0] * s[0], -self.Ga[1] * delta[1] * s[1])
+        if self.saturated:  # conditional integration: no adaptation while limited
+            return (0.0,) * 3, (0.0,) * 4, (0.0,) * 2
         return dk, dd, da
+
+    def _blend(self, t, c, c_dot, c_ddot):
+        """Smooth start: quintic blend from x(t0) at rest into the circle over T."""
+        (x0, t0), T = self._blend_from, self.blend_time
+        if t >= t0 + T:
+            return c, c_dot, c_ddot
+        tau = max((t - t0) / T, 0.0)
+        sig = tau ** 3 * (10 - 15 * tau + 6 * tau ** 2)
+        sig_d = 30 * tau ** 2 * (1 - tau) ** 2 / T
+        sig_dd = 60 * tau * (1 - tau) * (1 - 2 * tau) / T ** 2
+        off = (c[0] - x0[0], c[1] - x0[1])
+        xd = tuple(x0[i] + sig * off[i] for i in range(2))
+        xd_d = tuple(sig_d * off[i] + sig * c_dot[i] for i in range(2))
+        xd_dd = tuple(sig_dd * off[i] + 2 * sig_d * c_dot[i] + sig * c_ddot[i]
+                      for i in range(2))
+        return xd, xd_d, xd_dd
 
     # --- outputs -------------------------------------------------------------------------
 

@@ -23,6 +23,10 @@ fn escape(text: &str) -> String {
 
 /// A Real in xs:double form that parses back to the same value.
 fn real(value: f64) -> String {
+    if value.is_infinite() {
+        // xs:double spells infinities INF and -INF.
+        return if value > 0.0 { "INF" } else { "-INF" }.into();
+    }
     format!("{value:?}")
 }
 

@@ -111,7 +111,7 @@ impl Log for Logger {
             Category::Error => Status::Error,
             Category::Fatal => Status::Fatal,
             Category::Discard => Status::Discard,
-            Category::Warning => Status::Warning,
+            Category::Warning | Category::StepSize => Status::Warning,
             Category::Events | Category::Calls => Status::Ok,
         };
         self.emit(category, status, message);

@@ -108,6 +108,11 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
         "Life-cycle events: initialization, reset, termination, FMU state",
     ),
     ("logCalls", "Every call of an FMI function (verbose)"),
+    (
+        "logStepSize",
+        "Warnings (fmi2Warning) of the step-size check: the communication step exceeds the \
+         estimated stability bound of the sampled loop",
+    ),
 ];
 
 /// Index of a category in [`LOG_CATEGORIES`].
@@ -119,6 +124,7 @@ pub enum Category {
     Warning = 3,
     Events = 4,
     Calls = 5,
+    StepSize = 6,
 }
 
 impl Category {

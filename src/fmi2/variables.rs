@@ -357,8 +357,9 @@ pub fn check_table(variables: &[VarSpec], enumerations: &[EnumerationType]) -> R
                     return Err(format!("{}: unit {unit:?} is not in UNITS", v.name));
                 }
                 if let Start::Real(s) = start {
-                    if s.iter().any(|x| !x.is_finite()) {
-                        return Err(format!("{}: start values must be finite", v.name));
+                    // ±∞ is a valid xs:double (INF, -INF), e.g. "no current limit".
+                    if s.iter().any(|x| x.is_nan()) {
+                        return Err(format!("{}: start values must not be NaN", v.name));
                     }
                 } else if start != Start::None {
                     return Err(format!("{}: a Real needs Real start values", v.name));

@@ -11,7 +11,16 @@ use serde::{Deserialize, Serialize};
 use crate::control::{self, Estimates, Gains, Law, Measurement};
 use crate::fmi2::model::{Category, DefaultExperiment, Log, Model, StepOutcome, Store};
 use crate::fmi2::variables::{EnumerationItem, EnumerationType, VarSpec};
-use crate::trajectory::{Circle, DesiredState};
+use crate::robot::PAPER_PHI_D;
+use crate::robust::{self, NominalPlant, Robustness};
+use crate::trajectory::{Circle, DesiredState, SmoothStart};
+
+/// The start values of the inputs θ and x: one consistent state of the paper's arm,
+/// θ(0) = [π/2, π/6] and x = f(θ(0)) with the true ϕk = [0.31, 0.35 + 0.1 cos 45°,
+/// 0.1 sin 45°] (control-law.md; checked against `forward_kinematics` by a test), so that
+/// a standalone run with the start values starts from a possible state.
+const THETA_START: [f64; 2] = [FRAC_PI_2, FRAC_PI_6];
+const X_START: [f64; 2] = [-0.27159258262890673, 0.6389907958348058];
 
 /// Value references (Reals unless noted). Arrays take consecutive references.
 pub mod vr {
@@ -46,6 +55,12 @@ pub mod vr {
     pub const CIRCLE_PHASE: u32 = 61;
     pub const VELOCITY_FILTER_TIME_CONSTANT: u32 = 62;
     pub const SINGULARITY_THRESHOLD: u32 = 63;
+    pub const U_MAX: u32 = 64;
+    pub const PHI_K_MIN: u32 = 66;
+    pub const PHI_K_MAX: u32 = 69;
+    pub const BLEND_TIME: u32 = 72;
+    pub const STEP_CHECK_KT: u32 = 73;
+    pub const STEP_CHECK_PHI_D: u32 = 75;
     /// Integer (Enumeration) value references.
     pub const LAW: u32 = 0;
     pub const REFERENCE: u32 = 1;
@@ -104,11 +119,32 @@ struct Config {
     /// `Some(τ)`: ẋ is estimated by the filter of time constant τ instead of measured.
     filter_time_constant: Option<f64>,
     singularity_threshold: f64,
+    /// Current limit and ϕ̂k box (issue 9), off by default.
+    robust: Robustness,
+    /// `Some`: the internal circle is entered by a smooth start from x(t0).
+    smooth_start: Option<SmoothStart>,
+    /// The plant the step-size check assumes.
+    nominal: NominalPlant,
 }
 
 impl Config {
-    fn from_store(store: &Store) -> Config {
+    fn from_store(store: &Store, time: f64) -> Config {
+        let blend_time = store.real(vr::BLEND_TIME);
         Config {
+            robust: Robustness {
+                u_max: store.vector(vr::U_MAX),
+                phi_k_min: store.vector(vr::PHI_K_MIN),
+                phi_k_max: store.vector(vr::PHI_K_MAX),
+            },
+            smooth_start: (blend_time > 0.0).then(|| SmoothStart {
+                start: store.vector(vr::X),
+                start_time: time,
+                duration: blend_time,
+            }),
+            nominal: NominalPlant {
+                kt: store.vector(vr::STEP_CHECK_KT),
+                phi_d: store.vector(vr::STEP_CHECK_PHI_D),
+            },
             law: law(store),
             gains: gains(store),
             circle: (store.integer(vr::REFERENCE) == REFERENCE_INTERNAL).then(|| circle(store)),
@@ -129,6 +165,12 @@ pub struct Controller {
     filter_state: [f64; 2],
     /// A warning about a nearly singular Ĵ was logged and Ĵ has not recovered since.
     singular_warned: bool,
+    /// The communication step last compared with the step-size bound.
+    checked_step: Option<f64>,
+    /// The step-size warning was logged (once per initialization).
+    step_warned: bool,
+    /// The step-size bound computed at initialization, as f64 bits (it may be +∞).
+    step_bound_bits: u64,
 }
 
 fn gains(store: &Store) -> Gains {
@@ -173,7 +215,10 @@ fn circle(store: &Store) -> Circle {
 impl Controller {
     fn desired(config: &Config, store: &Store, time: f64) -> DesiredState {
         match &config.circle {
-            Some(circle) => circle.sample(time),
+            Some(circle) => match &config.smooth_start {
+                None => circle.sample(time),
+                Some(blend) => blend.apply(time, circle.sample(time)),
+            },
             None => DesiredState {
                 x: store.vector(vr::XD),
                 x_dot: store.vector(vr::XD_DOT),
@@ -204,9 +249,10 @@ impl Controller {
         store: &Store,
         time: f64,
     ) -> control::ControlOutput {
-        control::evaluate(
+        control::evaluate_robust(
             config.law,
             &config.gains,
+            &config.robust,
             est,
             &self.measurement(config, store),
             &Self::desired(config, store, time),
@@ -225,7 +271,7 @@ impl Controller {
         store.set_vector(vr::PHI_A_HAT, &phi_a);
         let x: Vector2<f64> = store.vector(vr::X);
         self.filter_state = [x[0], x[1]];
-        let config = Config::from_store(store);
+        let config = Config::from_store(store, time);
         self.config = Some(config);
         let out = self.evaluate(&config, &estimates(store), store, time);
         Self::write_outputs(store, &out);
@@ -236,6 +282,53 @@ impl Controller {
         store.set_vector(vr::U, &out.u);
         store.set_vector(vr::E, &out.task_error);
         store.set_vector(vr::S, &out.sliding);
+    }
+
+    /// The step-size check (docs/design.md, "Step-size check"): the largest stable step
+    /// estimated from the gains, K, ϕ̂a(0) and the nominal plant.
+    fn step_bound(config: &Config, store: &Store) -> f64 {
+        let est0 = Estimates {
+            phi_k: store.vector(vr::PHI_K_HAT0),
+            phi_d: store.vector(vr::PHI_D_HAT0),
+            phi_a: store.vector(vr::PHI_A_HAT0),
+        };
+        robust::largest_stable_step(
+            config.law,
+            &config.gains,
+            &est0,
+            store.real(vr::THETA),
+            &config.nominal,
+        )
+    }
+
+    /// Compares a new communication step with the bound; logs the warning (category
+    /// logStepSize) the first time h exceeds it. Returns whether it warned.
+    fn check_step(&mut self, step: f64, log: &mut dyn Log) -> bool {
+        if self.checked_step == Some(step) {
+            return false;
+        }
+        self.checked_step = Some(step);
+        if self.step_warned {
+            return false;
+        }
+        let bound = f64::from_bits(self.step_bound_bits);
+        if step > bound {
+            self.step_warned = true;
+            if log.enabled(Category::StepSize) {
+                log.log(
+                    Category::StepSize,
+                    &format!(
+                        "communication step h = {step} s exceeds the estimated stability \
+                         bound {bound:.3e} s of the sampled loop (2 Re(lambda)/|lambda|^2 over \
+                         the eigenvalues lambda of M^-1 KT K^-1 G for the nominal plant; see \
+                         docs/design.md); the closed loop is likely to diverge: use a smaller \
+                         step or smaller gains"
+                    ),
+                );
+            }
+            return true;
+        }
+        false
     }
 
     /// Logs a warning when Ĵ becomes nearly singular (once per episode).
@@ -293,9 +386,9 @@ impl Model for Controller {
         },
     ];
     const VARIABLES: &'static [VarSpec] = &[
-        VarSpec::input("theta", 2, vr::THETA, "rad", &[FRAC_PI_2, FRAC_PI_6], "Joint angles theta"),
+        VarSpec::input("theta", 2, vr::THETA, "rad", &THETA_START, "Joint angles theta"),
         VarSpec::input("theta_dot", 2, vr::THETA_DOT, "rad/s", &[0.0], "Joint rates theta_dot"),
-        VarSpec::input("x", 2, vr::X, "m", &[0.0], "Measured end-effector position x"),
+        VarSpec::input("x", 2, vr::X, "m", &X_START, "Measured end-effector position x (start: the forward kinematics of the start theta for the paper's arm)"),
         VarSpec::input("x_dot", 2, vr::X_DOT, "m/s", &[0.0], "Measured end-effector velocity x_dot (used when velocity_source = measured)"),
         VarSpec::input("xd", 2, vr::XD, "m", &[0.0], "Desired position xd (used when reference = external)"),
         VarSpec::input("xd_dot", 2, vr::XD_DOT, "m/s", &[0.0], "Desired velocity xd_dot (used when reference = external)"),
@@ -324,6 +417,12 @@ impl Model for Controller {
         VarSpec::parameter("circle_phase", 1, vr::CIRCLE_PHASE, "rad", &[0.54], "Phase of the built-in desired circle at t = 0"),
         VarSpec::parameter("velocity_filter_time_constant", 1, vr::VELOCITY_FILTER_TIME_CONSTANT, "s", &[0.002], "Time constant of the filter that differentiates x (velocity_source = filtered_position); > 0"),
         VarSpec::parameter("singularity_threshold", 1, vr::SINGULARITY_THRESHOLD, "m2", &[control::DEFAULT_SINGULARITY_THRESHOLD], "Below this |det J_hat| the damped inverse is used (with a warning); >= 0"),
+        VarSpec::parameter("u_max", 2, vr::U_MAX, "A", &[f64::INFINITY], "Current limit: |u_i| <= u_max_i; while a channel is limited the adaptation (24)-(26) stops (anti-windup); > 0, INF = no limit"),
+        VarSpec::parameter("phi_k_min", 3, vr::PHI_K_MIN, "m", &[f64::NEG_INFINITY], "Lower corner of the box that the projection keeps phi_k_hat in; < phi_k_max, -INF = unbounded"),
+        VarSpec::parameter("phi_k_max", 3, vr::PHI_K_MAX, "m", &[f64::INFINITY], "Upper corner of the box that the projection keeps phi_k_hat in; > phi_k_min, INF = unbounded"),
+        VarSpec::parameter("blend_time", 1, vr::BLEND_TIME, "s", &[0.0], "Smooth start: the built-in circle is entered from x(t0) at rest by a quintic blend over this time; >= 0, 0 = off"),
+        VarSpec::parameter("step_check_KT", 2, vr::STEP_CHECK_KT, "N.m/A", &[1.2, 1.0], "Largest motor gain KT the step-size check assumes (not used by the law); > 0"),
+        VarSpec::parameter("step_check_phi_d", 4, vr::STEP_CHECK_PHI_D, "kg.m2", &PAPER_PHI_D, "Nominal dynamic parameters the step-size check assumes (not used by the law); M(theta) positive definite"),
         VarSpec::enum_parameter("law", vr::LAW, "Law", 1, "Control law: proposed (22), transpose_jacobian (41), no_actuator_adaptation (42)"),
         VarSpec::enum_parameter("reference", vr::REFERENCE, "Reference", 1, "Desired trajectory: built-in circle or the xd inputs"),
         VarSpec::enum_parameter("velocity_source", vr::VELOCITY_SOURCE, "VelocitySource", 1, "Task velocity: the x_dot input, or x differentiated by a filter"),
@@ -334,6 +433,9 @@ impl Model for Controller {
             config: None,
             filter_state: [0.0; 2],
             singular_warned: false,
+            checked_step: None,
+            step_warned: false,
+            step_bound_bits: f64::INFINITY.to_bits(),
         }
     }
 
@@ -376,11 +478,70 @@ impl Model for Controller {
                 "singularity_threshold = {threshold} must be finite and >= 0"
             ));
         }
+        Robustness {
+            u_max: store.vector(vr::U_MAX),
+            phi_k_min: store.vector(vr::PHI_K_MIN),
+            phi_k_max: store.vector(vr::PHI_K_MAX),
+        }
+        .validate()
+        .map_err(|v| v.to_string())?;
+        for i in 0..3 {
+            let (v, lo, hi) = (
+                store.real(vr::PHI_K_HAT0 + i),
+                store.real(vr::PHI_K_MIN + i),
+                store.real(vr::PHI_K_MAX + i),
+            );
+            if !(v >= lo && v <= hi) {
+                return Err(format!(
+                    "phi_k_hat0[{}] = {v} must lie in [phi_k_min, phi_k_max] = [{lo}, {hi}]",
+                    i + 1
+                ));
+            }
+        }
+        let blend_time = store.real(vr::BLEND_TIME);
+        if !(blend_time.is_finite() && blend_time >= 0.0) {
+            return Err(format!("blend_time = {blend_time} must be finite and >= 0"));
+        }
+        if blend_time > 0.0 {
+            check_finite(store, "x (the start of the smooth start)", vr::X, 2)?;
+        }
+        for i in 0..2 {
+            let v = store.real(vr::STEP_CHECK_KT + i);
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!(
+                    "step_check_KT[{}] = {v} must be finite and > 0",
+                    i + 1
+                ));
+            }
+        }
+        check_finite(store, "step_check_phi_d", vr::STEP_CHECK_PHI_D, 4)?;
+        let [a1, a2, a3, a4] = [0, 1, 2, 3].map(|i| store.real(vr::STEP_CHECK_PHI_D + i));
+        if !(a2 > 0.0 && a2 * (a1 - a2) > a3 * a3 + a4 * a4) {
+            return Err(format!(
+                "step_check_phi_d = [{a1}, {a2}, {a3}, {a4}] must give a positive definite \
+                 M(theta) for every theta (a2 > 0 and a2 (a1 - a2) > a3^2 + a4^2)"
+            ));
+        }
         let damped = self.initial_outputs_and_damping(store, time);
         if !store.vector::<2>(vr::U).iter().all(|v| v.is_finite()) {
             return Err("the initial motor current u is not finite".into());
         }
         self.singular_warned = false;
+        self.checked_step = None;
+        self.step_warned = false;
+        if let Some(config) = self.config.as_ref() {
+            let bound = Self::step_bound(config, store);
+            self.step_bound_bits = bound.to_bits();
+            if log.enabled(Category::Events) {
+                log.log(
+                    Category::Events,
+                    &format!(
+                        "step-size check: the sampled loop is estimated stable for \
+                         communication steps h < {bound:.3e} s"
+                    ),
+                );
+            }
+        }
         self.note_singularity(damped, time, log);
         Ok(())
     }
@@ -399,9 +560,11 @@ impl Model for Controller {
             };
         };
         let filter_time_constant = config.filter_time_constant;
+        let robust = config.robust;
         let mut next = estimates(store);
         let out = self.evaluate(config, &next, store, time);
         control::advance_estimates(&mut next, &out.rates, step);
+        robust::clip_to_box(&mut next, &robust);
         let finite = out.u.iter().all(|v| v.is_finite())
             && out.sliding.iter().all(|v| v.is_finite())
             && next.phi_k.iter().all(|v| v.is_finite())
@@ -416,6 +579,7 @@ impl Model for Controller {
             };
         }
         let warned = self.note_singularity(out.jacobian_damped, time, log);
+        let warned = self.check_step(step, log) || warned;
         Self::write_outputs(store, &out);
         store.set_vector(vr::PHI_K_HAT, &next.phi_k);
         store.set_vector(vr::PHI_D_HAT, &next.phi_d);

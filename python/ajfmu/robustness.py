@@ -1,0 +1,396 @@
+"""The robustness study of issue 9: writes docs/robustness.md and its figures.
+
+    scripts/robustness            (= PYTHONPATH=python .venv/bin/python -m ajfmu.robustness)
+
+Every run is a closed loop of the packaged AdaptiveJacobianController.fmu and
+PlanarArmPlant.fmu, driven by the native driver examples/robustness_study (Gauss-Seidel over
+the `fmi` crate, two runs in parallel); this module writes its plan, runs it, and turns
+its CSV into tables and maps. Nothing here is tuned to the outcome: the robust setting is
+fixed by the rules in ROBUST_RULES below before the grid is run.
+"""
+import argparse
+import csv
+import math
+import pathlib
+import subprocess
+import time
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+OUT = ROOT / "out" / "robustness"
+DOC = ROOT / "docs" / "robustness.md"
+FIG = ROOT / "docs" / "robustness"
+
+GRID = 20  # 20 x 20 = 400 initial poses
+T_END = 20.0
+H_PAPER = 1e-4
+H_ROBUST = 1e-3
+U_MAX = 20.0
+BLEND_TIME = 2.0
+BOX = {"phi_k_min[1]": 0.2, "phi_k_min[2]": 0.05, "phi_k_min[3]": 0.0,
+       "phi_k_max[1]": 0.5, "phi_k_max[2]": 0.6, "phi_k_max[3]": 0.2}
+# The largest motor gains of each case (control-law.md): what the step-size check needs.
+KT_MAX = {1: (1.2, 1.0), 2: (4.0, 3.0)}
+# The step-size check's margin for the robust gain set: a one-step measurement delay turns
+# s_(k+1) = (1 - hλ) s_k into s_(k+1) = s_k - hλ s_(k-1), stable iff hλ < 1, i.e. h below
+# half the bound h* = 2/λ; so the robust gains are the largest with h* >= 2 h.
+MARGIN = 2.0
+ROBUST_RULES = (
+    f"h = {H_ROBUST * 1e3:g} ms; u_max = {U_MAX:g} A; blend_time = {BLEND_TIME:g} s; "
+    "ϕ̂k box [0.2, 0.05, 0] .. [0.5, 0.6, 0.2] m (contains the true ϕk and ϕ̂k(0)); "
+    "feedback gain G = n·Kr with the largest integer n whose step-size bound (with KT at "
+    f"the case's largest value) is at least {MARGIN:g} h: for (22) ϕ̂a(0) = 1 - n, for (42) "
+    "Kr = 3.5 n; every other gain as in the paper")
+PAPER_PHI_D = (0.6278, 0.2875, 0.1162, 0.2013)
+LAWS = {"22": 1, "41": 2, "42": 3}
+
+
+# --- the step-size bound, computed independently of the FMU --------------------------
+
+def inertia(theta2, phi_d=PAPER_PHI_D):
+    a1, a2, a3, a4 = phi_d
+    c, s = math.cos(theta2), math.sin(theta2)
+    m12 = a2 + a3 * c + a4 * s
+    return np.array([[a1 + 2 * a3 * c + 2 * a4 * s, m12], [m12, a2]])
+
+
+def step_bound(gain_diag, kt, k=(0.8, 0.9), samples=360):
+    """h* = min over θ2 of 2 Re λ / |λ|² over the eigenvalues λ of M⁻¹ KT K⁻¹ G, for a
+    diagonal G (docs/design.md, "Step-size check")."""
+    d = np.diag(np.array(kt) / np.array(k) * np.array(gain_diag))
+    best = math.inf
+    for n in range(samples):
+        th2 = -math.pi + 2 * math.pi * n / samples
+        for lam in np.linalg.eigvals(np.linalg.solve(inertia(th2), d)):
+            best = min(best, 2 * lam.real / abs(lam) ** 2)
+    return best
+
+
+def paper_gain(law, phi_a0=(-19.0, -16.0), kr=3.5):
+    if law == "22":
+        return [(1 - a) * kr for a in phi_a0]
+    if law == "41":  # ĴᵀKvĴ is small against -diag(ϕ̂a) Kr; left out here
+        return [-a * kr for a in phi_a0]
+    return [kr, kr]
+
+
+def robust_n(case):
+    n = 1
+    while step_bound([3.5 * (n + 1)] * 2, KT_MAX[case]) >= MARGIN * H_ROBUST:
+        n += 1
+    return n
+
+
+# --- plans ---------------------------------------------------------------------------
+
+def case_params(law, case):
+    c = {"law": LAWS[law]}
+    p = {}
+    if case == 2:
+        c.update({"alpha": 3.5, "Kp[1]": 12.25, "Kp[2]": 12.25,
+                  **{f"Gamma_k[{i}]": 2.5 for i in (1, 2, 3)}})
+        p.update({"KT1[1]": 2.0, "KT1[2]": 1.2, "KT2[1]": 4.0, "KT2[2]": 3.0})
+    c.update({"step_check_KT[1]": KT_MAX[case][0], "step_check_KT[2]": KT_MAX[case][1]})
+    return c, p
+
+
+def robust_params(law, case):
+    c, p = case_params(law, case)
+    n = robust_n(case)
+    c.update({"u_max[1]": U_MAX, "u_max[2]": U_MAX, "blend_time": BLEND_TIME, **BOX})
+    if law == "42":
+        c.update({"Kr[1]": 3.5 * n, "Kr[2]": 3.5 * n})
+    else:
+        c.update({"phi_a_hat0[1]": 1.0 - n, "phi_a_hat0[2]": 1.0 - n})
+    return c, p
+
+
+def poses():
+    th1 = [-math.pi + 2 * math.pi * i / GRID for i in range(GRID)]
+    th2 = [-math.pi + 2 * math.pi * (j + 0.5) / GRID for j in range(GRID)]
+    return [(i, j, a, b) for i, a in enumerate(th1) for j, b in enumerate(th2)]
+
+
+def fmt(d):
+    return " ".join(f"{k}={v!r}" for k, v in d.items()) or "-"
+
+
+def plan_rows():
+    rows = []
+
+    def add(rid, h, c, p, noise=0.0, delay=0, seed=1):
+        rows.append(f"{rid}\t{h!r}\t{T_END!r}\t{noise!r}\t{delay}\t{seed}\t{fmt(c)}\t{fmt(p)}")
+
+    variants = {"paper": (H_PAPER, 0.0, 0), "robust": (H_ROBUST, 0.0, 0),
+                "robust_noise0.5mm": (H_ROBUST, 0.5e-3, 0),
+                "robust_noise2mm": (H_ROBUST, 2e-3, 0),
+                "robust_delay1": (H_ROBUST, 0.0, 1)}
+    for law in ("22", "42"):
+        for case in (1, 2):
+            for name, (h, noise, delay) in variants.items():
+                for i, j, a, b in poses():
+                    c, p = (case_params if name == "paper" else robust_params)(law, case)
+                    p = {**p, "theta0[1]": a, "theta0[2]": b}
+                    add(f"grid|{name}|{law}|{case}|{i}|{j}", h, c, p, noise, delay,
+                        seed=1 + i * GRID + j)
+    # the communication step at the paper's start pose
+    for h in STEPS:
+        for case in (1, 2):
+            for law in ("22", "41", "42"):
+                add(f"step|paper|{law}|{case}|{h!r}", h, *case_params(law, case))
+            for law in ("22", "42"):
+                add(f"step|robust|{law}|{case}|{h!r}", h, *robust_params(law, case))
+    # the current limit alone, at the paper's start pose
+    for case in (1, 2):
+        c, p = case_params("22", case)
+        add(f"limit|paper+u_max|22|{case}", H_PAPER, {**c, "u_max[1]": U_MAX, "u_max[2]": U_MAX}, p)
+    return rows
+
+
+STEPS = [1e-4, 1.5e-4, 2e-4, 2.5e-4, 3e-4, 4e-4, 5e-4, 6e-4, 7e-4, 8e-4, 9e-4, 1e-3,
+         1.25e-3, 1.5e-3, 2e-3]
+
+
+def run(jobs):
+    OUT.mkdir(parents=True, exist_ok=True)
+    plan = OUT / "plan.tsv"
+    plan.write_text("\n".join(plan_rows()) + "\n")
+    out = OUT / "runs.csv"
+    t = time.time()
+    subprocess.run(["cargo", "run", "--quiet", "--release", "--example", "robustness_study",
+                    "--", "--jobs", str(jobs), str(plan), str(out)], cwd=ROOT, check=True)
+    return out, time.time() - t
+
+
+# --- report --------------------------------------------------------------------------
+
+def load(path):
+    rows = list(csv.DictReader(open(path)))
+    for r in rows:
+        for k in ("t_stop", "err_final_m", "rmse_x1_m", "rmse_x2_m", "rmse_late_m",
+                  "peak_u_A", "min_det_m2"):
+            r[k] = float(r[k]) if r[k] not in ("", None) else math.nan
+    return rows
+
+
+def pct(n, d):
+    return f"{100.0 * n / d:.1f} %" if d else "-"
+
+
+def grid_table(rows):
+    lines = ["| setting | law | case | poses | converged | bounded | diverged | converged, \\|sin θ2(0)\\| ≥ 0.1 | median RMSE x1, x2 (mm) | median / max peak \\|u\\| (A) | min \\|det Ĵ\\| (m²) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    verdicts = {}
+    by = {}
+    for r in rows:
+        kind, name, law, case, i, j = r["id"].split("|")
+        if kind == "grid":
+            by.setdefault((name, law, case), []).append((int(i), int(j), r))
+    for (name, law, case), items in by.items():
+        n = len(items)
+        oc = [r["outcome"] for _, _, r in items]
+        th2 = {j: -math.pi + 2 * math.pi * (j + 0.5) / GRID for j in range(GRID)}
+        sub = [r for _, j, r in items if abs(math.sin(th2[j])) >= 0.1]
+        sub_conv = sum(r["outcome"] == "converged" for r in sub)
+        verdicts[(name, law, case)] = (sub_conv, len(sub))
+        ok = [r for _, _, r in items if r["outcome"] != "diverged"]
+        med = lambda k: np.median([r[k] for r in ok]) if ok else math.nan
+        peaks = [r["peak_u_A"] for _, _, r in items]
+        dets = [r["min_det_m2"] for _, _, r in items]
+        lines.append(
+            f"| {name} | ({law}) | {case} | {n} | {pct(oc.count('converged'), n)} | "
+            f"{pct(oc.count('bounded'), n)} | {pct(oc.count('diverged'), n)} | "
+            f"{pct(sub_conv, len(sub))} ({sub_conv}/{len(sub)}) | "
+            f"{med('rmse_x1_m') * 1e3:.1f}, {med('rmse_x2_m') * 1e3:.1f} | "
+            f"{np.median(peaks):.3g} / {np.max(peaks):.3g} | {np.min(dets):.2g} |")
+    return "\n".join(lines), by, verdicts
+
+
+def maps(by):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+    FIG.mkdir(parents=True, exist_ok=True)
+    names = ["paper", "robust", "robust_noise0.5mm", "robust_noise2mm", "robust_delay1"]
+    keys = [(law, case) for law in ("22", "42") for case in ("1", "2")]
+    fig, axes = plt.subplots(len(keys), len(names), figsize=(3.0 * len(names), 2.9 * len(keys)),
+                             sharex=True, sharey=True)
+    cmap = ListedColormap(["#2a9d3f", "#e9c46a", "#c1121f"])
+    for a, (law, case) in enumerate(keys):
+        for b, name in enumerate(names):
+            img = np.full((GRID, GRID), np.nan)
+            for i, j, r in by.get((name, law, case), []):
+                img[j, i] = {"converged": 0, "bounded": 1}.get(r["outcome"], 2)
+            ax = axes[a, b]
+            ax.imshow(img, origin="lower", cmap=cmap, vmin=0, vmax=2,
+                      extent=[-math.pi, math.pi, -math.pi, math.pi])
+            ax.set_title(f"{name}\n({law}) case {case}", fontsize=8)
+            if b == 0:
+                ax.set_ylabel("θ2(0) (rad)")
+            if a == len(keys) - 1:
+                ax.set_xlabel("θ1(0) (rad)")
+    fig.suptitle("outcome per initial pose: green converged (|x - xd| < 3 mm at 20 s), "
+                 "yellow bounded, red diverged", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(FIG / "outcome_maps.png", dpi=80)
+    plt.close(fig)
+    # final error of the robust setting, log scale
+    fig, axes = plt.subplots(1, len(keys), figsize=(3.2 * len(keys), 3.0), sharey=True)
+    for a, (law, case) in enumerate(keys):
+        img = np.full((GRID, GRID), np.nan)
+        for i, j, r in by.get(("robust", law, case), []):
+            img[j, i] = r["err_final_m"] * 1e3
+        im = axes[a].imshow(np.log10(img), origin="lower", vmin=-1, vmax=2,
+                            extent=[-math.pi, math.pi, -math.pi, math.pi])
+        axes[a].set_title(f"robust ({law}) case {case}", fontsize=9)
+        axes[a].set_xlabel("θ1(0) (rad)")
+    axes[0].set_ylabel("θ2(0) (rad)")
+    fig.colorbar(im, ax=axes, label="log10 |x - xd| at 20 s (mm)")
+    fig.savefig(FIG / "robust_final_error.png", dpi=80)
+    plt.close(fig)
+
+
+def step_section(rows):
+    by = {}
+    for r in rows:
+        kind, name, law, case, h = r["id"].split("|")[:5]
+        if kind == "step":
+            by.setdefault((name, law, case), []).append((float(h), r))
+    lines = ["| setting | law | case | " + " | ".join(f"{h * 1e3:g}" for h in STEPS) + " |",
+             "|---|---|---|" + "---|" * len(STEPS)]
+    sym = {"converged": "c", "bounded": "b", "diverged": "**d**", "refused": "r"}
+    pred = ["| law | case | predicted bound h* (ms) | measured: largest h reaching 20 s, smallest h diverging (ms) | within a factor 2? |",
+            "|---|---|---|---|---|"]
+    robust_1ms = []
+    for (name, law, case), items in sorted(by.items()):
+        items.sort()
+        lines.append(f"| {name} | ({law}) | {case} | " +
+                     " | ".join(sym.get(r["outcome"], "?") for _, r in items) + " |")
+        if name == "paper":
+            g = paper_gain(law)
+            hstar = step_bound(g, KT_MAX[int(case)])
+            ok = [h for h, r in items if r["outcome"] != "diverged"]
+            div = [h for h, r in items if r["outcome"] == "diverged"]
+            stable_below = max([h for h in ok if all(h2 > h for h2 in div)], default=None)
+            first_div = min(div, default=None)
+            if first_div is None:
+                verdict = f"no divergence up to {STEPS[-1] * 1e3:g} ms; " + (
+                    "yes" if hstar >= STEPS[-1] / 2 else "no")
+            elif stable_below is None:
+                verdict = "no: diverges at every h (not a sampling effect)"
+            else:
+                # the boundary b lies in (stable_below, first_div]: h*/b in [1/2, 2] for every
+                # such b iff h* >= first_div/2 and h* <= 2 stable_below
+                yes = hstar >= first_div / 2 and hstar <= 2 * stable_below
+                verdict = "yes" if yes else "no"
+            pred.append(f"| ({law}) | {case} | {hstar * 1e3:.3g} | "
+                        f"{stable_below * 1e3 if stable_below else '-'}, "
+                        f"{first_div * 1e3 if first_div else '-'} | {verdict} |")
+        else:
+            r1 = [r for h, r in items if abs(h - 1e-3) < 1e-12][0]
+            robust_1ms.append((law, case, r1))
+    return "\n".join(lines), "\n".join(pred), robust_1ms
+
+
+def report(path, seconds):
+    rows = load(path)
+    table, by, verdicts = grid_table(rows)
+    maps(by)
+    steps, pred, robust_1ms = step_section(rows)
+    limit = [r for r in rows if r["id"].startswith("limit|")]
+    n1, n2 = robust_n(1), robust_n(2)
+    target = []
+    for law in ("22", "42"):
+        for case in ("1", "2"):
+            c, n = verdicts[("robust", law, case)]
+            target.append(f"| ({law}) | {case} | {pct(c, n)} ({c}/{n}) | "
+                          f"{'met' if c >= 0.99 * n else 'not met'} | "
+                          f"{pct(*verdicts[('paper', law, case)])} |")
+    text = f"""# Robustness study
+
+Generated by `scripts/robustness` (python/ajfmu/robustness.py driving the native
+driver examples/robustness_study: the packaged AdaptiveJacobianController.fmu and
+PlanarArmPlant.fmu, Gauss-Seidel over the `fmi` crate, {len(rows)} runs of {T_END:g} s in
+{seconds:.0f} s on 2 cores). Raw data: out/robustness/runs.csv (one row per run).
+
+Outcome of a run: **diverged** when a component refused a step (non-finite values, or a
+joint rate beyond the plant's max_joint_rate); **converged** when |x - xd| < 3 mm at
+20 s (true x of the plant against the paper's circle); **bounded** otherwise. RMSE per
+coordinate over 0-20 s sampled every 1 ms (it includes the start transient, which the
+smooth start spreads over {BLEND_TIME:g} s). Peak |u| over all steps, min |det Ĵ| over
+1 ms samples.
+
+## Settings
+
+- **paper**: the paper's gains and initial estimates (control-law.md), h = 0.1 ms, no
+  option.
+- **robust**: {ROBUST_RULES}. This gives n = {n1} in case 1 (ϕ̂a(0) = [{1 - n1}, {1 - n1}],
+  or Kr = {3.5 * n1:g} for (42)) and n = {n2} in case 2 (ϕ̂a(0) = [{1 - n2}, {1 - n2}], or
+  Kr = {3.5 * n2:g}); the paper's gain is n ≈ [20, 17] for (22) and n = 1 for (42).
+- **robust_noise0.5mm / robust_noise2mm**: robust, with Gaussian noise of standard
+  deviation 0.5 mm / 2 mm on each coordinate of the measured x (seeded per run); θ, θ̇, ẋ
+  exact.
+- **robust_delay1**: robust, with every measurement one communication step (1 ms) old.
+
+Initial poses: a {GRID} x {GRID} grid, θ1(0) = -π + 2π i/{GRID}, θ2(0) = -π + 2π (j + 1/2)/{GRID},
+θ̇(0) = 0 (the arm's true ϕk; the controller starts from ϕ̂k(0) = [0.26, 0.08, 0.07]).
+
+## Targets
+
+With the robust options at h = 1 ms and |u| ≤ 20 A, at least 99 % of the poses with
+|sin θ2(0)| ≥ 0.1 converge:
+
+| law | case | converged (robust) | target | paper setting, same poses |
+|---|---|---|---|---|
+{chr(10).join(target)}
+
+## Pose grid
+
+{table}
+
+![outcome maps](robustness/outcome_maps.png)
+
+![final error, robust setting](robustness/robust_final_error.png)
+
+## Communication step
+
+At the paper's start pose θ(0) = [π/2, π/6], h in ms; c converged, b bounded, d diverged.
+
+{steps}
+
+The step-size check of the controller (docs/design.md, "Step-size check") against the
+measured boundary of the paper setting, with KT at the case's largest value (case 1:
+diag(1.2, 1); case 2: diag(4, 3)); the bound is recomputed here in numpy from the same
+formula:
+
+{pred}
+
+The robust setting at h = 1 ms: {"; ".join(f"({law}) case {case}: {r['outcome']}, |x - xd| at 20 s = {r['err_final_m'] * 1e3:.2f} mm, peak |u| = {r['peak_u_A']:.3g} A, step-size warnings: {r['warning_steps']}" for law, case, r in robust_1ms)}.
+
+## Current limit alone
+
+The paper setting at its start pose with only u_max = {U_MAX:g} A added:
+{"; ".join(f"case {r['id'].split('|')[3]}: {r['outcome']}, |x - xd| at 20 s = {r['err_final_m'] * 1e3:.2f} mm, peak |u| = {r['peak_u_A']:.3g} A" for r in limit)}
+(paper setting without the limit: peak |u| of about 1.6e3 A, docs/reproduction.md).
+"""
+    DOC.write_text(text)
+    print(f"wrote {DOC}")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--report-only", action="store_true",
+                    help="rebuild docs/robustness.md from out/robustness/runs.csv")
+    a = ap.parse_args()
+    if a.report_only:
+        report(OUT / "runs.csv", float("nan"))
+    else:
+        path, seconds = run(a.jobs)
+        report(path, seconds)
+
+
+if __name__ == "__main__":
+    main()

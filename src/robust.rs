@@ -1,0 +1,404 @@
+//! Options that make the controller of [`crate::control`] usable outside the paper's
+//! conditions (issue 9), each off by default so that the paper's cases stay bit for bit:
+//!
+//! * a current limit |u_i| ≤ u_max,i with conditional integration of the adaptation laws
+//!   (24)-(26) while a channel is saturated (anti-windup);
+//! * a box projection of the kinematic estimate ϕ̂k into [ϕk,min, ϕk,max];
+//! * an estimate of the largest communication step for which the sampled loop is stable.
+//!
+//! See docs/design.md, "Robust options", for the schemes and the derivation.
+
+use nalgebra::{Complex, Matrix2, Vector2, Vector3, Vector4};
+use serde::{Deserialize, Serialize};
+
+use crate::control::{DesignRuleViolation, Estimates, Gains, Law};
+use crate::robot::{inertia, jacobian};
+
+/// Current limit and parameter box. Infinite bounds switch an option off.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(into = "RobustnessBits", from = "RobustnessBits")]
+pub struct Robustness {
+    /// |u_i| ≤ u_max,i, A; +∞: no limit.
+    pub u_max: Vector2<f64>,
+    /// Lower corner of the box for ϕ̂k, m; -∞: unbounded.
+    pub phi_k_min: Vector3<f64>,
+    /// Upper corner of the box for ϕ̂k, m; +∞: unbounded.
+    pub phi_k_max: Vector3<f64>,
+}
+
+/// Serialized form of [`Robustness`]: bit patterns, so that ±∞ survive JSON.
+#[derive(Clone, Copy, Serialize, Deserialize)]
+struct RobustnessBits {
+    u_max: [u64; 2],
+    phi_k_min: [u64; 3],
+    phi_k_max: [u64; 3],
+}
+
+fn bits<const N: usize>(v: &[f64]) -> [u64; N] {
+    core::array::from_fn(|i| v[i].to_bits())
+}
+
+impl From<Robustness> for RobustnessBits {
+    fn from(r: Robustness) -> Self {
+        RobustnessBits {
+            u_max: bits(r.u_max.as_slice()),
+            phi_k_min: bits(r.phi_k_min.as_slice()),
+            phi_k_max: bits(r.phi_k_max.as_slice()),
+        }
+    }
+}
+
+impl From<RobustnessBits> for Robustness {
+    fn from(b: RobustnessBits) -> Self {
+        Robustness {
+            u_max: Vector2::from(b.u_max.map(f64::from_bits)),
+            phi_k_min: Vector3::from(b.phi_k_min.map(f64::from_bits)),
+            phi_k_max: Vector3::from(b.phi_k_max.map(f64::from_bits)),
+        }
+    }
+}
+
+impl Default for Robustness {
+    fn default() -> Self {
+        Self::off()
+    }
+}
+
+impl Robustness {
+    /// Every option off: no current limit, no box (the paper's controller).
+    pub fn off() -> Self {
+        Robustness {
+            u_max: Vector2::repeat(f64::INFINITY),
+            phi_k_min: Vector3::repeat(f64::NEG_INFINITY),
+            phi_k_max: Vector3::repeat(f64::INFINITY),
+        }
+    }
+
+    /// u_max > 0 (NaN refused, +∞ allowed); ϕk,min < ϕk,max elementwise (no NaN).
+    /// Indices in the violation are 1-based.
+    pub fn validate(&self) -> Result<(), DesignRuleViolation> {
+        for (i, &v) in self.u_max.iter().enumerate() {
+            if v.is_nan() || v <= 0.0 {
+                return Err(DesignRuleViolation {
+                    parameter: "u_max",
+                    index: Some(i + 1),
+                    rule: "must be > 0 (+inf: no current limit)",
+                    value: v,
+                });
+            }
+        }
+        for i in 0..3 {
+            let (lo, hi) = (self.phi_k_min[i], self.phi_k_max[i]);
+            if lo.is_nan()
+                || hi.is_nan()
+                || lo >= hi
+                || lo == f64::INFINITY
+                || hi == f64::NEG_INFINITY
+            {
+                return Err(DesignRuleViolation {
+                    parameter: "phi_k_min",
+                    index: Some(i + 1),
+                    rule: "must be < phi_k_max (same index), neither NaN",
+                    value: lo,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Does the box contain `phi_k` (bounds included)?
+    pub fn box_contains(&self, phi_k: &Vector3<f64>) -> bool {
+        (0..3).all(|i| phi_k[i] >= self.phi_k_min[i] && phi_k[i] <= self.phi_k_max[i])
+    }
+}
+
+/// Saturates u componentwise to [-u_max, u_max]; returns whether any channel was
+/// limited. With u_max = +∞ the current is returned unchanged, bit for bit.
+#[inline]
+pub fn saturate(u: &Vector2<f64>, u_max: &Vector2<f64>) -> (Vector2<f64>, bool) {
+    let mut out = *u;
+    let mut saturated = false;
+    for i in 0..2 {
+        if out[i] > u_max[i] {
+            out[i] = u_max[i];
+            saturated = true;
+        } else if out[i] < -u_max[i] {
+            out[i] = -u_max[i];
+            saturated = true;
+        }
+    }
+    (out, saturated)
+}
+
+/// The projection operator for a box and a diagonal adaptation gain (Ioannou & Sun,
+/// Robust Adaptive Control, 1996, the gradient projection onto a convex set): a component
+/// of the rate that points out of the box from its boundary is set to 0, every other
+/// component is left as it is (bit for bit inside the box).
+#[inline]
+pub fn project_rate(
+    rate: &Vector3<f64>,
+    phi_k: &Vector3<f64>,
+    robust: &Robustness,
+) -> Vector3<f64> {
+    let mut out = *rate;
+    for i in 0..3 {
+        if (phi_k[i] >= robust.phi_k_max[i] && out[i] > 0.0)
+            || (phi_k[i] <= robust.phi_k_min[i] && out[i] < 0.0)
+        {
+            out[i] = 0.0;
+        }
+    }
+    out
+}
+
+/// The sampled-data form of the projection: after the Euler step of (24), ϕ̂k is put back
+/// into the box (componentwise clipping, the Euclidean projection onto the box in the
+/// metric Γk⁻¹ for a diagonal Γk). A no-op inside the box.
+#[inline]
+pub fn clip_to_box(est: &mut Estimates, robust: &Robustness) {
+    for i in 0..3 {
+        let v = est.phi_k[i];
+        if v > robust.phi_k_max[i] {
+            est.phi_k[i] = robust.phi_k_max[i];
+        } else if v < robust.phi_k_min[i] {
+            est.phi_k[i] = robust.phi_k_min[i];
+        }
+    }
+}
+
+/// What the step-size check needs of the plant: the largest motor gains KT expected and a
+/// nominal dynamic parameter vector ϕd (for M(θ)).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NominalPlant {
+    /// Largest expected diagonal of KT, N·m/A.
+    pub kt: Vector2<f64>,
+    /// Nominal ϕd = [a1, a2, a3, a4], kg·m².
+    pub phi_d: Vector4<f64>,
+}
+
+/// The joint-space feedback gain G on θ̇ of the law, u ≈ -K⁻¹ G θ̇ + (terms slow in θ̇):
+/// (22): diag(1 - ϕ̂a) Kr, from u = -K⁻¹ diag(1 - ϕ̂a) δo with δo ≈ Kr s;
+/// (41): Ĵᵀ Kv Ĵ - diag(ϕ̂a) Kr;  (42): Kr.
+pub fn feedback_gain(
+    law: Law,
+    gains: &Gains,
+    est: &Estimates,
+    theta: &Vector2<f64>,
+) -> Matrix2<f64> {
+    let kr = Matrix2::from_diagonal(&gains.kr);
+    match law {
+        Law::Proposed => Matrix2::from_diagonal(&est.phi_a.map(|a| 1.0 - a)) * kr,
+        Law::TransposeJacobian => {
+            let j = jacobian(theta, &est.phi_k);
+            j.transpose() * Matrix2::from_diagonal(&gains.kv) * j
+                - Matrix2::from_diagonal(&est.phi_a) * kr
+        }
+        Law::NoActuatorAdaptation => kr,
+    }
+}
+
+/// Eigenvalues of a real 2x2 matrix.
+fn eigenvalues(a: &Matrix2<f64>) -> [Complex<f64>; 2] {
+    let tr = a[(0, 0)] + a[(1, 1)];
+    let det = a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)];
+    let disc = 0.25 * tr * tr - det;
+    if disc >= 0.0 {
+        let r = disc.sqrt();
+        [
+            Complex::new(0.5 * tr + r, 0.0),
+            Complex::new(0.5 * tr - r, 0.0),
+        ]
+    } else {
+        let r = (-disc).sqrt();
+        [Complex::new(0.5 * tr, r), Complex::new(0.5 * tr, -r)]
+    }
+}
+
+/// Number of θ2 samples over [-π, π) in [`largest_stable_step`].
+pub const STEP_CHECK_SAMPLES: usize = 360;
+
+/// Estimate of the largest communication step h for which the sampled loop is stable.
+///
+/// Derivation (docs/design.md, "Step-size check"): with u held over [t_k, t_k + h] and
+/// the fast part of the law u ≈ -K⁻¹ G s, the arm obeys M(θ) ṡ ≈ -KT K⁻¹ G s, and since
+/// s is dominated by θ̇ (which the plant integrates while u is held), one step maps
+/// s_(k+1) = (I - h A) s_k with A = M(θ)⁻¹ KT K⁻¹ G. This is stable iff |1 - h λ| < 1
+/// for both eigenvalues λ of A, i.e. h < 2 Re λ / |λ|² (= 2/λ for real λ). The bound is
+/// the minimum over θ2 ∈ [-π, π) (M depends on θ2 only; θ1 = θ(0)1 for the Ĵ of (41)),
+/// evaluated with the nominal plant and the estimates at initialization. Returns 0 if
+/// some A has an eigenvalue with Re λ ≤ 0 (the fast loop is not stabilising at all), and
+/// +∞ if G = 0.
+pub fn largest_stable_step(
+    law: Law,
+    gains: &Gains,
+    est: &Estimates,
+    theta1: f64,
+    plant: &NominalPlant,
+) -> f64 {
+    let kt_over_k = Matrix2::from_diagonal(&plant.kt.component_div(&gains.k));
+    let mut bound = f64::INFINITY;
+    for n in 0..STEP_CHECK_SAMPLES {
+        let theta2 = -core::f64::consts::PI
+            + 2.0 * core::f64::consts::PI * n as f64 / STEP_CHECK_SAMPLES as f64;
+        let theta = Vector2::new(theta1, theta2);
+        let g = feedback_gain(law, gains, est, &theta);
+        let Some(m_inv) = inertia(&theta, &plant.phi_d).try_inverse() else {
+            return 0.0;
+        };
+        let a = m_inv * kt_over_k * g;
+        for lambda in eigenvalues(&a) {
+            let norm_sq = lambda.norm_sqr();
+            if norm_sq == 0.0 {
+                continue;
+            }
+            if lambda.re.is_nan() || lambda.re <= 0.0 {
+                return 0.0;
+            }
+            bound = bound.min(2.0 * lambda.re / norm_sq);
+        }
+    }
+    bound
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::PAPER_PHI_D;
+
+    fn paper_plant() -> NominalPlant {
+        NominalPlant {
+            kt: Vector2::new(1.2, 1.0),
+            phi_d: Vector4::from(PAPER_PHI_D),
+        }
+    }
+
+    #[test]
+    fn off_changes_nothing() {
+        let r = Robustness::off();
+        r.validate().unwrap();
+        for &v in &[0.0, -0.0, 1e300, -1e300, 3.25, f64::MIN_POSITIVE] {
+            let u = Vector2::new(v, -v);
+            let (s, sat) = saturate(&u, &r.u_max);
+            assert!(!sat);
+            assert_eq!(s[0].to_bits(), u[0].to_bits());
+            assert_eq!(s[1].to_bits(), u[1].to_bits());
+            let phi = Vector3::new(v, -v, 0.5);
+            let rate = Vector3::new(-v, v, 1.0);
+            assert_eq!(project_rate(&rate, &phi, &r), rate);
+            let mut est = Estimates::paper_initial();
+            est.phi_k = phi;
+            clip_to_box(&mut est, &r);
+            assert_eq!(est.phi_k, phi);
+        }
+    }
+
+    #[test]
+    fn saturation_limits_each_channel() {
+        let u_max = Vector2::new(20.0, 5.0);
+        let (s, sat) = saturate(&Vector2::new(30.0, -1.0), &u_max);
+        assert!(sat);
+        assert_eq!(s, Vector2::new(20.0, -1.0));
+        let (s, sat) = saturate(&Vector2::new(-1.0, -7.0), &u_max);
+        assert!(sat);
+        assert_eq!(s, Vector2::new(-1.0, -5.0));
+        let (s, sat) = saturate(&Vector2::new(20.0, -5.0), &u_max);
+        assert!(!sat);
+        assert_eq!(s, Vector2::new(20.0, -5.0));
+    }
+
+    #[test]
+    fn projection_blocks_only_outward_rates_on_the_boundary() {
+        let r = Robustness {
+            phi_k_min: Vector3::new(0.1, 0.2, -0.1),
+            phi_k_max: Vector3::new(0.5, 0.6, 0.2),
+            ..Robustness::off()
+        };
+        let rate = Vector3::new(1.0, -1.0, 1.0);
+        // interior: unchanged
+        let inside = Vector3::new(0.3, 0.3, 0.0);
+        assert_eq!(project_rate(&rate, &inside, &r), rate);
+        // on the upper bound of 1 and lower bound of 2, pushing out: blocked
+        let on = Vector3::new(0.5, 0.2, 0.0);
+        assert_eq!(project_rate(&rate, &on, &r), Vector3::new(0.0, 0.0, 1.0));
+        // on the boundary pushing in: unchanged
+        assert_eq!(project_rate(&-rate, &on, &r), -rate);
+        let mut est = Estimates::paper_initial();
+        est.phi_k = Vector3::new(0.7, -3.0, 0.05);
+        clip_to_box(&mut est, &r);
+        assert_eq!(est.phi_k, Vector3::new(0.5, 0.2, 0.05));
+        assert!(r.box_contains(&est.phi_k));
+    }
+
+    #[test]
+    fn validate_refuses_bad_bounds() {
+        let mut r = Robustness::off();
+        r.u_max[1] = 0.0;
+        let v = r.validate().unwrap_err();
+        assert_eq!((v.parameter, v.index), ("u_max", Some(2)));
+        r.u_max[1] = f64::NAN;
+        assert!(r.validate().is_err());
+        let mut r = Robustness::off();
+        r.phi_k_min[2] = 0.3;
+        r.phi_k_max[2] = 0.3;
+        let v = r.validate().unwrap_err();
+        assert_eq!((v.parameter, v.index), ("phi_k_min", Some(3)));
+        r.phi_k_max[2] = f64::NAN;
+        assert!(r.validate().is_err());
+        let mut r = Robustness::off();
+        r.phi_k_min[0] = f64::INFINITY;
+        assert!(r.validate().is_err());
+    }
+
+    #[test]
+    fn step_bound_is_two_over_the_largest_eigenvalue() {
+        // (42) with Kr = 3.5 I, KT = K: A = 3.5 M⁻¹; check against the eigenvalues of
+        // M⁻¹ on the same grid computed through nalgebra's symmetric eigen solver.
+        let mut gains = Gains::paper_case_1();
+        let plant = NominalPlant {
+            kt: gains.k,
+            phi_d: Vector4::from(PAPER_PHI_D),
+        };
+        let est = Estimates::paper_initial();
+        let h = largest_stable_step(Law::NoActuatorAdaptation, &gains, &est, 0.3, &plant);
+        let mut lambda_max = 0.0_f64;
+        for n in 0..STEP_CHECK_SAMPLES {
+            let t2 = -core::f64::consts::PI
+                + 2.0 * core::f64::consts::PI * n as f64 / STEP_CHECK_SAMPLES as f64;
+            let m = inertia(&Vector2::new(0.0, t2), &plant.phi_d);
+            let e = m.try_inverse().unwrap().symmetric_eigen();
+            lambda_max = lambda_max.max(e.eigenvalues.max());
+        }
+        let expected = 2.0 / (3.5 * lambda_max);
+        assert!((h - expected).abs() < 1e-12 * expected, "{h} vs {expected}");
+        // the proposed law multiplies the gain by 1 - ϕ̂a(0) = [20, 17]: a smaller step
+        let hp = largest_stable_step(Law::Proposed, &gains, &est, 0.3, &plant);
+        assert!(hp < h / 15.0 && hp > h / 21.0, "{hp} vs {h}");
+        // twice the gain halves the step
+        gains.kr *= 2.0;
+        let h2 = largest_stable_step(Law::NoActuatorAdaptation, &gains, &est, 0.3, &plant);
+        assert!((h2 - 0.5 * h).abs() < 1e-12 * h);
+    }
+
+    #[test]
+    fn step_bound_for_the_paper_gains_lies_between_the_measured_steps() {
+        // docs/reproduction.md, study 1: the proposed law converges at h = 0.5 ms and
+        // diverges at 1 ms in case 1.
+        let h = largest_stable_step(
+            Law::Proposed,
+            &Gains::paper_case_1(),
+            &Estimates::paper_initial(),
+            core::f64::consts::FRAC_PI_2,
+            &paper_plant(),
+        );
+        assert!(h > 5e-4 && h < 1e-3, "{h}");
+    }
+
+    #[test]
+    fn unstabilising_gain_gives_zero() {
+        let gains = Gains::paper_case_1();
+        let mut est = Estimates::paper_initial();
+        est.phi_a = Vector2::new(2.0, 2.0); // 1 - ϕ̂a < 0
+        let h = largest_stable_step(Law::Proposed, &gains, &est, 0.0, &paper_plant());
+        assert_eq!(h, 0.0);
+    }
+}

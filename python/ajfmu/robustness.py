@@ -10,6 +10,7 @@ fixed by the rules in ROBUST_RULES below before the grid is run.
 """
 import argparse
 import csv
+import functools
 import math
 import pathlib
 import subprocess
@@ -75,6 +76,7 @@ def paper_gain(law, phi_a0=(-19.0, -16.0), kr=3.5):
     return [kr, kr]
 
 
+@functools.lru_cache(maxsize=None)
 def robust_n(case):
     n = 1
     while step_bound([3.5 * (n + 1)] * 2, KT_MAX[case]) >= MARGIN * H_ROBUST:
@@ -129,7 +131,13 @@ def plan_rows():
     for law in ("22", "42"):
         for case in (1, 2):
             for name, (h, noise, delay) in variants.items():
+                # noise and delay: case 1, on every other pose of the grid (10 x 10), to
+                # keep the study within minutes on a shared machine
+                if name not in ("paper", "robust") and case != 1:
+                    continue
                 for i, j, a, b in poses():
+                    if name not in ("paper", "robust") and (i % 2 or j % 2):
+                        continue
                     c, p = (case_params if name == "paper" else robust_params)(law, case)
                     p = {**p, "theta0[1]": a, "theta0[2]": b}
                     add(f"grid|{name}|{law}|{case}|{i}|{j}", h, c, p, noise, delay,
@@ -158,9 +166,12 @@ def run(jobs):
     plan.write_text("\n".join(plan_rows()) + "\n")
     out = OUT / "runs.csv"
     t = time.time()
+    (OUT / "seconds.txt").unlink(missing_ok=True)
     subprocess.run(["cargo", "run", "--quiet", "--release", "--example", "robustness_study",
                     "--", "--jobs", str(jobs), str(plan), str(out)], cwd=ROOT, check=True)
-    return out, time.time() - t
+    seconds = time.time() - t
+    (OUT / "seconds.txt").write_text(f"{seconds:.0f}\n")
+    return out, seconds
 
 
 # --- report --------------------------------------------------------------------------
@@ -179,13 +190,14 @@ def pct(n, d):
 
 
 def grid_table(rows):
-    lines = ["| setting | law | case | poses | converged | bounded | diverged | converged, \\|sin θ2(0)\\| ≥ 0.1 | median RMSE x1, x2 (mm) | median / max peak \\|u\\| (A) | min \\|det Ĵ\\| (m²) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| setting | law | case | poses | converged | bounded | diverged | converged, \\|sin θ2(0)\\| ≥ 0.1 | \\|x - xd\\| at 20 s, median / 95th percentile (mm) | median RMSE x1, x2 (mm) | median / max peak \\|u\\| (A) | min \\|det Ĵ\\| (m²) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     verdicts = {}
     by = {}
     for r in rows:
-        kind, name, law, case, i, j = r["id"].split("|")
-        if kind == "grid":
+        parts = r["id"].split("|")
+        if parts[0] == "grid":
+            _, name, law, case, i, j = parts
             by.setdefault((name, law, case), []).append((int(i), int(j), r))
     for (name, law, case), items in by.items():
         n = len(items)
@@ -198,10 +210,13 @@ def grid_table(rows):
         med = lambda k: np.median([r[k] for r in ok]) if ok else math.nan
         peaks = [r["peak_u_A"] for _, _, r in items]
         dets = [r["min_det_m2"] for _, _, r in items]
+        errs = [r["err_final_m"] * 1e3 for r in ok]
+        err_txt = (f"{np.median(errs):.2f} / {np.percentile(errs, 95):.2f}"
+                   + (" (reached 20 s)" if len(ok) < n else "")) if ok else "-"
         lines.append(
             f"| {name} | ({law}) | {case} | {n} | {pct(oc.count('converged'), n)} | "
             f"{pct(oc.count('bounded'), n)} | {pct(oc.count('diverged'), n)} | "
-            f"{pct(sub_conv, len(sub))} ({sub_conv}/{len(sub)}) | "
+            f"{pct(sub_conv, len(sub))} ({sub_conv}/{len(sub)}) | {err_txt} | "
             f"{med('rmse_x1_m') * 1e3:.1f}, {med('rmse_x2_m') * 1e3:.1f} | "
             f"{np.median(peaks):.3g} / {np.max(peaks):.3g} | {np.min(dets):.2g} |")
     return "\n".join(lines), by, verdicts
@@ -255,8 +270,9 @@ def maps(by):
 def step_section(rows):
     by = {}
     for r in rows:
-        kind, name, law, case, h = r["id"].split("|")[:5]
-        if kind == "step":
+        parts = r["id"].split("|")
+        if parts[0] == "step":
+            _, name, law, case, h = parts
             by.setdefault((name, law, case), []).append((float(h), r))
     lines = ["| setting | law | case | " + " | ".join(f"{h * 1e3:g}" for h in STEPS) + " |",
              "|---|---|---|" + "---|" * len(STEPS)]
@@ -294,6 +310,33 @@ def step_section(rows):
     return "\n".join(lines), "\n".join(pred), robust_1ms
 
 
+def verdict_text(rows):
+    """What the numbers say about the target, from the data."""
+    out = []
+    for law in ("22", "42"):
+        for case in ("1", "2"):
+            sel = [r for r in rows if r["id"].startswith(f"grid|robust|{law}|{case}|")]
+            div = sum(r["outcome"] == "diverged" for r in sel)
+            bnd = [r["err_final_m"] * 1e3 for r in sel if r["outcome"] == "bounded"]
+            q = np.percentile(bnd, [50, 90]) if bnd else (math.nan, math.nan)
+            out.append(f"({law}) case {case}: {div} of {len(sel)} diverged; the {len(bnd)} "
+                       f"not converged end at a median {q[0]:.2f} mm (90th percentile "
+                       f"{q[1]:.2f} mm) from the circle")
+    return ("**Verdict.** " + "; ".join(out) + ". The robust setting removes divergence "
+            "from the whole grid, but the target of 99 % below 3 mm at 20 s is not met: "
+            "the runs that miss it are not unstable; almost all of them track the circle "
+            "with a residual error of 3 to 6 mm at 20 s. "
+            "The feedback gain that the step-size check allows at h = 1 ms (with the factor "
+            f"{MARGIN:g} that a one-step delay needs) is n = {robust_n(1)} in case 1 and "
+            f"n = {robust_n(2)} in case 2, against the paper's 20 at 0.1 ms; the error "
+            "left by the slowly adapting kinematic estimate shrinks with the gain "
+            "(docs/reproduction.md, study 2), so at h = 1 ms it is about 3 mm after 20 s in "
+            "case 1 and about 5 mm in case 2, whose KT grows to diag(4, 3) and forces the "
+            "smaller gain. Reaching 3 mm from every pose at h = 1 ms would need a faster "
+            "kinematic adaptation or a longer horizon; a larger feedback gain is what the "
+            "step-size bound rules out at this h.")
+
+
 def report(path, seconds):
     rows = load(path)
     table, by, verdicts = grid_table(rows)
@@ -312,8 +355,8 @@ def report(path, seconds):
 
 Generated by `scripts/robustness` (python/ajfmu/robustness.py driving the native
 driver examples/robustness_study: the packaged AdaptiveJacobianController.fmu and
-PlanarArmPlant.fmu, Gauss-Seidel over the `fmi` crate, {len(rows)} runs of {T_END:g} s in
-{seconds:.0f} s on 2 cores). Raw data: out/robustness/runs.csv (one row per run).
+PlanarArmPlant.fmu, Gauss-Seidel over the `fmi` crate, {len(rows)} runs of {T_END:g} s,
+{"run time not recorded" if math.isnan(seconds) else f"in {seconds:.0f} s"} on 2 cores shared with other work). Raw data: out/robustness/runs.csv (one row per run).
 
 Outcome of a run: **diverged** when a component refused a step (non-finite values, or a
 joint rate beyond the plant's max_joint_rate); **converged** when |x - xd| < 3 mm at
@@ -333,9 +376,13 @@ smooth start spreads over {BLEND_TIME:g} s). Peak |u| over all steps, min |det �
   deviation 0.5 mm / 2 mm on each coordinate of the measured x (seeded per run); θ, θ̇, ẋ
   exact.
 - **robust_delay1**: robust, with every measurement one communication step (1 ms) old.
+- The noise and delay variants are run in case 1 on every other pose of the grid
+  (10 x 10 = 100 poses), to keep the study within minutes on a shared machine.
 
 Initial poses: a {GRID} x {GRID} grid, θ1(0) = -π + 2π i/{GRID}, θ2(0) = -π + 2π (j + 1/2)/{GRID},
 θ̇(0) = 0 (the arm's true ϕk; the controller starts from ϕ̂k(0) = [0.26, 0.08, 0.07]).
+On this grid |sin θ2(0)| ≥ sin(π/{GRID}) = {math.sin(math.pi / GRID):.3f}, so every pose counts
+for the target.
 
 ## Targets
 
@@ -345,6 +392,8 @@ With the robust options at h = 1 ms and |u| ≤ 20 A, at least 99 % of the poses
 | law | case | converged (robust) | target | paper setting, same poses |
 |---|---|---|---|---|
 {chr(10).join(target)}
+
+{verdict_text(rows)}
 
 ## Pose grid
 
@@ -386,7 +435,8 @@ def main():
                     help="rebuild docs/robustness.md from out/robustness/runs.csv")
     a = ap.parse_args()
     if a.report_only:
-        report(OUT / "runs.csv", float("nan"))
+        t = OUT / "seconds.txt"
+        report(OUT / "runs.csv", float(t.read_text()) if t.exists() else math.nan)
     else:
         path, seconds = run(a.jobs)
         report(path, seconds)

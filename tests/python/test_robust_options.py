@@ -194,3 +194,33 @@ def test_input_start_values_are_one_state_of_the_paper_arm():
     r = simulate_fmu(str(CONTROLLER), stop_time=20.0,
                      start_values={"u_max[1]": 20.0, "u_max[2]": 20.0})
     assert np.all(np.isfinite(r["u[1]"])) and np.abs(r["u[1]"]).max() <= 20.0
+
+
+def test_the_options_travel_with_the_serialized_fmu_state():
+    # An instance with the options, serialized after a few steps, restored into an
+    # instance with the defaults: it goes on exactly as the original (limit, box and
+    # smooth start included), and differently from a default instance.
+    start = {"u_max[1]": 2.0, "u_max[2]": 2.0, "blend_time": 1.0, **BOX}
+    a, av = open_fmu(CONTROLLER, "a", start)
+    a.exitInitializationMode()
+    for k in range(3):
+        a.doStep(k * 1e-4, 1e-4)
+    data = a.serializeFMUstate(a.getFMUstate())
+    b, bv = open_fmu(CONTROLLER, "b")
+    b.exitInitializationMode()
+    b.setFMUstate(b.deSerializeFMUstate(data))
+    outputs = ["u[1]", "u[2]", "e[1]", "e[2]"] + ESTIMATES
+    # inputs far from the start: saturates with the limit, not without
+    inputs = [0.3, 1.0, 2.0, -1.0, 0.1, 0.5, 0.2, 0.3]
+    for fmu, vr in ((a, av), (b, bv)):
+        fmu.setReal([vr[n] for n in MEASURED], inputs)
+        fmu.doStep(3e-4, 1e-4)
+    ya, yb = a.getReal([av[n] for n in outputs]), b.getReal([bv[n] for n in outputs])
+    assert ya == yb and max(abs(ya[0]), abs(ya[1])) == 2.0
+    c, cv = open_fmu(CONTROLLER, "c")
+    c.exitInitializationMode()
+    c.setReal([cv[n] for n in MEASURED], inputs)
+    c.doStep(0.0, 1e-4)
+    assert max(abs(v) for v in c.getReal([cv["u[1]"], cv["u[2]"]])) > 2.0
+    for fmu in (a, b, c):
+        fmu.freeInstance()

@@ -47,6 +47,11 @@ class PyAdaptiveJacobianController(Fmi2Slave):
         for name in INPUTS:
             getattr(self._ctrl, name)[:] = INPUT_STARTS.get(name, (0.0, 0.0))
         for name in CONTROLLER_DEFAULTS:
+            if not math.isfinite(CONTROLLER_DEFAULTS[name]):
+                # pythonfmu would write start="inf", which is not an xs:double (INF): the
+                # options whose default is infinite (u_max, phi_k_min, phi_k_max) are not
+                # exposed here and stay off.
+                continue
             kind = Integer if name in INTEGER_PARAMETERS else Real
             self.register_variable(kind(
                 name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,

@@ -16,7 +16,7 @@ use std::ptr::null;
 use common::*;
 
 fn cycle(fmu: &'static Fmu, i: usize, steps: usize) -> u32 {
-    let h = 1e-3;
+    let h = 1e-4; // below the controller's step-size bound: steps return fmi2OK
     let mut refused = 0;
     if i.is_multiple_of(13) {
         // A refused instantiation (wrong GUID): NULL, one message, nothing kept.

@@ -12,6 +12,7 @@ pub mod control;
 pub mod fmi2;
 pub mod models;
 pub mod robot;
+pub mod robust;
 pub mod ssp;
 pub mod trajectory;
 

@@ -453,6 +453,20 @@ def main():
               "Real value reference of the model to find the inputs. Checking a precomputed "
               "list of the input value references would scale it with the inputs.")
             w("")
+    math_cost = REPO / "target" / "bench" / "math_cost.txt"
+    if math_cost.exists():
+        w("## 6. The pure-Rust math (`math_cost`)")
+        w("")
+        w("The step path takes sin, cos, atan2, hypot and exp from the pure-Rust `libm` crate "
+          "(src/math.rs) so that linux64 and win64 give the same numbers bit for bit. "
+          "`cargo run --release --example math_cost` times the calls of one step through "
+          "libm and through the platform's C library (glibc here), interleaved in one run "
+          "(medians of 200 rounds of 20,000 steps):")
+        w("")
+        w("```")
+        w(math_cost.read_text().rstrip())
+        w("```")
+        w("")
     w("## How to rerun")
     w("")
     w("```")

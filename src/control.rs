@@ -12,6 +12,7 @@ use core::fmt;
 
 use nalgebra::{Matrix2, Vector2, Vector3, Vector4};
 
+use crate::math;
 use crate::robot::{
     dynamic_regressor_at, jacobian_at, jacobian_time_derivative_at, kinematic_regressor_at, Trig,
 };
@@ -344,12 +345,12 @@ fn damped_inverse(j: &Matrix2<f64>, lambda_sq: f64) -> Matrix2<f64> {
     let f = 0.5 * (a - d);
     let g = 0.5 * (c + b);
     let h = 0.5 * (c - b);
-    let q = e.hypot(h);
-    let r = f.hypot(g);
+    let q = math::hypot(e, h);
+    let r = math::hypot(f, g);
     let sx = q + r; // > 0 since js != 0
     let sy = (a * d - b * c) / sx; // signed; sx sy = det js, avoids cancellation in q - r
-    let a1 = g.atan2(f);
-    let a2 = h.atan2(e);
+    let a1 = math::atan2(g, f);
+    let a2 = math::atan2(h, e);
     let vt_angle = 0.5 * (a2 - a1); // js = R(u_angle) diag(sx, sy) R(vt_angle)
     let u_angle = 0.5 * (a2 + a1);
     let lambda = lambda_sq.sqrt();
@@ -376,7 +377,7 @@ fn damped_gain(sigma: f64, lambda: f64, lambda_sq: f64) -> f64 {
 /// Rotation matrix R(a) = [[cos a, -sin a], [sin a, cos a]].
 #[inline]
 fn rotation(angle: f64) -> Matrix2<f64> {
-    let (s, c) = angle.sin_cos();
+    let (s, c) = math::sin_cos(angle);
     Matrix2::new(c, -s, s, c)
 }
 

@@ -4,10 +4,12 @@
 //!
 //! - [`robot`], [`trajectory`], [`control`]: the pure math core, no FMI;
 //! - [`fmi2`]: the FMI 2.0 layer shared by every FMU;
+//! - [`math`]: the step path's transcendental functions, pure Rust (bit-identical on every platform);
 //! - [`models`]: the FMUs' models (controller, plant, and the no-math floor).
 
 pub mod control;
 pub mod fmi2;
+pub mod math;
 pub mod models;
 pub mod robot;
 pub mod trajectory;

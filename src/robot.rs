@@ -14,6 +14,7 @@
 //! Every function takes the parameter vector explicitly, so the same code serves the
 //! true plant (true ϕk, ϕd) and the controller (estimates ϕ̂k, ϕ̂d).
 
+use crate::math;
 use nalgebra::{Matrix2, Matrix2x3, Matrix2x4, Vector2, Vector3, Vector4};
 
 /// True dynamic parameters ϕd = [a1, a2, a3, a4] of the paper's arm (Sec. 4.2.1), in kg m².
@@ -35,8 +36,8 @@ impl Trig {
     /// The terms of `theta`.
     #[inline]
     pub fn new(theta: &Vector2<f64>) -> Self {
-        let (s1, c1) = theta[0].sin_cos();
-        let (s2, c2) = theta[1].sin_cos();
+        let (s1, c1) = math::sin_cos(theta[0]);
+        let (s2, c2) = math::sin_cos(theta[1]);
         Self {
             c1,
             s1,
@@ -80,7 +81,7 @@ impl ArmGeometry {
     /// Kinematic parameter vector ϕk = [l1, l2 + lo cos θo, lo sin θo] of (40).
     #[inline]
     pub fn phi_k(&self) -> Vector3<f64> {
-        let (so, co) = self.theta_o.sin_cos();
+        let (so, co) = math::sin_cos(self.theta_o);
         Vector3::new(self.l1, self.l2 + self.lo * co, self.lo * so)
     }
 }
@@ -225,7 +226,7 @@ pub fn dynamic_regressor_at(
 /// (Property 1).
 #[inline]
 pub fn inertia(theta: &Vector2<f64>, phi_d: &Vector4<f64>) -> Matrix2<f64> {
-    let (s2, c2) = theta[1].sin_cos();
+    let (s2, c2) = math::sin_cos(theta[1]);
     let m12 = phi_d[1] + phi_d[2] * c2 + phi_d[3] * s2;
     Matrix2::new(
         phi_d[0] + 2.0 * (phi_d[2] * c2 + phi_d[3] * s2),
@@ -244,7 +245,7 @@ pub fn coriolis(
     theta_dot: &Vector2<f64>,
     phi_d: &Vector4<f64>,
 ) -> Matrix2<f64> {
-    let (s2, c2) = theta[1].sin_cos();
+    let (s2, c2) = math::sin_cos(theta[1]);
     let h = phi_d[2] * s2 - phi_d[3] * c2;
     Matrix2::new(
         -h * theta_dot[1],
@@ -262,7 +263,7 @@ pub fn inertia_time_derivative(
     theta_dot: &Vector2<f64>,
     phi_d: &Vector4<f64>,
 ) -> Matrix2<f64> {
-    let (s2, c2) = theta[1].sin_cos();
+    let (s2, c2) = math::sin_cos(theta[1]);
     let h = phi_d[2] * s2 - phi_d[3] * c2;
     let m12_dot = -h * theta_dot[1];
     Matrix2::new(2.0 * m12_dot, m12_dot, m12_dot, 0.0)
@@ -278,7 +279,7 @@ pub fn forward_dynamics(
     phi_d: &Vector4<f64>,
     torque: &Vector2<f64>,
 ) -> Option<Vector2<f64>> {
-    let (s2, c2) = theta[1].sin_cos();
+    let (s2, c2) = math::sin_cos(theta[1]);
     let (a1, a2, a3, a4) = (phi_d[0], phi_d[1], phi_d[2], phi_d[3]);
     let m12 = a2 + a3 * c2 + a4 * s2;
     let m11 = a1 + 2.0 * (a3 * c2 + a4 * s2);

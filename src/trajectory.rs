@@ -1,6 +1,7 @@
 //! Desired task-space trajectory xd(t) with its first two time derivatives, as needed by
 //! (6) and (7) of Zhou et al. (Complexity 2020), and the paper's circle (Sec. 4.1).
 
+use crate::math;
 use nalgebra::Vector2;
 
 /// Desired end-effector state at one instant: xd, ẋd, ẍd (used in (6), (7)).
@@ -43,7 +44,7 @@ impl Circle {
     /// Desired position, velocity and acceleration at time `t` (s), analytically.
     #[inline]
     pub fn sample(&self, t: f64) -> DesiredState {
-        let (s, c) = (self.phase + self.rate * t).sin_cos();
+        let (s, c) = math::sin_cos(self.phase + self.rate * t);
         let rw = self.radius * self.rate;
         let rw2 = rw * self.rate;
         DesiredState {

@@ -1,51 +1,229 @@
 //! Packs the built shared libraries into `.fmu` archives.
 //!
-//! Usage: `package-fmus [--profile release|debug] [--out DIR] [--write-descriptions]`,
-//! or `package-fmus --interface-tables` (the Markdown tables of README.md)
-//! (run by `scripts/build-fmus` after `cargo build`). `--write-descriptions` also
-//! regenerates `modelDescription/*.xml`, which a test compares with the variable tables.
+//! Usage: `package-fmus [--profile NAME] [--out DIR] [--platforms linux64,win64]
+//! [--write-descriptions]`, or `package-fmus --interface-tables` (the Markdown tables of
+//! README.md) (run by `scripts/build-fmus` after the cross builds). `--write-descriptions`
+//! also regenerates `modelDescription/*.xml`, which a test compares with the variable tables.
+//!
+//! Each FMU gets `binaries/linux64/<id>.so` (from the glibc-2.17 build in
+//! `target/x86_64-unknown-linux-gnu/<profile>/`) and `binaries/win64/<id>.dll` (from
+//! `target/win64/x86_64-win7-windows-gnu/<profile>/`), stripped; their debug info is kept
+//! beside the FMUs in `target/fmu-debug/<platform>/` (linked by `.gnu_debuglink`).
+//! `documentation/index.html` is generated from the variable table and
+//! `docs/fmu/<id>.html`; `documentation/licenses/` gets LICENSE-MIT, LICENSE-APACHE and
+//! THIRD-PARTY.txt (the crates linked into the binaries, from `cargo tree`).
 
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
+use std::process::Command;
 
 use adaptive_jacobian_fmu::fmi2::description::model_description;
+use adaptive_jacobian_fmu::fmi2::documentation::{index_html, LICENSE_FILES};
 use adaptive_jacobian_fmu::fmi2::model::Model;
-use adaptive_jacobian_fmu::fmi2::package::write_fmu;
+use adaptive_jacobian_fmu::fmi2::package::{write_fmu, ArchiveFile};
 use adaptive_jacobian_fmu::models::{controller::Controller, null::NullController, plant::Plant};
 
+/// An FMI platform: its binaries/ folder, where cargo puts its build under target/, the
+/// library extension, and the objcopy that reads its object format.
+struct Platform {
+    name: &'static str,
+    target_dir: &'static str,
+    extension: &'static str,
+    objcopy: &'static str,
+}
+
+const PLATFORMS: &[Platform] = &[
+    Platform {
+        name: "linux64",
+        target_dir: "x86_64-unknown-linux-gnu",
+        extension: "so",
+        objcopy: "objcopy",
+    },
+    Platform {
+        name: "win64",
+        target_dir: "win64/x86_64-win7-windows-gnu",
+        extension: "dll",
+        objcopy: "x86_64-w64-mingw32-objcopy",
+    },
+];
+
+/// The cdylib crates of the controller, plant and null FMUs.
+const CRATES: &[&str] = &[
+    "adaptive_jacobian_controller",
+    "planar_arm_plant",
+    "null_fmu",
+];
+
+fn io_error(message: String) -> std::io::Error {
+    std::io::Error::other(message)
+}
+
+fn run(command: &mut Command) -> std::io::Result<()> {
+    let status = command.status()?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(io_error(format!("{command:?} failed: {status}")))
+    }
+}
+
+/// The stripped binary of `crate_name` for `platform`; its debug info goes to
+/// target/fmu-debug/<platform>/<id>.<ext>.debug.
+fn stripped_binary(
+    target: &Path,
+    profile: &str,
+    platform: &Platform,
+    crate_name: &str,
+    id: &str,
+) -> std::io::Result<Vec<u8>> {
+    let built = match platform.extension {
+        "dll" => format!("{crate_name}.dll"),
+        _ => format!("lib{crate_name}.so"),
+    };
+    let built = target.join(platform.target_dir).join(profile).join(built);
+    if !built.is_file() {
+        return Err(io_error(format!(
+            "{} is missing: build it with scripts/build-fmus",
+            built.display()
+        )));
+    }
+    let debug_dir = target.join("fmu-debug").join(platform.name);
+    std::fs::create_dir_all(&debug_dir)?;
+    let file = format!("{id}.{}", platform.extension);
+    let debug = debug_dir.join(format!("{file}.debug"));
+    let stripped = debug_dir.join(&file);
+    run(Command::new(platform.objcopy)
+        .arg("--only-keep-debug")
+        .arg(&built)
+        .arg(&debug))?;
+    // The debug link is resolved relative to the binary's directory: run from there.
+    run(Command::new(platform.objcopy)
+        .current_dir(&debug_dir)
+        .arg("--strip-all")
+        .arg(format!("--add-gnu-debuglink={file}.debug"))
+        .arg(&built)
+        .arg(&file))?;
+    std::fs::read(&stripped)
+}
+
+/// THIRD-PARTY.txt: the crates the FMU libraries are built from, with their licences.
+fn third_party(root: &Path) -> std::io::Result<String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut crates = BTreeSet::new();
+    for name in CRATES {
+        let out = Command::new(&cargo)
+            .current_dir(root)
+            .args([
+                "tree",
+                "--quiet",
+                "--offline",
+                "-e",
+                "normal",
+                "--prefix",
+                "none",
+            ])
+            .args(["--format", "{p}\t{l}", "-p", name])
+            .output()?;
+        if !out.status.success() {
+            return Err(io_error(format!(
+                "cargo tree -p {name} failed: {}",
+                String::from_utf8_lossy(&out.stderr)
+            )));
+        }
+        for line in String::from_utf8_lossy(&out.stdout).lines() {
+            let line = line.trim_end_matches(" (*)");
+            let Some((package, licence)) = line.split_once('\t') else {
+                continue;
+            };
+            if package.contains("(/") || package.contains("(proc-macro)") {
+                continue; // our own crates; proc macros run at build time only
+            }
+            crates.insert(format!(
+                "{package:<28} {}",
+                licence.trim_end_matches(" (*)")
+            ));
+        }
+    }
+    let mut x = String::from(
+        "Third-party code in the binaries of this FMU\n\
+         ============================================\n\n\
+         The binaries are built from the crates below (from `cargo tree -e normal`; not every\n\
+         one of them ends up in the linked code), each under the licence named beside it, and\n\
+         contain parts of the Rust standard library (MIT OR Apache-2.0). fmi-sys carries the\n\
+         FMI 2.0 headers of the Modelica Association (BSD 2-Clause). The win64 DLL also\n\
+         contains start-up code of the mingw-w64 runtime (ZPL 2.1 / public domain) and\n\
+         parts of libgcc (GPL-3.0 with the GCC Runtime Library Exception). The licence texts\n\
+         of MIT and Apache-2.0 are beside this file; the others are those of the named\n\
+         projects.\n\n",
+    );
+    for c in crates {
+        x.push_str(&c);
+        x.push('\n');
+    }
+    Ok(x)
+}
+
+#[allow(clippy::too_many_arguments)]
 fn pack<M: Model>(
     root: &Path,
+    target: &Path,
     profile: &str,
     out: &Path,
     crate_name: &str,
+    platforms: &[&Platform],
+    licenses: &[ArchiveFile],
     write_descriptions: bool,
 ) -> std::io::Result<PathBuf> {
+    let id = M::MODEL_IDENTIFIER;
     let xml = model_description::<M>();
     if write_descriptions {
         std::fs::write(
-            root.join("modelDescription")
-                .join(format!("{}.xml", M::MODEL_IDENTIFIER)),
+            root.join("modelDescription").join(format!("{id}.xml")),
             &xml,
         )?;
     }
-    let target =
-        std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), PathBuf::from);
-    let library = target.join(profile).join(format!("lib{crate_name}.so"));
-    let fmu = out.join(format!("{}.fmu", M::MODEL_IDENTIFIER));
-    write_fmu(&fmu, M::MODEL_IDENTIFIER, &xml, &library)
-        .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", library.display())))?;
+    let prose_path = root.join("docs").join("fmu").join(format!("{id}.html"));
+    let prose = std::fs::read_to_string(&prose_path).map_err(|e| {
+        io_error(format!(
+            "{}: {e} (every FMU needs its documentation)",
+            prose_path.display()
+        ))
+    })?;
+    let mut files = Vec::new();
+    for p in platforms {
+        files.push(ArchiveFile {
+            path: format!("binaries/{}/{id}.{}", p.name, p.extension),
+            contents: stripped_binary(target, profile, p, crate_name, id)?,
+        });
+    }
+    let names: Vec<&str> = platforms.iter().map(|p| p.name).collect();
+    files.push(ArchiveFile {
+        path: "documentation/index.html".into(),
+        contents: index_html::<M>(&prose, &names).into_bytes(),
+    });
+    for l in licenses {
+        files.push(ArchiveFile {
+            path: l.path.clone(),
+            contents: l.contents.clone(),
+        });
+    }
+    let fmu = out.join(format!("{id}.fmu"));
+    write_fmu(&fmu, &xml, &files)?;
     Ok(fmu)
 }
 
 fn main() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let mut profile = "release".to_string();
+    let mut profile = "fmu-release".to_string();
     let mut out = root.join("target").join("fmu");
+    let mut platform_names = "linux64,win64".to_string();
     let mut write_descriptions = false;
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         match arg.as_str() {
             "--profile" => profile = args.next().expect("--profile needs a value"),
             "--out" => out = PathBuf::from(args.next().expect("--out needs a value")),
+            "--platforms" => platform_names = args.next().expect("--platforms needs a value"),
             "--write-descriptions" => write_descriptions = true,
             "--interface-tables" => {
                 use adaptive_jacobian_fmu::fmi2::description::interface_table;
@@ -59,22 +237,71 @@ fn main() {
             }
         }
     }
+    let mut platforms = Vec::new();
+    for name in platform_names.split(',') {
+        match PLATFORMS.iter().find(|p| p.name == name) {
+            Some(p) => platforms.push(p),
+            None => {
+                eprintln!("package-fmus: unknown platform {name:?} (linux64, win64)");
+                std::process::exit(2);
+            }
+        }
+    }
+    let target =
+        std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), PathBuf::from);
+    let licenses = (|| -> std::io::Result<Vec<ArchiveFile>> {
+        let mut files = Vec::new();
+        for name in LICENSE_FILES {
+            let contents = if *name == "THIRD-PARTY.txt" {
+                third_party(&root)?.into_bytes()
+            } else {
+                std::fs::read(root.join(name))?
+            };
+            files.push(ArchiveFile {
+                path: format!("documentation/licenses/{name}"),
+                contents,
+            });
+        }
+        Ok(files)
+    })();
+    let licenses = licenses.unwrap_or_else(|e| {
+        eprintln!("package-fmus: licences: {e}");
+        std::process::exit(1);
+    });
+    let [controller, plant, null] = CRATES else {
+        unreachable!()
+    };
     let results = [
         pack::<Controller>(
             &root,
+            &target,
             &profile,
             &out,
-            "adaptive_jacobian_controller",
+            controller,
+            &platforms,
+            &licenses,
             write_descriptions,
         ),
         pack::<Plant>(
             &root,
+            &target,
             &profile,
             &out,
-            "planar_arm_plant",
+            plant,
+            &platforms,
+            &licenses,
             write_descriptions,
         ),
-        pack::<NullController>(&root, &profile, &out, "null_fmu", write_descriptions),
+        pack::<NullController>(
+            &root,
+            &target,
+            &profile,
+            &out,
+            null,
+            &platforms,
+            &licenses,
+            write_descriptions,
+        ),
     ];
     let mut failed = false;
     for r in results {

@@ -6,7 +6,7 @@ use super::guid;
 use super::model::{Model, LOG_CATEGORIES};
 use super::variables::{unit_def, Causality, EnumerationType, Initial, Kind, VarSpec, Variability};
 
-fn escape(text: &str) -> String {
+pub(crate) fn escape(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
         match c {
@@ -62,10 +62,12 @@ pub fn model_description<M: Model>() -> String {
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         x,
-        r#"<fmiModelDescription fmiVersion="2.0" modelName="{id}" guid="{}" description="{}" author="adaptive-jacobian-fmu" version="{}" generationTool="adaptive-jacobian-fmu {}" variableNamingConvention="structured" numberOfEventIndicators="0">"#,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{id}" guid="{}" description="{}" author="adaptive-jacobian-fmu" version="{}" copyright="{}" license="{}" generationTool="adaptive-jacobian-fmu {}" variableNamingConvention="structured" numberOfEventIndicators="0">"#,
         guid::<M>(),
         escape(M::DESCRIPTION),
         env!("CARGO_PKG_VERSION"),
+        escape(super::documentation::COPYRIGHT),
+        escape(super::documentation::LICENSE),
         env!("CARGO_PKG_VERSION"),
     );
     let _ = writeln!(

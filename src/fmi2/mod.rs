@@ -10,6 +10,7 @@
 
 pub mod abi;
 pub mod description;
+pub mod documentation;
 pub mod instance;
 pub mod model;
 pub mod package;

@@ -1,19 +1,26 @@
-//! The `.fmu` archive (FMI 2.0.5 §2.3): `modelDescription.xml` at the root and the
-//! shared library as `binaries/linux64/<modelIdentifier>.so`.
+//! The `.fmu` archive (FMI 2.0.5 §2.3): `modelDescription.xml` at the root, one shared
+//! library per platform under `binaries/<platform>/`, and `documentation/` (§2.3:
+//! `documentation/index.html` is the entry point; the licences go to
+//! `documentation/licenses/`).
 
 use std::io::Write;
 use std::path::Path;
 
 use zip::write::SimpleFileOptions;
 
-/// Writes `fmu_path` from the model description text and the built shared library.
+/// A file inside the archive: its path there (with `/`) and its bytes.
+pub struct ArchiveFile {
+    pub path: String,
+    pub contents: Vec<u8>,
+}
+
+/// Writes `fmu_path` with `modelDescription.xml` first, then `files` in order, each
+/// parent directory added as its own entry before the first file in it.
 pub fn write_fmu(
     fmu_path: &Path,
-    model_identifier: &str,
     model_description: &str,
-    shared_library: &Path,
+    files: &[ArchiveFile],
 ) -> std::io::Result<()> {
-    let binary = std::fs::read(shared_library)?;
     if let Some(dir) = fmu_path.parent() {
         std::fs::create_dir_all(dir)?;
     }
@@ -22,10 +29,26 @@ pub fn write_fmu(
     let options = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
     zip.start_file("modelDescription.xml", options)?;
     zip.write_all(model_description.as_bytes())?;
-    zip.add_directory("binaries/", options)?;
-    zip.add_directory("binaries/linux64/", options)?;
-    zip.start_file(format!("binaries/linux64/{model_identifier}.so"), options)?;
-    zip.write_all(&binary)?;
+    let mut directories: Vec<String> = Vec::new();
+    for f in files {
+        let mut prefix = String::new();
+        for part in f
+            .path
+            .split('/')
+            .collect::<Vec<_>>()
+            .split_last()
+            .map_or(&[][..], |(_, d)| d)
+        {
+            prefix.push_str(part);
+            prefix.push('/');
+            if !directories.contains(&prefix) {
+                zip.add_directory(prefix.as_str(), options)?;
+                directories.push(prefix.clone());
+            }
+        }
+        zip.start_file(f.path.as_str(), options)?;
+        zip.write_all(&f.contents)?;
+    }
     zip.finish()?;
     Ok(())
 }

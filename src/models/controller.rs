@@ -422,7 +422,7 @@ impl Model for Controller {
         store.set_vector(vr::PHI_A_HAT, &next.phi_a);
         if let Some(tau) = filter_time_constant {
             // Exact discretisation of ż = (x - z)/τ with x held over the step.
-            let decay = (-step / tau).exp();
+            let decay = crate::math::exp(-step / tau);
             let x: Vector2<f64> = store.vector(vr::X);
             for i in 0..2 {
                 self.filter_state[i] = x[i] + (self.filter_state[i] - x[i]) * decay;

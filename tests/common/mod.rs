@@ -186,11 +186,18 @@ fn load(which: Which) -> Fmu {
         .read_to_string(&mut model_description)
         .expect("readable modelDescription.xml");
     let dir = tempfile::tempdir().expect("a temporary directory");
-    let so = dir.path().join(format!("{identifier}.so"));
+    // The binary of the platform the test runs on (scripts/test-win64 runs these tests
+    // under wine against the win64 DLLs).
+    let (platform, suffix) = if cfg!(windows) {
+        ("win64", "dll")
+    } else {
+        ("linux64", "so")
+    };
+    let so = dir.path().join(format!("{identifier}.{suffix}"));
     {
         let mut entry = zip
-            .by_name(&format!("binaries/linux64/{identifier}.so"))
-            .expect("binaries/linux64/<modelIdentifier>.so in the archive");
+            .by_name(&format!("binaries/{platform}/{identifier}.{suffix}"))
+            .expect("binaries/<platform>/<modelIdentifier>.<so|dll> in the archive");
         let mut out = std::fs::File::create(&so).expect("writable temporary file");
         std::io::copy(&mut entry, &mut out).expect("unpacked shared library");
     }

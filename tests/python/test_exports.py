@@ -1,6 +1,10 @@
-"""Each packaged FMU's shared library exports exactly the FMI 2.0 common and
-Co-Simulation API (checklist item 3): importers resolve symbols by name, and anything else
-exported (Rust internals, C code of dependencies) could clash with the host's symbols."""
+"""Each packaged FMU's binaries (linux64 .so and win64 .dll) export exactly the FMI 2.0
+common and Co-Simulation API (checklist item 3): importers resolve symbols by name, and
+anything else exported (Rust internals, C code of dependencies) could clash with the host's
+symbols. They also load where they are meant to: the .so needs no glibc symbol version newer
+than GLIBC_2.17 (manylinux2014) and only the C runtime; the .dll imports only Windows
+system DLLs (no libgcc or libwinpthread DLL to ship); both are small (no debug info)."""
+import re
 import pathlib
 import subprocess
 import zipfile
@@ -22,19 +26,89 @@ fmi2GetBooleanStatus fmi2GetStringStatus
 """.split()
 
 
-@pytest.mark.parametrize("model", ["AdaptiveJacobianController", "PlanarArmPlant",
-                                   "NullController"])
-def test_exports_exactly_the_fmi2_cs_api(model, tmp_path):
+MODELS = ["AdaptiveJacobianController", "PlanarArmPlant", "NullController"]
+
+# What a manylinux2014 (glibc 2.17) machine provides for a C runtime.
+ALLOWED_NEEDED = {"libc.so.6", "libm.so.6", "libdl.so.2", "libpthread.so.0", "librt.so.1",
+                  "ld-linux-x86-64.so.2", "libgcc_s.so.1"}
+# DLLs of every Windows installation (Windows 7 and later).
+ALLOWED_DLL_IMPORTS = {"kernel32.dll", "ntdll.dll", "msvcrt.dll", "advapi32.dll",
+                       "ws2_32.dll", "userenv.dll", "bcrypt.dll", "shell32.dll", "ole32.dll"}
+
+
+def extract(model, platform, tmp_path):
+    suffix = "dll" if platform == "win64" else "so"
     with zipfile.ZipFile(ROOT / "target" / "fmu" / f"{model}.fmu") as fmu:
         names = fmu.namelist()
         assert "modelDescription.xml" in names
-        library = f"binaries/linux64/{model}.so"
+        library = f"binaries/{platform}/{model}.{suffix}"
         assert library in names
         fmu.extract(library, tmp_path)
-    out = subprocess.run(["nm", "-D", "--defined-only", str(tmp_path / library)],
-                         capture_output=True, text=True, check=True).stdout
-    exported = {line.split()[-1] for line in out.splitlines() if line.strip()}
+    return tmp_path / library
+
+
+def check_api(exported):
     assert len(FMI2_CS_API) == 34
     assert exported == set(FMI2_CS_API), (
         f"missing: {sorted(set(FMI2_CS_API) - exported)}, "
         f"extra: {sorted(exported - set(FMI2_CS_API))}")
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_linux64_exports_exactly_the_fmi2_cs_api(model, tmp_path):
+    so = extract(model, "linux64", tmp_path)
+    out = subprocess.run(["nm", "-D", "--defined-only", str(so)],
+                         capture_output=True, text=True, check=True).stdout
+    check_api({line.split()[-1] for line in out.splitlines() if line.strip()})
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_linux64_needs_glibc_2_17_and_the_c_runtime_only(model, tmp_path):
+    so = extract(model, "linux64", tmp_path)
+    symbols = subprocess.run(["objdump", "-T", str(so)], capture_output=True, text=True,
+                             check=True).stdout
+    versions = {tuple(int(p) for p in v.split("."))
+                for v in re.findall(r"\bGLIBC_([0-9.]+)\b", symbols)}
+    assert versions, "no versioned glibc symbol found: objdump output changed?"
+    assert max(versions) <= (2, 17), f"needs GLIBC_{'.'.join(map(str, max(versions)))}"
+    other = set(re.findall(r"\b(GLIBCXX_[0-9.]+|CXXABI_[0-9.]+)", symbols))
+    assert not other, other
+    dynamic = subprocess.run(["readelf", "-d", str(so)], capture_output=True, text=True,
+                             check=True).stdout
+    needed = set(re.findall(r"\(NEEDED\)\s+Shared library: \[(.+?)\]", dynamic))
+    assert "libc.so.6" in needed
+    assert needed <= ALLOWED_NEEDED, f"unexpected NEEDED: {sorted(needed - ALLOWED_NEEDED)}"
+    assert so.stat().st_size <= 1_000_000, f"{so.stat().st_size} bytes"
+    sections = subprocess.run(["objdump", "-h", str(so)], capture_output=True, text=True,
+                              check=True).stdout
+    assert ".debug_info" not in sections and ".gnu_debuglink" in sections
+
+
+def dll_tables(dll):
+    """The export names and imported DLLs from `objdump -p` (PE export/import tables)."""
+    out = subprocess.run(["objdump", "-p", str(dll)], capture_output=True, text=True,
+                         check=True).stdout
+    exports_part = out.split("[Ordinal/Name Pointer] Table", 1)
+    assert len(exports_part) == 2, "no export name table in objdump -p output"
+    exports = set()
+    for line in exports_part[1].splitlines()[1:]:
+        m = re.match(r"\s*\[\s*\d+\]\s+(?:\+base\[\s*\d+\]\s+[0-9a-fA-F]+\s+)?(\S+)$", line)
+        if not m:
+            break
+        exports.add(m.group(1))
+    imports = {name.lower() for name in re.findall(r"DLL Name: (\S+)", out)}
+    return exports, imports
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_win64_exports_exactly_the_fmi2_cs_api_and_imports_only_system_dlls(model, tmp_path):
+    dll = extract(model, "win64", tmp_path)
+    exports, imports = dll_tables(dll)
+    check_api(exports)
+    assert "kernel32.dll" in imports
+    assert imports <= ALLOWED_DLL_IMPORTS, (
+        f"imports DLLs that are not part of Windows: {sorted(imports - ALLOWED_DLL_IMPORTS)}")
+    assert dll.stat().st_size <= 1_500_000, f"{dll.stat().st_size} bytes"
+    sections = subprocess.run(["objdump", "-h", str(dll)], capture_output=True, text=True,
+                              check=True).stdout
+    assert ".debug_info" not in sections and ".gnu_debuglink" in sections

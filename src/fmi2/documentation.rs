@@ -1,0 +1,153 @@
+//! `documentation/index.html` of an FMU (FMI 2.0.5 §2.3), generated from the model's
+//! variable table and a hand-written HTML fragment (docs/fmu/<modelIdentifier>.html: what it
+//! is, the paper, the laws and options, the communication step, coupling, limits), so the
+//! interface in it can never disagree with modelDescription.xml.
+
+use std::fmt::Write;
+
+use super::description::escape;
+use super::model::Model;
+use super::variables::{Causality, EnumerationType, Kind, Start, Variability};
+
+/// The copyright statement of every FMU (modelDescription.xml `copyright`, index.html).
+pub const COPYRIGHT: &str = "Copyright (c) 2026 The adaptive-jacobian-fmu developers";
+/// The licence of every FMU (modelDescription.xml `license`); the texts are in
+/// documentation/licenses/.
+pub const LICENSE: &str = "MIT OR Apache-2.0 (at your option); texts in documentation/licenses/";
+
+/// The licence files shipped in documentation/licenses/, in order.
+pub const LICENSE_FILES: &[&str] = &["LICENSE-MIT", "LICENSE-APACHE", "THIRD-PARTY.txt"];
+
+fn start_text(start: &Start) -> String {
+    match start {
+        Start::None => String::new(),
+        Start::Real(s) => s
+            .iter()
+            .map(|v| format!("{v}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        Start::Integer(s) => s
+            .iter()
+            .map(|v| v.to_string())
+            .collect::<Vec<_>>()
+            .join(", "),
+        Start::Boolean(s) => s
+            .iter()
+            .map(|v| v.to_string())
+            .collect::<Vec<_>>()
+            .join(", "),
+    }
+}
+
+/// The complete index.html of model `M`; `prose` is the HTML fragment of its docs, and
+/// `platforms` the `binaries/` folders the archive holds.
+pub fn index_html<M: Model>(prose: &str, platforms: &[&str]) -> String {
+    let id = M::MODEL_IDENTIFIER;
+    let mut x = String::new();
+    let _ = writeln!(
+        x,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">"
+    );
+    let _ = writeln!(x, "<title>{id}</title>");
+    let _ = writeln!(
+        x,
+        "<style>body{{font-family:sans-serif;max-width:60em;margin:auto;padding:1em}}\
+         table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:0.2em 0.4em;\
+         text-align:left;vertical-align:top}}code{{white-space:nowrap}}</style>\n</head>\n<body>"
+    );
+    let _ = writeln!(x, "<h1>{id}</h1>");
+    let _ = writeln!(
+        x,
+        "<p>{}. FMI 2.0 Co-Simulation FMU, version {}, made by adaptive-jacobian-fmu.</p>",
+        escape(M::DESCRIPTION),
+        env!("CARGO_PKG_VERSION")
+    );
+    x.push_str(prose.trim());
+    x.push('\n');
+
+    let _ = writeln!(x, "<h2>Interface</h2>");
+    let _ = writeln!(
+        x,
+        "<p>Generated from the same variable table as modelDescription.xml. Arrays are \
+         structured names: <code>theta[1]</code>, <code>theta[2]</code>, ...</p>"
+    );
+    let _ = writeln!(
+        x,
+        "<table>\n<tr><th>variable</th><th>causality</th><th>type</th><th>unit</th>\
+         <th>start</th><th>value reference</th><th>description</th></tr>"
+    );
+    for spec in M::VARIABLES {
+        let name = if spec.len == 1 {
+            spec.name.to_string()
+        } else {
+            format!("{}[1..{}]", spec.name, spec.len)
+        };
+        let (ty, unit) = match spec.kind {
+            Kind::Real { unit } => ("Real".to_string(), unit.to_string()),
+            Kind::Enumeration { type_name } => {
+                let items = EnumerationType::find(M::ENUMERATIONS, type_name)
+                    .map(EnumerationType::item_list)
+                    .unwrap_or_default();
+                (format!("Integer ({items})"), String::new())
+            }
+            Kind::Boolean => ("Boolean".to_string(), String::new()),
+        };
+        let causality = match (spec.causality, spec.variability) {
+            (Causality::Parameter, Variability::Fixed) => "parameter (fixed)",
+            (Causality::Parameter, _) => "parameter (tunable)",
+            (Causality::Input, _) => "input",
+            (Causality::Output, _) => "output",
+            (Causality::Local, _) => "local",
+        };
+        let vr = if spec.len == 1 {
+            spec.vr.to_string()
+        } else {
+            format!("{}..{}", spec.vr, spec.vr as usize + spec.len - 1)
+        };
+        let _ = writeln!(
+            x,
+            "<tr><td><code>{}</code></td><td>{causality}</td><td>{}</td><td>{}</td><td>{}</td>\
+             <td>{vr}</td><td>{}</td></tr>",
+            escape(&name),
+            escape(&ty),
+            escape(&unit),
+            escape(&start_text(&spec.start)),
+            escape(spec.description)
+        );
+    }
+    let _ = writeln!(x, "</table>");
+
+    let e = M::DEFAULT_EXPERIMENT;
+    let _ = writeln!(
+        x,
+        "<h2>Default experiment</h2>\n<p>start {} s, stop {} s, communication step {} s.</p>",
+        e.start_time, e.stop_time, e.step_size
+    );
+    let _ = writeln!(x, "<h2>Platforms</h2>\n<ul>");
+    for p in platforms {
+        let file = if p.starts_with("win") {
+            format!("binaries/{p}/{id}.dll")
+        } else {
+            format!("binaries/{p}/{id}.so")
+        };
+        let _ = writeln!(x, "<li><code>{file}</code></li>");
+    }
+    let _ = writeln!(
+        x,
+        "</ul>\n<p>Both binaries compute the same outputs bit for bit from the same inputs \
+         (pure-Rust math library, no platform libm). There is no darwin64 binary: it cannot \
+         be built without Apple's SDK.</p>"
+    );
+    let _ = writeln!(
+        x,
+        "<h2>Licence</h2>\n<p>{}. Licensed under the MIT licence or the Apache License, \
+         Version 2.0, at your option: <a href=\"licenses/LICENSE-MIT\">LICENSE-MIT</a>, \
+         <a href=\"licenses/LICENSE-APACHE\">LICENSE-APACHE</a>. The binaries contain code of \
+         the Rust standard library and of the crates listed in \
+         <a href=\"licenses/THIRD-PARTY.txt\">THIRD-PARTY.txt</a>, each under the licence \
+         named there.</p>",
+        escape(COPYRIGHT)
+    );
+    let _ = writeln!(x, "</body>\n</html>");
+    x
+}

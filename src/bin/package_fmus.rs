@@ -12,6 +12,11 @@
 //! `documentation/index.html` is generated from the variable table and
 //! `docs/fmu/<id>.html`; `documentation/licenses/` gets LICENSE-MIT, LICENSE-APACHE and
 //! THIRD-PARTY.txt (the crates linked into the binaries, from `cargo tree`).
+//!
+//! `package-fmus --check-ssp FILE.ssp` checks an SSP archive's SSD and parameter sets
+//! against its FMUs (exit status 1 and one line per problem if any). After the FMUs the
+//! packer writes the closed loop as an SSP (default `target/ssp/PlanarArmTracking.ssp`,
+//! `--ssp-out FILE`) from the FMUs just written, and checks it.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -22,6 +27,7 @@ use adaptive_jacobian_fmu::fmi2::documentation::{index_html, LICENSE_FILES};
 use adaptive_jacobian_fmu::fmi2::model::Model;
 use adaptive_jacobian_fmu::fmi2::package::{write_fmu, ArchiveFile};
 use adaptive_jacobian_fmu::models::{controller::Controller, null::NullController, plant::Plant};
+use adaptive_jacobian_fmu::ssp;
 
 /// An FMI platform: its binaries/ folder, where cargo puts its build under target/, the
 /// library extension, and the objcopy that reads its object format.
@@ -212,11 +218,45 @@ fn pack<M: Model>(
     Ok(fmu)
 }
 
+/// Writes the SSP from the FMUs in `fmu_dir`, then checks the archive as written; a bad
+/// archive is removed.
+fn write_ssp(fmu_dir: &Path, ssp: &Path) -> Result<(), Vec<String>> {
+    let spec = ssp::planar_arm_tracking().map_err(|e| vec![e])?;
+    ssp::write::write_ssp(&spec, fmu_dir, ssp).map_err(|e| vec![e])?;
+    ssp::check::check_archive(ssp).inspect_err(|_| {
+        let _ = std::fs::remove_file(ssp);
+    })
+}
+
+fn check_ssp(path: &Path) -> ! {
+    match ssp::check::check_archive(path) {
+        Ok(()) => {
+            println!("{}: SSD and parameter sets match the FMUs", path.display());
+            std::process::exit(0)
+        }
+        Err(errors) => {
+            for e in &errors {
+                eprintln!("package-fmus: {e}");
+            }
+            eprintln!(
+                "package-fmus: {} refused ({} problem(s))",
+                path.display(),
+                errors.len()
+            );
+            std::process::exit(1)
+        }
+    }
+}
+
 fn main() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let mut profile = "fmu-release".to_string();
     let mut out = root.join("target").join("fmu");
     let mut platform_names = "linux64,win64".to_string();
+    let mut ssp_out = root
+        .join("target")
+        .join("ssp")
+        .join(format!("{}.ssp", ssp::SYSTEM_NAME));
     let mut write_descriptions = false;
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
@@ -224,6 +264,8 @@ fn main() {
             "--profile" => profile = args.next().expect("--profile needs a value"),
             "--out" => out = PathBuf::from(args.next().expect("--out needs a value")),
             "--platforms" => platform_names = args.next().expect("--platforms needs a value"),
+            "--ssp-out" => ssp_out = PathBuf::from(args.next().expect("--ssp-out needs a value")),
+            "--check-ssp" => check_ssp(Path::new(&args.next().expect("--check-ssp needs a file"))),
             "--write-descriptions" => write_descriptions = true,
             "--interface-tables" => {
                 use adaptive_jacobian_fmu::fmi2::description::interface_table;
@@ -315,5 +357,14 @@ fn main() {
     }
     if failed {
         std::process::exit(1);
+    }
+    match write_ssp(&out, &ssp_out) {
+        Ok(()) => println!("wrote {}", ssp_out.display()),
+        Err(errors) => {
+            for e in errors {
+                eprintln!("package-fmus: {e}");
+            }
+            std::process::exit(1);
+        }
     }
 }

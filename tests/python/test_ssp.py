@@ -1,0 +1,333 @@
+"""The closed loop as an SSP (target/ssp/PlanarArmTracking.ssp, written by
+scripts/build-fmus): valid against the SSP 1.0 schemas (lxml with the schemas fmpy ships,
+and pyssp-standard), its parameter sets equal to the
+canonical cases of python/ajfmu/cases.py, its FMUs the ones built and clean under
+`fmpy validate`, and it runs unchanged in two engines that are not ours:
+
+- libcosim (libcosimpy 0.0.6, `CosimExecution.from_ssp_file`): case 1 for the full 20 s
+  at the SSD's step agrees with our own driver (python/ajfmu/cosim.py) run under the same
+  Jacobi sequence to 1e-12, and its RMSE (43) is within 2 % of Table 1 (docs/results,
+  our Gauss-Seidel runs); case 2, selected by applying resources/case2.ssv, likewise.
+- fmpy (`fmpy.ssp.simulation.simulate_ssp`): fmpy 0.3.32 does not apply the SSD's
+  parameter bindings, so the .ssv is read and passed as `parameter_set`. Its master is
+  pure Python (about 0.15 ms per step here, 30 s for the 20 s case), so it runs the
+  first 2 s (20,000 steps, the transient that dominates the RMSE) of each case,
+  compared to 1e-12 with the same sequence driven through our own fast FMU wrappers:
+  fmpy steps every component from the connector values of the previous step (Jacobi),
+  the connector values start at 0 (the first step sees zero inputs), and time advances
+  by repeated addition of the step.
+
+A third engine, ecos (ecospy), runs both cases for 20 s as well. Finally
+`package-fmus --check-ssp` refuses archives with a connection to an unknown
+connector, a unit mismatch across a connection, or an unknown parameter.
+"""
+
+import contextlib
+import io
+import os
+import re
+import subprocess
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from lxml import etree
+
+from ajfmu import cases
+from ajfmu import ssp as ssp_run
+
+REPO = Path(__file__).resolve().parents[2]
+PACKER = REPO / "target" / "release" / "package-fmus"
+H, H_NS, STEPS = ssp_run.H, ssp_run.H_NS, ssp_run.STEPS
+TOLERANCE = 1e-12  # on |a - b| / max(|a|, 1)
+SSD_NS = ssp_run.NS
+COMPONENTS = ssp_run.COMPONENTS
+max_relative_difference = ssp_run.max_relative_difference
+read_member = ssp_run.read_member
+parameter_set = ssp_run.parameter_set
+
+
+@pytest.fixture(scope="module")
+def ssp():
+    assert ssp_run.SSP.is_file(), f"{ssp_run.SSP} is missing: scripts/build-fmus writes it"
+    return ssp_run.SSP
+
+
+def schema(name):
+    import fmpy
+    return etree.XMLSchema(file=str(Path(fmpy.__file__).parent / "ssp" / "schema" / name))
+
+
+# ---------------------------------------------------------------------------------------
+# the archive
+# ---------------------------------------------------------------------------------------
+
+def test_the_archive_holds_the_ssd_the_fmus_as_built_and_both_parameter_sets(ssp):
+    with zipfile.ZipFile(ssp) as z:
+        names = set(z.namelist())
+        assert {"SystemStructure.ssd", "resources/case1.ssv", "resources/case2.ssv",
+                *COMPONENTS.values()} <= names
+        for source in COMPONENTS.values():
+            built = REPO / "target" / "fmu" / Path(source).name
+            assert z.read(source) == built.read_bytes(), f"{source} is not the built FMU"
+
+
+@pytest.mark.parametrize("member, xsd", [
+    ("SystemStructure.ssd", "SystemStructureDescription.xsd"),
+    ("resources/case1.ssv", "SystemStructureParameterValues.xsd"),
+    ("resources/case2.ssv", "SystemStructureParameterValues.xsd"),
+])
+def test_valid_against_the_ssp_1_0_schemas(ssp, member, xsd):
+    s = schema(xsd)
+    doc = etree.parse(io.BytesIO(read_member(ssp, member)))
+    assert s.validate(doc), "\n".join(str(e) for e in s.error_log)
+
+
+def test_pyssp_standard_validates_the_archive(ssp):
+    """A second validator: pyssp-standard (xmlschema, not libxml2) on the SSD and every
+    .ssv, and its check of the connections' semantics (output -> input, one source per
+    input, connectors that exist)."""
+    import warnings
+
+    from pyssp_standard.ssp import SSP as PysspArchive
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        with PysspArchive(str(ssp), mode="r") as archive:
+            assert sorted(archive.resources) == sorted(
+                ["AdaptiveJacobianController.fmu", "PlanarArmPlant.fmu", "case1.ssv",
+                 "case2.ssv"])
+            with archive.system_structure as ssd:
+                ssd.__check_compliance__()  # raises on a schema violation
+                assert ssd.system.check_connections(connector_not_in_system=True) == []
+            sets = archive.ssv
+            assert len(sets) == 2
+            for ssv in sets:
+                ssv.__check_compliance__()
+                assert len(ssv.parameters) == len(parameter_set(ssp, 1))
+
+
+def test_a_broken_ssd_fails_the_schema(ssp):
+    """The schema check can fail: an SSD connection without its endConnector."""
+    text = read_member(ssp, "SystemStructure.ssd").decode()
+    broken = text.replace(' endConnector="u[1]"', "", 1)
+    assert broken != text
+    assert not schema("SystemStructureDescription.xsd").validate(
+        etree.parse(io.BytesIO(broken.encode())))
+
+
+def test_the_ssd_wires_the_loop_with_units_and_the_step(ssp):
+    root = etree.fromstring(read_member(ssp, "SystemStructure.ssd"))
+    connections = {(c.get("startElement"), c.get("startConnector"), c.get("endElement"),
+                    c.get("endConnector"))
+                   for c in root.iterfind(".//ssd:Connection", SSD_NS)}
+    measured = [f"{n}[{i}]" for n in ("theta", "theta_dot", "x", "x_dot") for i in (1, 2)]
+    expected = ({("plant", n, "controller", n) for n in measured}
+                | {("controller", f"u[{i}]", "plant", f"u[{i}]") for i in (1, 2)})
+    assert connections == expected
+    units = {(c.getparent().getparent().get("name"), c.get("name")):
+             c.find("ssc:Real", SSD_NS).get("unit")
+             for c in root.iterfind(".//ssd:Connector", SSD_NS)}
+    assert units[("plant", "theta_dot[1]")] == units[("controller", "theta_dot[1]")] == "rad/s"
+    assert units[("controller", "u[2]")] == units[("plant", "u[2]")] == "A"
+    experiment = root.find("ssd:DefaultExperiment", SSD_NS)
+    assert float(experiment.get("startTime")) == 0.0
+    assert float(experiment.get("stopTime")) == 20.0
+    algorithm = experiment.find(".//{*}FixedStepAlgorithm")
+    assert float(algorithm.get("baseStepSize")) == H
+    bindings = [b.get("source") for b in root.iterfind(".//ssd:ParameterBinding", SSD_NS)]
+    assert bindings == ["resources/case1.ssv"] * 2  # the default, on both components
+
+
+@pytest.mark.parametrize("case", [1, 2])
+def test_the_parameter_sets_are_the_canonical_cases_of_cases_py(ssp, case):
+    """Rust (src/ssp/cases.rs) and Python (python/ajfmu/cases.py) declare the cases
+    independently; they must agree name for name and value for value."""
+    csv, psv = cases.start_values("proposed", case)
+    expected = {**csv, **psv}
+    got = parameter_set(ssp, case)
+    assert sorted(got) == sorted(expected)
+    for name, value in expected.items():
+        assert type(got[name]) is type(value), name
+        assert got[name] == value, name
+
+
+def test_fmpy_validate_is_clean_on_each_fmu_inside(ssp, tmp_path):
+    from fmpy.validation import validate_fmu
+    for source in COMPONENTS.values():
+        path = tmp_path / Path(source).name
+        path.write_bytes(read_member(ssp, source))
+        assert validate_fmu(str(path)) == [], source
+
+
+# ---------------------------------------------------------------------------------------
+# libcosim
+# ---------------------------------------------------------------------------------------
+
+run_libcosim = ssp_run.run_libcosim
+run_our_jacobi = ssp_run.run_our_jacobi
+libcosim_rmse = ssp_run.rmse
+table1 = ssp_run.table1
+
+
+@pytest.fixture(scope="module")
+def libcosim_case1(ssp):
+    return run_libcosim(ssp)
+
+
+def test_libcosim_takes_the_step_from_the_ssd_annotation(ssp):
+    """Without step_size, libcosimpy 0.0.6 uses the SSD's osp:FixedStepAlgorithm."""
+    t, x, _ = run_libcosim(ssp, steps=10, step_size=None)
+    assert t[-1] == pytest.approx(10 * H, abs=1e-15)
+
+
+def test_libcosim_case1_agrees_with_our_driver_under_its_jacobi_sequence(ssp, libcosim_case1):
+    t, x, u = libcosim_case1
+    ours = run_our_jacobi(ssp, 1)
+    every = 10
+    assert len(ours["t"]) == STEPS // every + 1
+    assert np.array_equal(t[::every], ours["t"])
+    assert max_relative_difference(x[::every], ours["x"]) <= TOLERANCE
+    # libcosim's u after step n comes from the controller's step n - 1; the driver
+    # records u with the samples the step read
+    assert max_relative_difference(u[1::every], ours["u"][:-1]) <= TOLERANCE
+
+
+def test_libcosim_case1_rmse_is_table1_within_2_percent(ssp, libcosim_case1):
+    t, x, _ = libcosim_case1
+    rmse = libcosim_rmse(t, x, parameter_set(ssp, 1))
+    reference = table1("proposed case 1")
+    assert np.all(np.abs(rmse / reference - 1) <= 0.02), (rmse, reference)
+
+
+def test_libcosim_case2_from_case2_ssv_is_table1_within_2_percent(ssp):
+    values = parameter_set(ssp, 2)
+    t, x, _ = run_libcosim(ssp, parameters=values)
+    rmse = libcosim_rmse(t, x, values)
+    reference = table1("proposed case 2")
+    assert np.all(np.abs(rmse / reference - 1) <= 0.02), (rmse, reference)
+    # The RMSE of cases 1 and 2 differ by less than 2 %, so check that case 2 is what
+    # ran: libcosim = our driver with case2.ssv under the same sequence.
+    ours = run_our_jacobi(ssp, 2)
+    assert max_relative_difference(x[::10], ours["x"]) <= TOLERANCE
+
+
+# ---------------------------------------------------------------------------------------
+# fmpy
+# ---------------------------------------------------------------------------------------
+
+FMPY_STOP = 2.0
+
+
+@pytest.mark.parametrize("case", [1, 2])
+def test_fmpy_simulate_ssp_runs_the_ssp_with_the_ssv(ssp, case):
+    got = ssp_run.run_fmpy(ssp, case, FMPY_STOP)
+    expected = ssp_run.fmpy_sequence(ssp, case, FMPY_STOP)
+    assert got.shape == expected.shape
+    # t accumulates rounding, so `while t < stop` makes one step more than stop / h
+    assert len(got) == round(FMPY_STOP / H) + 1
+    assert max_relative_difference(got, expected) <= TOLERANCE
+    # the parameter set made the difference: without it the FMUs' defaults run
+    if case == 2:
+        from fmpy.ssp.simulation import simulate_ssp
+        default = simulate_ssp(str(ssp), stop_time=0.05, step_size=H)
+        assert max_relative_difference(default["controller.u[1]"],
+                                       got[:len(default), 3]) > 1e-6
+
+
+# ---------------------------------------------------------------------------------------
+# ecos (ecospy), a third engine
+# ---------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("case", [1, 2])
+def test_ecos_runs_both_cases_for_20_s_like_libcosim(ssp, case):
+    """ecos applies case1.ssv when `init` names the bound set, and case2.ssv set value by
+    value before `init`. Its master is Jacobi like libcosim's, but it advances time by
+    repeated addition (3e-11 s off libcosim's integer-ns points after 20 s), so it agrees
+    with our Jacobi driver to 1e-9 instead of bit for bit."""
+    values = parameter_set(ssp, case)
+    t, x = ssp_run.run_ecos(ssp, case)
+    assert len(t) == STEPS // 10 + 1
+    rmse = libcosim_rmse(t, x, values, every=1)
+    reference = table1(f"proposed case {case}")
+    assert np.all(np.abs(rmse / reference - 1) <= 0.02), (rmse, reference)
+    ours = run_our_jacobi(ssp, case)
+    assert np.max(np.abs(t - ours["t"])) < 1e-9
+    assert max_relative_difference(x, ours["x"]) <= 1e-9
+
+
+# ---------------------------------------------------------------------------------------
+# bad input: package-fmus --check-ssp
+# ---------------------------------------------------------------------------------------
+
+def check_ssp(path):
+    assert PACKER.is_file(), f"{PACKER} is missing: scripts/build-fmus builds it"
+    return subprocess.run([str(PACKER), "--check-ssp", str(path)], capture_output=True,
+                          text=True)
+
+
+def tampered(ssp_path, tmp_path, member, old, new):
+    out = tmp_path / f"tampered-{abs(hash((member, old, new)))}.ssp"
+    with zipfile.ZipFile(ssp_path) as src, zipfile.ZipFile(out, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == member:
+                text = data.decode()
+                assert text.count(old) == 1, old
+                data = text.replace(old, new).encode()
+            dst.writestr(item, data)
+    return out
+
+
+def test_check_ssp_accepts_the_built_archive(ssp):
+    proc = check_ssp(ssp)
+    assert proc.returncode == 0, proc.stderr
+    assert "match the FMUs" in proc.stdout
+
+
+@pytest.mark.parametrize("member, old, new, message", [
+    ("SystemStructure.ssd",
+     'startConnector="x_dot[1]" endElement="controller" endConnector="x_dot[1]"',
+     'startConnector="x_dot[1]" endElement="controller" endConnector="xdot[1]"',
+     'connection plant.x_dot[1] -> controller.xdot[1]: unknown connector "xdot[1]" of controller'),
+    ("SystemStructure.ssd",
+     'startConnector="theta[2]" endElement="controller"',
+     'startConnector="x[2]" endElement="controller"',
+     "connection plant.x[2] -> controller.theta[2]: unit mismatch, m -> rad"),
+    ("resources/case2.ssv", 'name="Gamma_k[2]"', 'name="Gamma_K[2]"',
+     'resources/case2.ssv: parameter "Gamma_K[2]": unknown parameter'),
+])
+def test_check_ssp_refuses_bad_input_with_a_clear_message(ssp, tmp_path, member, old, new,
+                                                          message):
+    proc = check_ssp(tampered(ssp, tmp_path, member, old, new))
+    assert proc.returncode == 1
+    assert message in proc.stderr, proc.stderr
+    assert "refused" in proc.stderr
+
+
+# ---------------------------------------------------------------------------------------
+# README.md's libcosim example, run verbatim
+# ---------------------------------------------------------------------------------------
+
+def test_readme_ssp_example_runs_case1_in_libcosim(ssp):
+    text = (REPO / "README.md").read_text()
+    match = re.search(r"<!-- ssp-example -->\s*```python\n(.*?)```", text, re.S)
+    assert match, "README.md lost its marked libcosim example"
+    out = io.StringIO()
+    cwd = os.getcwd()
+    os.chdir(REPO)
+    try:
+        with contextlib.redirect_stdout(out):
+            exec(compile(match.group(1), "README.md SSP example", "exec"),
+                 {"__name__": "__readme__"})
+    finally:
+        os.chdir(cwd)
+    printed = out.getvalue()
+    found = re.search(r"tracking error at t = 20\.0 s: ([-+0-9.]+) mm, ([-+0-9.]+) mm",
+                      printed)
+    assert found, printed
+    # Table 1's run ends 1.4 mm from the circle (Gauss-Seidel); libcosim's Jacobi run
+    # must end as close (the arm starts 0.67 m away)
+    e1, e2 = float(found.group(1)), float(found.group(2))
+    assert (e1 * e1 + e2 * e2) ** 0.5 < 3.0

@@ -18,6 +18,9 @@ use adaptive_jacobian_fmu::math;
 
 const STEPS: usize = 20_000;
 
+/// The calls of one step on that step's arguments.
+type StepCalls = fn(&[f64; 3]) -> f64;
+
 fn arguments() -> Vec<[f64; 3]> {
     (0..STEPS)
         .map(|k| {
@@ -62,7 +65,7 @@ fn std_rare(a: &[f64; 3]) -> f64 {
     s + c + s2 + c2 + (-a[0]).exp()
 }
 
-fn time(args: &[[f64; 3]], f: fn(&[f64; 3]) -> f64) -> f64 {
+fn time(args: &[[f64; 3]], f: StepCalls) -> f64 {
     let start = Instant::now();
     let mut acc = 0.0;
     for a in args {
@@ -87,7 +90,7 @@ fn main() {
         }
     }
     let inputs = arguments();
-    let kinds: [(&str, fn(&[f64; 3]) -> f64); 4] = [
+    let kinds: [(&str, StepCalls); 4] = [
         ("libm, 3 sin_cos (every step)", libm_step),
         ("std, 3 sin_cos (every step)", std_step),
         ("libm, damped inverse + filter extras", libm_rare),

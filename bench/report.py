@@ -461,7 +461,7 @@ def main():
           "(src/math.rs) so that linux64 and win64 give the same numbers bit for bit. "
           "`cargo run --release --example math_cost` times the calls of one step through "
           "libm and through the platform's C library (glibc here), interleaved in one run "
-          "(medians of 200 rounds of 20,000 steps):")
+          "(medians of R rounds of 20,000 steps, default R = 200):")
         w("")
         w("```")
         w(math_cost.read_text().rstrip())

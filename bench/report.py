@@ -461,6 +461,20 @@ def main():
             w("")
     if sweep:
         out.extend(report_sweep.section(sweep))
+    math_cost = REPO / "target" / "bench" / "math_cost.txt"
+    if math_cost.exists():
+        w("## 7. The pure-Rust math (`math_cost`)")
+        w("")
+        w("The step path takes sin, cos, atan2, hypot and exp from the pure-Rust `libm` crate "
+          "(src/math.rs) so that linux64 and win64 give the same numbers bit for bit. "
+          "`cargo run --release --example math_cost` times the calls of one step through "
+          "libm and through the platform's C library (glibc here), interleaved in one run "
+          "(medians of R rounds of 20,000 steps, default R = 200):")
+        w("")
+        w("```")
+        w(math_cost.read_text().rstrip())
+        w("```")
+        w("")
     w("## How to rerun")
     w("")
     w("```")

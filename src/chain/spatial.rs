@@ -58,7 +58,7 @@ pub fn force_to_parent(r: &Matrix3<f64>, p: &Vector3<f64>, f: &Vector6<f64>) -> 
 /// Rotation by `angle` about the unit `axis` (Rodrigues).
 #[inline]
 pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    let (s, c) = angle.sin_cos();
+    let (s, c) = crate::math::sin_cos(angle);
     let k = axis.cross_matrix();
     Matrix3::identity() + s * k + (1.0 - c) * k * k
 }

@@ -1,6 +1,7 @@
 """The two studies of issue #3, and docs/reproduction.md.
 
     PYTHONPATH=python .venv/bin/python -m ajfmu.studies [--out out] [--doc docs/reproduction.md]
+        [--driver sweep|fmpy] [--scheduler tcp://HOST:PORT] [--jobs N]
 
 1. Communication step: every law in both cases at h in {1e-3, 5e-4, 2e-4, 1e-4, 5e-5} s:
    does it converge, and how much does the RMSE move.
@@ -11,11 +12,21 @@ The runs at h = 1e-4 s of study 1 are the canonical runs of Table 1, so the docu
 holds Table 1. Writes out/study_step.{json,md}, out/study_phi_a.{json,md} and regenerates
 docs/reproduction.md, including the statements about the paper's claims, which are
 derived from the numbers of this run.
+
+Driver (issue 10, item 6): by default every run of both studies is one run of one sweep
+spec, out/sweeps/studies.json, executed by `scripts/sweep` (the native runner
+`ajfmu-run` on Dask; --scheduler sends it to a cluster); its rows, out/sweeps/studies.csv,
+carry the metrics the studies need (runner/src/sim.rs: windowed RMSEs, the 1 ms-sampled
+peak |u| and min |det Ĵ|, the estimates at T). `--driver fmpy` runs the same runs through
+the fmpy driver (ajfmu.cosim) instead, and `--models python` the Python models (fmpy
+driver only); both give the same numbers to about 1e-12 (tests/python/test_studies.py).
 """
 
 import argparse
+import csv
 import json
 import math
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -32,6 +43,9 @@ CASES = (1, 2)
 CONVERGED_MM = 3.0  # |x - xd| at 20 s below this: "converged" (the issue's criterion)
 
 COMMAND = "scripts/studies"
+SWEEP_DIR = cosim.REPO / "out" / "sweeps"
+# RMSE windows of the studies (s): the "error shrinking" test and the 1-20 s RMSE
+WINDOWS = ((1.0, 20.0), (5.0, 10.0), (15.0, 20.0))
 
 
 def classify(result):
@@ -50,6 +64,91 @@ def min_det_jhat(result):
     return float(np.nanmin(np.abs(det)))
 
 
+def _window(row, a, b):
+    return [float(row[f"rmse_x{i}_{a:g}_{b:g}"]) for i in (1, 2)]
+
+
+def summary_of_row(row):
+    """summary() of a run from its CSV row of `ajfmu-run` (same definitions)."""
+    ok = row["diverged_at"] == ""
+    num = (lambda k: float(row[k])) if ok else (lambda k: None)
+    rmse_5_10 = math.hypot(*_window(row, 5.0, 10.0)) if ok else None
+    rmse_15_20 = math.hypot(*_window(row, 15.0, 20.0)) if ok else None
+    err = num("err_T")
+    if not ok:
+        status = "diverged"
+    else:
+        shrinking = rmse_15_20 < rmse_5_10
+        status = "converged" if err < CONVERGED_MM * 1e-3 and shrinking else "bounded"
+    return {
+        "min_abs_det_J_hat": float(row["min_abs_det_J_hat_sampled"]),
+        "rmse_1_20": _window(row, 1.0, 20.0) if ok else None,
+        "status": status,
+        "diverged_at": None if ok else float(row["diverged_at"]),
+        "rmse": [num("rmse_x1"), num("rmse_x2")] if ok else None,
+        "rmse_5_10": rmse_5_10,
+        "rmse_15_20": rmse_15_20,
+        "error_at_20s": err,
+        "max_abs_u": float(row["max_abs_u_sampled"]),
+        "phi_a_hat_end": [num("phi_a_hat1_T"), num("phi_a_hat2_T")] if ok else None,
+        "phi_k_hat_end": [num(f"phi_k_hat{i}_T") for i in (1, 2, 3)] if ok else None,
+        "wall_time_s": float(row["wall_s"]),
+    }
+
+
+def sweep_spec(runs):
+    """The sweep spec whose cases are `runs` (dicts law, case, h, controller_overrides),
+    in order: base = the start values of the proposed law in case 1, each case the keys
+    whose values differ from it, and its h."""
+    csv0, psv0 = cases.start_values("proposed", 1)
+    base = {f"controller.{k}": v for k, v in csv0.items()}
+    base.update({f"plant.{k}": v for k, v in psv0.items()})
+    case_list = []
+    for r in runs:
+        csv_, psv = cases.start_values(r["law"], r["case"])
+        csv_.update(r.get("controller_overrides") or {})
+        full = {f"controller.{k}": v for k, v in csv_.items()}
+        full.update({f"plant.{k}": v for k, v in psv.items()})
+        missing = set(base) - set(full)
+        if missing:
+            raise ValueError(f"{r}: no start value for {sorted(missing)}")
+        case = {"h": r["h"]}
+        case.update({k: v for k, v in full.items() if k not in base or base[k] != v})
+        case_list.append(case)
+    return {"controller": str(cosim.CONTROLLER_FMU.relative_to(cosim.REPO)),
+            "plant": str(cosim.PLANT_FMU.relative_to(cosim.REPO)),
+            "h": cases.H_CANONICAL, "T": cases.T_END, "coupling": "gauss-seidel",
+            "windows": [list(w) for w in WINDOWS], "base": base, "cases": case_list}
+
+
+def run_sweep(runs, scheduler=None, workers=None):
+    """Runs `runs` through scripts/sweep; their summaries, in order."""
+    SWEEP_DIR.mkdir(parents=True, exist_ok=True)
+    spec_path, out = SWEEP_DIR / "studies.json", SWEEP_DIR / "studies.csv"
+    spec_path.write_text(json.dumps(sweep_spec(runs), indent=1) + "\n")
+    out.unlink(missing_ok=True)  # the FMUs may have changed since: never resume here
+    cmd = [str(cosim.REPO / "scripts" / "sweep"), str(spec_path), "--out", str(out)]
+    if scheduler:
+        cmd += ["--scheduler", scheduler]
+    if workers:
+        cmd += ["--workers", str(workers)]
+    subprocess.run(cmd, check=True, cwd=cosim.REPO)
+    with out.open() as f:
+        rows = {int(r["run"]): r for r in csv.DictReader(f)}
+    if sorted(rows) != list(range(len(runs))):
+        raise RuntimeError(f"{out}: expected runs 0..{len(runs) - 1}, got {sorted(rows)}")
+    return [summary_of_row(rows[i]) for i in range(len(runs))]
+
+
+def summaries(runs, driver, models, jobs, scheduler=None):
+    """The summary of every run of `runs` (dicts law, case, h, controller_overrides)."""
+    if driver == "sweep":
+        return run_sweep(runs, scheduler, jobs)
+    specs = [dict(law=r["law"], case=r["case"], h=r["h"], controller=models, plant=models,
+                  controller_overrides=r.get("controller_overrides") or {}) for r in runs]
+    return [summary(r) for r in cosim.run_many(specs, jobs)]
+
+
 def summary(result):
     ok = result["diverged_at"] is None
     return {
@@ -57,7 +156,6 @@ def summary(result):
         "rmse_1_20": [float(v) for v in cosim.rmse(result, 1.0, 20.0)] if ok else None,
         "status": classify(result),
         "diverged_at": result["diverged_at"],
-        "diverged_because": result.get("diverged_because"),
         "rmse": [float(v) for v in cosim.rmse(result)] if ok else None,
         "rmse_5_10": cosim.rmse_norm(result, 5, 10) if ok else None,
         "rmse_15_20": cosim.rmse_norm(result, 15, 20) if ok else None,
@@ -73,14 +171,15 @@ def summary(result):
 # Study 1: communication step
 # ---------------------------------------------------------------------------------------
 
-def step_study(models, jobs):
-    specs = [dict(law=law, case=case, h=h, controller=models, plant=models)
-             for law in LAWS for case in CASES for h in STEPS]
-    results = cosim.run_many(specs, jobs)
+def step_runs():
+    return [dict(law=law, case=case, h=h) for law in LAWS for case in CASES for h in STEPS]
+
+
+def step_study(runs, sums):
     rows = []
-    for spec, r in zip(specs, results):
+    for spec, r in zip(runs, sums):
         rows.append({"name": cases.run_name(spec["law"], spec["case"]), "law": spec["law"],
-                     "case": spec["case"], "h": spec["h"], **summary(r)})
+                     "case": spec["case"], "h": spec["h"], **r})
     finest = {(r["law"], r["case"]): r for r in rows if r["h"] == min(STEPS)}
     for r in rows:
         ref = finest[(r["law"], r["case"])]
@@ -157,18 +256,19 @@ def gamma_a_zero_accepted(models):
     return True
 
 
-def phi_a_study(models, jobs):
-    g0 = 0.0 if gamma_a_zero_accepted(models) else 1e-12
-    specs, meta = [], []
+def phi_a_runs(g0):
+    runs, meta = [], []
     for case in CASES:
         for label, law, over in phi_a_variants(case, g0):
-            specs.append(dict(law=law, case=case, controller=models, plant=models,
-                              controller_overrides=over))
+            runs.append(dict(law=law, case=case, h=cases.H_CANONICAL,
+                             controller_overrides=over))
             meta.append((label, law, case, over))
-    results = cosim.run_many(specs, jobs)
-    rows = [{"variant": label, "law": law, "case": case, "overrides": over, **summary(r)}
-            for (label, law, case, over), r in zip(meta, results)]
-    return rows, g0
+    return runs, meta
+
+
+def phi_a_study(meta, sums):
+    return [{"variant": label, "law": law, "case": case, "overrides": over, **r}
+            for (label, law, case, over), r in zip(meta, sums)]
 
 
 def phi_a_table(rows):
@@ -347,20 +447,29 @@ def claims(canon, step_rows, phi_rows, g0):
     return out
 
 
-def write_doc(path, step_rows, phi_rows, g0, models, wall):
+def write_doc(path, step_rows, phi_rows, g0, models, wall, driver="sweep"):
     canon, t1 = table1_section(step_rows)
     claim_lines = claims(canon, step_rows, phi_rows, g0)
-    models_txt = ("AdaptiveJacobianController.fmu driving PlanarArmPlant.fmu through fmpy"
-                  if models == "fmu" else
-                  "the Python controller and arm models (ajfmu.controller, ajfmu.arm)")
+    if models != "fmu":
+        models_txt = "the Python controller and arm models (ajfmu.controller, ajfmu.arm)"
+    elif driver == "fmpy":
+        models_txt = "AdaptiveJacobianController.fmu driving PlanarArmPlant.fmu through fmpy"
+    else:
+        models_txt = ("AdaptiveJacobianController.fmu driving PlanarArmPlant.fmu through the\n"
+                      "native runner `ajfmu-run`: every run of this document is a run of one\n"
+                      "sweep, out/sweeps/studies.json, executed by `scripts/sweep` (rows:\n"
+                      "out/sweeps/studies.csv; `scripts/studies --driver fmpy` makes the same\n"
+                      "runs through fmpy, with the same numbers to about 1e-12)")
+    how = "" if (models, driver) == ("fmu", "sweep") else (
+        f" with `--models {models}" + (" --driver fmpy`" if driver == "fmpy" else "`"))
     g0_txt = ("The controller accepts Γa = 0, which freezes ϕ̂a." if g0 == 0 else
               f"The controller refuses Γa = 0, so Γa = {g0:g} is used; it freezes ϕ̂a to "
               "within about 10⁻¹² over 20 s.")
     steps = ", ".join(f"{h:g}" for h in STEPS)
     text = f"""# Reproduction of Zhou et al. (2020) and two studies
 
-Generated by `{COMMAND}` (that is, `PYTHONPATH=python .venv/bin/python -m ajfmu.studies`);
-do not edit by hand. Wall time of the run: {wall:.0f} s.
+Generated by `{COMMAND}`{how} (that is, `PYTHONPATH=python .venv/bin/python -m
+ajfmu.studies`); do not edit by hand. Wall time of the run: {wall:.0f} s.
 
 Setup: {models_txt};
 Gauss-Seidel master, controller first; fixed communication step h; plant RK4 with
@@ -409,25 +518,36 @@ def main(argv=None):
     ap.add_argument("--doc", type=Path, default=cosim.REPO / "docs" / "reproduction.md")
     ap.add_argument("--jobs", type=int, default=None)
     ap.add_argument("--models", choices=("fmu", "python"), default="fmu",
-                    help="run the FMUs (default) or the Python models")
+                    help="run the FMUs (default) or the Python models (implies --driver fmpy)")
+    ap.add_argument("--driver", choices=("sweep", "fmpy"), default="sweep",
+                    help="scripts/sweep with the native runner (default) or the fmpy driver")
+    ap.add_argument("--scheduler", default=None,
+                    help="Dask scheduler for scripts/sweep (default: a LocalCluster)")
     args = ap.parse_args(argv)
+    if args.models == "python":
+        args.driver = "fmpy"
     if args.models == "fmu":
         for p in (cosim.CONTROLLER_FMU, cosim.PLANT_FMU):
             if not p.is_file():
                 sys.exit(f"{p} is missing: build the FMUs with scripts/build-fmus")
     args.out.mkdir(parents=True, exist_ok=True)
     wall = time.perf_counter()
-    step_rows = step_study(args.models, args.jobs)
+    g0 = 0.0 if gamma_a_zero_accepted(args.models) else 1e-12
+    s_runs = step_runs()
+    p_runs, p_meta = phi_a_runs(g0)
+    # both studies in one sweep (one cluster, one progress bar)
+    sums = summaries(s_runs + p_runs, args.driver, args.models, args.jobs, args.scheduler)
+    step_rows = step_study(s_runs, sums[:len(s_runs)])
     (args.out / "study_step.json").write_text(json.dumps(step_rows, indent=2) + "\n")
     (args.out / "study_step.md").write_text(step_table(step_rows))
     print(step_table(step_rows))
-    phi_rows, g0 = phi_a_study(args.models, args.jobs)
+    phi_rows = phi_a_study(p_meta, sums[len(s_runs):])
     (args.out / "study_phi_a.json").write_text(
         json.dumps({"gamma_a_zero": g0, "runs": phi_rows}, indent=2) + "\n")
     (args.out / "study_phi_a.md").write_text(phi_a_table(phi_rows))
     print(phi_a_table(phi_rows))
     wall = time.perf_counter() - wall
-    write_doc(args.doc, step_rows, phi_rows, g0, args.models, wall)
+    write_doc(args.doc, step_rows, phi_rows, g0, args.models, wall, args.driver)
     print(f"wrote {args.out}/study_step.*, {args.out}/study_phi_a.*, {args.doc} "
           f"({wall:.0f} s)")
 

@@ -68,6 +68,20 @@ def list_runs(spec, runner=RUNNER):
     return rows[0], rows[1:]
 
 
+def runner_header(spec, runner=RUNNER):
+    """The CSV header of the runner's output for `spec` (`ajfmu-run --header`): run, the
+    key columns, the metrics (which depend on the spec's windows)."""
+    with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
+        json.dump(spec, f)
+    try:
+        p = subprocess.run([str(runner), f.name, "--header"], capture_output=True, text=True)
+    finally:
+        os.unlink(f.name)
+    if p.returncode != 0:
+        raise SweepError(p.stderr.strip() or f"{runner} --header failed ({p.returncode})")
+    return next(csv.reader(io.StringIO(p.stdout)))
+
+
 def run_batch(spec, ids, runner):
     """Runs the runs `ids` of `spec` with the runner on this machine; returns its CSV
     (header and one row per run). Executed on a Dask worker."""
@@ -136,9 +150,9 @@ def sweep(spec_path, out, scheduler=None, workers=None, batch_size=None, runner=
         raise SweepError(f"{runner} does not exist (build it with scripts/build-fmus)")
     spec = resolve_spec(spec_path)
     keys_header, listed = list_runs(spec, runner)
-    metrics = ["rmse_x1", "rmse_x2", "err_T", "max_abs_u", "min_abs_det_J_hat",
-               "diverged_at", "wall_s"]
-    header = keys_header + metrics
+    header = runner_header(spec, runner)
+    if header[:len(keys_header)] != keys_header:
+        raise SweepError(f"{runner}: --header {header} does not start with {keys_header}")
     key_of_id = {int(r[0]): tuple(r[1:]) for r in listed}
     out = Path(out)
     done = read_done(out, header, key_of_id)

@@ -77,8 +77,8 @@ pub fn bench(
     let mut rows = Vec::new();
     for _ in 0..rounds {
         let o = sim::simulate(spec, run, c, p, ports, None, None);
-        let ctrl = replay_controller(run, c, p, ports, spec.h, &trace).map_err(fail)?;
-        let plant = replay_plant(run, c, p, ports, spec.h, &trace).map_err(fail)?;
+        let ctrl = replay_controller(run, c, p, ports, run.h, &trace).map_err(fail)?;
+        let plant = replay_plant(run, c, p, ports, run.h, &trace).map_err(fail)?;
         rows.push(format!(
             "{{\"run_s\": {}, \"controller_s\": {ctrl}, \"plant_s\": {plant}}}",
             o.wall_s
@@ -86,7 +86,7 @@ pub fn bench(
     }
     Ok(format!(
         "{{\"steps\": {}, \"controller_steps\": {}, \"plant_steps\": {}, \"rounds\": [{}]}}",
-        spec.steps,
+        run.steps,
         trace.y.len(),
         trace.u.len(),
         rows.join(", ")

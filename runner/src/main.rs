@@ -1,6 +1,7 @@
 //! `ajfmu-run`: the native co-simulation runner (issue 10).
 //!
-//!     ajfmu-run SPEC.json [--runs IDS] [--out FILE.csv] [--series DIR] [--list | --check]
+//!     ajfmu-run SPEC.json [--runs IDS] [--out FILE.csv] [--series DIR]
+//!               [--list | --header | --check]
 //!
 //! Loads the two packaged FMUs named by the spec through the `fmi` crate (each unzipped
 //! once per process), checks every key of the spec against their modelDescription.xml
@@ -12,6 +13,7 @@
 //! - `--runs 0,4,7-9`: only these run ids (what `scripts/sweep` sends as a batch);
 //! - `--series DIR`: also DIR/run-<id>.csv, the 1 ms samples (t, θ, x, e, u, ϕ̂k, det Ĵ);
 //! - `--list`: the run table (`run` and the key columns) without running;
+//! - `--header`: the CSV header of the output (what `scripts/sweep` expects);
 //! - `--check`: validate the spec and exit;
 //! - `--bench ROUNDS`: the master's overhead per step on run 0 (runner/src/bench.rs).
 //!
@@ -31,7 +33,7 @@ use fmu::LoadedFmu;
 use spec::Spec;
 
 const USAGE: &str =
-    "usage: ajfmu-run SPEC.json [--runs IDS] [--out FILE.csv] [--series DIR] [--list | --check]";
+    "usage: ajfmu-run SPEC.json [--runs IDS] [--out FILE.csv] [--series DIR] [--list | --header | --check]";
 
 struct Args {
     spec: PathBuf,
@@ -39,6 +41,7 @@ struct Args {
     out: Option<PathBuf>,
     series: Option<PathBuf>,
     list: bool,
+    header: bool,
     check: bool,
     bench: Option<usize>,
 }
@@ -51,6 +54,7 @@ fn parse_args() -> Result<Args, String> {
         out: None,
         series: None,
         list: false,
+        header: false,
         check: false,
         bench: None,
     };
@@ -62,6 +66,7 @@ fn parse_args() -> Result<Args, String> {
             "--out" => a.out = Some(PathBuf::from(value("--out")?)),
             "--series" => a.series = Some(PathBuf::from(value("--series")?)),
             "--list" => a.list = true,
+            "--header" => a.header = true,
             "--check" => a.check = true,
             "--bench" => {
                 let v = value("--bench")?;
@@ -108,6 +113,10 @@ fn run(args: &Args) -> Result<(), String> {
         .map_err(|e| format!("{}: {e}", args.spec.display()))?;
     if args.check {
         eprintln!("{}: {} runs, valid", args.spec.display(), runs.len());
+        return Ok(());
+    }
+    if args.header {
+        println!("{}", sim::header(&spec));
         return Ok(());
     }
     if let Some(rounds) = args.bench {

@@ -25,6 +25,17 @@
 //!   an FMU refused (fmi2Discard or fmi2Error). The other metrics then cover the samples
 //!   and steps before it, except `err_T`, which is empty.
 //! - `wall_s`: wall time of the run, instantiation to free.
+//!
+//! Then (after the columns above, which issue 10 fixes), the metrics of the studies of
+//! docs/reproduction.md (python/ajfmu/studies.py), with ajfmu.studies' definitions:
+//! - `max_abs_u_sampled`, `min_abs_det_J_hat_sampled`: as `max_abs_u` and
+//!   `min_abs_det_J_hat` but over the record_dt samples only;
+//! - `phi_a_hat1_T`, `phi_a_hat2_T`, `phi_k_hat1_T`..`phi_k_hat3_T`: the estimates ϕ̂a,
+//!   ϕ̂k at t = T (read before the controller's step at T, as `ajfmu.cosim.simulate`
+//!   records them); empty if the run diverged;
+//! - per window [a, b] of the spec's `windows`: `rmse_x1_<a>_<b>`, `rmse_x2_<a>_<b>`, the
+//!   RMSE of e over the samples with a - 1e-9 <= t_k <= b + 1e-9
+//!   (`ajfmu.cosim.rmse(result, a, b)`); empty if the run diverged.
 
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -45,6 +56,7 @@ const MEASUREMENTS: [&str; 8] = [
     "x_dot[2]",
 ];
 
+/// The metrics issue 10 asks for, in its order.
 pub const METRICS: [&str; 7] = [
     "rmse_x1",
     "rmse_x2",
@@ -55,12 +67,24 @@ pub const METRICS: [&str; 7] = [
     "wall_s",
 ];
 
+/// The metrics added after [`METRICS`] (then the window columns, [`header`]).
+pub const STUDY_METRICS: [&str; 7] = [
+    "max_abs_u_sampled",
+    "min_abs_det_J_hat_sampled",
+    "phi_a_hat1_T",
+    "phi_a_hat2_T",
+    "phi_k_hat1_T",
+    "phi_k_hat2_T",
+    "phi_k_hat3_T",
+];
+
 /// Value references of the coupled variables, from the modelDescription.xml files.
 pub struct Ports {
     pub controller_inputs: [u32; 8],
     /// u[1], u[2], phi_k_hat[1..3]: read after every controller step.
     pub controller_step_outputs: [u32; 5],
     pub controller_e: [u32; 2],
+    pub controller_phi_a: [u32; 2],
     pub plant_u: [u32; 2],
     pub plant_outputs: [u32; 8],
 }
@@ -79,6 +103,7 @@ impl Ports {
                 "phi_k_hat[3]",
             ])?,
             controller_e: c.real_vrs(["e[1]", "e[2]"])?,
+            controller_phi_a: c.real_vrs(["phi_a_hat[1]", "phi_a_hat[2]"])?,
             plant_u: p.real_vrs(["u[1]", "u[2]"])?,
             plant_outputs: p.real_vrs(MEASUREMENTS)?,
         })
@@ -91,6 +116,12 @@ pub struct Outcome {
     pub max_abs_u: f64,
     pub min_abs_det_j_hat: f64,
     pub diverged_at: Option<f64>,
+    pub max_abs_u_sampled: f64,
+    pub min_abs_det_j_hat_sampled: f64,
+    /// ϕ̂a then ϕ̂k at T (None if the run diverged).
+    pub estimates_t: Option<[f64; 5]>,
+    /// Per window of the spec: the RMSE of e1, e2 (None if the run diverged).
+    pub window_rmse: Vec<Option<[f64; 2]>>,
     /// Why the run stopped early (for stderr).
     pub message: Option<String>,
     pub wall_s: f64,
@@ -111,6 +142,11 @@ struct Accumulator {
     max_abs_u: f64,
     min_abs_det: f64,
     err_t: Option<f64>,
+    max_abs_u_sampled: f64,
+    min_abs_det_sampled: f64,
+    estimates_t: Option<[f64; 5]>,
+    /// Per window: sum of e1², e2² and the sample count.
+    windows: Vec<([f64; 2], usize)>,
 }
 
 impl Accumulator {
@@ -166,10 +202,14 @@ pub fn simulate(
         max_abs_u: 0.0,
         min_abs_det: f64::INFINITY,
         err_t: None,
+        max_abs_u_sampled: 0.0,
+        min_abs_det_sampled: f64::INFINITY,
+        estimates_t: None,
+        windows: vec![([0.0; 2], 0); spec.windows.len()],
     };
     let result = (|| -> Result<(), Refused> {
         let (mut controller, mut plant) = instantiate(run, controller_fmu, plant_fmu)?;
-        let (h, n, every) = (spec.h, spec.steps, spec.record_every);
+        let (h, n, every) = (run.h, run.steps, run.record_every);
         let mut y = [0.0; 8];
         // u then ϕ̂k, as read after a controller step.
         let mut out = [0.0; 5];
@@ -209,6 +249,11 @@ pub fn simulate(
             if spec.coupling == Coupling::Jacobi && k < n {
                 plant.set_real(&ports.plant_u, &u_prev)?;
             }
+            if k == n {
+                let mut phi_a = [0.0; 2];
+                controller.get_real(&ports.controller_phi_a, &mut phi_a)?;
+                acc.estimates_t = Some([phi_a[0], phi_a[1], phi_k[0], phi_k[1], phi_k[2]]);
+            }
             controller.do_step(t, h)?;
             controller.get_real(&ports.controller_step_outputs, &mut out)?;
             acc.max_abs_u = acc.max_abs_u.max(out[0].abs()).max(out[1].abs());
@@ -220,6 +265,15 @@ pub fn simulate(
                 acc.sum_sq[0] += e[0] * e[0];
                 acc.sum_sq[1] += e[1] * e[1];
                 acc.samples += 1;
+                acc.max_abs_u_sampled = acc.max_abs_u_sampled.max(out[0].abs()).max(out[1].abs());
+                acc.min_abs_det_sampled = acc.min_abs_det_sampled.min(det.abs());
+                for (w, (sum, count)) in spec.windows.iter().zip(acc.windows.iter_mut()) {
+                    if t >= w.0 - 1e-9 && t <= w.1 + 1e-9 {
+                        sum[0] += e[0] * e[0];
+                        sum[1] += e[1] * e[1];
+                        *count += 1;
+                    }
+                }
                 if let Some(s) = series.as_deref_mut() {
                     let _ = writeln!(
                         s,
@@ -267,6 +321,12 @@ pub fn simulate(
         Err(Refused::Call(message)) => (Some(0.0), Some(message)),
     };
     let rmse = acc.sum_sq.map(|s| (s / acc.samples as f64).sqrt());
+    let reached_t = diverged_at.is_none();
+    let window_rmse = acc
+        .windows
+        .iter()
+        .map(|(sum, count)| reached_t.then(|| sum.map(|s| (s / *count as f64).sqrt())))
+        .collect();
     Outcome {
         rmse,
         err_t: if diverged_at.is_none() {
@@ -277,6 +337,10 @@ pub fn simulate(
         max_abs_u: acc.max_abs_u,
         min_abs_det_j_hat: acc.min_abs_det,
         diverged_at,
+        max_abs_u_sampled: acc.max_abs_u_sampled,
+        min_abs_det_j_hat_sampled: acc.min_abs_det_sampled,
+        estimates_t: if reached_t { acc.estimates_t } else { None },
+        window_rmse,
         message,
         wall_s: wall.elapsed().as_secs_f64(),
     }
@@ -291,6 +355,11 @@ pub fn header(spec: &Spec) -> String {
     let mut cols = vec!["run".to_string()];
     cols.extend(spec.key_names.iter().cloned());
     cols.extend(METRICS.iter().map(|s| s.to_string()));
+    cols.extend(STUDY_METRICS.iter().map(|s| s.to_string()));
+    for (a, b) in &spec.windows {
+        cols.push(format!("rmse_x1_{a}_{b}"));
+        cols.push(format!("rmse_x2_{a}_{b}"));
+    }
     cols.join(",")
 }
 
@@ -305,5 +374,20 @@ pub fn row(run: &Run, o: &Outcome) -> String {
     cols.push(o.min_abs_det_j_hat.to_string());
     cols.push(opt(o.diverged_at));
     cols.push(format!("{:.6}", o.wall_s));
+    cols.push(o.max_abs_u_sampled.to_string());
+    cols.push(o.min_abs_det_j_hat_sampled.to_string());
+    match o.estimates_t {
+        Some(v) => cols.extend(v.iter().map(f64::to_string)),
+        None => cols.extend(std::iter::repeat_n(String::new(), 5)),
+    }
+    for w in &o.window_rmse {
+        match w {
+            Some([a, b]) => {
+                cols.push(a.to_string());
+                cols.push(b.to_string());
+            }
+            None => cols.extend([String::new(), String::new()]),
+        }
+    }
     cols.join(",")
 }

@@ -15,6 +15,12 @@
 //! `base` applies to every run, then the grid values, then the case values. Every key is
 //! `<component>.<variable name>` and is checked against the component's
 //! modelDescription.xml (name, causality, type, declared min/max) before any run.
+//!
+//! Two keys of `grid` and `cases` are the master's, not a component's: `h` (the
+//! communication step) and `T` (the end time) of that run, each overriding the top-level
+//! value; every run's h must divide its T and `record_dt`. `windows`, a list of [a, b]
+//! (seconds), adds the RMSE of e over the samples in [a, b] to the output
+//! (runner/src/sim.rs).
 
 use std::collections::HashSet;
 use std::path::PathBuf;
@@ -59,18 +65,36 @@ pub struct Run {
     pub id: usize,
     pub key_values: Vec<String>,
     pub settings: Vec<Setting>,
+    /// Communication step of this run (the spec's `h`, or the run's `h` key).
+    pub h: f64,
+    /// Number of communication steps, T / h.
+    pub steps: usize,
+    /// Samples every `record_every` steps (record_dt / h).
+    pub record_every: usize,
 }
+
+/// A resolved grid or case value: a setting of a component, or the master's h or T.
+#[derive(Clone, Debug)]
+enum Resolved {
+    Fmu(Setting),
+    Step(f64),
+    End(f64),
+}
+
+/// The keys of the master (not of a component) that a grid or case may hold.
+const MASTER_KEYS: [&str; 2] = ["h", "T"];
 
 #[derive(Debug)]
 pub struct Spec {
     pub controller: PathBuf,
     pub plant: PathBuf,
+    /// The communication step of the runs without an `h` key (each run's: [`Run::h`]).
     pub h: f64,
-    /// Number of communication steps, T / h (checked to be an integer).
-    pub steps: usize,
-    /// Samples for the RMSE every `record_every` steps (1 ms, as python/ajfmu).
-    pub record_every: usize,
     pub coupling: Coupling,
+    pub t_end: f64,
+    pub record_dt: f64,
+    /// RMSE windows [a, b] (s), in the order of their output columns.
+    pub windows: Vec<(f64, f64)>,
     /// The grid keys then the case keys: the key columns of the output.
     pub key_names: Vec<String>,
     base: Vec<(String, Value)>,
@@ -78,7 +102,7 @@ pub struct Spec {
     cases: Vec<Vec<(String, Value)>>,
 }
 
-const TOP_LEVEL: [&str; 9] = [
+const TOP_LEVEL: [&str; 10] = [
     "controller",
     "plant",
     "h",
@@ -88,6 +112,7 @@ const TOP_LEVEL: [&str; 9] = [
     "base",
     "grid",
     "cases",
+    "windows",
 ];
 
 fn number(obj: &Json, key: &str, default: Option<f64>) -> Result<f64, String> {
@@ -145,8 +170,9 @@ impl Spec {
         let h = number(obj, "h", None)?;
         let t_end = number(obj, "T", None)?;
         let record_dt = number(obj, "record_dt", Some(1e-3))?;
-        let steps = whole_multiple(t_end, h, "h")?;
-        let record_every = whole_multiple(record_dt, h, "h does not divide record_dt")?;
+        // the top-level h and T must fit even if every run overrides them
+        whole_multiple(t_end, h, "h")?;
+        whole_multiple(record_dt, h, "h does not divide record_dt")?;
         let coupling = match obj.get("coupling").map(Json::to_value) {
             None => Coupling::GaussSeidel,
             Some(Value::String(c)) if c == "gauss-seidel" => Coupling::GaussSeidel,
@@ -157,7 +183,35 @@ impl Spec {
                 ))
             }
         };
+        let mut windows = Vec::new();
+        match obj.get("windows").map(Json::to_value) {
+            None => {}
+            Some(Value::Array(list)) => {
+                for w in &list {
+                    let pair = w.as_array().and_then(|a| match a.as_slice() {
+                        [a, b] => Some((a.as_f64()?, b.as_f64()?)),
+                        _ => None,
+                    });
+                    match pair {
+                        Some((a, b)) if a.is_finite() && b.is_finite() && 0.0 <= a && a <= b => {
+                            windows.push((a, b))
+                        }
+                        _ => {
+                            return Err(format!(
+                                "\"windows\": {w} must be [a, b] with 0 <= a <= b (s)"
+                            ))
+                        }
+                    }
+                }
+            }
+            Some(w) => return Err(format!("\"windows\" = {w} must be a list of [a, b]")),
+        }
         let base = members(obj.get("base"), "\"base\"")?;
+        if let Some((key, _)) = base.iter().find(|(k, _)| MASTER_KEYS.contains(&k.as_str())) {
+            return Err(format!(
+                "base: \"{key}\" is the master's: give it at the top level of the spec"
+            ));
+        }
         let mut grid = Vec::new();
         for (key, values) in members(obj.get("grid"), "\"grid\"")? {
             let values = values
@@ -190,9 +244,10 @@ impl Spec {
             controller: path("controller")?,
             plant: path("plant")?,
             h,
-            steps,
-            record_every,
             coupling,
+            t_end,
+            record_dt,
+            windows,
             key_names,
             base,
             grid,
@@ -212,15 +267,21 @@ impl Spec {
         controller: &ModelVariables,
         plant: &ModelVariables,
     ) -> Result<Vec<Run>, String> {
-        let resolve = |key: &str, value: &Value, what: &str| -> Result<(Setting, String), String> {
-            resolve(key, value, controller, plant).map_err(|e| format!("{what}: {e}"))
-        };
+        let resolve =
+            |key: &str, value: &Value, what: &str| -> Result<(Resolved, String), String> {
+                resolve_key(key, value, controller, plant).map_err(|e| format!("{what}: {e}"))
+            };
         let base: Vec<Setting> = self
             .base
             .iter()
-            .map(|(k, v)| resolve(k, v, "base").map(|(s, _)| s))
+            .map(|(k, v)| {
+                resolve(k, v, "base").map(|(s, _)| match s {
+                    Resolved::Fmu(s) => s,
+                    _ => unreachable!("master keys are refused in base by Spec::parse"),
+                })
+            })
             .collect::<Result<_, _>>()?;
-        let grid: Vec<Vec<(Setting, String)>> = self
+        let grid: Vec<Vec<(Resolved, String)>> = self
             .grid
             .iter()
             .map(|(k, values)| {
@@ -230,7 +291,7 @@ impl Spec {
                     .collect::<Result<Vec<_>, _>>()
             })
             .collect::<Result<_, _>>()?;
-        let cases: Vec<Vec<(usize, Setting, String)>> = self
+        let cases: Vec<Vec<(usize, Resolved, String)>> = self
             .cases
             .iter()
             .enumerate()
@@ -256,23 +317,59 @@ impl Spec {
             for case in &cases {
                 let mut settings = base.clone();
                 let mut key_values = vec![String::new(); self.key_names.len()];
+                let (mut h, mut t_end) = (self.h, self.t_end);
+                let mut apply = |r: &Resolved| match r {
+                    Resolved::Fmu(s) => settings.push(s.clone()),
+                    Resolved::Step(x) => h = *x,
+                    Resolved::End(x) => t_end = *x,
+                };
                 for (column, (d, values)) in digits.iter().zip(&grid).enumerate() {
-                    settings.push(values[*d].0.clone());
+                    apply(&values[*d].0);
                     key_values[column] = values[*d].1.clone();
                 }
-                for (column, setting, text) in case {
-                    settings.push(setting.clone());
+                for (column, r, text) in case {
+                    apply(r);
                     key_values[*column] = text.clone();
                 }
+                let id = runs.len();
+                let what = |e: String| format!("run {id} (h = {h}, T = {t_end}): {e}");
+                let steps = whole_multiple(t_end, h, "h").map_err(what)?;
+                let record_every = whole_multiple(self.record_dt, h, "h does not divide record_dt")
+                    .map_err(what)?;
                 runs.push(Run {
-                    id: runs.len(),
+                    id,
                     key_values,
                     settings,
+                    h,
+                    steps,
+                    record_every,
                 });
             }
         }
         Ok(runs)
     }
+}
+
+/// A grid or case key: the master's `h` or `T`, or a component's variable.
+fn resolve_key(
+    key: &str,
+    value: &Value,
+    controller: &ModelVariables,
+    plant: &ModelVariables,
+) -> Result<(Resolved, String), String> {
+    if MASTER_KEYS.contains(&key) {
+        let x = value
+            .as_f64()
+            .filter(|x| x.is_finite() && *x > 0.0)
+            .ok_or_else(|| format!("\"{key}\" = {value} must be a positive number"))?;
+        let r = if key == "h" {
+            Resolved::Step(x)
+        } else {
+            Resolved::End(x)
+        };
+        return Ok((r, value.to_string()));
+    }
+    resolve(key, value, controller, plant).map(|(s, text)| (Resolved::Fmu(s), text))
 }
 
 /// `<component>.<variable>` = value, checked against the component's variables.

@@ -184,8 +184,11 @@ def test_rows_do_not_depend_on_batching(tmp_path):
     parts = (run_runner(spec, "--runs", "7-11,0").stdout.splitlines()
              + run_runner(spec, "--runs", "3,1,2,4-6").stdout.splitlines()[1:])
 
-    def strip(lines):
-        return sorted(line.rsplit(",", 1)[0] for line in lines[1:])
+    wall = whole[0].split(",").index("wall_s")
+
+    def strip(lines):  # the rows without wall_s
+        return sorted(",".join(c for i, c in enumerate(line.split(",")) if i != wall)
+                      for line in lines[1:])
 
     assert parts[0] == whole[0]
     assert strip(parts) == strip(whole)

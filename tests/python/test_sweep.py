@@ -46,12 +46,12 @@ def without_wall(lines):
     """header, {run id: row without wall_s} (asserting each id once)."""
     rows = list(csv.reader(io.StringIO("\n".join(lines) + "\n")))
     header, body = rows[0], rows[1:]
-    assert header[-1] == "wall_s"
+    wall = header.index("wall_s")
     by_id = {}
     for row in body:
         assert len(row) == len(header), row
         assert row[0] not in by_id, f"run {row[0]} is twice in the output"
-        by_id[row[0]] = row[:-1]
+        by_id[row[0]] = row[:wall] + row[wall + 1:]
     return header, by_id
 
 

@@ -18,6 +18,8 @@ import time
 
 import numpy as np
 
+from ajfmu.step_modes import T_TRANSIENT, along_run_boundary
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 OUT = ROOT / "out" / "robustness"
 DOC = ROOT / "docs" / "robustness.md"
@@ -45,6 +47,7 @@ ROBUST_RULES = (
     "Kr = 3.5 n; every other gain as in the paper")
 PAPER_PHI_D = (0.6278, 0.2875, 0.1162, 0.2013)
 LAWS = {"22": 1, "41": 2, "42": 3}
+LAW_NAMES = {"22": "proposed", "41": "41", "42": "42"}  # for ajfmu.cases
 
 
 # --- the step-size bound, computed independently of the FMU --------------------------
@@ -277,9 +280,21 @@ def step_section(rows):
     lines = ["| setting | law | case | " + " | ".join(f"{h * 1e3:g}" for h in STEPS) + " |",
              "|---|---|---|" + "---|" * len(STEPS)]
     sym = {"converged": "c", "bounded": "b", "diverged": "**d**", "refused": "r"}
-    pred = ["| law | case | predicted bound h* (ms) | measured: largest h reaching 20 s, smallest h diverging (ms) | within a factor 2? |",
-            "|---|---|---|---|---|"]
+    pred = ["| law | case | h* at init (ms) | along-run bound b (ms) | predicted min(h*, b) (ms) "
+            "| measured: largest h reaching 20 s, smallest h diverging (ms) "
+            f"| measured, divergence before {T_TRANSIENT:g} s only (ms) | within a factor 2? |",
+            "|---|---|---|---|---|---|---|---|"]
     robust_1ms = []
+
+    def interval(items, diverged):
+        ok = [h for h, r in items if not diverged(r)]
+        div = [h for h, r in items if diverged(r)]
+        below = max([h for h in ok if all(h2 > h for h2 in div)], default=None)
+        return below, min(div, default=None)
+
+    def ms(h):
+        return f"{h * 1e3:g}" if h else "-"
+
     for (name, law, case), items in sorted(by.items()):
         items.sort()
         lines.append(f"| {name} | ({law}) | {case} | " +
@@ -287,23 +302,29 @@ def step_section(rows):
         if name == "paper":
             g = paper_gain(law)
             hstar = step_bound(g, KT_MAX[int(case)])
-            ok = [h for h, r in items if r["outcome"] != "diverged"]
-            div = [h for h, r in items if r["outcome"] == "diverged"]
-            stable_below = max([h for h in ok if all(h2 > h for h2 in div)], default=None)
-            first_div = min(div, default=None)
-            if first_div is None:
+            _, b, _ = along_run_boundary(LAW_NAMES[law], int(case), STEPS)
+            hpred = min(hstar, b if b is not None else 0.0)
+            below, first = interval(items, lambda r: r["outcome"] == "diverged")
+            below_t, first_t = interval(
+                items, lambda r: r["outcome"] == "diverged" and r["t_stop"] < T_TRANSIENT)
+
+            def within(lo, hi):
+                # the boundary c lies in (lo, hi]: hpred/c in [1/2, 2] for every such c
+                # iff hpred >= hi/2 and hpred <= 2 lo
+                return lo is not None and hi is not None and hi / 2 <= hpred <= 2 * lo
+
+            if first is None:
                 verdict = f"no divergence up to {STEPS[-1] * 1e3:g} ms; " + (
-                    "yes" if hstar >= STEPS[-1] / 2 else "no")
-            elif stable_below is None:
-                verdict = "no: diverges at every h (not a sampling effect)"
+                    "yes" if hpred >= STEPS[-1] / 2 else "no")
+            elif below is None:
+                verdict = ("diverges at every h (the collapse of ϕ̂k, not sampling): no "
+                           "sampling boundary; against the start-transient divergence: " +
+                           ("yes" if within(below_t, first_t) else "no"))
             else:
-                # the boundary b lies in (stable_below, first_div]: h*/b in [1/2, 2] for every
-                # such b iff h* >= first_div/2 and h* <= 2 stable_below
-                yes = hstar >= first_div / 2 and hstar <= 2 * stable_below
-                verdict = "yes" if yes else "no"
+                verdict = "yes" if within(below, first) else "no"
             pred.append(f"| ({law}) | {case} | {hstar * 1e3:.3g} | "
-                        f"{stable_below * 1e3 if stable_below else '-'}, "
-                        f"{first_div * 1e3 if first_div else '-'} | {verdict} |")
+                        f"{b * 1e3 if b else 0:.3g} | {hpred * 1e3:.3g} | "
+                        f"{ms(below)}, {ms(first)} | {ms(below_t)}, {ms(first_t)} | {verdict} |")
         else:
             r1 = [r for h, r in items if abs(h - 1e-3) < 1e-12][0]
             robust_1ms.append((law, case, r1))
@@ -409,10 +430,16 @@ At the paper's start pose θ(0) = [π/2, π/6], h in ms; c converged, b bounded,
 
 {steps}
 
-The step-size check of the controller (docs/design.md, "Step-size check") against the
-measured boundary of the paper setting, with KT at the case's largest value (case 1:
-diag(1.2, 1); case 2: diag(4, 3)); the bound is recomputed here in numpy from the same
-formula:
+The step-size bounds (docs/design.md, "Step-size check") against the measured boundary of
+the paper setting. **h\* at init** is the controller's check (the sliding loop at
+initialization, KT at the case's largest value: case 1 diag(1.2, 1), case 2 diag(4, 3)),
+recomputed here in numpy from the same formula. **b** is the along-run bound of the start
+transient (python/ajfmu/step_modes.py on the Python twins of both FMUs): the minimum over
+the first {T_TRANSIENT:g} s of a run at step h of 2 Re λ/|λ|² for the eigenvalues λ of
+(I - ∂θ̇(t+h)/∂θ̇(t))/h of the one-step map, taken at the largest h of the sweep with
+b(h) ≥ h (self-consistent: the transient itself depends on h). The prediction is
+min(h\*, b); the last column checks it against the measured boundary, given as the interval
+(largest h reaching 20 s below every diverging h, smallest diverging h]:
 
 {pred}
 

@@ -224,3 +224,23 @@ def test_the_options_travel_with_the_serialized_fmu_state():
     assert max(abs(v) for v in c.getReal([cv["u[1]"], cv["u[2]"]])) > 2.0
     for fmu in (a, b, c):
         fmu.freeInstance()
+
+
+def test_along_run_step_bound_predicts_the_fmu_boundary_of_law_42_case_2(tmp_path):
+    """The sliding-loop bound at initialization says 5.1 ms for (42) case 2; the loop
+    diverges from 0.6 ms on. The along-run bound of ajfmu.step_modes (finite-difference
+    linearisation of the one-step map of the Python twins) must place the boundary where
+    the packaged FMUs, run by the native driver, find it: stable at 0.5 ms, diverging
+    within the start transient at 0.6 ms; and its limiting mode must be the φ Γk term of
+    (24) in dĴ/dt: with φ = 0 in the linearisation the fast eigenvalue disappears."""
+    from ajfmu.step_modes import T_TRANSIENT, along_run_boundary, min_velocity_step_bound
+    h_ok, b, h_bad = along_run_boundary("42", 2, [5e-4, 6e-4])
+    assert (h_ok, h_bad) == (5e-4, 6e-4) and 5e-4 <= b < 6e-4, (h_ok, b, h_bad)
+    c, p = cases.start_values("42", 2)
+    fmu = run_driver(tmp_path, [(f"h{h}", h, T_TRANSIENT, c, p) for h in (5e-4, 6e-4)])
+    assert fmu["h0.0005"]["outcome"] != "diverged", fmu["h0.0005"]
+    assert fmu["h0.0006"]["outcome"] == "diverged", fmu["h0.0006"]
+    # the mode: the bound along the run at 0.1 ms is below 1.5 ms with φ = 0.11 ...
+    assert min_velocity_step_bound("42", 2, 1e-4)[0] < 1.5e-3
+    # ... and with φ = 0 in the perturbed steps (same run) the velocity loop is slow
+    assert min_velocity_step_bound("42", 2, 1e-4, fd_phi=0.0)[0] > 10e-3

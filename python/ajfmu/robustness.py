@@ -353,9 +353,37 @@ def verdict_text(rows):
             "left by the slowly adapting kinematic estimate shrinks with the gain "
             "(docs/reproduction.md, study 2), so at h = 1 ms it is about 3 mm after 20 s in "
             "case 1 and about 5 mm in case 2, whose KT grows to diag(4, 3) and forces the "
-            "smaller gain. Reaching 3 mm from every pose at h = 1 ms would need a faster "
-            "kinematic adaptation or a longer horizon; a larger feedback gain is what the "
-            "step-size bound rules out at this h.")
+            "smaller gain. A larger feedback gain is what the step-size bound rules out at "
+            "this h; a faster kinematic adaptation is not (below).")
+
+
+def gamma_k_section():
+    """The side experiment of ajfmu.gamma_k_probe, if it has been run."""
+    from ajfmu import gamma_k_probe
+    if not (OUT / "gamma_k_runs.csv").exists():
+        return ("*Faster kinematic adaptation: run `PYTHONPATH=python .venv/bin/python -m "
+                "ajfmu.gamma_k_probe` and regenerate this report (`scripts/robustness "
+                "--report-only`) for the table.*")
+    return f"""**Faster kinematic adaptation (side experiment, not the study's setting).**
+`PYTHONPATH=python .venv/bin/python -m ajfmu.gamma_k_probe`: the robust setting with Γk
+multiplied by 1, 2, 4, 8, on every {gamma_k_probe.EVERY}th pose of the grid (25 poses per law and case),
+native driver, h = 1 ms, 20 A:
+
+{gamma_k_probe.summary_table()}
+
+The step-size bounds do not limit Γk here: the mode through which Γk enters the fast loop,
+Gk = φ M̂ Ĵ⁻¹ Yk(θ̇r) Γk Yk(θ̇r)ᵀ J (docs/design.md, "Step-size check"), is quadratic in
+|θ̇r|, which the smooth start keeps small (`python -m ajfmu.step_modes robust 22 2`: the along-run
+bound for (22) case 2 over the first 4 s of the robust run at the paper's start pose is 7.8 ms for Γk
+from 1 to 32 times the paper's). So the sampling analysis gives no rule that selects Γk,
+and choosing the multiplier from this table would be tuning to the target; the study's
+robust setting keeps the paper's Γk. What the table shows is that the residual 3-6 mm of
+the robust setting is largely the slow kinematic adaptation, not instability: with 8
+times the paper's Γk every one of these poses ends below 3 mm, but with a median of about
+2.5 mm left and a maximum of 2.9 mm, too close to the threshold to promise 99 % of the full
+grid without running it. A principled choice of Γk (e.g. from the noise level that
+(24) integrates, or a time-scale separation from the sliding loop) and its check on the
+full grid with noise and delay are open."""
 
 
 def report(path, seconds):
@@ -416,6 +444,8 @@ With the robust options at h = 1 ms and |u| ≤ 20 A, at least 99 % of the poses
 
 {verdict_text(rows)}
 
+{gamma_k_section()}
+
 ## Pose grid
 
 {table}
@@ -466,6 +496,8 @@ def main():
         report(OUT / "runs.csv", float(t.read_text()) if t.exists() else math.nan)
     else:
         path, seconds = run(a.jobs)
+        from ajfmu import gamma_k_probe  # the side experiment of the report's "Targets"
+        gamma_k_probe.main()
         report(path, seconds)
 
 

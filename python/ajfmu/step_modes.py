@@ -11,6 +11,7 @@ velocity-dependent term of u (Ĉ(θ, θ̇) θ̇r and M̂ θ̈r in Yd ϕ̂d, thro
 φ Γk term of dĴ/dt), which the initialization bound cannot see because ϕ̂d(0) = 0.
 
     python -m ajfmu.step_modes [law case [h [T]]]      (default: every law, both cases)
+    python -m ajfmu.step_modes robust [law case]       (the robust setting, Γk x 1 ... 32)
 """
 
 import math
@@ -27,16 +28,19 @@ T_TRANSIENT = 0.1
 from ajfmu.controller import AdaptiveJacobianController
 
 
-def min_velocity_step_bound(law, case, h=1e-4, t_end=T_TRANSIENT, every=5, fd_phi=None):
+def min_velocity_step_bound(law, case, h=1e-4, t_end=T_TRANSIENT, every=5, fd_phi=None,
+                            controller=None, plant=None):
     """(min over the run of 2 Re λ/|λ|², time, λ, θ̇ there, max |θ̇|) for J_ww above.
 
     A run that blows up (|θ̇| beyond 1e9 rad/s or non-finite) gives a bound of 0.
     `fd_phi`: if given, φ of the controller is set to it in the perturbed steps only (the
     run itself keeps its φ): φ = 0 removes the φ Γk Ykᵀ ẋ̃ term of (24) from dĴ/dt in
-    the linearisation, to identify the mode."""
-    plant_sv = dict(cases.plant_start_values(case))
+    the linearisation, to identify the mode. `controller`, `plant`: start values that
+    replace the case's."""
+    plant_sv = {**cases.plant_start_values(case), **(plant or {})}
     plant_sv["max_joint_rate"] = 1e9  # observe the transient, do not stop it
-    c = AdaptiveJacobianController(cases.controller_start_values(law, case))
+    c = AdaptiveJacobianController({**cases.controller_start_values(law, case),
+                                    **(controller or {})})
     p = PlanarArm(plant_sv)
     p.initialize(0.0)
     o = p.outputs()
@@ -105,7 +109,28 @@ def along_run_boundary(law, case, steps):
     return h_ok, b_ok, None
 
 
+def robust_gamma_k(law="22", case=2, multipliers=(1, 4, 8, 16, 32), t_end=4.0):
+    """The along-run bound of the study's robust setting (h = 1 ms, smooth start) at the
+    paper's start pose with Γk multiplied by each of `multipliers`: [(multiplier, b)]."""
+    from ajfmu import robustness
+    c, p = robustness.robust_params(law, case)
+    gk = 2.8 if case == 1 else 2.5  # the paper's Γk of the case (control-law.md)
+    out = []
+    for m in multipliers:
+        cc = {**c, **{f"Gamma_k[{i}]": gk * m for i in (1, 2, 3)}}
+        b = min_velocity_step_bound(robustness.LAW_NAMES[law], case, robustness.H_ROBUST,
+                                    t_end, every=10, controller=cc, plant=p)[0]
+        out.append((m, b))
+    return out
+
+
 def main(argv):
+    if argv[:1] == ["robust"]:
+        law, case = (argv[1], int(argv[2])) if len(argv) > 2 else ("22", 2)
+        for m, b in robust_gamma_k(law, case):
+            print(f"robust setting, law ({law}) case {case}, Γk x {m}: along-run bound over "
+                  f"the first 4 s at h = 1 ms: {b * 1e3:.2f} ms")
+        return
     runs = [(law, case) for law in ("proposed", "41", "42") for case in (1, 2)]
     h, t_end = 1e-4, 0.1
     if len(argv) >= 2:

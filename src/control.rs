@@ -292,6 +292,11 @@ pub struct ControlOutput {
     /// True when u was limited to the current limit ([`evaluate_robust`]); the rates
     /// are then 0 (conditional integration).
     pub saturated: bool,
+    /// The sin/cos terms of θ and the (possibly damped) Ĵ⁻¹ of this sample, for the
+    /// online step-size check (src/online_step.rs), which linearises this law.
+    pub trig: Trig,
+    /// Ĵ⁻¹ as used in (16), (17).
+    pub j_hat_inv: Matrix2<f64>,
 }
 
 /// Inverse of a 2x2 Jacobian, or a damped least-squares inverse near a singularity.
@@ -521,6 +526,8 @@ pub fn evaluate_robust(
         rates,
         jacobian_damped,
         saturated,
+        trig,
+        j_hat_inv: j_inv,
     }
 }
 

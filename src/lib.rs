@@ -13,6 +13,7 @@ pub mod control;
 pub mod fmi2;
 pub mod math;
 pub mod models;
+pub mod online_step;
 pub mod robot;
 pub mod robust;
 pub mod ssp;

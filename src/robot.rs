@@ -20,9 +20,13 @@ use nalgebra::{Matrix2, Matrix2x3, Matrix2x4, Vector2, Vector3, Vector4};
 /// True dynamic parameters ϕd = [a1, a2, a3, a4] of the paper's arm (Sec. 4.2.1), in kg m².
 pub const PAPER_PHI_D: [f64; 4] = [0.6278, 0.2875, 0.1162, 0.2013];
 
+/// True kinematic parameters ϕk = [l1, l2 + lo cos θo, lo sin θo] of the paper's arm
+/// ([`ArmGeometry::paper`], checked by a test), in m.
+pub const PAPER_PHI_K: [f64; 3] = [0.31, 0.42071067811865476, 0.07071067811865475];
+
 /// Trigonometric terms of the joint angles shared by (2)-(5), (40): computed once per
 /// controller step (two sin/cos pairs; those of θ1 + θ2 by the addition theorem).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Trig {
     c1: f64,
     s1: f64,
@@ -47,6 +51,26 @@ impl Trig {
             s12: s1 * c2 + c1 * s2,
         }
     }
+}
+
+impl Trig {
+    /// (sin θ2, cos θ2).
+    #[inline]
+    pub fn sin_cos_theta2(&self) -> (f64, f64) {
+        (self.s2, self.c2)
+    }
+}
+
+/// [`inertia`] from precomputed [`Trig`] terms.
+#[inline]
+pub fn inertia_at(t: &Trig, phi_d: &Vector4<f64>) -> Matrix2<f64> {
+    let m12 = phi_d[1] + phi_d[2] * t.c2 + phi_d[3] * t.s2;
+    Matrix2::new(
+        phi_d[0] + 2.0 * (phi_d[2] * t.c2 + phi_d[3] * t.s2),
+        m12,
+        m12,
+        phi_d[1],
+    )
 }
 
 /// Geometry of the arm holding a tool (Sec. 4.1): link lengths `l1`, `l2` (m), the
@@ -492,6 +516,7 @@ mod tests {
         assert!((phi_k[0] - 0.31).abs() < 1e-15);
         assert!((phi_k[1] - (0.35 + 0.1 * r)).abs() < 1e-15);
         assert!((phi_k[2] - 0.1 * r).abs() < 1e-15);
+        assert!((phi_k - Vector3::from(PAPER_PHI_K)).amax() < 1e-16);
     }
 
     #[test]

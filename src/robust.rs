@@ -166,14 +166,17 @@ pub fn clip_to_box(est: &mut Estimates, robust: &Robustness) {
     }
 }
 
-/// What the step-size check needs of the plant: the largest motor gains KT expected and a
-/// nominal dynamic parameter vector ϕd (for M(θ)).
+/// What the step-size check needs of the plant: the largest motor gains KT expected, a
+/// nominal dynamic parameter vector ϕd (for M(θ)) and, for the online check
+/// ([`crate::online_step`]), a nominal kinematic parameter vector ϕk (for ∂ẋ/∂θ̇ = J(θ)).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct NominalPlant {
     /// Largest expected diagonal of KT, N·m/A.
     pub kt: Vector2<f64>,
     /// Nominal ϕd = [a1, a2, a3, a4], kg·m².
     pub phi_d: Vector4<f64>,
+    /// Nominal ϕk = [l1, l2 + lo cos θo, lo sin θo], m.
+    pub phi_k: Vector3<f64>,
 }
 
 /// The joint-space feedback gain G on θ̇ of the law, u ≈ -K⁻¹ G θ̇ + (terms slow in θ̇):
@@ -263,12 +266,13 @@ pub fn largest_stable_step(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::robot::PAPER_PHI_D;
+    use crate::robot::{PAPER_PHI_D, PAPER_PHI_K};
 
     fn paper_plant() -> NominalPlant {
         NominalPlant {
             kt: Vector2::new(1.2, 1.0),
             phi_d: Vector4::from(PAPER_PHI_D),
+            phi_k: Vector3::from(PAPER_PHI_K),
         }
     }
 
@@ -357,6 +361,7 @@ mod tests {
         let plant = NominalPlant {
             kt: gains.k,
             phi_d: Vector4::from(PAPER_PHI_D),
+            phi_k: Vector3::from(PAPER_PHI_K),
         };
         let est = Estimates::paper_initial();
         let h = largest_stable_step(Law::NoActuatorAdaptation, &gains, &est, 0.3, &plant);

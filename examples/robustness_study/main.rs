@@ -11,6 +11,11 @@
 //! where the params are space-separated `name=value` (FMI names; `law`, `reference`,
 //! `velocity_source`, `kt_source` are Integers, everything else Real; `-` for none).
 //!
+//! The controller key `step_check_KT_from_plant=1` is the driver's, not the FMU's: before
+//! every controller step it sets the controller's tunable step_check_KT to the plant's
+//! scheduled KT(t) (its KT0, KT1, KT2, t_KT1, t_KT2), the "master that knows KT" of the
+//! online step-size check (docs/design.md).
+//!
 //! Master: Gauss-Seidel with a fixed communication step h, as the project's scheme
 //! (docs/control-law.md): at t_k the controller gets the measurements and steps, then the
 //! plant gets u and steps over [t_k, t_k + h]. Measurement model: the controller's x input
@@ -25,7 +30,9 @@
 //! t_end, else `bounded`), the RMSE per coordinate over the run, the RMSE of |x - xd| over
 //! the last quarter of the run, peak |u|, min |det Ĵ| (Ĵ = J(θ; ϕ̂k), det = ϕ̂k1 (ϕ̂k2 sin θ2 +
 //! ϕ̂k3 cos θ2)), whether ϕ̂k stayed in [phi_k_min, phi_k_max] at every step, the number of
-//! steps that returned fmi2Warning, and the final estimates.
+//! steps that returned fmi2Warning, the minimum of the controller's online step bound
+//! (output step_bound) over the run and over its first 0.1 s and the first time it fell
+//! below h, and the final estimates.
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
@@ -51,6 +58,9 @@ const MEASUREMENTS: [&str; 8] = [
 ];
 const INTEGERS: [&str; 4] = ["law", "reference", "velocity_source", "kt_source"];
 const CONVERGED_M: f64 = 3e-3;
+const FOLLOW_KT: &str = "step_check_KT_from_plant";
+/// The start transient of the step study (python/ajfmu/step_modes.py, T_TRANSIENT).
+const TRANSIENT: f64 = 0.1;
 
 /// One run of the plan.
 #[derive(Clone, Debug)]
@@ -210,6 +220,12 @@ struct Metrics {
     min_det: f64,
     in_box: bool,
     warnings: usize,
+    /// Minimum of the controller's online step bound over the run, and over its first
+    /// `TRANSIENT` s; the first time it fell below h (NaN: never).
+    min_bound: f64,
+    min_bound_transient: f64,
+    t_min_bound: f64,
+    t_exceeded: f64,
     phi_k: [f64; 3],
     phi_a: [f64; 2],
     message: String,
@@ -226,6 +242,10 @@ fn param(params: &[(String, f64)], name: &str, default: f64) -> f64 {
 fn simulate(run: &Run, controller_fmu: &Fmu, plant_fmu: &Fmu) -> Metrics {
     let mut m = Metrics {
         min_det: f64::INFINITY,
+        min_bound: f64::INFINITY,
+        min_bound_transient: f64::INFINITY,
+        t_exceeded: f64::NAN,
+        t_min_bound: f64::NAN,
         in_box: true,
         ..Metrics::default()
     };
@@ -243,8 +263,17 @@ fn simulate(run: &Run, controller_fmu: &Fmu, plant_fmu: &Fmu) -> Metrics {
             f64::INFINITY,
         )
     });
+    // `step_check_KT_from_plant=1` (a key of the driver, not of the FMU): before every
+    // controller step, its tunable step_check_KT is set to the plant's scheduled KT(t).
+    let follow_kt = param(&run.controller, FOLLOW_KT, 0.0) != 0.0;
+    let controller_params: Vec<(String, f64)> = run
+        .controller
+        .iter()
+        .filter(|(k, _)| k != FOLLOW_KT)
+        .cloned()
+        .collect();
     let (mut c, mut p) = match (
-        controller_fmu.start("controller", &run.controller),
+        controller_fmu.start("controller", &controller_params),
         plant_fmu.start("plant", &run.plant),
     ) {
         (Ok(c), Ok(p)) => (c, p),
@@ -257,6 +286,7 @@ fn simulate(run: &Run, controller_fmu: &Fmu, plant_fmu: &Fmu) -> Metrics {
     let c_in = controller_fmu.vrs(MEASUREMENTS);
     let p_out = plant_fmu.vrs(MEASUREMENTS);
     let c_u = controller_fmu.vrs(["u[1]", "u[2]"]);
+    let c_bound = controller_fmu.vrs(["step_bound"]);
     let p_u = plant_fmu.vrs(["u[1]", "u[2]"]);
     let c_est = controller_fmu.vrs([
         "phi_k_hat[1]",
@@ -280,6 +310,24 @@ fn simulate(run: &Run, controller_fmu: &Fmu, plant_fmu: &Fmu) -> Metrics {
         return m;
     }
     let mut y = get(&mut p, &p_out);
+    let c_kt = controller_fmu.vrs(["step_check_KT[1]", "step_check_KT[2]"]);
+    let schedule = {
+        let v = get(
+            &mut p,
+            &plant_fmu.vrs([
+                "KT0[1]", "KT0[2]", "KT1[1]", "KT1[2]", "KT2[1]", "KT2[2]", "t_KT1", "t_KT2",
+            ]),
+        );
+        move |t: f64| -> [f64; 2] {
+            if t < v[6] {
+                [v[0], v[1]]
+            } else if t < v[7] {
+                [v[2], v[3]]
+            } else {
+                [v[4], v[5]]
+            }
+        }
+    };
     // Measurements waiting to reach the controller (delay line), oldest first.
     let mut line: std::collections::VecDeque<[f64; 8]> = std::collections::VecDeque::new();
     let first = measure(y, &mut noise);
@@ -312,6 +360,9 @@ fn simulate(run: &Run, controller_fmu: &Fmu, plant_fmu: &Fmu) -> Metrics {
         line.push_back(measure(y, &mut noise));
         let z = line.pop_front().expect("delay line");
         Common::set_real(&mut c, &c_in, &z).expect("set inputs");
+        if follow_kt {
+            Common::set_real(&mut c, &c_kt, &schedule(t)).expect("set step_check_KT");
+        }
         match CoSimulation::do_step(&c, t, run.h, true) {
             Ok(Fmi2Res::Warning) => m.warnings += 1,
             Ok(_) => {}
@@ -324,6 +375,17 @@ fn simulate(run: &Run, controller_fmu: &Fmu, plant_fmu: &Fmu) -> Metrics {
         }
         let u = get(&mut c, &c_u);
         let est = get(&mut c, &c_est);
+        let [bound] = get(&mut c, &c_bound);
+        if bound < m.min_bound {
+            m.min_bound = bound;
+            m.t_min_bound = t;
+        }
+        if t < TRANSIENT {
+            m.min_bound_transient = m.min_bound_transient.min(bound);
+        }
+        if run.h > bound && m.t_exceeded.is_nan() {
+            m.t_exceeded = t;
+        }
         m.peak_u = m.peak_u.max(u[0].abs()).max(u[1].abs());
         if (0..3).any(|i| !(est[i] >= lo[i] && est[i] <= hi[i])) {
             m.in_box = false;
@@ -377,7 +439,7 @@ fn csv_row(run: &Run, m: &Metrics) -> String {
     let mut s = String::new();
     let _ = write!(
         s,
-        "{},{},{:e},{},{},{},{},{:e},{:e},{},{},{:e},{:e},{:e},{:e},{:e},\"{}\"",
+        "{},{},{:e},{},{},{},{},{:e},{:e},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},\"{}\"",
         run.id,
         m.outcome,
         m.t_stop,
@@ -389,6 +451,10 @@ fn csv_row(run: &Run, m: &Metrics) -> String {
         m.min_det,
         m.in_box,
         m.warnings,
+        m.min_bound,
+        m.min_bound_transient,
+        m.t_min_bound,
+        m.t_exceeded,
         m.phi_k[0],
         m.phi_k[1],
         m.phi_k[2],
@@ -458,7 +524,7 @@ fn main() -> ExitCode {
     });
     let mut text = String::from(
         "id,outcome,t_stop,err_final_m,rmse_x1_m,rmse_x2_m,rmse_late_m,peak_u_A,min_det_m2,\
-         phi_k_in_box,warning_steps,phi_k_hat1,phi_k_hat2,phi_k_hat3,phi_a_hat1,phi_a_hat2,message\n",
+         phi_k_in_box,warning_steps,min_step_bound_s,min_step_bound_transient_s,t_min_step_bound,t_step_bound_exceeded,phi_k_hat1,phi_k_hat2,phi_k_hat3,phi_a_hat1,phi_a_hat2,message\n",
     );
     for row in rows.into_inner().unwrap().into_iter().flatten() {
         text.push_str(&row);

@@ -17,7 +17,7 @@ MULTIPLIERS = (1, 2, 4, 8)
 EVERY = 16
 
 
-def main():
+def main(fmu_dir=None):
     R.OUT.mkdir(parents=True, exist_ok=True)
     rows = [r.split("\t") for r in R.plan_rows()]
     sel = [r for r in rows if r[0].startswith(("grid|robust|22|", "grid|robust|42|"))][::EVERY]
@@ -31,8 +31,9 @@ def main():
             plan.append("\t".join([f"{r[0]}|x{m}"] + r[1:6] + [" ".join(c)] + r[7:]))
     path, out = R.OUT / "gamma_k_plan.tsv", R.OUT / "gamma_k_runs.csv"
     path.write_text("\n".join(plan) + "\n")
+    extra = ["--fmu-dir", str(fmu_dir)] if fmu_dir else []
     subprocess.run(["cargo", "run", "--quiet", "--release", "--example", "robustness_study",
-                    "--", "--jobs", "1", str(path), str(out)], cwd=R.ROOT, check=True)
+                    "--", "--jobs", "2", *extra, str(path), str(out)], cwd=R.ROOT, check=True)
     print(summary_table(out))
 
 

@@ -18,6 +18,7 @@ import time
 
 import numpy as np
 
+from ajfmu import gamma_k_rule
 from ajfmu.step_modes import T_TRANSIENT, along_run_boundary
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -45,6 +46,11 @@ ROBUST_RULES = (
     "feedback gain G = n·Kr with the largest integer n whose step-size bound (with KT at "
     f"the case's largest value) is at least {MARGIN:g} h: for (22) ϕ̂a(0) = 1 - n, for (42) "
     "Kr = 3.5 n; every other gain as in the paper")
+# The robust_gk setting: robust, with Γk = γ I from the rule of ajfmu.gamma_k_rule
+# (critically damped averaged kinematic adaptation along its least excited direction).
+GK_RULE = ("robust, with Γk = γ I from the rule of python/ajfmu/gamma_k_rule.py (docs/design.md, "
+           "\"A rule for Γk\"): the γ that makes the averaged task-error / kinematic-estimate "
+           "pair of (7), (24) critically damped along its least excited direction")
 PAPER_PHI_D = (0.6278, 0.2875, 0.1162, 0.2013)
 LAWS = {"22": 1, "41": 2, "42": 3}
 LAW_NAMES = {"22": "proposed", "41": "41", "42": "42"}  # for ajfmu.cases
@@ -100,8 +106,16 @@ def case_params(law, case):
     return c, p
 
 
-def robust_params(law, case):
+@functools.lru_cache(maxsize=None)
+def rule_gamma_k(case):
+    c, _ = case_params("22", case)
+    return float(gamma_k_rule.gamma_k(c.get("alpha", 3.2), 0.11)["gamma"])
+
+
+def robust_params(law, case, gk_rule=False):
     c, p = case_params(law, case)
+    if gk_rule:
+        c.update({f"Gamma_k[{i}]": rule_gamma_k(case) for i in (1, 2, 3)})
     n = robust_n(case)
     c.update({"u_max[1]": U_MAX, "u_max[2]": U_MAX, "blend_time": BLEND_TIME, **BOX})
     if law == "42":
@@ -130,28 +144,42 @@ def plan_rows():
     variants = {"paper": (H_PAPER, 0.0, 0), "robust": (H_ROBUST, 0.0, 0),
                 "robust_noise0.5mm": (H_ROBUST, 0.5e-3, 0),
                 "robust_noise2mm": (H_ROBUST, 2e-3, 0),
-                "robust_delay1": (H_ROBUST, 0.0, 1)}
+                "robust_delay1": (H_ROBUST, 0.0, 1),
+                "robust_gk": (H_ROBUST, 0.0, 0),
+                "robust_gk_noise0.5mm": (H_ROBUST, 0.5e-3, 0),
+                "robust_gk_noise2mm": (H_ROBUST, 2e-3, 0),
+                "robust_gk_delay1": (H_ROBUST, 0.0, 1)}
+    full = ("paper", "robust", "robust_gk")
     for law in ("22", "42"):
         for case in (1, 2):
             for name, (h, noise, delay) in variants.items():
                 # noise and delay: case 1, on every other pose of the grid (10 x 10), to
                 # keep the study within minutes on a shared machine
-                if name not in ("paper", "robust") and case != 1:
+                if name not in full and case != 1:
                     continue
                 for i, j, a, b in poses():
-                    if name not in ("paper", "robust") and (i % 2 or j % 2):
+                    if name not in full and (i % 2 or j % 2):
                         continue
-                    c, p = (case_params if name == "paper" else robust_params)(law, case)
+                    if name == "paper":
+                        c, p = case_params(law, case)
+                    else:
+                        c, p = robust_params(law, case, name.startswith("robust_gk"))
                     p = {**p, "theta0[1]": a, "theta0[2]": b}
                     add(f"grid|{name}|{law}|{case}|{i}|{j}", h, c, p, noise, delay,
                         seed=1 + i * GRID + j)
-    # the communication step at the paper's start pose
+    # the communication step at the paper's start pose; the driver tells the controller's
+    # online step-size check the KT in effect (its tunable step_check_KT, from the plant's
+    # schedule), the init check keeps the case's largest KT
+    follow = {"step_check_KT_from_plant": 1}
     for h in STEPS:
         for case in (1, 2):
             for law in ("22", "41", "42"):
-                add(f"step|paper|{law}|{case}|{h!r}", h, *case_params(law, case))
+                c, p = case_params(law, case)
+                add(f"step|paper|{law}|{case}|{h!r}", h, {**c, **follow}, p)
             for law in ("22", "42"):
-                add(f"step|robust|{law}|{case}|{h!r}", h, *robust_params(law, case))
+                for name, rule in (("robust", False), ("robust_gk", True)):
+                    c, p = robust_params(law, case, rule)
+                    add(f"step|{name}|{law}|{case}|{h!r}", h, {**c, **follow}, p)
     # the current limit alone, at the paper's start pose
     for case in (1, 2):
         c, p = case_params("22", case)
@@ -163,17 +191,40 @@ STEPS = [1e-4, 1.5e-4, 2e-4, 2.5e-4, 3e-4, 4e-4, 5e-4, 6e-4, 7e-4, 8e-4, 9e-4, 1
          1.25e-3, 1.5e-3, 2e-3]
 
 
-def run(jobs):
+REUSED = OUT / "reused.txt"
+
+
+def run(jobs, fmu_dir=None, reuse=None):
+    """Runs the plan. `reuse`: a runs.csv of an earlier run whose paper-setting grid rows
+    (the costly h = 0.1 ms runs, which no option touches) are copied instead of rerun;
+    the report says so."""
     OUT.mkdir(parents=True, exist_ok=True)
     plan = OUT / "plan.tsv"
-    plan.write_text("\n".join(plan_rows()) + "\n")
+    rows = plan_rows()
+    old = []
+    if reuse:
+        old = [r for r in csv.DictReader(open(reuse)) if r["id"].startswith("grid|paper|")]
+        keep = {r["id"] for r in old}
+        rows = [r for r in rows if r.split("\t")[0] not in keep]
+    plan.write_text("\n".join(rows) + "\n")
     out = OUT / "runs.csv"
     t = time.time()
     (OUT / "seconds.txt").unlink(missing_ok=True)
+    extra = ["--fmu-dir", str(fmu_dir)] if fmu_dir else []
     subprocess.run(["cargo", "run", "--quiet", "--release", "--example", "robustness_study",
-                    "--", "--jobs", str(jobs), str(plan), str(out)], cwd=ROOT, check=True)
+                    "--", "--jobs", str(jobs), *extra, str(plan), str(out)], cwd=ROOT,
+                   check=True)
     seconds = time.time() - t
     (OUT / "seconds.txt").write_text(f"{seconds:.0f}\n")
+    REUSED.unlink(missing_ok=True)
+    if old:
+        with open(out) as f:
+            header = next(csv.reader(f))
+        with open(out, "a", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=header, lineterminator="\n")
+            for r in old:
+                w.writerow({k: r.get(k, "") for k in header})
+        REUSED.write_text(f"{len(old)} {reuse}\n")
     return out, seconds
 
 
@@ -183,8 +234,9 @@ def load(path):
     rows = list(csv.DictReader(open(path)))
     for r in rows:
         for k in ("t_stop", "err_final_m", "rmse_x1_m", "rmse_x2_m", "rmse_late_m",
-                  "peak_u_A", "min_det_m2"):
-            r[k] = float(r[k]) if r[k] not in ("", None) else math.nan
+                  "peak_u_A", "min_det_m2", "min_step_bound_s", "min_step_bound_transient_s",
+                  "t_step_bound_exceeded"):
+            r[k] = float(r[k]) if r.get(k) not in ("", None) else math.nan
     return rows
 
 
@@ -231,7 +283,8 @@ def maps(by):
     import matplotlib.pyplot as plt
     from matplotlib.colors import ListedColormap
     FIG.mkdir(parents=True, exist_ok=True)
-    names = ["paper", "robust", "robust_noise0.5mm", "robust_noise2mm", "robust_delay1"]
+    names = ["paper", "robust", "robust_delay1", "robust_gk", "robust_gk_noise2mm",
+             "robust_gk_delay1"]
     keys = [(law, case) for law in ("22", "42") for case in ("1", "2")]
     fig, axes = plt.subplots(len(keys), len(names), figsize=(3.0 * len(names), 2.9 * len(keys)),
                              sharex=True, sharey=True)
@@ -254,17 +307,20 @@ def maps(by):
     fig.tight_layout()
     fig.savefig(FIG / "outcome_maps.png", dpi=80)
     plt.close(fig)
-    # final error of the robust setting, log scale
-    fig, axes = plt.subplots(1, len(keys), figsize=(3.2 * len(keys), 3.0), sharey=True)
-    for a, (law, case) in enumerate(keys):
-        img = np.full((GRID, GRID), np.nan)
-        for i, j, r in by.get(("robust", law, case), []):
-            img[j, i] = r["err_final_m"] * 1e3
-        im = axes[a].imshow(np.log10(img), origin="lower", vmin=-1, vmax=2,
-                            extent=[-math.pi, math.pi, -math.pi, math.pi])
-        axes[a].set_title(f"robust ({law}) case {case}", fontsize=9)
-        axes[a].set_xlabel("θ1(0) (rad)")
-    axes[0].set_ylabel("θ2(0) (rad)")
+    # final error of the robust settings, log scale
+    fig, axes = plt.subplots(2, len(keys), figsize=(3.2 * len(keys), 5.8), sharex=True,
+                             sharey=True)
+    for row, name in enumerate(("robust", "robust_gk")):
+        for a, (law, case) in enumerate(keys):
+            img = np.full((GRID, GRID), np.nan)
+            for i, j, r in by.get((name, law, case), []):
+                img[j, i] = r["err_final_m"] * 1e3
+            im = axes[row, a].imshow(np.log10(img), origin="lower", vmin=-1, vmax=2,
+                                     extent=[-math.pi, math.pi, -math.pi, math.pi])
+            axes[row, a].set_title(f"{name} ({law}) case {case}", fontsize=9)
+            if row == 1:
+                axes[row, a].set_xlabel("θ1(0) (rad)")
+        axes[row, 0].set_ylabel("θ2(0) (rad)")
     fig.colorbar(im, ax=axes, label="log10 |x - xd| at 20 s (mm)")
     fig.savefig(FIG / "robust_final_error.png", dpi=80)
     plt.close(fig)
@@ -284,6 +340,10 @@ def step_section(rows):
             "| measured: largest h reaching 20 s, smallest h diverging (ms) "
             f"| measured, divergence before {T_TRANSIENT:g} s only (ms) | within a factor 2? |",
             "|---|---|---|---|---|---|---|---|"]
+    online = ["| law | case | run it is read from: h (ms) | online bound b along that run (ms) "
+              "| measured boundary (ms) | within a factor 2? | smallest diverging h: first h > b at "
+              "t (s), refused at t (s) | warnings at h = 0.1 ms |",
+              "|---|---|---|---|---|---|---|---|"]
     robust_1ms = []
 
     def interval(items, diverged):
@@ -325,36 +385,119 @@ def step_section(rows):
             pred.append(f"| ({law}) | {case} | {hstar * 1e3:.3g} | "
                         f"{b * 1e3 if b else 0:.3g} | {hpred * 1e3:.3g} | "
                         f"{ms(below)}, {ms(first)} | {ms(below_t)}, {ms(first_t)} | {verdict} |")
-        else:
+            online.append(online_row(law, case, items, interval, ms))
+        elif name == "robust":
             r1 = [r for h, r in items if abs(h - 1e-3) < 1e-12][0]
             robust_1ms.append((law, case, r1))
-    return "\n".join(lines), "\n".join(pred), robust_1ms
+    return "\n".join(lines), "\n".join(pred), "\n".join(online), robust_1ms
 
 
-def verdict_text(rows):
-    """What the numbers say about the target, from the data."""
+def online_row(law, case, items, interval, ms):
+    """The FMU's online step-size check against the measured boundary: the bound is read
+    along the largest h whose run reaches 20 s below every diverging h (a run that does
+    not diverge, so the divergence itself never enters it); for a law and case that
+    diverges at every h, along the largest h that does not diverge within the start
+    transient, against the start-transient boundary."""
+    below, first = interval(items, lambda r: r["outcome"] == "diverged")
+    key, basis = "min_step_bound_s", "whole run"
+    if below is None and first is not None:
+        below, first = interval(
+            items, lambda r: r["outcome"] == "diverged" and r["t_stop"] < T_TRANSIENT)
+        key, basis = "min_step_bound_transient_s", f"first {T_TRANSIENT:g} s"
+    by_h = dict(items)
+    if below is None:
+        return f"| ({law}) | {case} | - | - | -, {ms(first)} | no stable run | - | - |"
+    b = by_h[below][key]
+    ok = first is not None and first / 2 <= b <= 2 * below
+    verdict = "yes" if ok else "no"
+    if first is None:
+        verdict = f"no divergence up to {STEPS[-1] * 1e3:g} ms"
+    d = by_h.get(first)
+    warn = (f"{d['t_step_bound_exceeded']:.4g}, {d['t_stop']:.4g}" if d is not None else "-")
+    w01 = by_h[min(by_h)]
+    return (f"| ({law}) | {case} | {ms(below)} ({basis}) | {b * 1e3:.3g} | "
+            f"({ms(below)}, {ms(first)}] | {verdict} | {warn} | "
+            f"{'none' if math.isnan(w01['t_step_bound_exceeded']) else 'from t = %.3g s' % w01['t_step_bound_exceeded']} |")
+
+
+def verdict_text(rows, name):
+    """What the numbers say about the target for one setting, from the data."""
     out = []
     for law in ("22", "42"):
         for case in ("1", "2"):
-            sel = [r for r in rows if r["id"].startswith(f"grid|robust|{law}|{case}|")]
+            sel = [r for r in rows if r["id"].startswith(f"grid|{name}|{law}|{case}|")]
             div = sum(r["outcome"] == "diverged" for r in sel)
-            bnd = [r["err_final_m"] * 1e3 for r in sel if r["outcome"] == "bounded"]
-            q = np.percentile(bnd, [50, 90]) if bnd else (math.nan, math.nan)
-            out.append(f"({law}) case {case}: {div} of {len(sel)} diverged; the {len(bnd)} "
-                       f"not converged end at a median {q[0]:.2f} mm (90th percentile "
-                       f"{q[1]:.2f} mm) from the circle")
-    return ("**Verdict.** " + "; ".join(out) + ". The robust setting removes divergence "
-            "from the whole grid, but the target of 99 % below 3 mm at 20 s is not met: "
-            "the runs that miss it are not unstable; almost all of them track the circle "
-            "with a residual error of 3 to 6 mm at 20 s. "
-            "The feedback gain that the step-size check allows at h = 1 ms (with the factor "
-            f"{MARGIN:g} that a one-step delay needs) is n = {robust_n(1)} in case 1 and "
-            f"n = {robust_n(2)} in case 2, against the paper's 20 at 0.1 ms; the error "
-            "left by the slowly adapting kinematic estimate shrinks with the gain "
-            "(docs/reproduction.md, study 2), so at h = 1 ms it is about 3 mm after 20 s in "
-            "case 1 and about 5 mm in case 2, whose KT grows to diag(4, 3) and forces the "
-            "smaller gain. A larger feedback gain is what the step-size bound rules out at "
-            "this h; a faster kinematic adaptation is not (below).")
+            bnd = [r for r in sel if r["outcome"] == "bounded"]
+            errs = [r["err_final_m"] * 1e3 for r in bnd]
+            q = np.percentile(errs, [50, 90]) if errs else (math.nan, math.nan)
+            txt = f"({law}) case {case}: {div} of {len(sel)} diverged, {len(bnd)} not converged"
+            if bnd:
+                th2 = sorted({int(r["id"].split("|")[5]) for r in bnd})
+                th2_txt = (", ".join(f"{-180 + 360 * (j + 0.5) / GRID:.0f}°" for j in th2)
+                           if len(th2) <= 8 else f"{len(th2)} of the {GRID} rows of the grid")
+                txt += (f" (|x - xd| at 20 s: median {q[0]:.2f} mm, 90th percentile "
+                        f"{q[1]:.2f} mm; θ2(0) of these poses: {th2_txt})")
+            out.append(txt)
+    return "; ".join(out)
+
+
+def gk_verdict(rows, verdicts):
+    """Why robust_gk misses where it misses, from the data: the poses that end far off
+    (|x - xd| > 10 mm at 20 s) against those just above 3 mm."""
+    far, near, lines = {}, {}, []
+    for r in rows:
+        p = r["id"].split("|")
+        if p[0] == "grid" and p[1] == "robust_gk" and r["outcome"] == "bounded":
+            d = far if r["err_final_m"] > 0.01 else near
+            d.setdefault((p[2], p[3]), []).append(r)
+    for law in ("22", "42"):
+        for case in ("1", "2"):
+            c, n = verdicts[("robust_gk", law, case)]
+            f, m = far.get((law, case), []), near.get((law, case), [])
+            floor = sum(float(r["phi_k_hat2"]) <= 0.06 for r in f)
+            warned = sum(not math.isnan(r["t_step_bound_exceeded"]) for r in f)
+            t_w = sorted(r["t_step_bound_exceeded"] for r in f)
+            lines.append(
+                f"({law}) case {case}: {c}/{n} converged"
+                + (f"; {len(m)} end between 3 and "
+                   f"{max(r['err_final_m'] * 1e3 for r in m):.1f} mm" if m else "")
+                + (f"; {len(f)} run away (|x - xd| at 20 s of "
+                   f"{min(r['err_final_m'] for r in f) * 1e3:.0f}-{max(r['err_final_m'] for r in f) * 1e3:.0f} mm), "
+                   f"{floor} of them with ϕ̂k2 at the box's floor 0.05 m, {warned} flagged by the "
+                   f"online step-size check (first from t = {t_w[0]:.2f} to {t_w[-1]:.2f} s)"
+                   if f else ""))
+    return "**What limits robust_gk.** " + "; ".join(lines) + "."
+
+
+# The reading of gk_verdict's numbers (written after the study was run; the numbers are
+# generated above it from out/robustness/runs.csv).
+GK_WHY = """The rule closes most of the gap of the slow kinematic adaptation: in case
+1 the target is met for both laws (on the 100-pose subgrid with noise or delay: 98 % for
+(22), 100 % for (42); table below), and the 3-6 mm left by the paper's Γk in case 2 are
+gone from all but a handful of poses. What is left in case 2 is mostly of another kind: a few poses, most of them
+with the arm folded (θ2(0) = 153° or 171°), run away early, in the first 0.3-4 s (the
+smooth start): the estimate ϕ̂k is driven into the corner ϕ̂k2 = 0.05, ϕ̂k3 ≈ 0 of the
+box, where det Ĵ = ϕ̂k1 (ϕ̂k2 sin θ2 + ϕ̂k3 cos θ2) passes near 0 for a folded arm, Ĵ⁻¹
+grows, and the online step-size bound falls to 0.01-0.4 ms, far below h = 1 ms (the check
+flags these runs when it happens). The rule's averaging argument assumes s ≈ 0, i.e. a
+sliding loop much faster than the adaptation; in case 2 the step-size check allows only
+n = 2 (against 7 in case 1), and near a folded pose the transient's |θ̇r| makes Yk, and so
+the adaptation rate γ σ², many times larger than the circle's average. Neither the box
+(which must contain ϕ̂k(0) = [0.26, 0.08, 0.07], so ϕ̂k2 ≥ 0.05 at best) nor the rule
+excludes that. The standard remedies, not tried here: a normalized adaptation law,
+Γk Ykᵀ(...)/(1 + c |Yk|²), which bounds the adaptation rate whatever the regressor
+(Ioannou & Sun 1996, ch. 4), or a box on det Ĵ rather than on ϕ̂k."""
+
+
+def misses_by_row(rows, name):
+    """{(law, case): {j: count}} of the poses that do not converge, by θ2(0) row j."""
+    out = {}
+    for r in rows:
+        p = r["id"].split("|")
+        if p[0] == "grid" and p[1] == name and r["outcome"] != "converged":
+            out.setdefault((p[2], p[3]), {}).setdefault(int(p[5]), 0)
+            out[(p[2], p[3])][int(p[5])] += 1
+    return out
 
 
 def gamma_k_section():
@@ -364,48 +507,54 @@ def gamma_k_section():
         return ("*Faster kinematic adaptation: run `PYTHONPATH=python .venv/bin/python -m "
                 "ajfmu.gamma_k_probe` and regenerate this report (`scripts/robustness "
                 "--report-only`) for the table.*")
-    return f"""**Faster kinematic adaptation (side experiment, not the study's setting).**
+    return f"""**Faster kinematic adaptation (side experiment).**
 `PYTHONPATH=python .venv/bin/python -m ajfmu.gamma_k_probe`: the robust setting with Γk
 multiplied by 1, 2, 4, 8, on every {gamma_k_probe.EVERY}th pose of the grid (25 poses per law and case),
 native driver, h = 1 ms, 20 A:
 
 {gamma_k_probe.summary_table()}
 
-The step-size bounds do not limit Γk here: the mode through which Γk enters the fast loop,
-Gk = φ M̂ Ĵ⁻¹ Yk(θ̇r) Γk Yk(θ̇r)ᵀ J (docs/design.md, "Step-size check"), is quadratic in
-|θ̇r|, which the smooth start keeps small (`python -m ajfmu.step_modes robust 22 2`: the along-run
-bound for (22) case 2 over the first 4 s of the robust run at the paper's start pose is 7.8 ms for Γk
-from 1 to 32 times the paper's). So the sampling analysis gives no rule that selects Γk,
-and choosing the multiplier from this table would be tuning to the target; the study's
-robust setting keeps the paper's Γk. What the table shows is that the residual 3-6 mm of
-the robust setting is largely the slow kinematic adaptation, not instability: with 8
-times the paper's Γk every one of these poses ends below 3 mm, but with a median of about
-2.5 mm left and a maximum of 2.9 mm, too close to the threshold to promise 99 % of the full
-grid without running it. A principled choice of Γk (e.g. from the noise level that
-(24) integrates, or a time-scale separation from the sliding loop) and its check on the
-full grid with noise and delay are open."""
+This probe was run before the rule existed, to see whether the kinematic adaptation is
+what leaves the error: it is (every pose below 3 mm from 2-8 times the paper's Γk in case 1
+and 8 times in case 2). The study does not pick Γk from this table: the setting
+robust_gk takes it from the rule of docs/design.md ("A rule for Γk"), which does not look
+at any outcome."""
+
+
+def reused_note():
+    if not REUSED.exists():
+        return ""
+    n, src = REUSED.read_text().split(maxsplit=1)
+    return (f" The {n} runs of the paper setting on the pose grid were not rerun: they were "
+            f"copied from an earlier run of this study (`--reuse-paper-grid`, {src.strip()}); "
+            "no option and no change since touches them (the defaults give u bit for bit).")
 
 
 def report(path, seconds):
     rows = load(path)
     table, by, verdicts = grid_table(rows)
     maps(by)
-    steps, pred, robust_1ms = step_section(rows)
+    steps, pred, online, robust_1ms = step_section(rows)
+    robust_bounds = [(p[2], p[3], p[1], r) for r in rows for p in [r["id"].split("|")]
+                     if p[0] == "step" and p[1].startswith("robust") and p[4] == repr(1e-3)]
     limit = [r for r in rows if r["id"].startswith("limit|")]
     n1, n2 = robust_n(1), robust_n(2)
     target = []
     for law in ("22", "42"):
         for case in ("1", "2"):
             c, n = verdicts[("robust", law, case)]
+            cg, ng = verdicts[("robust_gk", law, case)]
             target.append(f"| ({law}) | {case} | {pct(c, n)} ({c}/{n}) | "
                           f"{'met' if c >= 0.99 * n else 'not met'} | "
+                          f"{pct(cg, ng)} ({cg}/{ng}) | {'met' if cg >= 0.99 * ng else 'not met'} | "
                           f"{pct(*verdicts[('paper', law, case)])} |")
+    g1, g2 = gamma_k_rule.gamma_k(3.2, 0.11), gamma_k_rule.gamma_k(3.5, 0.11)
     text = f"""# Robustness study
 
 Generated by `scripts/robustness` (python/ajfmu/robustness.py driving the native
 driver examples/robustness_study: the packaged AdaptiveJacobianController.fmu and
 PlanarArmPlant.fmu, Gauss-Seidel over the `fmi` crate, {len(rows)} runs of {T_END:g} s,
-{"run time not recorded" if math.isnan(seconds) else f"in {seconds:.0f} s"} on 2 cores shared with other work). Raw data: out/robustness/runs.csv (one row per run).
+{"run time not recorded" if math.isnan(seconds) else f"in {seconds:.0f} s"} on 2 cores shared with other work). Raw data: out/robustness/runs.csv (one row per run).{reused_note()}
 
 Outcome of a run: **diverged** when a component refused a step (non-finite values, or a
 joint rate beyond the plant's max_joint_rate); **converged** when |x - xd| < 3 mm at
@@ -421,10 +570,16 @@ smooth start spreads over {BLEND_TIME:g} s). Peak |u| over all steps, min |det �
 - **robust**: {ROBUST_RULES}. This gives n = {n1} in case 1 (ϕ̂a(0) = [{1 - n1}, {1 - n1}],
   or Kr = {3.5 * n1:g} for (42)) and n = {n2} in case 2 (ϕ̂a(0) = [{1 - n2}, {1 - n2}], or
   Kr = {3.5 * n2:g}); the paper's gain is n ≈ [20, 17] for (22) and n = 1 for (42).
+- **robust_gk**: {GK_RULE}: Γk = {g1["gamma"]:.2f} I in case 1 ({g1["gamma"] / 2.8:.2f} times the
+  paper's 2.8) and {g2["gamma"]:.2f} I in case 2 ({g2["gamma"] / 2.5:.2f} times the paper's 2.5), from
+  α, φ, the circle and the nominal kinematics only (smallest eigenvalue of the averaged
+  regressor Gram matrix σ̄² = {g1["sigma2_min"]:.4f} (rad/s)², critical κ* = {g1["kappa"]:.3f} / {g2["kappa"]:.3f},
+  double root {g1["double_root"]:.2f} / {g2["double_root"]:.2f} s⁻¹; `PYTHONPATH=python .venv/bin/python -m ajfmu.gamma_k_rule`).
 - **robust_noise0.5mm / robust_noise2mm**: robust, with Gaussian noise of standard
   deviation 0.5 mm / 2 mm on each coordinate of the measured x (seeded per run); θ, θ̇, ẋ
   exact.
 - **robust_delay1**: robust, with every measurement one communication step (1 ms) old.
+- **robust_gk_noise0.5mm, robust_gk_noise2mm, robust_gk_delay1**: the same on robust_gk.
 - The noise and delay variants are run in case 1 on every other pose of the grid
   (10 x 10 = 100 poses), to keep the study within minutes on a shared machine.
 
@@ -438,11 +593,15 @@ for the target.
 With the robust options at h = 1 ms and |u| ≤ 20 A, at least 99 % of the poses with
 |sin θ2(0)| ≥ 0.1 converge:
 
-| law | case | converged (robust) | target | paper setting, same poses |
-|---|---|---|---|---|
+| law | case | converged (robust) | target | converged (robust_gk) | target | paper setting, same poses |
+|---|---|---|---|---|---|---|
 {chr(10).join(target)}
 
-{verdict_text(rows)}
+**robust** (the paper's Γk): {verdict_text(rows, "robust")}.
+
+**robust_gk** (Γk from the rule): {verdict_text(rows, "robust_gk")}.
+
+{gk_verdict(rows, verdicts)} {GK_WHY}
 
 {gamma_k_section()}
 
@@ -473,7 +632,21 @@ min(h\*, b); the last column checks it against the measured boundary, given as t
 
 {pred}
 
-The robust setting at h = 1 ms: {"; ".join(f"({law}) case {case}: {r['outcome']}, |x - xd| at 20 s = {r['err_final_m'] * 1e3:.2f} mm, peak |u| = {r['peak_u_A']:.3g} A, step-size warnings: {r['warning_steps']}" for law, case, r in robust_1ms)}.
+**The FMU's online step-size check** (docs/design.md, "Online step-size check"): the
+controller's output `step_bound`, the bound from the current estimates and state at every
+step, recorded by the driver along the same runs (its minimum over the run, and the first
+time it fell below h, which is when the FMU logs its one logStepSize warning), with
+step_check_KT set by the driver to the KT in effect at every step (the parameter is
+tunable; without it the check takes the case's largest KT and is conservative by up to
+KT_max / KT(t) = 3.3 while KT is small). The bound
+is read along the largest h whose run reaches 20 s below every diverging h, so the
+divergence itself never enters it; for (42) case 1, which diverges at every h by the
+collapse of ϕ̂k, along the largest h that does not diverge within the first {T_TRANSIENT:g} s, against
+that start-transient boundary:
+
+{online}
+
+The robust setting at h = 1 ms: {"; ".join(f"({law}) case {case}: {r['outcome']}, |x - xd| at 20 s = {r['err_final_m'] * 1e3:.2f} mm, peak |u| = {r['peak_u_A']:.3g} A, step-size warnings: {r['warning_steps']}" for law, case, r in robust_1ms)}; its smallest online bound along these runs: {", ".join(f"({law}) case {case} {name}: {r['min_step_bound_s'] * 1e3:.3g} ms" for law, case, name, r in robust_bounds)}.
 
 ## Current limit alone
 
@@ -488,6 +661,9 @@ The paper setting at its start pose with only u_max = {U_MAX:g} A added:
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--fmu-dir", help="the FMUs to run (default target/fmu)")
+    ap.add_argument("--reuse-paper-grid", metavar="RUNS_CSV",
+                    help="copy the paper setting's grid rows from an earlier runs.csv")
     ap.add_argument("--report-only", action="store_true",
                     help="rebuild docs/robustness.md from out/robustness/runs.csv")
     a = ap.parse_args()
@@ -495,9 +671,9 @@ def main():
         t = OUT / "seconds.txt"
         report(OUT / "runs.csv", float(t.read_text()) if t.exists() else math.nan)
     else:
-        path, seconds = run(a.jobs)
+        path, seconds = run(a.jobs, a.fmu_dir, a.reuse_paper_grid)
         from ajfmu import gamma_k_probe  # the side experiment of the report's "Targets"
-        gamma_k_probe.main()
+        gamma_k_probe.main(a.fmu_dir)
         report(path, seconds)
 
 

@@ -10,8 +10,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::control::{self, Estimates, Gains, Law, Measurement};
 use crate::fmi2::model::{Category, DefaultExperiment, Log, Model, StepOutcome, Store};
-use crate::fmi2::variables::{EnumerationItem, EnumerationType, VarSpec};
-use crate::robot::PAPER_PHI_D;
+use crate::fmi2::variables::{Causality, EnumerationItem, EnumerationType, VarSpec, Variability};
+use crate::online_step;
+use crate::robot::{PAPER_PHI_D, PAPER_PHI_K};
 use crate::robust::{self, NominalPlant, Robustness};
 use crate::trajectory::{Circle, DesiredState, SmoothStart};
 
@@ -61,6 +62,8 @@ pub mod vr {
     pub const BLEND_TIME: u32 = 72;
     pub const STEP_CHECK_KT: u32 = 73;
     pub const STEP_CHECK_PHI_D: u32 = 75;
+    pub const STEP_BOUND: u32 = 79;
+    pub const STEP_CHECK_PHI_K: u32 = 80;
     /// Integer (Enumeration) value references.
     pub const LAW: u32 = 0;
     pub const REFERENCE: u32 = 1;
@@ -144,6 +147,7 @@ impl Config {
             nominal: NominalPlant {
                 kt: store.vector(vr::STEP_CHECK_KT),
                 phi_d: store.vector(vr::STEP_CHECK_PHI_D),
+                phi_k: store.vector(vr::STEP_CHECK_PHI_K),
             },
             law: law(store),
             gains: gains(store),
@@ -273,9 +277,43 @@ impl Controller {
         self.filter_state = [x[0], x[1]];
         let config = Config::from_store(store, time);
         self.config = Some(config);
-        let out = self.evaluate(&config, &estimates(store), store, time);
+        let est = estimates(store);
+        let out = self.evaluate(&config, &est, store, time);
         Self::write_outputs(store, &out);
+        let (parts, plant) = self.online_parts(&config, &est, store, &out);
+        store.set_vector(
+            vr::STEP_BOUND,
+            &nalgebra::Vector1::new(online_step::bound(&parts, &plant)),
+        );
         out.jacobian_damped
+    }
+
+    /// The online step-size check's linearisation at this sample (src/online_step.rs).
+    fn online_parts(
+        &self,
+        config: &Config,
+        est: &Estimates,
+        store: &Store,
+        out: &control::ControlOutput,
+    ) -> (online_step::FeedbackParts, nalgebra::Matrix2<f64>) {
+        let parts = online_step::feedback_parts(
+            config.law,
+            &config.gains,
+            &config.robust,
+            est,
+            out,
+            config
+                .filter_time_constant
+                .is_none()
+                .then_some(&config.nominal.phi_k),
+        );
+        // step_check_KT is tunable: the KT in effect, as far as the master knows it.
+        let nominal = NominalPlant {
+            kt: store.vector(vr::STEP_CHECK_KT),
+            ..config.nominal
+        };
+        let plant = online_step::plant_factor(&out.trig, &nominal, &config.gains.k);
+        (parts, plant)
     }
 
     fn write_outputs(store: &mut Store, out: &control::ControlOutput) {
@@ -329,6 +367,41 @@ impl Controller {
             return true;
         }
         false
+    }
+
+    /// The online check: the first time h exceeds the bound at the current sample, logs
+    /// the warning (category logStepSize) with the limiting mode. Shares the once-per-
+    /// initialization flag with the init-time check.
+    fn check_online(
+        &mut self,
+        step: f64,
+        bound: f64,
+        parts: &online_step::FeedbackParts,
+        plant: &nalgebra::Matrix2<f64>,
+        time: f64,
+        log: &mut dyn Log,
+    ) -> bool {
+        if self.step_warned || step <= bound {
+            return false;
+        }
+        self.step_warned = true;
+        if log.enabled(Category::StepSize) {
+            let (mode, without) = online_step::limiting_mode(parts, plant);
+            log.log(
+                Category::StepSize,
+                &format!(
+                    "t = {time}: communication step h = {step} s exceeds the online estimate \
+                     {bound:.3e} s of the largest stable step of the sampled loop at this \
+                     sample (2 Re(lambda)/|lambda|^2 over the eigenvalues of M^-1 KT K^-1 G, \
+                     G = -d(K u)/d(theta_dot) from the current estimates and state); the \
+                     limiting mode is {} (without it the bound would be {without:.3e} s); \
+                     see docs/design.md, Online step-size check: use a smaller step or \
+                     smaller gains",
+                    mode.describe()
+                ),
+            );
+        }
+        true
     }
 
     /// Logs a warning when Ĵ becomes nearly singular (once per episode).
@@ -399,6 +472,11 @@ impl Model for Controller {
         VarSpec::output("phi_k_hat", 3, vr::PHI_K_HAT, "m", "Kinematic parameter estimate, (24)"),
         VarSpec::output("phi_d_hat", 4, vr::PHI_D_HAT, "kg.m2", "Dynamic parameter estimate, (25)"),
         VarSpec::output("phi_a_hat", 2, vr::PHI_A_HAT, "1", "Actuator parameter estimate, (26)"),
+        // A diagnostic to read, not a signal to connect: causality local.
+        VarSpec {
+            causality: Causality::Local,
+            ..VarSpec::output("step_bound", 1, vr::STEP_BOUND, "s", "Online step-size check: the largest stable communication step estimated at the last sample from the current estimates and state (INF: no fast mode); see docs/design.md")
+        },
         VarSpec::parameter("alpha", 1, vr::ALPHA, "1/s", &[3.2], "Task-space error gain alpha of (7); alpha > 0"),
         VarSpec::parameter("phi", 1, vr::PHI, "s", &[0.11], "Weight phi of the velocity error in (24); phi >= 0, alpha*phi <= 1"),
         VarSpec::parameter("Kr", 2, vr::KR, "N.m.s/rad", &[3.5], "Diagonal of the sliding gain Kr of (22), (23); > 0"),
@@ -421,8 +499,13 @@ impl Model for Controller {
         VarSpec::parameter("phi_k_min", 3, vr::PHI_K_MIN, "m", &[f64::NEG_INFINITY], "Lower corner of the box that the projection keeps phi_k_hat in; < phi_k_max, -INF = unbounded"),
         VarSpec::parameter("phi_k_max", 3, vr::PHI_K_MAX, "m", &[f64::INFINITY], "Upper corner of the box that the projection keeps phi_k_hat in; > phi_k_min, INF = unbounded"),
         VarSpec::parameter("blend_time", 1, vr::BLEND_TIME, "s", &[0.0], "Smooth start: the built-in circle is entered from x(t0) at rest by a quintic blend over this time; >= 0, 0 = off"),
-        VarSpec::parameter("step_check_KT", 2, vr::STEP_CHECK_KT, "N.m/A", &[1.2, 1.0], "Largest motor gain KT the step-size check assumes (not used by the law); > 0"),
+        // Tunable: the online check uses the KT in effect if the master knows it.
+        VarSpec {
+            variability: Variability::Tunable,
+            ..VarSpec::parameter("step_check_KT", 2, vr::STEP_CHECK_KT, "N.m/A", &[1.2, 1.0], "Motor gain KT the step-size check assumes (not used by the law): at exit-init the largest expected (init check); tunable, the online check uses its current value, so a master that knows KT(t) may set it; finite, > 0")
+        },
         VarSpec::parameter("step_check_phi_d", 4, vr::STEP_CHECK_PHI_D, "kg.m2", &PAPER_PHI_D, "Nominal dynamic parameters the step-size check assumes (not used by the law); M(theta) positive definite"),
+        VarSpec::parameter("step_check_phi_k", 3, vr::STEP_CHECK_PHI_K, "m", &PAPER_PHI_K, "Nominal kinematic parameters the online step-size check assumes for d(x_dot)/d(theta_dot) = J(theta) (not used by the law); finite"),
         VarSpec::enum_parameter("law", vr::LAW, "Law", 1, "Control law: proposed (22), transpose_jacobian (41), no_actuator_adaptation (42)"),
         VarSpec::enum_parameter("reference", vr::REFERENCE, "Reference", 1, "Desired trajectory: built-in circle or the xd inputs"),
         VarSpec::enum_parameter("velocity_source", vr::VELOCITY_SOURCE, "VelocitySource", 1, "Task velocity: the x_dot input, or x differentiated by a filter"),
@@ -515,6 +598,7 @@ impl Model for Controller {
             }
         }
         check_finite(store, "step_check_phi_d", vr::STEP_CHECK_PHI_D, 4)?;
+        check_finite(store, "step_check_phi_k", vr::STEP_CHECK_PHI_K, 3)?;
         let [a1, a2, a3, a4] = [0, 1, 2, 3].map(|i| store.real(vr::STEP_CHECK_PHI_D + i));
         if !(a2 > 0.0 && a2 * (a1 - a2) > a3 * a3 + a4 * a4) {
             return Err(format!(
@@ -559,10 +643,23 @@ impl Model for Controller {
                 terminate: true,
             };
         };
+        for i in 0..2 {
+            let kt = store.real(vr::STEP_CHECK_KT + i);
+            if !(kt.is_finite() && kt > 0.0) {
+                return StepOutcome::Discard {
+                    message: format!(
+                        "step_check_KT[{}] = {kt} must be finite and > 0 (the state is unchanged)",
+                        i + 1
+                    ),
+                    terminate: false,
+                };
+            }
+        }
         let filter_time_constant = config.filter_time_constant;
         let robust = config.robust;
         let mut next = estimates(store);
         let out = self.evaluate(config, &next, store, time);
+        let (parts, plant) = self.online_parts(config, &next, store, &out);
         control::advance_estimates(&mut next, &out.rates, step);
         robust::clip_to_box(&mut next, &robust);
         let finite = out.u.iter().all(|v| v.is_finite())
@@ -580,6 +677,9 @@ impl Model for Controller {
         }
         let warned = self.note_singularity(out.jacobian_damped, time, log);
         let warned = self.check_step(step, log) || warned;
+        let bound = online_step::bound(&parts, &plant);
+        let warned = self.check_online(step, bound, &parts, &plant, time, log) || warned;
+        store.set_vector(vr::STEP_BOUND, &nalgebra::Vector1::new(bound));
         Self::write_outputs(store, &out);
         store.set_vector(vr::PHI_K_HAT, &next.phi_k);
         store.set_vector(vr::PHI_D_HAT, &next.phi_d);

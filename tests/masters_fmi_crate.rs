@@ -38,8 +38,14 @@ struct InProcess<M: Model> {
 
 impl<M: Model> InProcess<M> {
     fn new(name: &'static str) -> Self {
-        let instance = Instance::<M>::new(name, &guid::<M>(), false, Box::new(|_, _, _| {}))
-            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let instance = Instance::<M>::new(
+            name,
+            &guid(&M::instantiate(None).unwrap().info()),
+            None,
+            false,
+            Box::new(|_, _, _| {}),
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
         InProcess { name, instance }
     }
 

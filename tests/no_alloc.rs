@@ -27,8 +27,14 @@ use fmi2_exports as fmu;
 
 /// The plant, in process (its allocations are not counted).
 fn plant() -> Instance<Plant> {
-    let mut p =
-        Instance::<Plant>::new("plant", &guid::<Plant>(), false, Box::new(|_, _, _| {})).unwrap();
+    let mut p = Instance::<Plant>::new(
+        "plant",
+        &guid(&Plant::INFO),
+        None,
+        false,
+        Box::new(|_, _, _| {}),
+    )
+    .unwrap();
     assert_eq!(p.setup_experiment(None, 0.0, None), Status::Ok);
     assert_eq!(p.enter_initialization_mode(), Status::Ok);
     assert_eq!(p.exit_initialization_mode(), Status::Ok);
@@ -67,7 +73,7 @@ fn allocations_per_run(law: i32) -> usize {
     );
     let plant_u = [plant::vr::U, plant::vr::U + 1];
 
-    let (name, guid) = support::c_strings("controller", &guid::<Controller>());
+    let (name, guid) = support::c_strings("controller", &guid(&Controller::INFO));
     // SAFETY: every pointer below points to live data of the right length.
     unsafe {
         let c = support::instantiate(Some(fmu::fmi2Instantiate), &name, &guid);
@@ -133,7 +139,7 @@ fn allocations_per_run(law: i32) -> usize {
 
 #[test]
 fn the_counter_sees_allocations_inside_the_exported_functions() {
-    let (name, guid) = support::c_strings("controller", &guid::<Controller>());
+    let (name, guid) = support::c_strings("controller", &guid(&Controller::INFO));
     let (c, n) = count_allocations(|| unsafe {
         support::instantiate(Some(fmu::fmi2Instantiate), &name, &guid)
     });

@@ -24,7 +24,7 @@ use fmi2_exports as fmu;
 
 #[test]
 fn the_counter_sees_allocations_inside_the_exported_functions() {
-    let (name, guid) = support::c_strings("plant", &guid::<Plant>());
+    let (name, guid) = support::c_strings("plant", &guid(&Plant::INFO));
     let (c, n) = count_allocations(|| unsafe {
         support::instantiate(Some(fmu::fmi2Instantiate), &name, &guid)
     });
@@ -51,7 +51,8 @@ fn plant_step_allocates_nothing_after_initialization() {
 
     let mut ctrl = Instance::<Controller>::new(
         "controller",
-        &guid::<Controller>(),
+        &guid(&Controller::INFO),
+        None,
         false,
         Box::new(|_, _, _| {}),
     )
@@ -59,7 +60,7 @@ fn plant_step_allocates_nothing_after_initialization() {
     assert_eq!(ctrl.setup_experiment(None, 0.0, None), Status::Ok);
     assert_eq!(ctrl.enter_initialization_mode(), Status::Ok);
 
-    let (name, guid) = support::c_strings("plant", &guid::<Plant>());
+    let (name, guid) = support::c_strings("plant", &guid(&Plant::INFO));
     // SAFETY: every pointer below points to live data of the right length.
     let total = unsafe {
         let c = support::instantiate(Some(fmu::fmi2Instantiate), &name, &guid);

@@ -24,7 +24,7 @@ use std::process::Command;
 
 use adaptive_jacobian_fmu::fmi2::description::model_description;
 use adaptive_jacobian_fmu::fmi2::documentation::{index_html, LICENSE_FILES};
-use adaptive_jacobian_fmu::fmi2::model::Model;
+use adaptive_jacobian_fmu::fmi2::model::ModelInfo;
 use adaptive_jacobian_fmu::fmi2::package::{write_fmu, ArchiveFile};
 use adaptive_jacobian_fmu::models::{controller::Controller, null::NullController, plant::Plant};
 use adaptive_jacobian_fmu::ssp;
@@ -170,7 +170,8 @@ fn third_party(root: &Path) -> std::io::Result<String> {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn pack<M: Model>(
+fn pack(
+    info: &ModelInfo,
     root: &Path,
     target: &Path,
     profile: &str,
@@ -180,8 +181,8 @@ fn pack<M: Model>(
     licenses: &[ArchiveFile],
     write_descriptions: bool,
 ) -> std::io::Result<PathBuf> {
-    let id = M::MODEL_IDENTIFIER;
-    let xml = model_description::<M>();
+    let id = &*info.identifier;
+    let xml = model_description(info);
     if write_descriptions {
         std::fs::write(
             root.join("modelDescription").join(format!("{id}.xml")),
@@ -205,7 +206,7 @@ fn pack<M: Model>(
     let names: Vec<&str> = platforms.iter().map(|p| p.name).collect();
     files.push(ArchiveFile {
         path: "documentation/index.html".into(),
-        contents: index_html::<M>(&prose, &names).into_bytes(),
+        contents: index_html(info, &prose, &names).into_bytes(),
     });
     for l in licenses {
         files.push(ArchiveFile {
@@ -269,8 +270,8 @@ fn main() {
             "--write-descriptions" => write_descriptions = true,
             "--interface-tables" => {
                 use adaptive_jacobian_fmu::fmi2::description::interface_table;
-                println!("{}", interface_table::<Controller>());
-                println!("{}", interface_table::<Plant>());
+                println!("{}", interface_table(&Controller::INFO));
+                println!("{}", interface_table(&Plant::INFO));
                 return;
             }
             other => {
@@ -314,7 +315,8 @@ fn main() {
         unreachable!()
     };
     let results = [
-        pack::<Controller>(
+        pack(
+            &Controller::INFO,
             &root,
             &target,
             &profile,
@@ -324,7 +326,8 @@ fn main() {
             &licenses,
             write_descriptions,
         ),
-        pack::<Plant>(
+        pack(
+            &Plant::INFO,
             &root,
             &target,
             &profile,
@@ -334,7 +337,8 @@ fn main() {
             &licenses,
             write_descriptions,
         ),
-        pack::<NullController>(
+        pack(
+            &NullController::INFO,
             &root,
             &target,
             &profile,

@@ -15,21 +15,21 @@ use sys::{
 
 use super::instance::{Instance, Sink, Snapshot, Status};
 use super::model::Model;
+use super::resources::resource_dir;
 
 const MAGIC_FREED: u64 = 0xdead_dead_dead_dead;
 
-/// A tag at the start of every component, different per model (FNV-1a of the model
-/// identifier), so that a component of another of our FMUs, an FMU state or a freed
-/// instance passed as `fmi2Component` is refused instead of misread.
-const fn magic(model_identifier: &str) -> u64 {
-    let bytes = model_identifier.as_bytes();
-    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut i = 0;
-    while i < bytes.len() {
-        hash = (hash ^ bytes[i] as u64).wrapping_mul(0x0000_0100_0000_01b3);
-        i += 1;
-    }
-    hash
+/// Every library that links this layer has its own copy of this static, at its own
+/// address (each FMU's shared library holds exactly one model type).
+static LIBRARY_TAG: u8 = 0;
+
+/// A tag at the start of every component: a constant mixed with the address of this
+/// library's [`LIBRARY_TAG`], so that a component of another of our FMUs (another
+/// library), an FMU state or a freed instance passed as `fmi2Component` is refused
+/// instead of misread.
+#[inline]
+fn component_magic() -> u64 {
+    0x414a_464d_5563_6f6d ^ (std::ptr::addr_of!(LIBRARY_TAG) as usize as u64)
 }
 
 /// What an `fmi2Component` points to.
@@ -119,7 +119,7 @@ unsafe fn component<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Component<
     let p = c as *mut Component<M>;
     // SAFETY: per the contract above; the magic number catches states passed as components.
     unsafe {
-        if (*p).magic != const { magic(M::MODEL_IDENTIFIER) } {
+        if (*p).magic != component_magic() {
             return None;
         }
         Some(&mut *p)
@@ -213,7 +213,7 @@ pub unsafe fn instantiate<M: Model>(
     instance_name: fmi2String,
     fmu_type: fmi2Type,
     fmu_guid: fmi2String,
-    _fmu_resource_location: fmi2String,
+    fmu_resource_location: fmi2String,
     functions: *const fmi2CallbackFunctions,
     _visible: fmi2Boolean,
     logging_on: fmi2Boolean,
@@ -251,8 +251,7 @@ pub unsafe fn instantiate<M: Model>(
                 Status::Error,
                 "logStatusError",
                 &format!(
-                    "fmi2Instantiate: {} supports Co-Simulation only (fmuType = {fmu_type})",
-                    M::MODEL_IDENTIFIER
+                    "fmi2Instantiate: this FMU supports Co-Simulation only (fmuType = {fmu_type})"
                 ),
             );
             return std::ptr::null_mut();
@@ -273,9 +272,11 @@ pub unsafe fn instantiate<M: Model>(
             );
             return std::ptr::null_mut();
         }
-        match Instance::<M>::new(name, guid, logging_on != 0, sink) {
+        // SAFETY: NULL or NUL-terminated, per the standard.
+        let resources = unsafe { string(fmu_resource_location) }.and_then(resource_dir);
+        match Instance::<M>::new(name, guid, resources.as_deref(), logging_on != 0, sink) {
             Ok(instance) => Box::into_raw(Box::new(Component {
-                magic: const { magic(M::MODEL_IDENTIFIER) },
+                magic: component_magic(),
                 instance,
                 states: Vec::new(),
                 serialized: None,

@@ -3,7 +3,7 @@
 use std::fmt::Write;
 
 use super::guid;
-use super::model::{Model, LOG_CATEGORIES};
+use super::model::{ModelInfo, LOG_CATEGORIES};
 use super::variables::{unit_def, Causality, EnumerationType, Initial, Kind, VarSpec, Variability};
 
 pub(crate) fn escape(text: &str) -> String {
@@ -31,7 +31,7 @@ fn real(value: f64) -> String {
 }
 
 /// Every scalar of the table in model-description order, with its 1-based index.
-pub fn scalars(variables: &'static [VarSpec]) -> Vec<(usize, &'static VarSpec, usize)> {
+pub fn scalars(variables: &[VarSpec]) -> Vec<(usize, &VarSpec, usize)> {
     let mut out = Vec::new();
     for spec in variables {
         for element in 0..spec.len {
@@ -60,15 +60,15 @@ fn variability(v: Variability) -> &'static str {
 }
 
 /// The complete `modelDescription.xml` of model `M`.
-pub fn model_description<M: Model>() -> String {
+pub fn model_description(info: &ModelInfo) -> String {
     let mut x = String::new();
-    let id = M::MODEL_IDENTIFIER;
+    let id = &info.identifier;
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         x,
         r#"<fmiModelDescription fmiVersion="2.0" modelName="{id}" guid="{}" description="{}" author="adaptive-jacobian-fmu" version="{}" copyright="{}" license="{}" generationTool="adaptive-jacobian-fmu {}" variableNamingConvention="structured" numberOfEventIndicators="0">"#,
-        guid::<M>(),
-        escape(M::DESCRIPTION),
+        guid(info),
+        escape(&info.description),
         env!("CARGO_PKG_VERSION"),
         escape(super::documentation::COPYRIGHT),
         escape(super::documentation::LICENSE),
@@ -81,7 +81,7 @@ pub fn model_description<M: Model>() -> String {
 
     // Units in order of first use.
     let mut units: Vec<&str> = Vec::new();
-    for v in M::VARIABLES {
+    for v in info.variables.iter() {
         if let Kind::Real { unit } = v.kind {
             if !units.contains(&unit) {
                 units.push(unit);
@@ -129,7 +129,7 @@ pub fn model_description<M: Model>() -> String {
     }
     let _ = writeln!(x, "  </LogCategories>");
 
-    let e = M::DEFAULT_EXPERIMENT;
+    let e = info.default_experiment;
     let _ = writeln!(
         x,
         r#"  <DefaultExperiment startTime="{}" stopTime="{}" stepSize="{}"/>"#,
@@ -138,7 +138,7 @@ pub fn model_description<M: Model>() -> String {
         real(e.step_size)
     );
 
-    let all = scalars(M::VARIABLES);
+    let all = scalars(&info.variables);
     let _ = writeln!(x, "  <ModelVariables>");
     for &(index, spec, element) in &all {
         let _ = writeln!(x, "    <!-- {index} -->");
@@ -146,7 +146,7 @@ pub fn model_description<M: Model>() -> String {
             Kind::Enumeration { type_name } => format!(
                 "{} ({})",
                 spec.description,
-                EnumerationType::find(M::ENUMERATIONS, type_name)
+                EnumerationType::find(&info.enumerations, type_name)
                     .map(EnumerationType::item_list)
                     .unwrap_or_default()
             ),
@@ -171,8 +171,8 @@ pub fn model_description<M: Model>() -> String {
                 None => format!(r#"<Real unit="{}"/>"#, escape(unit)),
             },
             Kind::Enumeration { type_name } => {
-                let max =
-                    EnumerationType::find(M::ENUMERATIONS, type_name).map_or(0, |e| e.items.len());
+                let max = EnumerationType::find(&info.enumerations, type_name)
+                    .map_or(0, |e| e.items.len());
                 match spec.integer_start(element) {
                     Some(s) => format!(r#"<Integer start="{s}" min="1" max="{max}"/>"#),
                     None => format!(r#"<Integer min="1" max="{max}"/>"#),
@@ -213,14 +213,14 @@ pub fn model_description<M: Model>() -> String {
 
 /// The interface of model `M` as a Markdown table (README.md embeds it; a test checks
 /// that the copy there is current).
-pub fn interface_table<M: Model>() -> String {
+pub fn interface_table(info: &ModelInfo) -> String {
     let mut x = String::new();
     let _ = writeln!(
         x,
         "| variable | causality | type, unit | start | description |"
     );
     let _ = writeln!(x, "|---|---|---|---|---|");
-    for spec in M::VARIABLES {
+    for spec in info.variables.iter() {
         let name = if spec.len == 1 {
             format!("`{}`", spec.name)
         } else {
@@ -229,14 +229,14 @@ pub fn interface_table<M: Model>() -> String {
         let ty = match spec.kind {
             Kind::Real { unit } => format!("Real, {unit}"),
             Kind::Enumeration { type_name } => {
-                let items = EnumerationType::find(M::ENUMERATIONS, type_name)
+                let items = EnumerationType::find(&info.enumerations, type_name)
                     .map(EnumerationType::item_list)
                     .unwrap_or_default();
                 format!("Integer ({items})")
             }
             Kind::Boolean => "Boolean".into(),
         };
-        let start = match spec.start {
+        let start = match &spec.start {
             super::variables::Start::None => String::new(),
             super::variables::Start::Real(s) => s
                 .iter()

@@ -6,7 +6,7 @@
 use std::fmt::Write;
 
 use super::description::escape;
-use super::model::Model;
+use super::model::ModelInfo;
 use super::variables::{Causality, EnumerationType, Kind, Start, Variability};
 
 /// The copyright statement of every FMU (modelDescription.xml `copyright`, index.html).
@@ -41,8 +41,8 @@ fn start_text(start: &Start) -> String {
 
 /// The complete index.html of model `M`; `prose` is the HTML fragment of its docs, and
 /// `platforms` the `binaries/` folders the archive holds.
-pub fn index_html<M: Model>(prose: &str, platforms: &[&str]) -> String {
-    let id = M::MODEL_IDENTIFIER;
+pub fn index_html(info: &ModelInfo, prose: &str, platforms: &[&str]) -> String {
+    let id = &info.identifier;
     let mut x = String::new();
     let _ = writeln!(
         x,
@@ -59,7 +59,7 @@ pub fn index_html<M: Model>(prose: &str, platforms: &[&str]) -> String {
     let _ = writeln!(
         x,
         "<p>{}. FMI 2.0 Co-Simulation FMU, version {}, made by adaptive-jacobian-fmu.</p>",
-        escape(M::DESCRIPTION),
+        escape(&info.description),
         env!("CARGO_PKG_VERSION")
     );
     x.push_str(prose.trim());
@@ -76,7 +76,7 @@ pub fn index_html<M: Model>(prose: &str, platforms: &[&str]) -> String {
         "<table>\n<tr><th>variable</th><th>causality</th><th>type</th><th>unit</th>\
          <th>start</th><th>value reference</th><th>description</th></tr>"
     );
-    for spec in M::VARIABLES {
+    for spec in info.variables.iter() {
         let name = if spec.len == 1 {
             spec.name.to_string()
         } else {
@@ -85,7 +85,7 @@ pub fn index_html<M: Model>(prose: &str, platforms: &[&str]) -> String {
         let (ty, unit) = match spec.kind {
             Kind::Real { unit } => ("Real".to_string(), unit.to_string()),
             Kind::Enumeration { type_name } => {
-                let items = EnumerationType::find(M::ENUMERATIONS, type_name)
+                let items = EnumerationType::find(&info.enumerations, type_name)
                     .map(EnumerationType::item_list)
                     .unwrap_or_default();
                 (format!("Integer ({items})"), String::new())
@@ -112,12 +112,12 @@ pub fn index_html<M: Model>(prose: &str, platforms: &[&str]) -> String {
             escape(&ty),
             escape(&unit),
             escape(&start_text(&spec.start)),
-            escape(spec.description)
+            escape(&spec.description)
         );
     }
     let _ = writeln!(x, "</table>");
 
-    let e = M::DEFAULT_EXPERIMENT;
+    let e = info.default_experiment;
     let _ = writeln!(
         x,
         "<h2>Default experiment</h2>\n<p>start {} s, stop {} s, communication step {} s.</p>",

@@ -2,10 +2,13 @@
 //! through the variable table, FMU state. Safe Rust: the C ABI in [`super::abi`] only
 //! converts pointers and forwards here, so everything below is testable without C.
 
+use std::path::Path;
+use std::sync::Arc;
+
 use serde::{Deserialize, Serialize};
 
 use super::guid;
-use super::model::{Category, Log, Model, StepOutcome, Store, LOG_CATEGORIES};
+use super::model::{Category, Log, Model, ModelInfo, StepOutcome, Store, LOG_CATEGORIES};
 use super::variables::{BaseType, Causality, EnumerationType, Kind, VarSpec, Variability};
 
 /// `fmi2Status`, with the numeric values of the C enum.
@@ -121,12 +124,15 @@ impl Log for Logger {
 /// For each value reference of one base type, the variable it belongs to.
 #[derive(Clone, Copy)]
 struct Slot {
-    spec: &'static VarSpec,
+    /// Index of the variable in the table.
+    index: usize,
     element: usize,
 }
 
 /// The variable table indexed by value reference, per base type.
 struct Layout {
+    /// The interface the slots index into.
+    info: Arc<ModelInfo>,
     real: Vec<Option<Slot>>,
     integer: Vec<Option<Slot>>,
     boolean: Vec<Option<Slot>>,
@@ -135,21 +141,22 @@ struct Layout {
 }
 
 impl Layout {
-    fn new(variables: &'static [VarSpec], store: &Store) -> Layout {
+    fn new(info: Arc<ModelInfo>, store: &Store) -> Layout {
         let mut layout = Layout {
+            info: info.clone(),
             real: vec![None; store.reals.len()],
             integer: vec![None; store.integers.len()],
             boolean: vec![None; store.booleans.len()],
             real_inputs: Vec::new(),
         };
-        for spec in variables {
+        for (index, spec) in info.variables.iter().enumerate() {
             let slots = match spec.kind.base_type() {
                 BaseType::Real => &mut layout.real,
                 BaseType::Integer => &mut layout.integer,
                 BaseType::Boolean => &mut layout.boolean,
             };
             for element in 0..spec.len {
-                slots[spec.vr as usize + element] = Some(Slot { spec, element });
+                slots[spec.vr as usize + element] = Some(Slot { index, element });
             }
             if spec.causality == Causality::Input && spec.kind.base_type() == BaseType::Real {
                 layout
@@ -158,6 +165,10 @@ impl Layout {
             }
         }
         layout
+    }
+
+    fn spec(&self, slot: Slot) -> &VarSpec {
+        &self.info.variables[slot.index]
     }
 }
 
@@ -220,7 +231,11 @@ pub struct Instance<M: Model> {
     layout: Layout,
     start: Store,
     store: Store,
+    /// The model as instantiated, for fmi2Reset.
+    initial_model: M,
     model: M,
+    /// The GUID of this interface, computed once.
+    guid: String,
     state: State,
     time: f64,
     stop_time: Option<f64>,
@@ -229,8 +244,15 @@ pub struct Instance<M: Model> {
 }
 
 impl<M: Model> Instance<M> {
-    /// `fmi2Instantiate` for Co-Simulation: checks the GUID; `Err` is logged by the caller.
-    pub fn new(name: &str, fmu_guid: &str, logging_on: bool, sink: Sink) -> Result<Self, String> {
+    /// `fmi2Instantiate` for Co-Simulation: builds the model for the FMU's `resources`
+    /// folder and checks the GUID; `Err` is logged by the caller.
+    pub fn new(
+        name: &str,
+        fmu_guid: &str,
+        resources: Option<&Path>,
+        logging_on: bool,
+        sink: Sink,
+    ) -> Result<Self, String> {
         let mut logger = Logger {
             sink,
             enabled: [logging_on; LOG_CATEGORIES.len()],
@@ -245,32 +267,45 @@ impl<M: Model> Instance<M> {
         if name.is_empty() {
             return Err("fmi2Instantiate: instanceName must not be empty".into());
         }
-        let expected = guid::<M>();
+        let model = match M::instantiate(resources) {
+            Ok(model) => model,
+            Err(why) => {
+                let message = format!("fmi2Instantiate: {why}");
+                (logger.sink)(Status::Error, Category::Error.name(), &message);
+                return Err(message);
+            }
+        };
+        let info = model.info();
+        let expected = guid(&info);
         if fmu_guid != expected {
             let message = format!(
                 "fmi2Instantiate: fmuGUID {fmu_guid:?} does not match this binary's GUID {expected:?} \
                  (modelDescription.xml and binary of {} come from different builds)",
-                M::MODEL_IDENTIFIER
+                info.identifier
             );
             (logger.sink)(Status::Error, Category::Error.name(), &message);
             return Err(message);
         }
-        let start = Store::from_start_values(M::VARIABLES);
-        let layout = Layout::new(M::VARIABLES, &start);
+        let start = Store::from_start_values(&info.variables);
+        let start_time = info.default_experiment.start_time;
+        let layout = Layout::new(info, &start);
         let mut instance = Instance {
             name: name.to_string(),
             logger,
             layout,
             store: start.clone(),
             start,
-            model: M::new(),
+            initial_model: model.clone(),
+            model,
+            guid: expected,
             state: State::Instantiated,
-            time: M::DEFAULT_EXPERIMENT.start_time,
+            time: start_time,
             stop_time: None,
-            last_successful_time: M::DEFAULT_EXPERIMENT.start_time,
+            last_successful_time: start_time,
             terminate_requested: false,
         };
-        instance.event(|| format!("instantiated {} as {name:?}", M::MODEL_IDENTIFIER));
+        let id = instance.layout.info.identifier.clone();
+        instance.event(|| format!("instantiated {id} as {name:?}"));
         Ok(instance)
     }
 
@@ -465,9 +500,9 @@ impl<M: Model> Instance<M> {
             return s;
         }
         self.store = self.start.clone();
-        self.model = M::new();
+        self.model.clone_from(&self.initial_model);
         self.state = State::Instantiated;
-        self.time = M::DEFAULT_EXPERIMENT.start_time;
+        self.time = self.layout.info.default_experiment.start_time;
         self.stop_time = None;
         self.last_successful_time = self.time;
         self.terminate_requested = false;
@@ -499,7 +534,7 @@ impl<M: Model> Instance<M> {
 
     /// Why variable `slot` may not be set now, if it may not.
     fn refuse_set(&self, slot: Slot) -> Option<&'static str> {
-        let spec = slot.spec;
+        let spec = self.layout.spec(slot);
         let settable = match self.state {
             // (1): variability != constant and initial = exact/approx: parameters. Inputs
             // too: §4.2.4 lists them for initialization mode only, but fmpy's
@@ -543,7 +578,7 @@ impl<M: Model> Instance<M> {
                 )));
             };
             if let Some(why) = self.refuse_set(slot) {
-                let name = slot.spec.element_name(slot.element);
+                let name = self.layout.spec(slot).element_name(slot.element);
                 let state = self.state;
                 return Err(self.error(&format!(
                     "{function}: cannot set {name} (vr {vr}) in state {state:?}: {why}"
@@ -594,17 +629,19 @@ impl<M: Model> Instance<M> {
         }
         for (&value, &vr) in values.iter().zip(vrs) {
             let slot = self.layout.integer[vr as usize].expect("checked");
-            if let Kind::Enumeration { type_name } = slot.spec.kind {
-                let enumeration = EnumerationType::find(M::ENUMERATIONS, type_name);
+            let spec = self.layout.spec(slot);
+            if let Kind::Enumeration { type_name } = spec.kind {
+                let enumeration = EnumerationType::find(&self.layout.info.enumerations, type_name);
                 let count = enumeration.map_or(0, |e| e.items.len());
                 if value < 1 || value as usize > count {
-                    return self.error(&format!(
+                    let message = format!(
                         "fmi2SetInteger: {} = {value} is not an item of {type_name} ({})",
-                        slot.spec.name,
+                        spec.name,
                         enumeration
                             .map(EnumerationType::item_list)
                             .unwrap_or_default()
-                    ));
+                    );
+                    return self.error(&message);
                 }
             }
         }
@@ -667,7 +704,7 @@ impl<M: Model> Instance<M> {
         let slot = self.layout.real[vr as usize]?;
         Some(format!(
             "input {} (vr {vr}) = {} is not finite",
-            slot.spec.element_name(slot.element),
+            self.layout.spec(slot).element_name(slot.element),
             self.store.reals[vr as usize]
         ))
     }
@@ -815,8 +852,8 @@ impl<M: Model> Instance<M> {
         let envelope = Serialized {
             format: STATE_FORMAT.into(),
             version: STATE_FORMAT_VERSION,
-            model_identifier: M::MODEL_IDENTIFIER.into(),
-            guid: guid::<M>(),
+            model_identifier: self.layout.info.identifier.to_string(),
+            guid: self.guid.clone(),
             snapshot: snapshot.clone(),
         };
         serde_json::to_vec(&envelope).map_err(|e| format!("cannot serialize the FMU state: {e}"))
@@ -825,7 +862,7 @@ impl<M: Model> Instance<M> {
     /// `fmi2DeSerializeFMUstate`: refuses anything that is not a state of this model
     /// written by this build.
     pub fn deserialize(&self, bytes: &[u8]) -> Result<Snapshot<M>, String> {
-        let envelope: Serialized<M> = serde_json::from_slice(bytes)
+        let mut envelope: Serialized<M> = serde_json::from_slice(bytes)
             .map_err(|e| format!("not a serialized FMU state of this FMU: {e}"))?;
         if envelope.format != STATE_FORMAT || envelope.version != STATE_FORMAT_VERSION {
             return Err(format!(
@@ -834,13 +871,10 @@ impl<M: Model> Instance<M> {
                 envelope.format, envelope.version
             ));
         }
-        if envelope.model_identifier != M::MODEL_IDENTIFIER || envelope.guid != guid::<M>() {
+        if envelope.model_identifier != self.layout.info.identifier || envelope.guid != self.guid {
             return Err(format!(
                 "serialized FMU state belongs to {} {}, not to {} {}",
-                envelope.model_identifier,
-                envelope.guid,
-                M::MODEL_IDENTIFIER,
-                guid::<M>()
+                envelope.model_identifier, envelope.guid, self.layout.info.identifier, self.guid
             ));
         }
         let s = &envelope.snapshot;
@@ -853,6 +887,7 @@ impl<M: Model> Instance<M> {
         if s.state == State::Fatal {
             return Err("serialized FMU state is in state Fatal".into());
         }
+        envelope.snapshot.model.restore_unserialized(&self.model);
         Ok(envelope.snapshot)
     }
 }

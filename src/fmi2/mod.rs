@@ -6,7 +6,8 @@
 //! - [`abi`]: the `extern "C"` functions, emitted into each FMU's cdylib by
 //!   [`export_fmi2!`](crate::export_fmi2) (the only `unsafe` code of the project);
 //! - [`description`]: `modelDescription.xml`, generated from the table;
-//! - [`package`]: the `.fmu` archive.
+//! - [`package`]: the `.fmu` archive;
+//! - [`resources`]: `fmuResourceLocation` as a local path.
 
 pub mod abi;
 pub mod description;
@@ -14,15 +15,16 @@ pub mod documentation;
 pub mod instance;
 pub mod model;
 pub mod package;
+pub mod resources;
 pub mod variables;
 
-use model::Model;
+use model::ModelInfo;
 use variables::{Kind, Start};
 
-/// The GUID of model `M`: a hash of everything in its interface (identifier, every
+/// The GUID of an interface: a hash of everything in its interface (identifier, every
 /// variable's name, value reference, type, unit, causality, variability and start).
 /// A model description and a binary built from different tables therefore never match.
-pub fn guid<M: Model>() -> String {
+pub fn guid(info: &ModelInfo) -> String {
     // Two independent 64-bit FNV-1a hashes make 128 bits.
     let mut a: u64 = 0xcbf2_9ce4_8422_2325;
     let mut b: u64 = 0x6c62_272e_07bb_0142;
@@ -38,9 +40,9 @@ pub fn guid<M: Model>() -> String {
             .wrapping_mul(0x0000_0100_0000_01b3)
             .rotate_left(5);
     };
-    feed(M::MODEL_IDENTIFIER.as_bytes());
+    feed(info.identifier.as_bytes());
     feed(&instance::STATE_FORMAT_VERSION.to_le_bytes());
-    for v in M::VARIABLES {
+    for v in info.variables.iter() {
         feed(v.name.as_bytes());
         feed(&(v.len as u64).to_le_bytes());
         feed(&v.vr.to_le_bytes());
@@ -53,14 +55,14 @@ pub fn guid<M: Model>() -> String {
             }
             Kind::Boolean => feed(b"Boolean"),
         }
-        match v.start {
+        match &v.start {
             Start::None => feed(b"-"),
             Start::Real(s) => s.iter().for_each(|x| feed(&x.to_bits().to_le_bytes())),
             Start::Integer(s) => s.iter().for_each(|x| feed(&x.to_le_bytes())),
             Start::Boolean(s) => s.iter().for_each(|x| feed(&[*x as u8])),
         }
     }
-    for e in M::ENUMERATIONS {
+    for e in info.enumerations.iter() {
         feed(e.name.as_bytes());
         e.items.iter().for_each(|i| feed(i.name.as_bytes()));
     }

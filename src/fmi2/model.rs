@@ -1,10 +1,31 @@
 //! What a model author writes: a [`Model`] (variable table, `exit_initialization`,
 //! `do_step`) over a [`Store`] of variable values. No C types, no FMI call sequence.
 
+use std::borrow::Cow;
+use std::path::Path;
+use std::sync::Arc;
+
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
 use super::variables::{BaseType, EnumerationType, VarSpec};
+
+/// A model's interface: what `modelDescription.xml` says about it and what the shared
+/// layer checks every call against. A `const` for the paper's models; built at
+/// instantiation for the models generated from a robot description.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelInfo {
+    /// `modelName` and `modelIdentifier` (the shared library's file name).
+    pub identifier: Cow<'static, str>,
+    /// The model description's `description` attribute.
+    pub description: Cow<'static, str>,
+    /// The variable table.
+    pub variables: Cow<'static, [VarSpec]>,
+    /// Enumeration types used by the table.
+    pub enumerations: Cow<'static, [EnumerationType]>,
+    /// The `<DefaultExperiment>`.
+    pub default_experiment: DefaultExperiment,
+}
 
 /// The `<DefaultExperiment>` of a model.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -168,19 +189,22 @@ pub enum StepOutcome {
 /// `do_step` runs, and the model's state is saved and restored with the store for
 /// `fmi2GetFMUstate`/`fmi2SetFMUstate`.
 pub trait Model: Clone + Send + Serialize + for<'de> Deserialize<'de> + 'static {
-    /// `modelName` and `modelIdentifier` (the shared library's file name).
-    const MODEL_IDENTIFIER: &'static str;
-    /// The model description's `description` attribute.
-    const DESCRIPTION: &'static str;
-    /// The variable table.
-    const VARIABLES: &'static [VarSpec];
-    /// Enumeration types used by the table.
-    const ENUMERATIONS: &'static [EnumerationType] = &[];
-    /// The `<DefaultExperiment>`.
-    const DEFAULT_EXPERIMENT: DefaultExperiment;
+    /// `fmi2Instantiate`: the model in its state before initialization, for the FMU whose
+    /// unzipped `resources` folder is `resources` (`None` when the master gave no
+    /// fmuResourceLocation or one that is not a local `file:` URI). The paper's models
+    /// ignore it; a model generated from a robot description reads the robot there. An
+    /// `Err` is logged and fmi2Instantiate returns NULL.
+    fn instantiate(resources: Option<&Path>) -> Result<Self, String>;
 
-    /// A model in its state before initialization.
-    fn new() -> Self;
+    /// The interface. The layer takes it once per instance, at instantiation: it checks
+    /// the GUID against it and every get and set.
+    fn info(&self) -> Arc<ModelInfo>;
+
+    /// After `fmi2DeSerializeFMUstate` replaced the model by a deserialized copy: take
+    /// back from the running model what is not serialized (e.g. a robot description
+    /// behind an `Arc`, skipped by serde). The GUID check has already established that
+    /// both describe the same FMU.
+    fn restore_unserialized(&mut self, _running: &Self) {}
 
     /// Computes the outputs (the `<InitialUnknowns>`) at the start time from the current
     /// parameters and inputs, without judging the parameters: in initialization mode

@@ -2,6 +2,14 @@
 //! single source of every variable's name, value reference, type, unit, causality,
 //! variability and start value: `modelDescription.xml` is generated from it, and the
 //! shared layer checks every get and set against it.
+//!
+//! A table is either a `const` (the paper's models) or built at instantiation by a
+//! [`TableBuilder`], which computes the value references and returns a typed handle per
+//! variable (the models generated from a robot description, whose sizes, names and start
+//! values depend on the robot). Names, descriptions and start values are therefore
+//! `Cow<'static, _>`: borrowed in a const table, owned in a built one.
+
+use std::borrow::Cow;
 
 /// `causality` attribute (FMI 2.0.5 §2.2.7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -61,26 +69,26 @@ impl Kind {
 }
 
 /// Start values, one per element, or a single value used for every element.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Start {
     None,
-    Real(&'static [f64]),
-    Integer(&'static [i32]),
-    Boolean(&'static [bool]),
+    Real(Cow<'static, [f64]>),
+    Integer(Cow<'static, [i32]>),
+    Boolean(Cow<'static, [bool]>),
 }
 
 /// One scalar variable (`len == 1`, named `name`) or an array of `len` scalars named
 /// `name[1]` .. `name[len]` with consecutive value references starting at `vr`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct VarSpec {
-    pub name: &'static str,
+    pub name: Cow<'static, str>,
     pub len: usize,
     pub vr: u32,
     pub kind: Kind,
     pub causality: Causality,
     pub variability: Variability,
     pub start: Start,
-    pub description: &'static str,
+    pub description: Cow<'static, str>,
 }
 
 impl VarSpec {
@@ -94,14 +102,14 @@ impl VarSpec {
         description: &'static str,
     ) -> Self {
         VarSpec {
-            name,
+            name: Cow::Borrowed(name),
             len,
             vr,
             kind: Kind::Real { unit },
             causality: Causality::Parameter,
             variability: Variability::Fixed,
-            start: Start::Real(start),
-            description,
+            start: Start::Real(Cow::Borrowed(start)),
+            description: Cow::Borrowed(description),
         }
     }
 
@@ -114,19 +122,19 @@ impl VarSpec {
         description: &'static str,
     ) -> Self {
         VarSpec {
-            name,
+            name: Cow::Borrowed(name),
             len: 1,
             vr,
             kind: Kind::Enumeration { type_name },
             causality: Causality::Parameter,
             variability: Variability::Fixed,
-            start: Start::Integer(match start {
+            start: Start::Integer(Cow::Borrowed(match start {
                 1 => &[1],
                 2 => &[2],
                 3 => &[3],
                 _ => &[0],
-            }),
-            description,
+            })),
+            description: Cow::Borrowed(description),
         }
     }
 
@@ -140,14 +148,14 @@ impl VarSpec {
         description: &'static str,
     ) -> Self {
         VarSpec {
-            name,
+            name: Cow::Borrowed(name),
             len,
             vr,
             kind: Kind::Real { unit },
             causality: Causality::Input,
             variability: Variability::Continuous,
-            start: Start::Real(start),
-            description,
+            start: Start::Real(Cow::Borrowed(start)),
+            description: Cow::Borrowed(description),
         }
     }
 
@@ -160,14 +168,14 @@ impl VarSpec {
         description: &'static str,
     ) -> Self {
         VarSpec {
-            name,
+            name: Cow::Borrowed(name),
             len,
             vr,
             kind: Kind::Real { unit },
             causality: Causality::Output,
             variability: Variability::Continuous,
             start: Start::None,
-            description,
+            description: Cow::Borrowed(description),
         }
     }
 
@@ -191,7 +199,7 @@ impl VarSpec {
 
     /// Start value of element `i` as a Real, if the variable is a Real with a start.
     pub fn real_start(&self, i: usize) -> Option<f64> {
-        match self.start {
+        match &self.start {
             Start::Real(v) if v.len() == 1 => Some(v[0]),
             Start::Real(v) => v.get(i).copied(),
             _ => None,
@@ -200,7 +208,7 @@ impl VarSpec {
 
     /// Start value of element `i` as an Integer (Enumerations too).
     pub fn integer_start(&self, i: usize) -> Option<i32> {
-        match self.start {
+        match &self.start {
             Start::Integer(v) if v.len() == 1 => Some(v[0]),
             Start::Integer(v) => v.get(i).copied(),
             _ => None,
@@ -209,7 +217,7 @@ impl VarSpec {
 
     /// Start value of element `i` as a Boolean.
     pub fn boolean_start(&self, i: usize) -> Option<bool> {
-        match self.start {
+        match &self.start {
             Start::Boolean(v) if v.len() == 1 => Some(v[0]),
             Start::Boolean(v) => v.get(i).copied(),
             _ => None,
@@ -308,7 +316,7 @@ pub fn check_table(variables: &[VarSpec], enumerations: &[EnumerationType]) -> R
         let mut taken: Vec<(u32, &str)> = Vec::new();
         for v in variables.iter().filter(|v| v.kind.base_type() == base) {
             for i in 0..v.len {
-                taken.push((v.vr + i as u32, v.name));
+                taken.push((v.vr + i as u32, &*v.name));
             }
         }
         taken.sort();
@@ -330,7 +338,7 @@ pub fn check_table(variables: &[VarSpec], enumerations: &[EnumerationType]) -> R
                 return Err(format!("duplicate variable name {}", v.element_name(i)));
             }
         }
-        let start_len = match v.start {
+        let start_len = match &v.start {
             Start::None => None,
             Start::Real(s) => Some(s.len()),
             Start::Integer(s) => Some(s.len()),
@@ -351,7 +359,7 @@ pub fn check_table(variables: &[VarSpec], enumerations: &[EnumerationType]) -> R
             }
             _ => {}
         }
-        match (v.kind, v.start) {
+        match (v.kind, &v.start) {
             (Kind::Real { unit }, start) => {
                 if unit_def(unit).is_none() {
                     return Err(format!("{}: unit {unit:?} is not in UNITS", v.name));
@@ -361,7 +369,7 @@ pub fn check_table(variables: &[VarSpec], enumerations: &[EnumerationType]) -> R
                     if s.iter().any(|x| x.is_nan()) {
                         return Err(format!("{}: start values must not be NaN", v.name));
                     }
-                } else if start != Start::None {
+                } else if *start != Start::None {
                     return Err(format!("{}: a Real needs Real start values", v.name));
                 }
             }
@@ -390,4 +398,178 @@ pub fn check_table(variables: &[VarSpec], enumerations: &[EnumerationType]) -> R
         }
     }
     Ok(())
+}
+
+/// A handle to an array (or scalar, `len == 1`) of Reals: its first value reference and
+/// length. Returned by [`TableBuilder`], used with [`Store`](super::model::Store).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Reals {
+    pub vr: u32,
+    pub len: usize,
+}
+
+impl Reals {
+    /// The value reference of element `i` (0-based).
+    pub fn at(self, i: usize) -> u32 {
+        debug_assert!(i < self.len);
+        self.vr + i as u32
+    }
+}
+
+/// A handle to an Enumeration (an fmi2Integer).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Integer {
+    pub vr: u32,
+}
+
+/// Builds a variable table in declaration order, computing each variable's value
+/// references (consecutive within each base type, from 0) and returning a typed handle,
+/// so that a model's variables are declared once.
+#[derive(Debug, Default)]
+pub struct TableBuilder {
+    variables: Vec<VarSpec>,
+    next_real: u32,
+    next_integer: u32,
+}
+
+impl TableBuilder {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn push_real(
+        &mut self,
+        name: impl Into<Cow<'static, str>>,
+        len: usize,
+        unit: &'static str,
+        causality: Causality,
+        start: Start,
+        description: impl Into<Cow<'static, str>>,
+    ) -> Reals {
+        let vr = self.next_real;
+        self.next_real += len as u32;
+        self.variables.push(VarSpec {
+            name: name.into(),
+            len,
+            vr,
+            kind: Kind::Real { unit },
+            causality,
+            variability: match causality {
+                Causality::Parameter => Variability::Fixed,
+                _ => Variability::Continuous,
+            },
+            start,
+            description: description.into(),
+        });
+        Reals { vr, len }
+    }
+
+    /// A continuous Real input with start values (one, or one per element).
+    pub fn input(
+        &mut self,
+        name: impl Into<Cow<'static, str>>,
+        len: usize,
+        unit: &'static str,
+        start: impl Into<Cow<'static, [f64]>>,
+        description: impl Into<Cow<'static, str>>,
+    ) -> Reals {
+        let start = Start::Real(start.into());
+        self.push_real(name, len, unit, Causality::Input, start, description)
+    }
+
+    /// A continuous Real output (`initial="calculated"`).
+    pub fn output(
+        &mut self,
+        name: impl Into<Cow<'static, str>>,
+        len: usize,
+        unit: &'static str,
+        description: impl Into<Cow<'static, str>>,
+    ) -> Reals {
+        self.push_real(name, len, unit, Causality::Output, Start::None, description)
+    }
+
+    /// A fixed Real parameter with start values (one, or one per element).
+    pub fn parameter(
+        &mut self,
+        name: impl Into<Cow<'static, str>>,
+        len: usize,
+        unit: &'static str,
+        start: impl Into<Cow<'static, [f64]>>,
+        description: impl Into<Cow<'static, str>>,
+    ) -> Reals {
+        let start = Start::Real(start.into());
+        self.push_real(name, len, unit, Causality::Parameter, start, description)
+    }
+
+    /// A fixed Enumeration parameter of the type `type_name`, starting at item `start`
+    /// (1-based).
+    pub fn enum_parameter(
+        &mut self,
+        name: impl Into<Cow<'static, str>>,
+        type_name: &'static str,
+        start: i32,
+        description: impl Into<Cow<'static, str>>,
+    ) -> Integer {
+        let vr = self.next_integer;
+        self.next_integer += 1;
+        self.variables.push(VarSpec {
+            name: name.into(),
+            len: 1,
+            vr,
+            kind: Kind::Enumeration { type_name },
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            start: Start::Integer(Cow::Owned(vec![start])),
+            description: description.into(),
+        });
+        Integer { vr }
+    }
+
+    /// The table, in declaration order.
+    pub fn finish(self) -> Vec<VarSpec> {
+        self.variables
+    }
+}
+
+#[cfg(test)]
+mod builder_tests {
+    use super::*;
+
+    #[test]
+    fn builder_numbers_each_base_type_from_zero_without_holes() {
+        let mut t = TableBuilder::new();
+        let a = t.input("a", 3, "m", vec![1.0, 2.0, 3.0], "a");
+        let law = t.enum_parameter("law", "Law", 2, "law");
+        let b = t.output("b", 2, "A", "b");
+        let c = t.parameter("c", 1, "s", &[0.5][..], "c");
+        let other = t.enum_parameter("other", "Law", 1, "other");
+        assert_eq!(
+            (a, b, c),
+            (
+                Reals { vr: 0, len: 3 },
+                Reals { vr: 3, len: 2 },
+                Reals { vr: 5, len: 1 }
+            )
+        );
+        assert_eq!((law.vr, other.vr), (0, 1));
+        let table = t.finish();
+        let law_type = EnumerationType {
+            name: "Law",
+            items: &[
+                EnumerationItem {
+                    name: "x",
+                    description: "",
+                },
+                EnumerationItem {
+                    name: "y",
+                    description: "",
+                },
+            ],
+        };
+        check_table(&table, &[law_type]).unwrap();
+        assert_eq!(table[0].real_start(2), Some(3.0));
+        assert_eq!(table[1].integer_start(0), Some(2));
+        assert_eq!(table[3].variability, Variability::Fixed);
+        assert_eq!(table[2].initial(), Some(Initial::Calculated));
+    }
 }

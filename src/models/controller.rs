@@ -9,7 +9,11 @@ use nalgebra::{Vector2, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::control::{self, Estimates, Gains, Law, Measurement};
-use crate::fmi2::model::{Category, DefaultExperiment, Log, Model, StepOutcome, Store};
+use std::borrow::Cow;
+use std::path::Path;
+use std::sync::{Arc, LazyLock};
+
+use crate::fmi2::model::{Category, DefaultExperiment, Log, Model, ModelInfo, StepOutcome, Store};
 use crate::fmi2::variables::{EnumerationItem, EnumerationType, VarSpec};
 use crate::robot::PAPER_PHI_D;
 use crate::robust::{self, NominalPlant, Robustness};
@@ -361,17 +365,17 @@ fn check_finite(store: &Store, name: &str, first: u32, len: usize) -> Result<(),
     Ok(())
 }
 
-impl Model for Controller {
-    const MODEL_IDENTIFIER: &'static str = "AdaptiveJacobianController";
-    const DESCRIPTION: &'static str = "Adaptive inverse-Jacobian tracking controller for a \
+impl Controller {
+    pub const MODEL_IDENTIFIER: &'static str = "AdaptiveJacobianController";
+    pub const DESCRIPTION: &'static str = "Adaptive inverse-Jacobian tracking controller for a \
         2-DOF arm with uncertain kinematics, dynamics and actuator gains (Zhou et al., \
         Complexity 2020, 5070354): laws (22), (41), (42) with adaptation (24)-(26)";
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {
+    pub const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {
         start_time: 0.0,
         stop_time: 20.0,
         step_size: 1e-4,
     };
-    const ENUMERATIONS: &'static [EnumerationType] = &[
+    pub const ENUMERATIONS: &'static [EnumerationType] = &[
         EnumerationType {
             name: "Law",
             items: LAW_ITEMS,
@@ -385,7 +389,7 @@ impl Model for Controller {
             items: VELOCITY_SOURCE_ITEMS,
         },
     ];
-    const VARIABLES: &'static [VarSpec] = &[
+    pub const VARIABLES: &'static [VarSpec] = &[
         VarSpec::input("theta", 2, vr::THETA, "rad", &THETA_START, "Joint angles theta"),
         VarSpec::input("theta_dot", 2, vr::THETA_DOT, "rad/s", &[0.0], "Joint rates theta_dot"),
         VarSpec::input("x", 2, vr::X, "m", &X_START, "Measured end-effector position x (start: the forward kinematics of the start theta for the paper's arm)"),
@@ -428,7 +432,8 @@ impl Model for Controller {
         VarSpec::enum_parameter("velocity_source", vr::VELOCITY_SOURCE, "VelocitySource", 1, "Task velocity: the x_dot input, or x differentiated by a filter"),
     ];
 
-    fn new() -> Self {
+    /// The model before initialization.
+    pub fn new() -> Self {
         Controller {
             config: None,
             filter_state: [0.0; 2],
@@ -437,6 +442,32 @@ impl Model for Controller {
             step_warned: false,
             step_bound_bits: f64::INFINITY.to_bits(),
         }
+    }
+
+    /// The interface, from the constants above.
+    pub const INFO: ModelInfo = ModelInfo {
+        identifier: Cow::Borrowed(Self::MODEL_IDENTIFIER),
+        description: Cow::Borrowed(Self::DESCRIPTION),
+        variables: Cow::Borrowed(Self::VARIABLES),
+        enumerations: Cow::Borrowed(Self::ENUMERATIONS),
+        default_experiment: Self::DEFAULT_EXPERIMENT,
+    };
+}
+
+impl Default for Controller {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Model for Controller {
+    fn instantiate(_resources: Option<&Path>) -> Result<Self, String> {
+        Ok(Self::new())
+    }
+
+    fn info(&self) -> Arc<ModelInfo> {
+        static INFO: LazyLock<Arc<ModelInfo>> = LazyLock::new(|| Arc::new(Controller::INFO));
+        INFO.clone()
     }
 
     fn initial_outputs(&mut self, store: &mut Store, time: f64) {

@@ -4,53 +4,54 @@
 pub mod controller;
 pub mod null;
 pub mod plant;
+pub mod robot_resources;
 
 #[cfg(test)]
 mod tests {
     use super::{controller::Controller, null::NullController, plant::Plant};
     use crate::fmi2::description::model_description;
-    use crate::fmi2::model::Model;
+    use crate::fmi2::model::ModelInfo;
     use crate::fmi2::variables::check_table;
 
-    fn checks<M: Model>() {
-        check_table(M::VARIABLES, M::ENUMERATIONS).unwrap();
+    fn checks(info: ModelInfo) {
+        check_table(&info.variables, &info.enumerations).unwrap();
         // The checked-in model description is the generated one: regenerate it with
         // `scripts/build-fmus --write-descriptions` after changing a variable table.
         let path = format!(
             "{}/modelDescription/{}.xml",
             env!("CARGO_MANIFEST_DIR"),
-            M::MODEL_IDENTIFIER
+            info.identifier
         );
         let checked_in = std::fs::read_to_string(&path).unwrap_or_default();
         assert!(
-            checked_in == model_description::<M>(),
+            checked_in == model_description(&info),
             "{path} has drifted from the variable table of {}: run \
              scripts/build-fmus --write-descriptions and review the diff",
-            M::MODEL_IDENTIFIER
+            info.identifier
         );
     }
 
     #[test]
     fn controller_table_and_description() {
-        checks::<Controller>();
+        checks(Controller::INFO);
     }
 
     #[test]
     fn plant_table_and_description() {
-        checks::<Plant>();
+        checks(Plant::INFO);
     }
 
     #[test]
     fn null_table_and_description() {
-        checks::<NullController>();
+        checks(NullController::INFO);
     }
 
     #[test]
     fn every_guid_differs() {
         let g = [
-            crate::fmi2::guid::<Controller>(),
-            crate::fmi2::guid::<Plant>(),
-            crate::fmi2::guid::<NullController>(),
+            crate::fmi2::guid(&Controller::INFO),
+            crate::fmi2::guid(&Plant::INFO),
+            crate::fmi2::guid(&NullController::INFO),
         ];
         assert!(g[0] != g[1] && g[1] != g[2] && g[0] != g[2]);
     }
@@ -60,32 +61,32 @@ mod tests {
 mod readme {
     use super::{controller::Controller, plant::Plant};
     use crate::fmi2::description::interface_table;
-    use crate::fmi2::model::Model;
+    use crate::fmi2::model::ModelInfo;
 
-    fn check<M: Model>() {
+    fn check(info: ModelInfo) {
         let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
             .expect("README.md");
-        let open = format!("<!-- interface:{} -->\n", M::MODEL_IDENTIFIER);
+        let open = format!("<!-- interface:{} -->\n", info.identifier);
         let start = readme.find(&open).expect("interface marker in README.md") + open.len();
         let end = start
             + readme[start..]
                 .find("<!-- /interface -->")
                 .expect("end marker");
         assert!(
-            readme[start..end] == interface_table::<M>(),
+            readme[start..end] == interface_table(&info),
             "README.md's interface table of {} is out of date: paste the output of \
              `cargo run --release --bin package-fmus -- --interface-tables`",
-            M::MODEL_IDENTIFIER
+            info.identifier
         );
     }
 
     #[test]
     fn controller_interface_table_is_current() {
-        check::<Controller>();
+        check(Controller::INFO);
     }
 
     #[test]
     fn plant_interface_table_is_current() {
-        check::<Plant>();
+        check(Plant::INFO);
     }
 }

@@ -8,7 +8,11 @@ use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, FRAC_PI_6};
 use nalgebra::{Vector2, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
-use crate::fmi2::model::{DefaultExperiment, Log, Model, StepOutcome, Store};
+use std::borrow::Cow;
+use std::path::Path;
+use std::sync::{Arc, LazyLock};
+
+use crate::fmi2::model::{DefaultExperiment, Log, Model, ModelInfo, StepOutcome, Store};
 use crate::fmi2::variables::{EnumerationItem, EnumerationType, VarSpec};
 use crate::robot::{self, ArmGeometry};
 
@@ -120,21 +124,21 @@ fn write_outputs(store: &mut Store, phi_k: &Vector3<f64>, torque: &Vector2<f64>)
     store.set_vector(vr::TAU, torque);
 }
 
-impl Model for Plant {
-    const MODEL_IDENTIFIER: &'static str = "PlanarArmPlant";
-    const DESCRIPTION: &'static str = "2-DOF planar arm in a horizontal plane with DC \
+impl Plant {
+    pub const MODEL_IDENTIFIER: &'static str = "PlanarArmPlant";
+    pub const DESCRIPTION: &'static str = "2-DOF planar arm in a horizontal plane with DC \
         motors, M(theta) theta_ddot + C theta_dot = KT u (Zhou et al., Complexity 2020, \
         5070354, (1)-(3)), KT piecewise constant in time or an input";
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {
+    pub const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {
         start_time: 0.0,
         stop_time: 20.0,
         step_size: 1e-4,
     };
-    const ENUMERATIONS: &'static [EnumerationType] = &[EnumerationType {
+    pub const ENUMERATIONS: &'static [EnumerationType] = &[EnumerationType {
         name: "ActuatorGainSource",
         items: KT_SOURCE_ITEMS,
     }];
-    const VARIABLES: &'static [VarSpec] = &[
+    pub const VARIABLES: &'static [VarSpec] = &[
         VarSpec::input(
             "u",
             2,
@@ -280,8 +284,29 @@ impl Model for Plant {
         ),
     ];
 
-    fn new() -> Self {
+    /// The model before initialization.
+    pub fn new() -> Self {
         Plant::default()
+    }
+
+    /// The interface, from the constants above.
+    pub const INFO: ModelInfo = ModelInfo {
+        identifier: Cow::Borrowed(Self::MODEL_IDENTIFIER),
+        description: Cow::Borrowed(Self::DESCRIPTION),
+        variables: Cow::Borrowed(Self::VARIABLES),
+        enumerations: Cow::Borrowed(Self::ENUMERATIONS),
+        default_experiment: Self::DEFAULT_EXPERIMENT,
+    };
+}
+
+impl Model for Plant {
+    fn instantiate(_resources: Option<&Path>) -> Result<Self, String> {
+        Ok(Self::new())
+    }
+
+    fn info(&self) -> Arc<ModelInfo> {
+        static INFO: LazyLock<Arc<ModelInfo>> = LazyLock::new(|| Arc::new(Plant::INFO));
+        INFO.clone()
     }
 
     fn initial_outputs(&mut self, store: &mut Store, time: f64) {

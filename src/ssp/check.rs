@@ -426,11 +426,11 @@ mod tests {
         let mds = [
             (
                 "resources/AdaptiveJacobianController.fmu".to_string(),
-                model_description::<Controller>(),
+                model_description(&Controller::INFO),
             ),
             (
                 "resources/PlanarArmPlant.fmu".to_string(),
-                model_description::<Plant>(),
+                model_description(&Plant::INFO),
             ),
         ]
         .into_iter()

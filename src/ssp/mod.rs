@@ -17,7 +17,6 @@ pub mod cases;
 pub mod check;
 pub mod write;
 
-use crate::fmi2::model::Model;
 use crate::fmi2::variables::{Causality, Kind, VarSpec};
 use crate::models::{controller::Controller, plant::Plant};
 
@@ -66,11 +65,15 @@ pub struct ComponentSpec {
 }
 
 impl ComponentSpec {
-    pub fn of<M: Model>(name: &'static str) -> Self {
+    pub fn new(
+        name: &'static str,
+        model_identifier: &'static str,
+        variables: &'static [VarSpec],
+    ) -> Self {
         ComponentSpec {
             name,
-            model_identifier: M::MODEL_IDENTIFIER,
-            variables: M::VARIABLES,
+            model_identifier,
+            variables,
         }
     }
 
@@ -141,8 +144,12 @@ pub const ACTUATED: [&str; 1] = ["u"];
 
 /// The closed loop of the paper: controller and plant, 10 connections, both cases.
 pub fn planar_arm_tracking() -> Result<SystemSpec, String> {
-    let controller = ComponentSpec::of::<Controller>("controller");
-    let plant = ComponentSpec::of::<Plant>("plant");
+    let controller = ComponentSpec::new(
+        "controller",
+        Controller::MODEL_IDENTIFIER,
+        Controller::VARIABLES,
+    );
+    let plant = ComponentSpec::new("plant", Plant::MODEL_IDENTIFIER, Plant::VARIABLES);
     let mut connections = Vec::new();
     let mut connect = |from: &ComponentSpec, to: &ComponentSpec, name: &str| {
         let out = from.scalar_names(name)?;

@@ -15,7 +15,6 @@ use std::path::PathBuf;
 use std::sync::{Mutex, OnceLock};
 
 pub use adaptive_jacobian_fmu::fmi2::abi::sys;
-use adaptive_jacobian_fmu::fmi2::model::Model;
 use adaptive_jacobian_fmu::fmi2::variables::{BaseType, Causality, VarSpec};
 pub use adaptive_jacobian_fmu::models::controller::{self, Controller};
 pub use adaptive_jacobian_fmu::models::plant::{self, Plant};

@@ -1,0 +1,164 @@
+//! What a model generated from a robot description finds in its FMU's `resources/`
+//! folder: `robot.json` (which model, which link is the tip, which task coordinates) and
+//! the URDF it was built from, `robot.urdf`. The packer writes both ([`RobotResources::files`]);
+//! `fmi2Instantiate` reads them back ([`RobotResources::read`]) and rebuilds the chain, so
+//! the FMU carries its robot as readable text.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::chain::{urdf, Chain, Task};
+use crate::fmi2::package::ArchiveFile;
+
+/// `format` of `robot.json`.
+pub const ROBOT_FORMAT: &str = "adaptive-jacobian-fmu/robot";
+/// Bumped when `robot.json` changes incompatibly; other versions are refused.
+pub const ROBOT_FORMAT_VERSION: u32 = 1;
+/// The file names inside `resources/`.
+pub const ROBOT_JSON: &str = "robot.json";
+pub const ROBOT_URDF: &str = "robot.urdf";
+
+/// The robot description of one generated FMU.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotResources {
+    /// The FMU's modelIdentifier (e.g. `Puma3Controller`).
+    pub identifier: String,
+    /// The URDF link whose origin is the task point.
+    pub tip: String,
+    /// The task coordinates.
+    pub task: Task,
+    /// The URDF text.
+    pub urdf: String,
+}
+
+#[derive(Serialize, Deserialize)]
+struct RobotJson {
+    format: String,
+    version: u32,
+    identifier: String,
+    urdf: String,
+    tip: String,
+    task: String,
+}
+
+impl RobotResources {
+    /// Reads `robot.json` and the URDF it names from the folder `resources`.
+    pub fn read(resources: &Path) -> Result<Self, String> {
+        let json_path = resources.join(ROBOT_JSON);
+        let text = std::fs::read_to_string(&json_path)
+            .map_err(|e| format!("cannot read {}: {e}", json_path.display()))?;
+        let json: RobotJson = serde_json::from_str(&text)
+            .map_err(|e| format!("{}: not a robot description: {e}", json_path.display()))?;
+        if json.format != ROBOT_FORMAT || json.version != ROBOT_FORMAT_VERSION {
+            return Err(format!(
+                "{}: format {:?} version {}, expected {ROBOT_FORMAT:?} version \
+                 {ROBOT_FORMAT_VERSION}",
+                json_path.display(),
+                json.format,
+                json.version
+            ));
+        }
+        if json.urdf.contains(['/', '\\']) || json.urdf.starts_with('.') {
+            return Err(format!(
+                "{}: urdf {:?} must be a file name inside resources/",
+                json_path.display(),
+                json.urdf
+            ));
+        }
+        let urdf_path = resources.join(&json.urdf);
+        let urdf = std::fs::read_to_string(&urdf_path)
+            .map_err(|e| format!("cannot read {}: {e}", urdf_path.display()))?;
+        let task = json
+            .task
+            .parse::<Task>()
+            .map_err(|e| format!("{}: {e}", json_path.display()))?;
+        Ok(RobotResources {
+            identifier: json.identifier,
+            tip: json.tip,
+            task,
+            urdf,
+        })
+    }
+
+    /// The files to put under the FMU's `resources/`.
+    pub fn files(&self) -> Vec<ArchiveFile> {
+        let json = RobotJson {
+            format: ROBOT_FORMAT.into(),
+            version: ROBOT_FORMAT_VERSION,
+            identifier: self.identifier.clone(),
+            urdf: ROBOT_URDF.into(),
+            tip: self.tip.clone(),
+            task: self.task.to_string(),
+        };
+        let mut text = serde_json::to_string_pretty(&json).expect("plain data");
+        text.push('\n');
+        vec![
+            ArchiveFile {
+                path: format!("resources/{ROBOT_JSON}"),
+                contents: text.into_bytes(),
+            },
+            ArchiveFile {
+                path: format!("resources/{ROBOT_URDF}"),
+                contents: self.urdf.clone().into_bytes(),
+            },
+        ]
+    }
+
+    /// The chain of N moving joints the URDF describes (errors name the element).
+    pub fn chain<const N: usize>(&self) -> Result<Chain<N>, String> {
+        urdf::chain_from_str::<N>(&self.urdf, &self.tip, self.task).map_err(|e| e.to_string())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper() -> RobotResources {
+        RobotResources {
+            identifier: "Planar2RController".into(),
+            tip: "tool".into(),
+            task: Task::Xy,
+            urdf: std::fs::read_to_string(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/robots/planar_2r_paper.urdf"
+            ))
+            .unwrap(),
+        }
+    }
+
+    #[test]
+    fn files_read_back_to_the_same_description() {
+        let robot = paper();
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(dir.path().join("resources")).unwrap();
+        for f in robot.files() {
+            std::fs::write(dir.path().join(&f.path), &f.contents).unwrap();
+        }
+        let back = RobotResources::read(&dir.path().join("resources")).unwrap();
+        assert_eq!(back, robot);
+        let chain = back.chain::<2>().unwrap();
+        assert_eq!(chain.kinematic_parameters.len(), 3);
+        assert!(back.chain::<3>().unwrap_err().contains('3'));
+    }
+
+    #[test]
+    fn missing_or_foreign_files_are_refused_with_the_reason() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = RobotResources::read(dir.path()).unwrap_err();
+        assert!(e.contains("robot.json"), "{e}");
+        std::fs::write(dir.path().join(ROBOT_JSON), "{\"format\": \"x\"}").unwrap();
+        let e = RobotResources::read(dir.path()).unwrap_err();
+        assert!(e.contains("not a robot description"), "{e}");
+        let mut files = paper().files();
+        let json = String::from_utf8(files.remove(0).contents).unwrap();
+        let escape = json.replace("\"robot.urdf\"", "\"../robot.urdf\"");
+        std::fs::write(dir.path().join(ROBOT_JSON), escape).unwrap();
+        let e = RobotResources::read(dir.path()).unwrap_err();
+        assert!(e.contains("inside resources"), "{e}");
+        std::fs::write(dir.path().join(ROBOT_JSON), json).unwrap();
+        let e = RobotResources::read(dir.path()).unwrap_err();
+        assert!(e.contains("robot.urdf"), "{e}");
+    }
+}

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AdaptiveJacobianController" guid="{28044cc1-a704-2fdb-b57d-6d4d4b697786}" description="Adaptive inverse-Jacobian tracking controller for a 2-DOF arm with uncertain kinematics, dynamics and actuator gains (Zhou et al., Complexity 2020, 5070354): laws (22), (41), (42) with adaptation (24)-(26)" author="adaptive-jacobian-fmu" version="0.1.0" copyright="Copyright (c) 2026 The adaptive-jacobian-fmu developers" license="MIT OR Apache-2.0 (at your option); texts in documentation/licenses/" generationTool="adaptive-jacobian-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AdaptiveJacobianController" guid="{6257dec1-c3d9-7a41-f68b-13ff8d275499}" description="Adaptive inverse-Jacobian tracking controller for a 2-DOF arm with uncertain kinematics, dynamics and actuator gains (Zhou et al., Complexity 2020, 5070354): laws (22), (41), (42) with adaptation (24)-(26)" author="adaptive-jacobian-fmu" version="0.1.0" copyright="Copyright (c) 2026 The adaptive-jacobian-fmu developers" license="MIT OR Apache-2.0 (at your option); texts in documentation/licenses/" generationTool="adaptive-jacobian-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AdaptiveJacobianController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
@@ -91,7 +91,7 @@
     <!-- 29 -->
     <ScalarVariable name="phi_a_hat[2]" valueReference="28" description="Actuator parameter estimate, (26)" causality="output" variability="continuous" initial="calculated"><Real unit="1"/></ScalarVariable>
     <!-- 30 -->
-    <ScalarVariable name="step_bound" valueReference="79" description="Online step-size check: the largest stable communication step estimated at the last sample from the current estimates and state (INF: no fast mode); see docs/design.md" causality="output" variability="continuous" initial="calculated"><Real unit="s"/></ScalarVariable>
+    <ScalarVariable name="step_bound" valueReference="79" description="Online step-size check: the largest stable communication step estimated at the last sample from the current estimates and state (INF: no fast mode); see docs/design.md" causality="local" variability="continuous" initial="calculated"><Real unit="s"/></ScalarVariable>
     <!-- 31 -->
     <ScalarVariable name="alpha" valueReference="29" description="Task-space error gain alpha of (7); alpha &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="1/s" start="3.2"/></ScalarVariable>
     <!-- 32 -->
@@ -222,7 +222,6 @@
       <Unknown index="27"/>
       <Unknown index="28"/>
       <Unknown index="29"/>
-      <Unknown index="30"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="15"/>
@@ -240,7 +239,6 @@
       <Unknown index="27"/>
       <Unknown index="28"/>
       <Unknown index="29"/>
-      <Unknown index="30"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -9,8 +9,14 @@ use nalgebra::{Vector2, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::control::{self, Estimates, Gains, Law, Measurement};
-use crate::fmi2::model::{Category, DefaultExperiment, Log, Model, StepOutcome, Store};
-use crate::fmi2::variables::{Causality, EnumerationItem, EnumerationType, VarSpec, Variability};
+use std::borrow::Cow;
+use std::path::Path;
+use std::sync::{Arc, LazyLock};
+
+use crate::fmi2::model::{Category, DefaultExperiment, Log, Model, ModelInfo, StepOutcome, Store};
+use crate::fmi2::variables::{
+    Causality, EnumerationItem, EnumerationType, Kind, Start, VarSpec, Variability,
+};
 use crate::online_step;
 use crate::robot::{PAPER_PHI_D, PAPER_PHI_K};
 use crate::robust::{self, NominalPlant, Robustness};
@@ -434,17 +440,17 @@ fn check_finite(store: &Store, name: &str, first: u32, len: usize) -> Result<(),
     Ok(())
 }
 
-impl Model for Controller {
-    const MODEL_IDENTIFIER: &'static str = "AdaptiveJacobianController";
-    const DESCRIPTION: &'static str = "Adaptive inverse-Jacobian tracking controller for a \
+impl Controller {
+    pub const MODEL_IDENTIFIER: &'static str = "AdaptiveJacobianController";
+    pub const DESCRIPTION: &'static str = "Adaptive inverse-Jacobian tracking controller for a \
         2-DOF arm with uncertain kinematics, dynamics and actuator gains (Zhou et al., \
         Complexity 2020, 5070354): laws (22), (41), (42) with adaptation (24)-(26)";
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {
+    pub const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {
         start_time: 0.0,
         stop_time: 20.0,
         step_size: 1e-4,
     };
-    const ENUMERATIONS: &'static [EnumerationType] = &[
+    pub const ENUMERATIONS: &'static [EnumerationType] = &[
         EnumerationType {
             name: "Law",
             items: LAW_ITEMS,
@@ -458,7 +464,7 @@ impl Model for Controller {
             items: VELOCITY_SOURCE_ITEMS,
         },
     ];
-    const VARIABLES: &'static [VarSpec] = &[
+    pub const VARIABLES: &'static [VarSpec] = &[
         VarSpec::input("theta", 2, vr::THETA, "rad", &THETA_START, "Joint angles theta"),
         VarSpec::input("theta_dot", 2, vr::THETA_DOT, "rad/s", &[0.0], "Joint rates theta_dot"),
         VarSpec::input("x", 2, vr::X, "m", &X_START, "Measured end-effector position x (start: the forward kinematics of the start theta for the paper's arm)"),
@@ -474,8 +480,14 @@ impl Model for Controller {
         VarSpec::output("phi_a_hat", 2, vr::PHI_A_HAT, "1", "Actuator parameter estimate, (26)"),
         // A diagnostic to read, not a signal to connect: causality local.
         VarSpec {
+            name: Cow::Borrowed("step_bound"),
+            len: 1,
+            vr: vr::STEP_BOUND,
+            kind: Kind::Real { unit: "s" },
             causality: Causality::Local,
-            ..VarSpec::output("step_bound", 1, vr::STEP_BOUND, "s", "Online step-size check: the largest stable communication step estimated at the last sample from the current estimates and state (INF: no fast mode); see docs/design.md")
+            variability: Variability::Continuous,
+            start: Start::None,
+            description: Cow::Borrowed("Online step-size check: the largest stable communication step estimated at the last sample from the current estimates and state (INF: no fast mode); see docs/design.md"),
         },
         VarSpec::parameter("alpha", 1, vr::ALPHA, "1/s", &[3.2], "Task-space error gain alpha of (7); alpha > 0"),
         VarSpec::parameter("phi", 1, vr::PHI, "s", &[0.11], "Weight phi of the velocity error in (24); phi >= 0, alpha*phi <= 1"),
@@ -501,8 +513,14 @@ impl Model for Controller {
         VarSpec::parameter("blend_time", 1, vr::BLEND_TIME, "s", &[0.0], "Smooth start: the built-in circle is entered from x(t0) at rest by a quintic blend over this time; >= 0, 0 = off"),
         // Tunable: the online check uses the KT in effect if the master knows it.
         VarSpec {
+            name: Cow::Borrowed("step_check_KT"),
+            len: 2,
+            vr: vr::STEP_CHECK_KT,
+            kind: Kind::Real { unit: "N.m/A" },
+            causality: Causality::Parameter,
             variability: Variability::Tunable,
-            ..VarSpec::parameter("step_check_KT", 2, vr::STEP_CHECK_KT, "N.m/A", &[1.2, 1.0], "Motor gain KT the step-size check assumes (not used by the law): at exit-init the largest expected (init check); tunable, the online check uses its current value, so a master that knows KT(t) may set it; finite, > 0")
+            start: Start::Real(Cow::Borrowed(&[1.2, 1.0])),
+            description: Cow::Borrowed("Motor gain KT the step-size check assumes (not used by the law): at exit-init the largest expected (init check); tunable, the online check uses its current value, so a master that knows KT(t) may set it; finite, > 0"),
         },
         VarSpec::parameter("step_check_phi_d", 4, vr::STEP_CHECK_PHI_D, "kg.m2", &PAPER_PHI_D, "Nominal dynamic parameters the step-size check assumes (not used by the law); M(theta) positive definite"),
         VarSpec::parameter("step_check_phi_k", 3, vr::STEP_CHECK_PHI_K, "m", &PAPER_PHI_K, "Nominal kinematic parameters the online step-size check assumes for d(x_dot)/d(theta_dot) = J(theta) (not used by the law); finite"),
@@ -511,7 +529,8 @@ impl Model for Controller {
         VarSpec::enum_parameter("velocity_source", vr::VELOCITY_SOURCE, "VelocitySource", 1, "Task velocity: the x_dot input, or x differentiated by a filter"),
     ];
 
-    fn new() -> Self {
+    /// The model before initialization.
+    pub fn new() -> Self {
         Controller {
             config: None,
             filter_state: [0.0; 2],
@@ -520,6 +539,32 @@ impl Model for Controller {
             step_warned: false,
             step_bound_bits: f64::INFINITY.to_bits(),
         }
+    }
+
+    /// The interface, from the constants above.
+    pub const INFO: ModelInfo = ModelInfo {
+        identifier: Cow::Borrowed(Self::MODEL_IDENTIFIER),
+        description: Cow::Borrowed(Self::DESCRIPTION),
+        variables: Cow::Borrowed(Self::VARIABLES),
+        enumerations: Cow::Borrowed(Self::ENUMERATIONS),
+        default_experiment: Self::DEFAULT_EXPERIMENT,
+    };
+}
+
+impl Default for Controller {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Model for Controller {
+    fn instantiate(_resources: Option<&Path>) -> Result<Self, String> {
+        Ok(Self::new())
+    }
+
+    fn info(&self) -> Arc<ModelInfo> {
+        static INFO: LazyLock<Arc<ModelInfo>> = LazyLock::new(|| Arc::new(Controller::INFO));
+        INFO.clone()
     }
 
     fn initial_outputs(&mut self, store: &mut Store, time: f64) {

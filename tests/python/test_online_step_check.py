@@ -80,14 +80,20 @@ def test_step_bound_is_an_output_that_only_reads_the_state(tmp_path):
     # value at the start is the sliding loop's, and a bad tunable KT is refused.
     _, _, bounds, _ = loop("22", 1, 1e-4, 0.05)
     assert np.all(np.isfinite(bounds)) and np.all(bounds > 0)
-    c, cv = open_fmu(CONTROLLER, "controller", None, Recorder())
+    log = Recorder()
+    c, cv = open_fmu(CONTROLLER, "controller", None, log)
     c.exitInitializationMode()
     c.doStep(0.0, 1e-4)
-    c.setReal([cv["step_check_KT[2]"]], [0.0])  # tunable: accepted by fmi2SetReal ...
-    status = c._functions["fmi2DoStep"](c.component, 1e-4, 1e-4, 0)
-    assert status == 2  # ... and refused by the step (fmi2Discard), state unchanged
-    c.setReal([cv["step_check_KT[2]"]], [1.0])
-    assert c._functions["fmi2DoStep"](c.component, 1e-4, 1e-4, 0) == 0
+    # tunable: a new KT is taken between steps (a larger KT, a smaller bound) ...
+    before = c.getReal([cv["step_bound"]])[0]
+    c.setReal([cv["step_check_KT[1]"], cv["step_check_KT[2]"]], [2.4, 2.0])
+    c.doStep(1e-4, 1e-4)
+    after = c.getReal([cv["step_bound"]])[0]
+    assert after < 0.75 * before, (before, after)
+    # ... and a bad one is refused by the step (fmi2Discard), naming the parameter
+    c.setReal([cv["step_check_KT[2]"]], [0.0])
+    assert c._functions["fmi2DoStep"](c.component, 2e-4, 1e-4, 0) == 2
+    assert "step_check_KT[2]" in log.text()
     c.freeInstance()
 
 

@@ -624,10 +624,22 @@ fn variables_are_settable_only_as_the_standard_says() {
             .2;
         assert_eq!(inst.set_real(param, start), OK);
         assert_eq!(inst.exit(), OK, "{:?}", inst.texts());
-        // stepComplete: inputs yes; every parameter is fixed; outputs no.
+        // stepComplete: inputs yes; every parameter is fixed but the controller's tunable
+        // step_check_KT (the online step-size check's KT, issue 9); outputs no.
         let out_before = inst.get_real(output);
         assert_eq!(inst.set_real(input, 0.0), OK);
+        let tunable = match fmu.which {
+            Which::Controller => vec![
+                controller::vr::STEP_CHECK_KT,
+                controller::vr::STEP_CHECK_KT + 1,
+            ],
+            Which::Plant => vec![],
+        };
         for (base, vr, _) in inst.parameters() {
+            if tunable.contains(&vr) {
+                assert_eq!(inst.set_real(vr, 1.0), OK, "tunable parameter {vr}");
+                continue;
+            }
             let s = match base {
                 adaptive_jacobian_fmu::fmi2::variables::BaseType::Real => inst.set_real(vr, 1.0),
                 _ => inst.set_integers(&[vr], &[1]),

@@ -4,6 +4,8 @@
 pub mod controller;
 pub mod null;
 pub mod plant;
+pub mod robot_package;
+pub mod robot_plant;
 
 #[cfg(test)]
 mod tests {

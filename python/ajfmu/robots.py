@@ -1,0 +1,143 @@
+"""The robots of robots/robots.txt (the FMUs scripts/build-fmus builds from robots/), and a
+plant-side driver for their generated plant FMUs.
+
+`ROBOTS[name]` = Robot(name, urdf, tip, task, plant_urdf, n); the FMUs are
+target/fmu/<name>Controller.fmu and target/fmu/<name>Plant.fmu.
+"""
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import cosim
+
+REPO = Path(__file__).resolve().parents[2]
+ROBOTS_DIR = REPO / "robots"
+
+
+@dataclass(frozen=True)
+class Robot:
+    name: str
+    urdf: Path  # the nominal description (the controller's)
+    tip: str
+    task: str
+    plant_urdf: Path  # the true arm (the plant's)
+
+    @property
+    def n(self):
+        return len(self.task)
+
+    @property
+    def plant_fmu(self):
+        return cosim.FMU_DIR / f"{self.name}Plant.fmu"
+
+    @property
+    def controller_fmu(self):
+        return cosim.FMU_DIR / f"{self.name}Controller.fmu"
+
+
+def read_manifest(path=ROBOTS_DIR / "robots.txt"):
+    robots = {}
+    for line in Path(path).read_text().splitlines():
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        name, urdf, tip, task, plant = line.split()
+        urdf = ROBOTS_DIR / urdf
+        robots[name] = Robot(name, urdf, tip, task, urdf if plant == "-" else ROBOTS_DIR / plant)
+    return robots
+
+
+ROBOTS = read_manifest()
+
+
+def vector_names(name, n):
+    return [f"{name}[{i + 1}]" for i in range(n)]
+
+
+class RobotPlantFMU(cosim.FMUComponent):
+    """<name>Plant.fmu with the driver's plant interface (outputs θ, θ̇, x, ẋ)."""
+
+    def __init__(self, path, n, start_values=None, instance_name="plant", **kw):
+        super().__init__(path, start_values, instance_name, **kw)
+        self.n = n
+        self.set_u = self.real_setter(vector_names("u", n))
+        self.set_kt = self.real_setter(vector_names("KT", n))
+        self.outputs = self.real_getter(
+            vector_names("theta", n) + vector_names("theta_dot", n) + vector_names("x", n)
+            + vector_names("x_dot", n))
+        self.get_tau = self.real_getter(vector_names("tau", n))
+
+
+class RobotControllerFMU(cosim.FMUComponent):
+    """<name>Controller.fmu: inputs θ, θ̇, x, ẋ (and xd, xd_dot, xd_ddot with an external
+    reference), output u."""
+
+    def __init__(self, path, n, start_values=None, instance_name="controller", **kw):
+        super().__init__(path, start_values, instance_name, **kw)
+        self.n = n
+        self.set_plant_outputs = self.real_setter(
+            vector_names("theta", n) + vector_names("theta_dot", n) + vector_names("x", n)
+            + vector_names("x_dot", n))
+        names = {v.name for v in self.model_description.modelVariables}
+        self.has_reference_inputs = "xd[1]" in names
+        if self.has_reference_inputs:
+            self.set_reference = self.real_setter(
+                vector_names("xd", n) + vector_names("xd_dot", n) + vector_names("xd_ddot", n))
+        self.get_u = self.real_getter(vector_names("u", n))
+
+
+def circle(center, radius, rate, phase=0.0, a=(1.0, 0.0, 0.0), b=(0.0, 1.0, 0.0)):
+    """xd(t) = center + radius (cos(rate t + phase) a + sin(rate t + phase) b) and its first
+    two derivatives: a circle in the plane through `center` spanned by the orthonormal a, b
+    (m = len(center) components)."""
+    import numpy as np
+
+    c = np.asarray(center, float)
+    m = len(c)
+    a, b = np.asarray(a, float)[:m], np.asarray(b, float)[:m]
+
+    def reference(t):
+        p = rate * t + phase
+        ca, sa = np.cos(p), np.sin(p)
+        return (c + radius * (ca * a + sa * b),
+                radius * rate * (-sa * a + ca * b),
+                -radius * rate * rate * (ca * a + sa * b))
+
+    return reference
+
+
+def simulate(controller, plant, reference, h=1e-4, t_end=20.0, record_dt=1e-3):
+    """The closed loop of a robot's controller and plant FMUs (Gauss-Seidel, as
+    cosim.simulate): at t_k the controller gets the plant's outputs (and xd, xd_dot, xd_ddot
+    of `reference` when it has those inputs), steps, and the plant integrates over
+    [t_k, t_k + h] with u held. Returns t, x, xd, e = x - xd, u, theta sampled every
+    record_dt."""
+    import numpy as np
+
+    n = plant.n
+    steps = round(t_end / h)
+    every = round(record_dt / h)
+    rows = []
+    plant.initialize(0.0)
+    y = plant.outputs()
+    controller.set_plant_outputs(y)
+    if controller.has_reference_inputs:
+        controller.set_reference(np.concatenate(reference(0.0)))
+    controller.initialize(0.0)
+    for k in range(steps + 1):
+        t = k * h
+        controller.set_plant_outputs(y)
+        if controller.has_reference_inputs:
+            controller.set_reference(np.concatenate(reference(t)))
+        controller.do_step(t, h)
+        u = controller.get_u()
+        if k % every == 0:
+            rows.append((t, *y[2 * n:3 * n], *reference(t)[0], *u, *y[:n]))
+        if k < steps:
+            plant.set_u(u)
+            plant.do_step(t, h)
+            y = plant.outputs()
+    a = np.array(rows)
+    x, xd = a[:, 1:1 + n], a[:, 1 + n:1 + 2 * n]
+    return {"t": a[:, 0], "x": x, "xd": xd, "e": x - xd, "u": a[:, 1 + 2 * n:1 + 3 * n],
+            "theta": a[:, 1 + 3 * n:]}

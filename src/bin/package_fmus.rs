@@ -13,6 +13,16 @@
 //! `docs/fmu/<id>.html`; `documentation/licenses/` gets LICENSE-MIT, LICENSE-APACHE and
 //! THIRD-PARTY.txt (the crates linked into the binaries, from `cargo tree`).
 //!
+//! `package-fmus --robot ROBOT.urdf --tip LINK --task xy|xyz --name NAME
+//! [--plant-robot TRUE.urdf]` writes instead the two FMUs of one robot (issue 12),
+//! `<NAME>Controller.fmu` (from ROBOT.urdf, the nominal arm) and `<NAME>Plant.fmu` (from
+//! TRUE.urdf, default ROBOT.urdf), each with the per-N binary (`robot<N>_controller`,
+//! `robot<N>_plant`) renamed to its modelIdentifier, `resources/robot.urdf` and
+//! `resources/robot.json`, documentation and licences, and the model description from the
+//! robot's interface. A description that cannot be read or does not describe an arm the
+//! law can control (and a structural mismatch of TRUE.urdf) is an error naming the element,
+//! and no FMU is written.
+//!
 //! `package-fmus --check-ssp FILE.ssp` checks an SSP archive's SSD and parameter sets
 //! against its FMUs (exit status 1 and one line per problem if any). After the FMUs the
 //! packer writes the closed loop as an SSP (default `target/ssp/PlanarArmTracking.ssp`,
@@ -26,6 +36,7 @@ use adaptive_jacobian_fmu::fmi2::description::model_description;
 use adaptive_jacobian_fmu::fmi2::documentation::{index_html, LICENSE_FILES};
 use adaptive_jacobian_fmu::fmi2::model::ModelInfo;
 use adaptive_jacobian_fmu::fmi2::package::{write_fmu, ArchiveFile};
+use adaptive_jacobian_fmu::models::robot_package::{self, PlannedFmu, RobotRequest};
 use adaptive_jacobian_fmu::models::{controller::Controller, null::NullController, plant::Plant};
 use adaptive_jacobian_fmu::ssp;
 
@@ -59,6 +70,9 @@ const CRATES: &[&str] = &[
     "planar_arm_plant",
     "null_fmu",
 ];
+
+/// The cdylib crates of the robot FMUs (one binary per number of joints).
+const ROBOT_CRATES: &[&str] = &["robot2_plant", "robot3_plant"];
 
 fn io_error(message: String) -> std::io::Error {
     std::io::Error::other(message)
@@ -116,7 +130,7 @@ fn stripped_binary(
 fn third_party(root: &Path) -> std::io::Result<String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut crates = BTreeSet::new();
-    for name in CRATES {
+    for name in CRATES.iter().chain(ROBOT_CRATES) {
         let out = Command::new(&cargo)
             .current_dir(root)
             .args([
@@ -219,6 +233,59 @@ fn pack(
     Ok(fmu)
 }
 
+/// Writes the FMUs of `plans` (`package-fmus --robot`): every file of every FMU is
+/// gathered first, so a missing binary writes nothing.
+#[allow(clippy::too_many_arguments)]
+fn pack_robot(
+    plans: &[PlannedFmu],
+    root: &Path,
+    target: &Path,
+    profile: &str,
+    out: &Path,
+    platforms: &[&Platform],
+    licenses: &[ArchiveFile],
+) -> std::io::Result<Vec<PathBuf>> {
+    let mut archives = Vec::new();
+    for plan in plans {
+        let id = &*plan.info.identifier;
+        let prose_path = root
+            .join("docs")
+            .join("fmu")
+            .join(format!("{}.html", plan.prose));
+        let prose = std::fs::read_to_string(&prose_path)
+            .map_err(|e| io_error(format!("{}: {e}", prose_path.display())))?;
+        let mut files = Vec::new();
+        for p in platforms {
+            files.push(ArchiveFile {
+                path: format!("binaries/{}/{id}.{}", p.name, p.extension),
+                contents: stripped_binary(target, profile, p, &plan.crate_name, id)?,
+            });
+        }
+        let names: Vec<&str> = platforms.iter().map(|p| p.name).collect();
+        files.push(ArchiveFile {
+            path: "documentation/index.html".into(),
+            contents: index_html(&plan.info, &prose, &names).into_bytes(),
+        });
+        for f in licenses.iter().chain(&plan.resources) {
+            files.push(ArchiveFile {
+                path: f.path.clone(),
+                contents: f.contents.clone(),
+            });
+        }
+        archives.push((
+            out.join(format!("{id}.fmu")),
+            model_description(&plan.info),
+            files,
+        ));
+    }
+    let mut written = Vec::new();
+    for (fmu, xml, files) in archives {
+        write_fmu(&fmu, &xml, &files)?;
+        written.push(fmu);
+    }
+    Ok(written)
+}
+
 /// Writes the SSP from the FMUs in `fmu_dir`, then checks the archive as written; a bad
 /// archive is removed.
 fn write_ssp(fmu_dir: &Path, ssp: &Path) -> Result<(), Vec<String>> {
@@ -259,6 +326,10 @@ fn main() {
         .join("ssp")
         .join(format!("{}.ssp", ssp::SYSTEM_NAME));
     let mut write_descriptions = false;
+    let mut robot: Option<RobotRequest> = None;
+    fn robot_request(robot: &mut Option<RobotRequest>) -> &mut RobotRequest {
+        robot.get_or_insert_with(RobotRequest::default)
+    }
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         match arg.as_str() {
@@ -268,6 +339,18 @@ fn main() {
             "--ssp-out" => ssp_out = PathBuf::from(args.next().expect("--ssp-out needs a value")),
             "--check-ssp" => check_ssp(Path::new(&args.next().expect("--check-ssp needs a file"))),
             "--write-descriptions" => write_descriptions = true,
+            "--robot" => {
+                robot_request(&mut robot).robot =
+                    PathBuf::from(args.next().expect("--robot needs a URDF file"))
+            }
+            "--plant-robot" => {
+                robot_request(&mut robot).plant_robot = Some(PathBuf::from(
+                    args.next().expect("--plant-robot needs a URDF file"),
+                ))
+            }
+            "--tip" => robot_request(&mut robot).tip = args.next().expect("--tip needs a link"),
+            "--task" => robot_request(&mut robot).task = args.next().expect("--task needs xy|xyz"),
+            "--name" => robot_request(&mut robot).name = args.next().expect("--name needs a name"),
             "--interface-tables" => {
                 use adaptive_jacobian_fmu::fmi2::description::interface_table;
                 println!("{}", interface_table(&Controller::INFO));
@@ -290,6 +373,17 @@ fn main() {
             }
         }
     }
+    // --robot: read and check the descriptions before anything is written.
+    let robot_plans = robot.map(|request| {
+        if request.robot.as_os_str().is_empty() {
+            eprintln!("package-fmus: --plant-robot, --tip, --task and --name go with --robot");
+            std::process::exit(2);
+        }
+        robot_package::plan(&request).unwrap_or_else(|e| {
+            eprintln!("package-fmus: {e}; no FMU written");
+            std::process::exit(1);
+        })
+    });
     let target =
         std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), PathBuf::from);
     let licenses = (|| -> std::io::Result<Vec<ArchiveFile>> {
@@ -311,6 +405,20 @@ fn main() {
         eprintln!("package-fmus: licences: {e}");
         std::process::exit(1);
     });
+    if let Some(plans) = robot_plans {
+        match pack_robot(
+            &plans, &root, &target, &profile, &out, &platforms, &licenses,
+        ) {
+            Ok(written) => written
+                .iter()
+                .for_each(|f| println!("wrote {}", f.display())),
+            Err(e) => {
+                eprintln!("package-fmus: {e}");
+                std::process::exit(1);
+            }
+        }
+        return;
+    }
     let [controller, plant, null] = CRATES else {
         unreachable!()
     };

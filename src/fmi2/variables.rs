@@ -294,6 +294,9 @@ pub const UNITS: &[UnitDef] = &[
     unit("A", 0, 0, 0, 1, 0),
     unit("N.m", 1, 2, -2, 0, 0),
     unit("N.m/A", 1, 2, -2, -1, 0),
+    // Joint-space quantities of prismatic joints (src/models/robot_plant.rs).
+    unit("N", 1, 1, -2, 0, 0),
+    unit("N/A", 1, 1, -2, -1, 0),
     unit("N.m.s/rad", 1, 2, -1, 0, -1),
     unit("N.s/m", 1, 0, -1, 0, 0),
     unit("N/m", 1, 0, -2, 0, 0),

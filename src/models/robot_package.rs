@@ -5,8 +5,97 @@
 //! chain, since the controller's parametrization (ϕk, ϕd, one actuator gain per joint) is
 //! built from the nominal description.
 
-use crate::chain::urdf::ChainDescription;
-use crate::chain::JointKind;
+use std::path::{Path, PathBuf};
+
+use super::robot_plant;
+use super::robot_resources::RobotResources;
+use crate::chain::urdf::{read_description, ChainDescription};
+use crate::chain::{JointKind, Task};
+use crate::fmi2::model::ModelInfo;
+use crate::fmi2::package::ArchiveFile;
+use crate::fmi2::variables::check_table;
+
+/// What `package-fmus --robot` is asked for.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RobotRequest {
+    /// `--name`: the FMUs are `<name>Controller` and `<name>Plant`.
+    pub name: String,
+    /// `--robot`: the nominal description (the controller's).
+    pub robot: PathBuf,
+    /// `--plant-robot`: the true arm (the plant's); `None`: the nominal one.
+    pub plant_robot: Option<PathBuf>,
+    /// `--tip`: the link whose origin is the task point.
+    pub tip: String,
+    /// `--task`: `xy` or `xyz`.
+    pub task: String,
+}
+
+/// One FMU to write: its interface, the cdylib crate whose binary it ships (renamed to the
+/// identifier), its `resources/` files and the name of its prose in docs/fmu/.
+pub struct PlannedFmu {
+    pub info: ModelInfo,
+    pub crate_name: String,
+    pub resources: Vec<ArchiveFile>,
+    pub prose: &'static str,
+}
+
+fn read_robot(path: &Path, tip: &str, task: Task) -> Result<(String, ChainDescription), String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let description =
+        read_description(&text, tip, task).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok((text, description))
+}
+
+/// Reads and checks everything `request` names and returns the FMUs to write; nothing is
+/// written, so a bad description writes no FMU. The errors name the file and the element.
+pub fn plan(request: &RobotRequest) -> Result<Vec<PlannedFmu>, String> {
+    check_name(&request.name)?;
+    let task: Task = request.task.parse().map_err(|e| format!("--task: {e}"))?;
+    let (nominal_text, nominal) = read_robot(&request.robot, &request.tip, task)?;
+    let (true_text, truth) = match &request.plant_robot {
+        Some(path) => {
+            let (text, truth) = read_robot(path, &request.tip, task)?;
+            check_same_structure(&nominal, &truth).map_err(|e| {
+                format!(
+                    "--plant-robot {} does not have the structure of --robot {}: {e}",
+                    path.display(),
+                    request.robot.display()
+                )
+            })?;
+            (text, truth)
+        }
+        None => (nominal_text.clone(), nominal.clone()),
+    };
+    debug_assert_eq!(nominal.joints.len(), truth.joints.len());
+    let n = nominal.joints.len();
+    let plant = RobotResources {
+        identifier: format!("{}Plant", request.name),
+        tip: request.tip.clone(),
+        task,
+        urdf: true_text,
+    };
+    let plant_info = match n {
+        2 => robot_plant::model_info::<2>(&plant)?,
+        3 => robot_plant::model_info::<3>(&plant)?,
+        _ => {
+            return Err(format!(
+                "{}: {n} moving joints; the FMU binaries are built for arms of 2 (task xy) \
+                 and 3 (task xyz) joints",
+                request.robot.display()
+            ))
+        }
+    };
+    let _ = nominal_text;
+    check_table(&plant_info.variables, &plant_info.enumerations)
+        .map_err(|e| format!("{}: the plant's variable table: {e}", plant.identifier))?;
+    Ok(vec![PlannedFmu {
+        info: plant_info,
+        crate_name: format!("robot{n}_plant"),
+        resources: plant.files(),
+        prose: "RobotPlant",
+    }])
+}
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 

@@ -11,11 +11,26 @@
 //! `resources/robot.json`), read at `fmi2Instantiate`; its size N is fixed per binary
 //! ([`RobotPlant2`], [`RobotPlant3`]).
 
-use nalgebra::SVector;
+use std::borrow::Cow;
+use std::path::Path;
+use std::sync::Arc;
 
+use nalgebra::{Matrix3, SVector, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::plant::Plant;
+use super::robot_resources::RobotResources;
 use crate::chain::dynamics::forward_dynamics;
 use crate::chain::kinematics::{forward_kinematics, jacobian, task_position};
-use crate::chain::{Chain, ChainData};
+use crate::chain::{BodyInertia, Chain, ChainData, Joint, JointKind, Task};
+use crate::fmi2::model::{DefaultExperiment, Log, Model, ModelInfo, StepOutcome, Store};
+use crate::fmi2::variables::{EnumerationType, Integer, Reals, TableBuilder, VarSpec};
+
+/// The enumeration `kt_source` takes its items from: the paper plant's, so both plants
+/// read the same start values.
+const ACTUATOR_GAIN_SOURCE: EnumerationType = Plant::ENUMERATIONS[0];
+/// Item 1 of [`ACTUATOR_GAIN_SOURCE`]: KT from the schedule parameters.
+const KT_FROM_SCHEDULE: i32 = 1;
 
 /// θ̈ = M⁻¹ (τ - C θ̇ - g - D θ̇) of `chain` at (q, qd); `None` where M is not positive
 /// definite or the result is not finite. `data` is the workspace (left placed at q).
@@ -116,6 +131,573 @@ pub fn energy<const N: usize>(
         })
         .sum();
     kinetic + potential
+}
+
+// ---------------------------------------------------------------------------------------
+// The FMU model
+// ---------------------------------------------------------------------------------------
+
+/// The plant's variables: typed handles into the store, from [`table`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PlantVariables {
+    pub u: Reals,
+    pub kt: Reals,
+    pub theta: Reals,
+    pub theta_dot: Reals,
+    pub x: Reals,
+    pub x_dot: Reals,
+    pub tau: Reals,
+    pub theta0: Reals,
+    pub theta_dot0: Reals,
+    pub kt0: Reals,
+    pub kt1: Reals,
+    pub kt2: Reals,
+    pub t_kt1: Reals,
+    pub t_kt2: Reals,
+    pub gravity: Reals,
+    pub damping: Reals,
+    pub max_substep: Reals,
+    pub max_joint_rate: Reals,
+    pub kt_source: Integer,
+}
+
+/// Units of a joint-space quantity per joint kind: (revolute, prismatic).
+type JointUnits = (&'static str, &'static str);
+const ANGLE: JointUnits = ("rad", "m");
+const RATE: JointUnits = ("rad/s", "m/s");
+const EFFORT: JointUnits = ("N.m", "N");
+const GAIN: JointUnits = ("N.m/A", "N/A");
+const FRICTION: JointUnits = ("N.m.s/rad", "N.s/m");
+
+/// Declares a joint-space array `name[1..N]`: one array when every joint has the same
+/// kind, else one scalar `name[i]` per joint (consecutive value references, the same FMI
+/// names) so that each element carries its joint's unit (rad or m, N.m or N, ...).
+fn joint_array<const N: usize>(
+    chain: &Chain<N>,
+    units: JointUnits,
+    name: &str,
+    start: Option<[f64; N]>,
+    description: &str,
+    mut declare: impl FnMut(String, usize, &'static str, Option<Vec<f64>>, String) -> Reals,
+) -> Reals {
+    let unit = |i: usize| match chain.joints[i].kind {
+        JointKind::Revolute => units.0,
+        JointKind::Prismatic => units.1,
+    };
+    if (0..N).all(|i| unit(i) == unit(0)) {
+        return declare(
+            name.into(),
+            N,
+            unit(0),
+            start.map(|s| s.to_vec()),
+            description.into(),
+        );
+    }
+    let first = (0..N)
+        .map(|i| {
+            declare(
+                format!("{name}[{}]", i + 1),
+                1,
+                unit(i),
+                start.map(|s| vec![s[i]]),
+                format!("{description} (joint {})", chain.joints[i].name),
+            )
+        })
+        .collect::<Vec<_>>()[0];
+    Reals {
+        vr: first.vr,
+        len: N,
+    }
+}
+
+/// The variable table of the plant for `chain` and its handles.
+pub fn table<const N: usize>(chain: &Chain<N>) -> (Vec<VarSpec>, PlantVariables) {
+    let joints = chain
+        .joints
+        .iter()
+        .map(|j| j.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let b = std::cell::RefCell::new(TableBuilder::new());
+    let input = |n: String, len, unit, start: Option<Vec<f64>>, d: String| {
+        b.borrow_mut()
+            .input(n, len, unit, start.unwrap_or_default(), d)
+    };
+    let output = |n: String, len, unit, _: Option<Vec<f64>>, d: String| {
+        b.borrow_mut().output(n, len, unit, d)
+    };
+    let parameter = |n: String, len, unit, start: Option<Vec<f64>>, d: String| {
+        b.borrow_mut()
+            .parameter(n, len, unit, start.unwrap_or_default(), d)
+    };
+    let ones = Some([1.0; N]);
+    let zeros = Some([0.0; N]);
+    let u = b.borrow_mut().input(
+        "u",
+        N,
+        "A",
+        vec![0.0; N],
+        "Motor currents u, held over each communication step",
+    );
+    let kt = joint_array(
+        chain,
+        GAIN,
+        "KT",
+        ones,
+        "Actuator gain KT (used when kt_source = input)",
+        &input,
+    );
+    let theta = joint_array(
+        chain,
+        ANGLE,
+        "theta",
+        None,
+        &format!("Joint coordinates theta (joints {joints})"),
+        &output,
+    );
+    let theta_dot = joint_array(chain, RATE, "theta_dot", None, "Joint rates", &output);
+    let x = b.borrow_mut().output(
+        "x",
+        N,
+        "m",
+        format!(
+            "Task position x: the {} components of the origin of link '{}' in the frame of \
+             '{}', true kinematics",
+            chain.task, chain.tip_link, chain.root_link
+        ),
+    );
+    let x_dot = b.borrow_mut().output(
+        "x_dot",
+        N,
+        "m/s",
+        "Task velocity x_dot = J(theta) theta_dot, true kinematics",
+    );
+    let tau = joint_array(
+        chain,
+        EFFORT,
+        "tau",
+        None,
+        "Joint torque (force) KT u over the last step",
+        &output,
+    );
+    let theta0 = joint_array(
+        chain,
+        ANGLE,
+        "theta0",
+        zeros,
+        "Initial joint coordinates",
+        &parameter,
+    );
+    let theta_dot0 = joint_array(
+        chain,
+        RATE,
+        "theta_dot0",
+        zeros,
+        "Initial joint rates",
+        &parameter,
+    );
+    let kt0 = joint_array(
+        chain,
+        GAIN,
+        "KT0",
+        ones,
+        "Actuator gain for t < t_KT1 (kt_source = schedule)",
+        &parameter,
+    );
+    let kt1 = joint_array(
+        chain,
+        GAIN,
+        "KT1",
+        ones,
+        "Actuator gain for t_KT1 <= t < t_KT2",
+        &parameter,
+    );
+    let kt2 = joint_array(
+        chain,
+        GAIN,
+        "KT2",
+        ones,
+        "Actuator gain for t >= t_KT2",
+        &parameter,
+    );
+    let t_kt1 = b.borrow_mut().parameter(
+        "t_KT1",
+        1,
+        "s",
+        &[5.0][..],
+        "First switching time of the KT schedule",
+    );
+    let t_kt2 = b.borrow_mut().parameter(
+        "t_KT2",
+        1,
+        "s",
+        &[13.0][..],
+        "Second switching time of the KT schedule; >= t_KT1",
+    );
+    let g = chain.gravity;
+    let gravity = b.borrow_mut().parameter(
+        "gravity",
+        3,
+        "m/s2",
+        vec![g.x, g.y, g.z],
+        format!(
+            "Gravitational acceleration in the frame of '{}' (the robot's root link)",
+            chain.root_link
+        ),
+    );
+    let damping = joint_array(
+        chain,
+        FRICTION,
+        "damping",
+        Some(std::array::from_fn(|i| chain.joints[i].damping)),
+        "Viscous friction coefficient (URDF <dynamics damping>)",
+        &parameter,
+    );
+    let max_substep = b.borrow_mut().parameter(
+        "max_substep",
+        1,
+        "s",
+        &[2.5e-5][..],
+        "Largest RK4 sub-step inside a communication step; > 0",
+    );
+    let max_joint_rate = b.borrow_mut().parameter(
+        "max_joint_rate",
+        1,
+        "rad/s",
+        &[1e4][..],
+        "A joint rate beyond this (rad/s, or m/s for a prismatic joint) counts as \
+         divergence: the step is discarded",
+    );
+    let kt_source = b.borrow_mut().enum_parameter(
+        "kt_source",
+        ACTUATOR_GAIN_SOURCE.name,
+        1,
+        "Where KT comes from: the schedule parameters or the KT input",
+    );
+    let vars = PlantVariables {
+        u,
+        kt,
+        theta,
+        theta_dot,
+        x,
+        x_dot,
+        tau,
+        theta0,
+        theta_dot0,
+        kt0,
+        kt1,
+        kt2,
+        t_kt1,
+        t_kt2,
+        gravity,
+        damping,
+        max_substep,
+        max_joint_rate,
+        kt_source,
+    };
+    (b.into_inner().finish(), vars)
+}
+
+/// The model description's facts for the plant of `chain` named `identifier`.
+fn info_for<const N: usize>(identifier: &str, chain: &Chain<N>) -> (ModelInfo, PlantVariables) {
+    let (variables, vars) = table(chain);
+    let joints = chain
+        .joints
+        .iter()
+        .map(|j| j.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let info = ModelInfo {
+        identifier: Cow::Owned(identifier.to_string()),
+        description: Cow::Owned(format!(
+            "Serial arm '{}' from resources/robot.urdf ({N} moving joints: {joints}; tip \
+             '{}', task {}) with DC motors, M(theta) theta_ddot + C theta_dot + g + D \
+             theta_dot = KT u (Zhou et al., Complexity 2020, 5070354, (1)-(3), with gravity \
+             and viscous friction), KT piecewise constant in time or an input",
+            chain.name, chain.tip_link, chain.task
+        )),
+        variables: variables.into(),
+        enumerations: vec![ACTUATOR_GAIN_SOURCE].into(),
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 20.0,
+            step_size: 1e-4,
+        },
+    };
+    (info, vars)
+}
+
+/// The interface of the plant FMU of the robot in `resources` (what `fmi2Instantiate`
+/// builds too, so the GUID of the packed model description matches the binary's).
+pub fn model_info<const N: usize>(resources: &RobotResources) -> Result<ModelInfo, String> {
+    let chain = resources.chain::<N>()?;
+    Ok(info_for(&resources.identifier, &chain).0)
+}
+
+/// What is read from the resources at instantiation and not serialized with the state.
+#[derive(Clone, Debug)]
+struct Robot<const N: usize> {
+    /// The true arm; its gravity and damping are set from the parameters at each step.
+    chain: Chain<N>,
+    data: ChainData<N>,
+    info: Arc<ModelInfo>,
+    vars: PlantVariables,
+}
+
+impl<const N: usize> Default for Robot<N> {
+    /// An empty placeholder (what serde puts in a deserialized model before
+    /// [`Model::restore_unserialized`] brings the running model's robot back).
+    fn default() -> Self {
+        let none = Reals { vr: 0, len: 0 };
+        Robot {
+            chain: placeholder_chain(),
+            data: ChainData::default(),
+            info: Arc::new(ModelInfo {
+                identifier: Cow::Borrowed(""),
+                description: Cow::Borrowed(""),
+                variables: Vec::new().into(),
+                enumerations: Vec::new().into(),
+                default_experiment: DefaultExperiment {
+                    start_time: 0.0,
+                    stop_time: 0.0,
+                    step_size: 0.0,
+                },
+            }),
+            vars: PlantVariables {
+                u: none,
+                kt: none,
+                theta: none,
+                theta_dot: none,
+                x: none,
+                x_dot: none,
+                tau: none,
+                theta0: none,
+                theta_dot0: none,
+                kt0: none,
+                kt1: none,
+                kt2: none,
+                t_kt1: none,
+                t_kt2: none,
+                gravity: none,
+                damping: none,
+                max_substep: none,
+                max_joint_rate: none,
+                kt_source: Integer { vr: 0 },
+            },
+        }
+    }
+}
+
+fn placeholder_chain<const N: usize>() -> Chain<N> {
+    Chain {
+        name: String::new(),
+        root_link: String::new(),
+        joints: std::array::from_fn(|_| Joint {
+            name: String::new(),
+            child_link: String::new(),
+            kind: JointKind::Revolute,
+            axis: Vector3::z(),
+            origin_rotation: Matrix3::identity(),
+            origin_translation: Vector3::zeros(),
+            damping: 0.0,
+        }),
+        bodies: [BodyInertia::zero(); N],
+        tip_link: String::new(),
+        tip_offset: Vector3::zeros(),
+        task: Task::Xy,
+        gravity: Vector3::zeros(),
+        kinematic_parameters: Vec::new(),
+    }
+}
+
+/// The plant FMU model of an N-joint arm; its state (θ, θ̇) lives in the store's outputs.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct RobotPlant<const N: usize> {
+    #[serde(skip)]
+    robot: Robot<N>,
+}
+
+/// The plant of a 2-joint arm (task xy), one FMU binary.
+pub type RobotPlant2 = RobotPlant<2>;
+/// The plant of a 3-joint arm (task xyz), one FMU binary.
+pub type RobotPlant3 = RobotPlant<3>;
+
+impl<const N: usize> RobotPlant<N> {
+    /// The plant of the robot `resources` describes.
+    pub fn from_resources(resources: &RobotResources) -> Result<Self, String> {
+        let chain = resources.chain::<N>()?;
+        let (info, vars) = info_for(&resources.identifier, &chain);
+        Ok(RobotPlant {
+            robot: Robot {
+                chain,
+                data: ChainData::default(),
+                info: Arc::new(info),
+                vars,
+            },
+        })
+    }
+
+    /// KT at time `t`: the schedule, or the input.
+    fn actuator_gain(&self, store: &Store, t: f64) -> SVector<f64, N> {
+        let v = &self.robot.vars;
+        if store.integer(v.kt_source.vr) != KT_FROM_SCHEDULE {
+            store.vector(v.kt.vr)
+        } else if t < store.real(v.t_kt1.vr) {
+            store.vector(v.kt0.vr)
+        } else if t < store.real(v.t_kt2.vr) {
+            store.vector(v.kt1.vr)
+        } else {
+            store.vector(v.kt2.vr)
+        }
+    }
+
+    /// Writes x, ẋ (true kinematics) and τ for the state in the store.
+    fn write_outputs(&mut self, store: &mut Store, torque: &SVector<f64, N>) {
+        let v = self.robot.vars;
+        let theta: SVector<f64, N> = store.vector(v.theta.vr);
+        let theta_dot: SVector<f64, N> = store.vector(v.theta_dot.vr);
+        let (x, x_dot) = task_motion(&self.robot.chain, &mut self.robot.data, &theta, &theta_dot);
+        store.set_vector(v.x.vr, &x);
+        store.set_vector(v.x_dot.vr, &x_dot);
+        store.set_vector(v.tau.vr, torque);
+    }
+
+    /// Gravity and friction from the parameters into the arm (a few copies, no
+    /// allocation: they are parameters of the model, read when the step uses them).
+    fn apply_parameters(&mut self, store: &Store) {
+        let v = self.robot.vars;
+        self.robot.chain.gravity = store.vector(v.gravity.vr);
+        for i in 0..N {
+            self.robot.chain.joints[i].damping = store.real(v.damping.at(i));
+        }
+    }
+}
+
+impl<const N: usize> Model for RobotPlant<N> {
+    fn instantiate(resources: Option<&Path>) -> Result<Self, String> {
+        let dir = resources.ok_or(
+            "no resources folder (fmuResourceLocation missing or not a local file: URI): \
+             the robot description is in resources/robot.urdf",
+        )?;
+        Self::from_resources(&RobotResources::read(dir)?)
+    }
+
+    fn info(&self) -> Arc<ModelInfo> {
+        self.robot.info.clone()
+    }
+
+    fn restore_unserialized(&mut self, running: &Self) {
+        self.robot = running.robot.clone();
+    }
+
+    fn initial_outputs(&mut self, store: &mut Store, time: f64) {
+        let v = self.robot.vars;
+        let theta0: SVector<f64, N> = store.vector(v.theta0.vr);
+        let theta_dot0: SVector<f64, N> = store.vector(v.theta_dot0.vr);
+        store.set_vector(v.theta.vr, &theta0);
+        store.set_vector(v.theta_dot.vr, &theta_dot0);
+        let u: SVector<f64, N> = store.vector(v.u.vr);
+        let torque = self.actuator_gain(store, time).component_mul(&u);
+        self.write_outputs(store, &torque);
+    }
+
+    fn exit_initialization(
+        &mut self,
+        store: &mut Store,
+        time: f64,
+        _log: &mut dyn Log,
+    ) -> Result<(), String> {
+        let v = self.robot.vars;
+        for (name, r) in [
+            ("theta0", v.theta0),
+            ("theta_dot0", v.theta_dot0),
+            ("KT0", v.kt0),
+            ("KT1", v.kt1),
+            ("KT2", v.kt2),
+            ("gravity", v.gravity),
+        ] {
+            for i in 0..r.len {
+                let x = store.real(r.at(i));
+                if !x.is_finite() {
+                    return Err(format!("{name}[{}] = {x} must be finite", i + 1));
+                }
+            }
+        }
+        for i in 0..N {
+            let d = store.real(v.damping.at(i));
+            if !(d.is_finite() && d >= 0.0) {
+                return Err(format!("damping[{}] = {d} must be finite and >= 0", i + 1));
+            }
+        }
+        let (t1, t2) = (store.real(v.t_kt1.vr), store.real(v.t_kt2.vr));
+        if t1.is_nan() || t2.is_nan() || t2 < t1 {
+            return Err(format!("t_KT1 = {t1}, t_KT2 = {t2}: need t_KT1 <= t_KT2"));
+        }
+        let substep = store.real(v.max_substep.vr);
+        if !(substep.is_finite() && substep > 0.0) {
+            return Err(format!("max_substep = {substep} must be finite and > 0"));
+        }
+        let bound = store.real(v.max_joint_rate.vr);
+        if bound.is_nan() || bound <= 0.0 {
+            return Err(format!("max_joint_rate = {bound} must be > 0"));
+        }
+        self.initial_outputs(store, time);
+        Ok(())
+    }
+
+    fn do_step(
+        &mut self,
+        store: &mut Store,
+        time: f64,
+        step: f64,
+        _log: &mut dyn Log,
+    ) -> StepOutcome {
+        let v = self.robot.vars;
+        // KT held over the step at its value at the midpoint (as in the paper plant): a
+        // switch time on a step boundary is never blurred by rounding.
+        let kt = self.actuator_gain(store, time + 0.5 * step);
+        let u: SVector<f64, N> = store.vector(v.u.vr);
+        let torque = kt.component_mul(&u);
+        let n = substeps(step, store.real(v.max_substep.vr));
+        if n > 1e7 {
+            return StepOutcome::Discard {
+                message: format!(
+                    "a step of {step} s needs {n} RK4 sub-steps of max_substep; refusing \
+                     (take smaller communication steps)"
+                ),
+                terminate: false,
+            };
+        }
+        self.apply_parameters(store);
+        let mut theta: SVector<f64, N> = store.vector(v.theta.vr);
+        let mut theta_dot: SVector<f64, N> = store.vector(v.theta_dot.vr);
+        let bound = store.real(v.max_joint_rate.vr);
+        let robot = &mut self.robot;
+        if !integrate(
+            &robot.chain,
+            &mut robot.data,
+            &mut theta,
+            &mut theta_dot,
+            &torque,
+            step / n,
+            n as u64,
+            bound,
+        ) {
+            return StepOutcome::Discard {
+                message: format!(
+                    "the arm diverges (|theta_dot| > max_joint_rate = {bound} or not finite) \
+                     within [{time}, {}] with u = {:?} A; state kept at t = {time}",
+                    time + step,
+                    u.as_slice()
+                ),
+                terminate: true,
+            };
+        }
+        store.set_vector(v.theta.vr, &theta);
+        store.set_vector(v.theta_dot.vr, &theta_dot);
+        self.write_outputs(store, &torque);
+        StepOutcome::Ok
+    }
 }
 
 #[cfg(test)]

@@ -15,6 +15,7 @@
 pub mod dynamics;
 mod error;
 pub mod kinematics;
+pub mod law;
 mod spatial;
 pub mod urdf;
 

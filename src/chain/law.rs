@@ -1,0 +1,874 @@
+//! The paper's adaptive inverse-Jacobian law (22)-(26) and the comparison laws (41), (42)
+//! for any [`Chain`] with n = m moving joints (task xy or xyz): the general form of
+//! `crate::control` (which writes the 2-DOF regressors out by hand). See docs/robots.md.
+//!
+//! Parametrisation (docs/chain.md):
+//! - the kinematic estimate ϕ̂k is held in the full offset matrix d̂ = [d̂_1 .. d̂_N]
+//!   (3 x N, column k-1 = offset d_k in body k-1's frame, d_N the tip offset) with an
+//!   *active* mask: the entries that are non-zero in the nominal description are ϕk, the
+//!   others stay at 0 and are never adapted. Ĵ is the Jacobian of the chain whose offsets
+//!   are d̂ (= J0 + Σ ϕ̂k,i Ji, affine in ϕ̂k); Ykᵀ and the ϕ̂k-part of dĴ/dt come from the
+//!   offset regressor blocks [ω_{k-1}(ζ)×] W_{k-1};
+//! - the dynamic estimate ϕ̂d is the 10 x N matrix of the bodies' inertial parameters
+//!   (Pinocchio order) with an active mask: the entries whose regressor column is not
+//!   identically zero (checked numerically, [`dynamic_structure`]). The regressor Yd uses the
+//!   nominal geometry (the description's offsets) and the controller's gravity, as the
+//!   paper's Yd uses the known l1 in a3 = l1 (m cx)2: the kinematic uncertainty enters the
+//!   law through Ĵ only;
+//! - the actuator estimate ϕ̂a, one per joint, through diag(δo) ϕ̂a as in (22), (26).
+//!
+//! Fixed sizes: N is a const generic and every quantity on the step path is a fixed-size
+//! nalgebra matrix or [`ChainData`] on the stack; [`evaluate`] does not allocate.
+
+#![allow(clippy::needless_range_loop)]
+
+use nalgebra::{DMatrix, Matrix2, Matrix3, SMatrix, SVector, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::dynamics::{crba, dynamic_regressor};
+use super::kinematics::{
+    forward_kinematics, jacobian, jacobian_time_derivative, offset_regressor_blocks,
+};
+use super::spatial::join;
+use super::{Chain, ChainData, JointKind};
+use crate::control::{DesignRuleViolation, Law};
+use crate::math;
+
+/// Offsets d_1..d_N as the columns of a 3 x N matrix (the full kinematic parameter vector).
+pub type Offsets<const N: usize> = SMatrix<f64, 3, N>;
+/// Inertial parameters of the N bodies as the columns of a 10 x N matrix.
+pub type Inertials<const N: usize> = SMatrix<f64, 10, N>;
+
+/// The estimates of the general law: ϕ̂k (in the full offset matrix), ϕ̂d, ϕ̂a. The same type
+/// carries their rates in [`RobotOutput::rates`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RobotEstimates<const N: usize> {
+    /// d̂: column k-1 is the offset d_k (inactive entries 0).
+    pub phi_k: Offsets<N>,
+    /// ϕ̂d: column b is body b's 10 inertial parameters.
+    pub phi_d: Inertials<N>,
+    /// ϕ̂a, one per joint.
+    pub phi_a: SVector<f64, N>,
+}
+
+impl<const N: usize> RobotEstimates<N> {
+    /// The nominal model of a description: its offsets, its inertial parameters and
+    /// ϕ̂a = 0 (K = KT assumed).
+    pub fn nominal(chain: &Chain<N>) -> Self {
+        Self {
+            phi_k: nominal_offsets(chain),
+            phi_d: nominal_inertials(chain),
+            phi_a: SVector::zeros(),
+        }
+    }
+}
+
+/// The offsets d_1..d_N of a chain.
+pub fn nominal_offsets<const N: usize>(chain: &Chain<N>) -> Offsets<N> {
+    let mut d = Offsets::<N>::zeros();
+    for k in 1..=N {
+        d.set_column(k - 1, &chain.offset(k));
+    }
+    d
+}
+
+/// The inertial parameters of a chain's bodies.
+pub fn nominal_inertials<const N: usize>(chain: &Chain<N>) -> Inertials<N> {
+    Inertials::<N>::from_fn(|r, b| chain.bodies[b].parameters()[r])
+}
+
+/// The active entries of d̂: those that are ϕk ([`Chain::kinematic_parameters`]).
+pub fn kinematic_mask<const N: usize>(chain: &Chain<N>) -> SMatrix<bool, 3, N> {
+    let mut mask = SMatrix::<bool, 3, N>::from_element(false);
+    for p in &chain.kinematic_parameters {
+        mask[(p.component, p.offset - 1)] = true;
+    }
+    mask
+}
+
+/// What the numerical analysis of the dynamic regressor found ([`dynamic_structure`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DynamicStructure<const N: usize> {
+    /// Entries of ϕd whose regressor column is not identically zero: the adapted ones.
+    pub active: SMatrix<bool, 10, N>,
+    /// The number of base parameters: the rank of the regressor stacked over random
+    /// states (Gautier-Khalil), ≤ the number of active entries.
+    pub base_parameters: usize,
+}
+
+/// Stacks Yd(θ, θ̇, θ̇r, θ̈r) of the nominal chain over `samples` pseudo-random states
+/// (deterministic) and returns the non-zero columns and the numerical rank (singular values
+/// above 1e-9 of the largest). The rank is the number of base parameters; the remaining
+/// linear dependencies among the active columns are harmless to the adaptation law (their
+/// null-space combination does not enter Yd ϕ̂d, hence not u, and the Lyapunov argument of
+/// the paper needs no identifiability), so the law adapts the active entries themselves,
+/// which keep their physical names, rather than the base combinations.
+pub fn dynamic_structure<const N: usize>(chain: &Chain<N>, samples: usize) -> DynamicStructure<N> {
+    let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+    let mut uniform = |r: f64| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        r * (2.0 * ((state >> 11) as f64 / (1u64 << 53) as f64) - 1.0)
+    };
+    let rows = samples * N;
+    let mut stacked = DMatrix::<f64>::zeros(rows, 10 * N);
+    let mut data = ChainData::<N>::default();
+    for s in 0..samples {
+        let q = SVector::<f64, N>::from_fn(|_, _| uniform(3.0));
+        let qd = SVector::<f64, N>::from_fn(|_, _| uniform(2.0));
+        let qd_r = SVector::<f64, N>::from_fn(|_, _| uniform(2.0));
+        let qdd_r = SVector::<f64, N>::from_fn(|_, _| uniform(5.0));
+        forward_kinematics(chain, &mut data, &q);
+        let y = dynamic_regressor(chain, &data, &qd, &qd_r, &qdd_r);
+        for b in 0..N {
+            for c in 0..10 {
+                for r in 0..N {
+                    stacked[(s * N + r, b * 10 + c)] = y[b][(r, c)];
+                }
+            }
+        }
+    }
+    let scale = stacked.amax().max(f64::MIN_POSITIVE);
+    let active = SMatrix::<bool, 10, N>::from_fn(|c, b| {
+        (0..rows).any(|r| stacked[(r, b * 10 + c)].abs() > 1e-12 * scale)
+    });
+    let sv = stacked.singular_values();
+    let smax = sv.max();
+    let base_parameters = sv.iter().filter(|&&v| v > 1e-9 * smax).count();
+    DynamicStructure {
+        active,
+        base_parameters,
+    }
+}
+
+/// Gains of the general law (Sec. 3.3), diagonal matrices by their diagonals. Entries of
+/// Γk, Γd for inactive parameters are 0 (they are never adapted).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RobotGains<const N: usize> {
+    /// α in (7), 1/s.
+    pub alpha: f64,
+    /// φ in (24), s.
+    pub phi: f64,
+    /// Kr of (22), (23), N m s/rad (N s/m for a prismatic joint).
+    pub kr: SVector<f64, N>,
+    /// K of (22): the controller's nominal motor constants, N m/A.
+    pub k: SVector<f64, N>,
+    /// Kv of (41), per task coordinate.
+    pub kv: SVector<f64, N>,
+    /// Kp of (41), per task coordinate.
+    pub kp: SVector<f64, N>,
+    /// Γk of (24) in the layout of d̂.
+    pub gamma_k: Offsets<N>,
+    /// Γd of (25) in the layout of ϕ̂d.
+    pub gamma_d: Inertials<N>,
+    /// Γa of (26).
+    pub gamma_a: SVector<f64, N>,
+}
+
+/// Scalars from which [`RobotGains::for_chain`] derives the default gains of a robot
+/// (docs/robots.md, "Choosing the gains").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GainRule {
+    /// α, 1/s: the task-space error decays like exp(-α t) once s ≈ 0.
+    pub alpha: f64,
+    /// φ, s (α φ ≤ 1).
+    pub phi: f64,
+    /// κ, 1/s: the joint loop's bandwidth, Kr_i = κ max_θ M_ii(θ).
+    pub kappa: f64,
+    /// γk, 1/s: the rate of the kinematic adaptation, Γk = γk α (L / v)² on every active
+    /// offset (L the reach, v the task speed of the trajectory): (24) with
+    /// |Yk(θ, θ̇r)| ≈ v / L and Δx ≈ -Yk Δϕk / α gives dΔϕk/dt ≈ -γk Δϕk.
+    pub gamma_k: f64,
+    /// γd (dimensionless): Γd_j = γd p_j² / M_ref (s²/rad²), p_j the parameter's scale.
+    pub gamma_d: f64,
+    /// γa (dimensionless): Γa_i = γa / M_ref (s²/rad).
+    pub gamma_a: f64,
+}
+
+impl GainRule {
+    /// The defaults: α = 3, φ = 0.1, κ = 10, γk = 0.5, γd = 1, γa = 0.1.
+    pub const DEFAULT: GainRule = GainRule {
+        alpha: 3.0,
+        phi: 0.1,
+        kappa: 10.0,
+        gamma_k: 0.5,
+        gamma_d: 1.0,
+        gamma_a: 0.1,
+    };
+}
+
+/// Joint configurations the gain rule and [`home_configuration`] look at: every
+/// combination of {-1, -0.5, 0, 0.5, 1} rad per revolute joint and {-0.1, 0, 0.1} m per
+/// prismatic joint (5^N · 3^P points, at most 125 for N = 3).
+fn configuration_grid<const N: usize>(chain: &Chain<N>) -> Vec<SVector<f64, N>> {
+    let values = |i: usize| -> &'static [f64] {
+        match chain.joints[i].kind {
+            JointKind::Revolute => &[-1.0, -0.5, 0.0, 0.5, 1.0],
+            JointKind::Prismatic => &[-0.1, 0.0, 0.1],
+        }
+    };
+    let mut out = vec![SVector::<f64, N>::zeros()];
+    for i in 0..N {
+        out = out
+            .into_iter()
+            .flat_map(|q| {
+                values(i).iter().map(move |&v| {
+                    let mut q = q;
+                    q[i] = v;
+                    q
+                })
+            })
+            .collect();
+    }
+    out
+}
+
+/// The largest M_ii over the configuration grid (kg m² or kg), per joint.
+fn inertia_scale<const N: usize>(chain: &Chain<N>) -> SVector<f64, N> {
+    let mut data = ChainData::<N>::default();
+    let mut scale = SVector::<f64, N>::zeros();
+    for q in configuration_grid(chain) {
+        forward_kinematics(chain, &mut data, &q);
+        let m = crba(chain, &data);
+        for i in 0..N {
+            scale[i] = scale[i].max(m[(i, i)]);
+        }
+    }
+    scale
+}
+
+/// The reach of the arm: the sum of the offsets' lengths |d_1| + .. + |d_N|, m.
+pub fn reach<const N: usize>(chain: &Chain<N>) -> f64 {
+    (1..=N).map(|k| chain.offset(k).norm()).sum()
+}
+
+/// The default built-in reference of a robot: a circle of radius 0.1 L (L the reach) at
+/// 2 rad/s around the tip of the [`home_configuration`], in the plane of the first two task
+/// axes (xy), starting at phase 0 (xd(0) = centre + r e2).
+pub fn default_circle<const N: usize>(chain: &Chain<N>) -> TaskCircle<N> {
+    let home = home_configuration(chain);
+    let mut data = ChainData::<N>::default();
+    forward_kinematics(chain, &mut data, &home);
+    TaskCircle {
+        center: SVector::from_fn(|r, _| data.tip[r]),
+        radius: 0.1 * reach(chain),
+        rate: 2.0,
+        phase: 0.0,
+        axis_a: SVector::from_fn(|r, _| if r == 0 { 1.0 } else { 0.0 }),
+        axis_b: SVector::from_fn(|r, _| if r == 1 { 1.0 } else { 0.0 }),
+    }
+}
+
+/// The configuration of the grid (see `configuration_grid`) where the task Jacobian is best
+/// conditioned (largest |det J| / reach^m; the first one on ties): a default start pose
+/// whose neighbourhood the default circle stays in.
+pub fn home_configuration<const N: usize>(chain: &Chain<N>) -> SVector<f64, N> {
+    let mut data = ChainData::<N>::default();
+    let mut best = (SVector::<f64, N>::zeros(), -1.0);
+    for q in configuration_grid(chain) {
+        forward_kinematics(chain, &mut data, &q);
+        let det = determinant(&jacobian(&data)).abs();
+        if det > best.1 + 1e-12 {
+            best = (q, det);
+        }
+    }
+    best.0
+}
+
+impl<const N: usize> RobotGains<N> {
+    /// The default gains of a robot by `rule` for a trajectory of task speed `task_speed`
+    /// (m/s) (docs/robots.md): Kr_i = κ max M_ii, K = 1 N m/A, Kv = κ M_ref / L² (task),
+    /// Kp = α Kv, Γk = γk α (L / v)² on the active offsets,
+    /// Γd_j = γd p_j² / M_ref with p_j = max(|ϕd,j|, 0.1 max |ϕd| of its kind (mass, first
+    /// moment, inertia)) on the active entries, Γa = γa / M_ref; M_ref = max_i max M_ii.
+    pub fn for_chain(
+        chain: &Chain<N>,
+        structure: &DynamicStructure<N>,
+        rule: &GainRule,
+        task_speed: f64,
+    ) -> Self {
+        let m_scale = inertia_scale(chain);
+        let m_ref = m_scale.max().max(f64::MIN_POSITIVE);
+        let reach = reach(chain).max(1e-3);
+        let gamma_k = rule.gamma_k * rule.alpha * (reach / task_speed.max(1e-6)).powi(2);
+        let kv = SVector::<f64, N>::repeat(rule.kappa * m_ref / (reach * reach));
+        let kmask = kinematic_mask(chain);
+        let phi_d = nominal_inertials(chain);
+        // Scale of each kind of parameter among the active entries.
+        let kind = |c: usize| match c {
+            0 => 0,
+            1..=3 => 1,
+            _ => 2,
+        };
+        let mut kind_max = [0.0f64; 3];
+        for b in 0..N {
+            for c in 0..10 {
+                if structure.active[(c, b)] {
+                    kind_max[kind(c)] = kind_max[kind(c)].max(phi_d[(c, b)].abs());
+                }
+            }
+        }
+        let gamma_d = Inertials::<N>::from_fn(|c, b| {
+            if !structure.active[(c, b)] {
+                return 0.0;
+            }
+            let p = phi_d[(c, b)].abs().max(0.1 * kind_max[kind(c)]);
+            let p = if p > 0.0 { p } else { 1.0 };
+            rule.gamma_d * p * p / m_ref
+        });
+        Self {
+            alpha: rule.alpha,
+            phi: rule.phi,
+            kr: m_scale.map(|m| rule.kappa * m.max(f64::MIN_POSITIVE)),
+            k: SVector::repeat(1.0),
+            kv,
+            kp: rule.alpha * kv,
+            gamma_k: Offsets::<N>::from_fn(|r, c| if kmask[(r, c)] { gamma_k } else { 0.0 }),
+            gamma_d,
+            gamma_a: SVector::repeat(rule.gamma_a / m_ref),
+        }
+    }
+
+    /// The design rules of Sec. 3.3 (as [`crate::control::Gains::validate`]) on the active
+    /// entries: α > 0, φ ≥ 0, αφ ≤ 1, Kr, K, Kv, Kp > 0, Γk, Γd > 0 where active, Γa ≥ 0,
+    /// everything finite. Indices are 1-based positions among the active entries.
+    pub fn validate(
+        &self,
+        kinematic: &SMatrix<bool, 3, N>,
+        dynamic: &SMatrix<bool, 10, N>,
+    ) -> Result<(), DesignRuleViolation> {
+        let fail = |parameter, index, rule, value| {
+            Err(DesignRuleViolation {
+                parameter,
+                index,
+                rule,
+                value,
+            })
+        };
+        let scalar = |name, v: f64, ok: bool, rule| {
+            if !v.is_finite() {
+                fail(name, None, "must be finite", v)
+            } else if !ok {
+                fail(name, None, rule, v)
+            } else {
+                Ok(())
+            }
+        };
+        scalar(
+            "alpha",
+            self.alpha,
+            self.alpha > 0.0,
+            "must be > 0 (Sec. 3.3)",
+        )?;
+        scalar("phi", self.phi, self.phi >= 0.0, "must be >= 0 (Sec. 3.3)")?;
+        scalar(
+            "phi",
+            self.phi,
+            self.alpha * self.phi <= 1.0,
+            "must satisfy alpha*phi <= 1 (Sec. 3.3)",
+        )?;
+        let all = |name, values: &mut dyn Iterator<Item = f64>, positive: bool, rule| {
+            for (i, v) in values.enumerate() {
+                if !v.is_finite() {
+                    return fail(name, Some(i + 1), "must be finite", v);
+                }
+                if (positive && v <= 0.0) || v < 0.0 {
+                    return fail(name, Some(i + 1), rule, v);
+                }
+            }
+            Ok(())
+        };
+        const POS: &str = "must be > 0 (positive definite, Sec. 3.3)";
+        all("Kr", &mut self.kr.iter().copied(), true, POS)?;
+        all("K", &mut self.k.iter().copied(), true, POS)?;
+        all("Kv", &mut self.kv.iter().copied(), true, POS)?;
+        all("Kp", &mut self.kp.iter().copied(), true, POS)?;
+        all(
+            "Gamma_k",
+            &mut self
+                .gamma_k
+                .iter()
+                .zip(kinematic.iter())
+                .filter(|(_, &a)| a)
+                .map(|(&v, _)| v),
+            true,
+            POS,
+        )?;
+        all(
+            "Gamma_d",
+            &mut self
+                .gamma_d
+                .iter()
+                .zip(dynamic.iter())
+                .filter(|(_, &a)| a)
+                .map(|(&v, _)| v),
+            true,
+            POS,
+        )?;
+        all(
+            "Gamma_a",
+            &mut self.gamma_a.iter().copied(),
+            false,
+            "must be >= 0 (0 disables actuator adaptation)",
+        )
+    }
+}
+
+/// Serde helper: a fixed-size f64 matrix as the bit patterns of its entries, so that ±∞
+/// (the "off" value of the robust options) survive JSON.
+pub mod matrix_bits {
+    use nalgebra::SMatrix;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer, const R: usize, const C: usize>(
+        m: &SMatrix<f64, R, C>,
+        s: S,
+    ) -> Result<S::Ok, S::Error> {
+        m.iter()
+            .map(|v| v.to_bits())
+            .collect::<Vec<u64>>()
+            .serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>, const R: usize, const C: usize>(
+        d: D,
+    ) -> Result<SMatrix<f64, R, C>, D::Error> {
+        let bits = Vec::<u64>::deserialize(d)?;
+        if bits.len() != R * C {
+            return Err(serde::de::Error::custom(format!(
+                "expected {} values, got {}",
+                R * C,
+                bits.len()
+            )));
+        }
+        Ok(SMatrix::from_iterator(bits.into_iter().map(f64::from_bits)))
+    }
+}
+
+/// The robust options of `crate::robust` for any arm: current limit (anti-windup by
+/// conditional integration) and a box for the kinematic estimate. ±∞ switch them off.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RobotRobustness<const N: usize> {
+    /// |u_i| ≤ u_max,i, A.
+    #[serde(with = "matrix_bits")]
+    pub u_max: SVector<f64, N>,
+    /// Lower corner of the box for d̂ (inactive entries: -∞).
+    #[serde(with = "matrix_bits")]
+    pub phi_k_min: Offsets<N>,
+    /// Upper corner of the box for d̂ (inactive entries: +∞).
+    #[serde(with = "matrix_bits")]
+    pub phi_k_max: Offsets<N>,
+}
+
+impl<const N: usize> RobotRobustness<N> {
+    /// Every option off.
+    pub fn off() -> Self {
+        Self {
+            u_max: SVector::repeat(f64::INFINITY),
+            phi_k_min: Offsets::repeat(f64::NEG_INFINITY),
+            phi_k_max: Offsets::repeat(f64::INFINITY),
+        }
+    }
+}
+
+/// Sampled measurements θ, θ̇, x, ẋ (the task coordinates of the tip).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobotMeasurement<const N: usize> {
+    pub theta: SVector<f64, N>,
+    pub theta_dot: SVector<f64, N>,
+    pub x: SVector<f64, N>,
+    pub x_dot: SVector<f64, N>,
+}
+
+/// The desired task state xd, ẋd, ẍd.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TaskDesired<const N: usize> {
+    pub x: SVector<f64, N>,
+    pub x_dot: SVector<f64, N>,
+    pub x_ddot: SVector<f64, N>,
+}
+
+/// The built-in reference for m = 2 or 3: xd(t) = c + r (sin(ϕ0 + ω t) a + cos(ϕ0 + ω t) b).
+/// With a = e1, b = e2 and m = 2 it is the paper's circle; orthonormal a, b give a circle of
+/// radius r in the plane they span (a tilted plane for m = 3), other a, b an ellipse.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TaskCircle<const N: usize> {
+    pub center: SVector<f64, N>,
+    pub radius: f64,
+    pub rate: f64,
+    pub phase: f64,
+    pub axis_a: SVector<f64, N>,
+    pub axis_b: SVector<f64, N>,
+}
+
+impl<const N: usize> TaskCircle<N> {
+    /// xd, ẋd, ẍd at `t`, analytically.
+    #[inline]
+    pub fn sample(&self, t: f64) -> TaskDesired<N> {
+        let (s, c) = math::sin_cos(self.phase + self.rate * t);
+        let r = self.radius;
+        let w = self.rate;
+        TaskDesired {
+            x: self.center + r * (s * self.axis_a + c * self.axis_b),
+            x_dot: (r * w) * (c * self.axis_a - s * self.axis_b),
+            x_ddot: (-r * w * w) * (s * self.axis_a + c * self.axis_b),
+        }
+    }
+}
+
+/// The smooth start of `crate::trajectory::SmoothStart` for m coordinates: a quintic blend
+/// from `start` (at rest at `start_time`) into the target over `duration`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TaskSmoothStart<const N: usize> {
+    pub start: SVector<f64, N>,
+    pub start_time: f64,
+    pub duration: f64,
+}
+
+impl<const N: usize> TaskSmoothStart<N> {
+    /// The blended state at `t` (the same formulas as `SmoothStart::apply`).
+    #[inline]
+    pub fn apply(&self, t: f64, target: TaskDesired<N>) -> TaskDesired<N> {
+        if self.duration.is_nan() || self.duration <= 0.0 || t >= self.start_time + self.duration {
+            return target;
+        }
+        let tau = ((t - self.start_time) / self.duration).max(0.0);
+        let one = 1.0 - tau;
+        let sigma = tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau);
+        let sigma_dot = 30.0 * tau * tau * one * one / self.duration;
+        let sigma_ddot = 60.0 * tau * one * (1.0 - 2.0 * tau) / (self.duration * self.duration);
+        let offset = target.x - self.start;
+        TaskDesired {
+            x: self.start + sigma * offset,
+            x_dot: sigma_dot * offset + sigma * target.x_dot,
+            x_ddot: sigma_ddot * offset + 2.0 * sigma_dot * target.x_dot + sigma * target.x_ddot,
+        }
+    }
+}
+
+/// Everything [`evaluate`] computes at one sample (as `crate::control::ControlOutput`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobotOutput<const N: usize> {
+    /// Motor currents u, (22) / (41) / (42).
+    pub u: SVector<f64, N>,
+    /// Δx = x - xd (6).
+    pub task_error: SVector<f64, N>,
+    /// Δẋ = ẋ - ẋd (6).
+    pub task_velocity_error: SVector<f64, N>,
+    /// s = θ̇ - θ̇r (9).
+    pub sliding: SVector<f64, N>,
+    /// θ̇r = Ĵ⁻¹ ẋr (16).
+    pub theta_dot_r: SVector<f64, N>,
+    /// θ̈r = Ĵ⁻¹ (ẍr - dĴ/dt θ̇r) (17).
+    pub theta_ddot_r: SVector<f64, N>,
+    /// δo = Kr s - Yd ϕ̂d (23).
+    pub delta_o: SVector<f64, N>,
+    /// Rates of the estimates (24)-(26) (0 where inactive, and all 0 while saturated).
+    pub rates: RobotEstimates<N>,
+    /// The damped inverse of Ĵ was used.
+    pub jacobian_damped: bool,
+    /// u was limited to u_max.
+    pub saturated: bool,
+}
+
+/// The determinant of a small square matrix (closed forms for N ≤ 3, no allocation).
+pub fn determinant<const N: usize>(m: &SMatrix<f64, N, N>) -> f64 {
+    match N {
+        0 => 1.0,
+        1 => m[(0, 0)],
+        2 => m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)],
+        3 => {
+            m[(0, 0)] * (m[(1, 1)] * m[(2, 2)] - m[(1, 2)] * m[(2, 1)])
+                - m[(0, 1)] * (m[(1, 0)] * m[(2, 2)] - m[(1, 2)] * m[(2, 0)])
+                + m[(0, 2)] * (m[(1, 0)] * m[(2, 1)] - m[(1, 1)] * m[(2, 0)])
+        }
+        _ => DMatrix::from_fn(N, N, |r, c| m[(r, c)]).determinant(),
+    }
+}
+
+/// Inverse of Ĵ or a damped least-squares inverse near a singularity: for N = 2 exactly
+/// `crate::control::inverse_or_damped`; otherwise the exact inverse if |det Ĵ| ≥ threshold
+/// (threshold > 0; ≤ 0: whenever det ≠ 0) and finite, else Ĵᵀ(Ĵ Ĵᵀ + λ² I)⁻¹ with
+/// λ² = threshold (1e-12 if ≤ 0) computed on Ĵ scaled to unit max-norm (finite for any
+/// finite Ĵ; the zero matrix for a non-finite one).
+pub fn inverse_or_damped<const N: usize>(
+    j: &SMatrix<f64, N, N>,
+    singularity_threshold: f64,
+) -> (SMatrix<f64, N, N>, bool) {
+    if N == 2 {
+        let j2 = Matrix2::from_fn(|r, c| j[(r, c)]);
+        let (inv, damped) = crate::control::inverse_or_damped(&j2, singularity_threshold);
+        return (SMatrix::from_fn(|r, c| inv[(r, c)]), damped);
+    }
+    if !j.iter().all(|v| v.is_finite()) {
+        return (SMatrix::zeros(), true);
+    }
+    let positive = singularity_threshold > 0.0;
+    let det = determinant(j);
+    let use_exact = if positive {
+        det.abs() >= singularity_threshold
+    } else {
+        det != 0.0
+    };
+    if use_exact {
+        if let Some(inv) = j.try_inverse() {
+            if inv.iter().all(|v| v.is_finite()) {
+                return (inv, false);
+            }
+        }
+    }
+    let lambda_sq = if positive {
+        singularity_threshold
+    } else {
+        1e-12
+    };
+    let scale = j.amax();
+    if scale == 0.0 {
+        return (SMatrix::zeros(), true);
+    }
+    // J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ = (1/σ) Jsᵀ (Js Jsᵀ + (λ/σ)² I)⁻¹ with Js = J/σ, σ = max |J_ij|.
+    let js = j / scale;
+    let a = js * js.transpose() + SMatrix::<f64, N, N>::identity() * (lambda_sq / (scale * scale));
+    let inv = match a.cholesky() {
+        Some(ch) => js.transpose() * ch.inverse() / scale,
+        None => SMatrix::zeros(),
+    };
+    if inv.iter().all(|v| v.is_finite()) {
+        (inv, true)
+    } else {
+        (SMatrix::zeros(), true)
+    }
+}
+
+/// The placements of a chain whose offsets d_1..d_N are `offsets` instead of the
+/// description's, from the nominal placements `nominal` (the rotations do not depend on
+/// the offsets): o_i = o_{i-1} + W_{i-1} d_i (+ z_i θ_i for a prismatic joint), d_0 the
+/// constant first origin, tip = o_{N-1} + W_{N-1} d_N.
+pub fn with_offsets<const N: usize>(
+    chain: &Chain<N>,
+    nominal: &ChainData<N>,
+    offsets: &Offsets<N>,
+) -> ChainData<N> {
+    let mut out = *nominal;
+    let mut o_prev = Vector3::zeros();
+    for i in 0..N {
+        let j = &chain.joints[i];
+        let d: Vector3<f64> = if i == 0 {
+            j.origin_translation
+        } else {
+            offsets.column(i - 1).into()
+        };
+        let w_prev = if i == 0 {
+            Matrix3::identity()
+        } else {
+            nominal.rotation[i - 1]
+        };
+        let z = nominal.rotation[i] * j.axis;
+        let o = match j.kind {
+            JointKind::Revolute => o_prev + w_prev * d,
+            JointKind::Prismatic => o_prev + w_prev * d + z * nominal.q[i],
+        };
+        out.position[i] = o;
+        out.motion_subspace[i] = match j.kind {
+            JointKind::Revolute => join(&z, &o.cross(&z)),
+            JointKind::Prismatic => join(&Vector3::zeros(), &z),
+        };
+        o_prev = o;
+    }
+    let tip_offset: Vector3<f64> = offsets.column(N - 1).into();
+    out.tip = o_prev + nominal.rotation[N - 1] * tip_offset;
+    out
+}
+
+/// The general controller: the nominal chain (geometry for Yd, gravity) and the masks of
+/// the adapted entries. Built once; [`RobotLaw::evaluate`] is the step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotLaw<const N: usize> {
+    /// The description the controller is built from, with the controller's gravity.
+    pub nominal: Chain<N>,
+    /// Active entries of d̂ (ϕk).
+    pub kinematic: SMatrix<bool, 3, N>,
+    /// Active entries of ϕ̂d.
+    pub dynamic: SMatrix<bool, 10, N>,
+}
+
+impl<const N: usize> RobotLaw<N> {
+    /// The law for a description: ϕk its non-zero offsets, ϕd the entries found active by
+    /// [`dynamic_structure`] (with the description's gravity).
+    pub fn new(chain: &Chain<N>) -> Self {
+        let structure = dynamic_structure(chain, 24);
+        Self {
+            nominal: chain.clone(),
+            kinematic: kinematic_mask(chain),
+            dynamic: structure.active,
+        }
+    }
+
+    /// Evaluates the law at one sample (the general form of
+    /// `crate::control::evaluate_robust`, same order of computation):
+    /// Ĵ = J(θ; d̂); Δx, Δẋ (6); ẋr, ẍr (7); θ̇r = Ĵ⁻¹ ẋr (16);
+    /// dd̂/dt = Γk Ykᵀ(θ, θ̇r)(φΔẋ + Δx) (24), projected onto the box; dĴ/dt = (∂Ĵ/∂θ)θ̇ +
+    /// Σ_k Ji dd̂_i/dt (Ĵ is affine in d̂); θ̈r (17); s (9); Yd of the nominal chain; δo (23); u (22)/(41)/(42),
+    /// saturated; dϕ̂d/dt = -Γd Ydᵀ s (25); dϕ̂a/dt = -Γa diag(δo) s (26); rates 0 while
+    /// saturated. Inactive entries have zero gains, so zero rates.
+    #[allow(clippy::too_many_arguments)]
+    pub fn evaluate(
+        &self,
+        law: Law,
+        gains: &RobotGains<N>,
+        robust: &RobotRobustness<N>,
+        est: &RobotEstimates<N>,
+        meas: &RobotMeasurement<N>,
+        desired: &TaskDesired<N>,
+        singularity_threshold: f64,
+    ) -> RobotOutput<N> {
+        let chain = &self.nominal;
+        let mut nominal = ChainData::<N>::default();
+        forward_kinematics(chain, &mut nominal, &meas.theta);
+        let placed = with_offsets(chain, &nominal, &est.phi_k);
+        let j_hat = jacobian(&placed);
+
+        // (6), (7).
+        let dx = meas.x - desired.x;
+        let dx_dot = meas.x_dot - desired.x_dot;
+        let xr_dot = desired.x_dot - gains.alpha * dx;
+        let xr_ddot = desired.x_ddot - gains.alpha * dx_dot;
+
+        // (16).
+        let (j_inv, jacobian_damped) = inverse_or_damped(&j_hat, singularity_threshold);
+        let theta_dot_r = j_inv * xr_dot;
+
+        // (24): Ykᵀ(θ, θ̇r) e per offset block: block_kᵀ e (e padded to 3 rows).
+        let blocks = offset_regressor_blocks(&placed, &theta_dot_r);
+        let e = gains.phi * dx_dot + dx;
+        let e3 = Vector3::from_fn(|r, _| if r < N { e[r] } else { 0.0 });
+        let mut phi_k_rate = Offsets::<N>::zeros();
+        for k in 0..N {
+            let g = blocks[k].transpose() * e3;
+            for c in 0..3 {
+                let mut rate = gains.gamma_k[(c, k)] * g[c];
+                let v = est.phi_k[(c, k)];
+                // Projection onto the box (crate::robust::project_rate).
+                if (v >= robust.phi_k_max[(c, k)] && rate > 0.0)
+                    || (v <= robust.phi_k_min[(c, k)] && rate < 0.0)
+                    || !self.kinematic[(c, k)]
+                {
+                    rate = 0.0;
+                }
+                phi_k_rate[(c, k)] = rate;
+            }
+        }
+
+        // (17): dĴ/dt θ̇r = (∂Ĵ/∂θ)θ̇ θ̇r + Σ_k block_k(θ̇r) dd̂_k/dt.
+        let mut j_dot_theta_dot_r =
+            jacobian_time_derivative(&placed, &meas.theta_dot) * theta_dot_r;
+        for k in 0..N {
+            let col: Vector3<f64> = phi_k_rate.column(k).into();
+            let v = blocks[k] * col;
+            for r in 0..N {
+                j_dot_theta_dot_r[r] += v[r];
+            }
+        }
+        let theta_ddot_r = j_inv * (xr_ddot - j_dot_theta_dot_r);
+
+        // (9), (23).
+        let s = meas.theta_dot - theta_dot_r;
+        let yd = dynamic_regressor(
+            chain,
+            &nominal,
+            &meas.theta_dot,
+            &theta_dot_r,
+            &theta_ddot_r,
+        );
+        let mut yd_phi_d = SVector::<f64, N>::zeros();
+        for b in 0..N {
+            yd_phi_d += yd[b] * est.phi_d.column(b);
+        }
+        let kr_s = gains.kr.component_mul(&s);
+        let delta_o = kr_s - yd_phi_d;
+        let actuator_term = delta_o.component_mul(&est.phi_a);
+        let k_u = match law {
+            Law::Proposed => -kr_s + yd_phi_d + actuator_term,
+            Law::TransposeJacobian => {
+                let feedback = gains.kv.component_mul(&dx_dot) + gains.kp.component_mul(&dx);
+                -(j_hat.transpose() * feedback) + yd_phi_d + actuator_term
+            }
+            Law::NoActuatorAdaptation => -kr_s + yd_phi_d,
+        };
+        let mut u = k_u.component_div(&gains.k);
+        let mut saturated = false;
+        for i in 0..N {
+            if u[i] > robust.u_max[i] {
+                u[i] = robust.u_max[i];
+                saturated = true;
+            } else if u[i] < -robust.u_max[i] {
+                u[i] = -robust.u_max[i];
+                saturated = true;
+            }
+        }
+
+        let rates = if saturated {
+            RobotEstimates {
+                phi_k: Offsets::zeros(),
+                phi_d: Inertials::zeros(),
+                phi_a: SVector::zeros(),
+            }
+        } else {
+            // (25) (zero gains on inactive entries), (26).
+            let mut phi_d_rate = Inertials::<N>::zeros();
+            for b in 0..N {
+                let g = yd[b].transpose() * s;
+                for c in 0..10 {
+                    phi_d_rate[(c, b)] = -gains.gamma_d[(c, b)] * g[c];
+                }
+            }
+            RobotEstimates {
+                phi_k: phi_k_rate,
+                phi_d: phi_d_rate,
+                phi_a: -gains.gamma_a.component_mul(&delta_o.component_mul(&s)),
+            }
+        };
+        RobotOutput {
+            u,
+            task_error: dx,
+            task_velocity_error: dx_dot,
+            sliding: s,
+            theta_dot_r,
+            theta_ddot_r,
+            delta_o,
+            rates,
+            jacobian_damped,
+            saturated,
+        }
+    }
+}
+
+/// ϕ̂(t + h) = ϕ̂(t) + h ϕ̂̇(t) (explicit Euler, as `crate::control::advance_estimates`), then
+/// d̂ clipped into the box (`crate::robust::clip_to_box`).
+#[inline]
+pub fn advance_estimates<const N: usize>(
+    est: &mut RobotEstimates<N>,
+    rates: &RobotEstimates<N>,
+    h: f64,
+    robust: &RobotRobustness<N>,
+) {
+    est.phi_k += h * rates.phi_k;
+    est.phi_d += h * rates.phi_d;
+    est.phi_a += h * rates.phi_a;
+    for (v, (lo, hi)) in est
+        .phi_k
+        .iter_mut()
+        .zip(robust.phi_k_min.iter().zip(robust.phi_k_max.iter()))
+    {
+        if *v > *hi {
+            *v = *hi;
+        } else if *v < *lo {
+            *v = *lo;
+        }
+    }
+}
+
+#[cfg(test)]
+#[path = "law_tests.rs"]
+mod tests;

@@ -22,14 +22,14 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use nalgebra::{DMatrix, Matrix2, Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{DMatrix, Matrix2, Matrix3, SMatrix, SVector, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
-use super::dynamics::{crba, dynamic_regressor};
+use super::dynamics::{bilinear_coefficients, crba, dynamic_regressor};
 use super::kinematics::{
     forward_kinematics, jacobian, jacobian_time_derivative, offset_regressor_blocks,
 };
-use super::spatial::join;
+use super::spatial::{cross_motion, join, motion_to_child};
 use super::{Chain, ChainData, JointKind};
 use crate::control::{DesignRuleViolation, Law};
 use crate::math;
@@ -681,6 +681,52 @@ pub fn with_offsets<const N: usize>(
     out
 }
 
+/// The Slotine-Li regressor of [`dynamic_regressor`] (the same blocks, to rounding; a test
+/// compares them), restructured for the step path. With K symmetric (uᵀ I w = wᵀ I u) and
+/// S_i × S_i = 0 the eight terms of a row combine into three,
+///
+///   row i ≤ b of block b = K(S_i, A_b + a0 - ½ (P_b + Q_b)) - ½ K(Vr_b × S_i, V_b)
+///                          - ½ K(V_b × S_i, Vr_b),
+///
+/// (V_b, Vr_b, A_b the sums of S_k θ̇_k, S_k θ̇r_k, S_k θ̈r_k over k ≤ b), and P, Q follow
+/// the recursions P_b = P_{b-1} + S_b θ̇_b × Vr_{b-1}, Q_b = Q_{b-1} + S_b θ̇r_b × V_{b-1}; every
+/// motion vector is taken into body b's frame once (cross products commute with motion
+/// transforms). O(N²) bilinear forms instead of O(N³) sums.
+pub fn dynamic_regressor_fast<const N: usize>(
+    chain: &Chain<N>,
+    data: &ChainData<N>,
+    qd: &SVector<f64, N>,
+    qd_r: &SVector<f64, N>,
+    qdd_r: &SVector<f64, N>,
+) -> [SMatrix<f64, N, 10>; N] {
+    let s = &data.motion_subspace;
+    let a0 = join(&Vector3::zeros(), &(-chain.gravity));
+    let mut blocks = [SMatrix::<f64, N, 10>::zeros(); N];
+    let (mut v, mut vr, mut acc) = (Vector6::zeros(), Vector6::zeros(), Vector6::zeros());
+    let (mut p, mut q) = (Vector6::zeros(), Vector6::zeros());
+    for b in 0..N {
+        p += cross_motion(&(s[b] * qd[b]), &vr);
+        q += cross_motion(&(s[b] * qd_r[b]), &v);
+        v += s[b] * qd[b];
+        vr += s[b] * qd_r[b];
+        acc += s[b] * qdd_r[b];
+        let (r, o) = (&data.rotation[b], &data.position[b]);
+        let vb = motion_to_child(r, o, &v);
+        let vrb = motion_to_child(r, o, &vr);
+        let w = motion_to_child(r, o, &(acc + a0 - 0.5 * (p + q)));
+        for i in 0..=b {
+            let si = motion_to_child(r, o, &s[i]);
+            let k1 = bilinear_coefficients(&si, &w);
+            let k2 = bilinear_coefficients(&cross_motion(&vrb, &si), &vb);
+            let k3 = bilinear_coefficients(&cross_motion(&vb, &si), &vrb);
+            for c in 0..10 {
+                blocks[b][(i, c)] = k1[c] - 0.5 * (k2[c] + k3[c]);
+            }
+        }
+    }
+    blocks
+}
+
 /// The general controller: the nominal chain (geometry for Yd, gravity) and the masks of
 /// the adapted entries. Built once; [`RobotLaw::evaluate`] is the step.
 #[derive(Clone, Debug, PartialEq)]
@@ -774,7 +820,7 @@ impl<const N: usize> RobotLaw<N> {
 
         // (9), (23).
         let s = meas.theta_dot - theta_dot_r;
-        let yd = dynamic_regressor(
+        let yd = dynamic_regressor_fast(
             chain,
             &nominal,
             &meas.theta_dot,

@@ -752,3 +752,31 @@ fn report_closed_loops() {
         println!("paper's 2R, {t_end} s: {r:?}");
     }
 }
+
+fn fast_regressor_equals_reference<const N: usize>(c: &Chain<N>, seed: u64) {
+    use crate::chain::dynamics::dynamic_regressor;
+    let mut rng = Rng(seed);
+    for _ in 0..SAMPLES {
+        let v = |rng: &mut Rng, r: f64| SVector::<f64, N>::from_fn(|_, _| rng.uniform(-r, r));
+        let (q, qd, qd_r, qdd_r) = (
+            v(&mut rng, 3.0),
+            v(&mut rng, 3.0),
+            v(&mut rng, 3.0),
+            v(&mut rng, 10.0),
+        );
+        let mut d = ChainData::default();
+        forward_kinematics(c, &mut d, &q);
+        let a = dynamic_regressor(c, &d, &qd, &qd_r, &qdd_r);
+        let b = dynamic_regressor_fast(c, &d, &qd, &qd_r, &qdd_r);
+        for k in 0..N {
+            close(&a[k], &b[k], 1e-13, "fast Yd block");
+        }
+    }
+}
+
+#[test]
+fn fast_regressor_equals_the_reference_one() {
+    fast_regressor_equals_reference(&paper(), 71);
+    fast_regressor_equals_reference(&puma(), 72);
+    fast_regressor_equals_reference(&scara(), 73);
+}

@@ -300,6 +300,12 @@ pub const UNITS: &[UnitDef] = &[
     unit("kg.m2", 1, 2, 0, 0, 0),
     unit("kg.m2.s2/rad2", 1, 2, 2, 0, -2),
     unit("1/(N.m.rad)", -1, -2, 2, 0, -1),
+    // The controllers generated from a robot description (src/models/robot_controller.rs).
+    unit("m3", 0, 3, 0, 0, 0),
+    unit("kg", 1, 0, 0, 0, 0),
+    unit("kg.m", 1, 1, 0, 0, 0),
+    unit("kg.s2/(m2.rad2)", 1, -2, 2, 0, -2),
+    unit("kg.s2/rad2", 1, 0, 2, 0, -2),
 ];
 
 /// Looks a unit up in [`UNITS`].

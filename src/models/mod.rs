@@ -4,6 +4,7 @@
 pub mod controller;
 pub mod null;
 pub mod plant;
+pub mod robot_controller;
 pub mod robot_resources;
 
 #[cfg(test)]

@@ -1,0 +1,1017 @@
+//! `<Name>Controller`: the adaptive inverse-Jacobian controller of `crate::chain::law` for
+//! the robot whose description is in the FMU's `resources/` (robot.json + robot.urdf,
+//! [`RobotResources`]). The interface is the paper controller's (src/models/controller.rs),
+//! sized by the robot: n = m joints and task coordinates, P active kinematic parameters,
+//! and the active dynamic parameters grouped by unit (mass, first moment, inertia).
+//! Each `fmi2DoStep(t, h)` samples the inputs, sets u from them with the estimates at t,
+//! then advances the estimates to t + h by explicit Euler (control-law.md,
+//! "Discretisation").
+//!
+//! One binary per N (the cdylib crates export [`RobotController2`], [`RobotController3`]);
+//! the number of ϕk and ϕd entries is the robot's, read at `fmi2Instantiate`: the step path
+//! keeps the full fixed-size offset (3 x N) and inertial (10 x N) matrices and copies the
+//! active entries from and to the store through index lists built once (docs/robots.md).
+
+use std::borrow::Cow;
+use std::path::Path;
+use std::sync::Arc;
+
+use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
+
+use super::controller::Controller;
+use super::robot_resources::RobotResources;
+use crate::chain::kinematics::{forward_kinematics, task_position};
+use crate::chain::law::{
+    advance_estimates, default_circle, dynamic_structure, home_configuration, nominal_inertials,
+    GainRule, Inertials, Offsets, RobotEstimates, RobotGains, RobotLaw, RobotMeasurement,
+    RobotOutput, RobotRobustness, TaskCircle, TaskDesired, TaskSmoothStart,
+};
+use crate::chain::{Chain, ChainData, JointKind, INERTIAL_PARAMETER_NAMES};
+use crate::control::{Law, DEFAULT_SINGULARITY_THRESHOLD};
+use crate::fmi2::model::{Category, DefaultExperiment, Log, Model, ModelInfo, StepOutcome, Store};
+use crate::fmi2::variables::{Integer, Reals, TableBuilder};
+
+/// The controller for a robot of N moving joints.
+pub type RobotController2 = RobotController<2>;
+/// The controller for a robot of 3 moving joints (task xyz).
+pub type RobotController3 = RobotController<3>;
+
+/// The default communication step: the default gains (κ = 10 1/s) keep h λ ≈ 0.01.
+const DEFAULT_STEP: f64 = 1e-3;
+
+/// The three kinds of inertial parameter, each one FMI array (one unit per array).
+const KINDS: [(&str, &str, &str, &str); 3] = [
+    ("mass", "kg", "kg.s2/(m2.rad2)", "masses m"),
+    ("first_moment", "kg.m", "kg.s2/rad2", "first moments m c"),
+    (
+        "inertia",
+        "kg.m2",
+        "kg.m2.s2/rad2",
+        "inertias about the body frame's origin",
+    ),
+];
+
+fn kind_of(param: usize) -> usize {
+    match param {
+        0 => 0,
+        1..=3 => 1,
+        _ => 2,
+    }
+}
+
+/// The typed handles of the variables.
+#[derive(Clone, Debug)]
+struct Vars {
+    theta: Reals,
+    theta_dot: Reals,
+    x: Reals,
+    x_dot: Reals,
+    xd: Reals,
+    xd_dot: Reals,
+    xd_ddot: Reals,
+    u: Reals,
+    e: Reals,
+    s: Reals,
+    phi_k_hat: Reals,
+    /// Per kind (mass, first moment, inertia); `None` when the robot has no active entry.
+    phi_d_hat: [Option<Reals>; 3],
+    phi_a_hat: Reals,
+    alpha: Reals,
+    phi: Reals,
+    kr: Reals,
+    k: Reals,
+    kv: Reals,
+    kp: Reals,
+    gamma_k: Reals,
+    gamma_d: [Option<Reals>; 3],
+    gamma_a: Reals,
+    phi_k_hat0: Reals,
+    phi_d_hat0: [Option<Reals>; 3],
+    phi_a_hat0: Reals,
+    gravity: Reals,
+    circle_center: Reals,
+    circle_radius: Reals,
+    circle_rate: Reals,
+    circle_phase: Reals,
+    circle_axis_a: Reals,
+    circle_axis_b: Reals,
+    velocity_filter_time_constant: Reals,
+    singularity_threshold: Reals,
+    u_max: Reals,
+    phi_k_min: Reals,
+    phi_k_max: Reals,
+    blend_time: Reals,
+    law: Integer,
+    reference: Integer,
+    velocity_source: Integer,
+}
+
+/// What is built once from the robot description and shared by every copy of the model
+/// (FMU states included): the interface, the law, the index lists.
+#[derive(Clone, Debug)]
+struct Robot<const N: usize> {
+    info: Arc<ModelInfo>,
+    vars: Vars,
+    law: RobotLaw<N>,
+    /// (component, column of d̂) of each ϕk entry, in the order of `phi_k_hat`.
+    k_index: Vec<(usize, usize)>,
+    /// (parameter, body) of each active ϕd entry, per kind, in the order of the arrays.
+    d_index: [Vec<(usize, usize)>; 3],
+    /// The description's inertial parameters (the inactive entries of ϕ̂d keep them).
+    nominal_phi_d: Inertials<N>,
+}
+
+fn joint_unit_note<const N: usize>(chain: &Chain<N>) -> String {
+    let prismatic: Vec<String> = chain
+        .joints
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| j.kind == JointKind::Prismatic)
+        .map(|(i, j)| format!("{} ({})", i + 1, j.name))
+        .collect();
+    if prismatic.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " (prismatic joint {}: m, m/s, N.s/m instead of rad, rad/s, N.m.s/rad)",
+            prismatic.join(", ")
+        )
+    }
+}
+
+fn list(names: &[String]) -> String {
+    names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| format!("[{}] {n}", i + 1))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The interface and the law for a robot description.
+fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
+    let chain: Chain<N> = robot.chain::<N>()?;
+    if robot.identifier.is_empty()
+        || !robot
+            .identifier
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_')
+        || robot.identifier.starts_with(|c: char| c.is_ascii_digit())
+    {
+        return Err(format!(
+            "robot.json: identifier {:?} must be a C identifier (letters, digits, _)",
+            robot.identifier
+        ));
+    }
+    let law = RobotLaw::new(&chain);
+    let structure = dynamic_structure(&chain, 24);
+    let circle = default_circle(&chain);
+    let gains = RobotGains::for_chain(
+        &chain,
+        &structure,
+        &GainRule::DEFAULT,
+        circle.radius * circle.rate,
+    );
+    let nominal = RobotEstimates::nominal(&chain);
+    let home = home_configuration(&chain);
+    let mut data = ChainData::<N>::default();
+    forward_kinematics(&chain, &mut data, &home);
+    let x_home = task_position(&data);
+
+    let k_index: Vec<(usize, usize)> = chain
+        .kinematic_parameters
+        .iter()
+        .map(|p| (p.component, p.offset - 1))
+        .collect();
+    let k_names: Vec<String> = chain
+        .kinematic_parameters
+        .iter()
+        .map(|p| p.name.clone())
+        .collect();
+    if k_index.is_empty() {
+        return Err("the robot has no non-zero joint offset: nothing to adapt in phi_k".into());
+    }
+    let mut d_index: [Vec<(usize, usize)>; 3] = Default::default();
+    let mut d_names: [Vec<String>; 3] = Default::default();
+    for b in 0..N {
+        for c in 0..10 {
+            if law.dynamic[(c, b)] {
+                d_index[kind_of(c)].push((c, b));
+                d_names[kind_of(c)].push(format!(
+                    "{}.{}",
+                    chain.joints[b].child_link, INERTIAL_PARAMETER_NAMES[c]
+                ));
+            }
+        }
+    }
+    let pick_k = |m: &Offsets<N>| -> Vec<f64> { k_index.iter().map(|&(r, c)| m[(r, c)]).collect() };
+    let pick_d = |m: &Inertials<N>, kind: usize| -> Vec<f64> {
+        d_index[kind].iter().map(|&(r, c)| m[(r, c)]).collect()
+    };
+    let n = N;
+    let m = N;
+    let p = k_index.len();
+    let joints = joint_unit_note(&chain);
+    let axes = if m == 2 { "x, y" } else { "x, y, z" };
+    let k_list = list(&k_names);
+
+    let mut t = TableBuilder::new();
+    let theta = t.input(
+        "theta",
+        n,
+        "rad",
+        home.as_slice().to_vec(),
+        format!(
+            "Joint positions theta of {}{joints} (start: the home configuration, where the \
+             default circle is)",
+            chain
+                .joints
+                .iter()
+                .map(|j| j.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    );
+    let theta_dot = t.input(
+        "theta_dot",
+        n,
+        "rad/s",
+        vec![0.0],
+        format!("Joint rates theta_dot{joints}"),
+    );
+    let x = t.input(
+        "x",
+        m,
+        "m",
+        x_home.as_slice().to_vec(),
+        format!(
+            "Measured task position x = ({axes}) of the origin of link {} in the frame of {} \
+             (start: the nominal forward kinematics of the start theta)",
+            chain.tip_link, chain.root_link
+        ),
+    );
+    let x_dot = t.input(
+        "x_dot",
+        m,
+        "m/s",
+        vec![0.0],
+        "Measured task velocity x_dot (used when velocity_source = measured)",
+    );
+    let xd = t.input(
+        "xd",
+        m,
+        "m",
+        vec![0.0],
+        "Desired position xd (used when reference = external)",
+    );
+    let xd_dot = t.input(
+        "xd_dot",
+        m,
+        "m/s",
+        vec![0.0],
+        "Desired velocity xd_dot (used when reference = external)",
+    );
+    let xd_ddot = t.input(
+        "xd_ddot",
+        m,
+        "m/s2",
+        vec![0.0],
+        "Desired acceleration xd_ddot (used when reference = external)",
+    );
+    let u = t.output("u", n, "A", "Motor currents u, (22) / (41) / (42), computed from the inputs sampled at the start of the step");
+    let e = t.output("e", m, "m", "Tracking error e = x - xd, (6)");
+    let s = t.output(
+        "s",
+        n,
+        "rad/s",
+        format!("Sliding vector s = theta_dot - theta_dot_r, (9){joints}"),
+    );
+    let phi_k_hat = t.output(
+        "phi_k_hat",
+        p,
+        "m",
+        format!("Kinematic parameter estimate, (24): the non-zero joint-origin offsets of the description (docs/chain.md), {k_list}"),
+    );
+    let mut phi_d_hat = [None; 3];
+    for (kind, (name, unit, _, what)) in KINDS.iter().enumerate() {
+        if !d_index[kind].is_empty() {
+            phi_d_hat[kind] = Some(t.output(
+                format!("phi_d_hat_{name}"),
+                d_index[kind].len(),
+                unit,
+                format!(
+                    "Dynamic parameter estimate, (25), the {what} of the bodies (Pinocchio's \
+                     inertial parameters in the body frame), {}",
+                    list(&d_names[kind])
+                ),
+            ));
+        }
+    }
+    let phi_a_hat = t.output("phi_a_hat", n, "1", "Actuator parameter estimate, (26)");
+    let alpha = t.parameter(
+        "alpha",
+        1,
+        "1/s",
+        vec![gains.alpha],
+        "Task-space error gain alpha of (7); alpha > 0",
+    );
+    let phi = t.parameter(
+        "phi",
+        1,
+        "s",
+        vec![gains.phi],
+        "Weight phi of the velocity error in (24); phi >= 0, alpha*phi <= 1",
+    );
+    let kr = t.parameter(
+        "Kr",
+        n,
+        "N.m.s/rad",
+        gains.kr.as_slice().to_vec(),
+        format!("Diagonal of the sliding gain Kr of (22), (23); > 0 (default: 10/s times the largest M_ii, docs/robots.md){joints}"),
+    );
+    let k = t.parameter(
+        "K",
+        n,
+        "N.m/A",
+        gains.k.as_slice().to_vec(),
+        "Diagonal of the nominal actuator gain K of (22); > 0",
+    );
+    let kv = t.parameter(
+        "Kv",
+        m,
+        "N.s/m",
+        gains.kv.as_slice().to_vec(),
+        "Diagonal of the velocity gain Kv of law (41); > 0",
+    );
+    let kp = t.parameter(
+        "Kp",
+        m,
+        "N/m",
+        gains.kp.as_slice().to_vec(),
+        "Diagonal of the position gain Kp of law (41) (alpha Kv by default); > 0",
+    );
+    let gamma_k = t.parameter(
+        "Gamma_k",
+        p,
+        "1/rad",
+        pick_k(&gains.gamma_k),
+        "Diagonal of the kinematic adaptation gain of (24), entries as phi_k_hat; > 0 (default: 0.5/s alpha (reach / speed of the default circle)^2, docs/robots.md)",
+    );
+    let mut gamma_d = [None; 3];
+    for (kind, (name, _, gunit, _)) in KINDS.iter().enumerate() {
+        if !d_index[kind].is_empty() {
+            gamma_d[kind] = Some(t.parameter(
+                format!("Gamma_d_{name}"),
+                d_index[kind].len(),
+                gunit,
+                pick_d(&gains.gamma_d, kind),
+                format!("Diagonal of the dynamic adaptation gain of (25), entries as phi_d_hat_{name}; > 0"),
+            ));
+        }
+    }
+    let gamma_a = t.parameter(
+        "Gamma_a",
+        n,
+        "1/(N.m.rad)",
+        gains.gamma_a.as_slice().to_vec(),
+        "Diagonal of the actuator adaptation gain of (26); >= 0 (0 switches it off)",
+    );
+    let phi_k_hat0 = t.parameter(
+        "phi_k_hat0",
+        p,
+        "m",
+        pick_k(&nominal.phi_k),
+        format!("Initial kinematic estimate (default: the description's offsets), {k_list}"),
+    );
+    let mut phi_d_hat0 = [None; 3];
+    for (kind, (name, unit, _, _)) in KINDS.iter().enumerate() {
+        if !d_index[kind].is_empty() {
+            phi_d_hat0[kind] = Some(t.parameter(
+                format!("phi_d_hat0_{name}"),
+                d_index[kind].len(),
+                unit,
+                pick_d(&nominal.phi_d, kind),
+                format!("Initial dynamic estimate (default: the description's), entries as phi_d_hat_{name}"),
+            ));
+        }
+    }
+    let phi_a_hat0 = t.parameter(
+        "phi_a_hat0",
+        n,
+        "1",
+        vec![0.0],
+        "Initial actuator estimate (0: K = KT assumed; 1 - K/KT would be exact)",
+    );
+    let gravity = t.parameter(
+        "gravity",
+        3,
+        "m/s2",
+        chain.gravity.as_slice().to_vec(),
+        format!("Gravitational acceleration in the frame of {} used by the regressor Yd (0 for a horizontal arm)", chain.root_link),
+    );
+    let circle_center = t.parameter(
+        "circle_center",
+        m,
+        "m",
+        circle.center.as_slice().to_vec(),
+        "Centre c of the built-in reference xd = c + r (sin(phase + rate t) a + cos(phase + rate t) b) (default: the tip at the home configuration)",
+    );
+    let circle_radius = t.parameter(
+        "circle_radius",
+        1,
+        "m",
+        vec![circle.radius],
+        "Radius r of the built-in reference (default: 0.1 x the reach); >= 0",
+    );
+    let circle_rate = t.parameter(
+        "circle_rate",
+        1,
+        "rad/s",
+        vec![circle.rate],
+        "Angular rate of the built-in reference",
+    );
+    let circle_phase = t.parameter(
+        "circle_phase",
+        1,
+        "rad",
+        vec![circle.phase],
+        "Phase of the built-in reference at t = 0",
+    );
+    let circle_axis_a = t.parameter(
+        "circle_axis_a",
+        m,
+        "1",
+        circle.axis_a.as_slice().to_vec(),
+        "First axis a of the built-in reference's plane (orthonormal a, b give a circle of radius r; any other pair an ellipse); a, b linearly independent",
+    );
+    let circle_axis_b = t.parameter(
+        "circle_axis_b",
+        m,
+        "1",
+        circle.axis_b.as_slice().to_vec(),
+        "Second axis b of the built-in reference's plane",
+    );
+    let velocity_filter_time_constant = t.parameter("velocity_filter_time_constant", 1, "s", vec![0.002], "Time constant of the filter that differentiates x (velocity_source = filtered_position); > 0");
+    let singularity_threshold = t.parameter(
+        "singularity_threshold",
+        1,
+        if n == 2 { "m2" } else { "m3" },
+        vec![DEFAULT_SINGULARITY_THRESHOLD],
+        "Below this |det J_hat| the damped inverse is used (with a warning); >= 0",
+    );
+    let u_max = t.parameter("u_max", n, "A", vec![f64::INFINITY], "Current limit: |u_i| <= u_max_i; while a channel is limited the adaptation (24)-(26) stops (anti-windup); > 0, INF = no limit");
+    let phi_k_min = t.parameter("phi_k_min", p, "m", vec![f64::NEG_INFINITY], "Lower corner of the box that the projection keeps phi_k_hat in; < phi_k_max, -INF = unbounded");
+    let phi_k_max = t.parameter("phi_k_max", p, "m", vec![f64::INFINITY], "Upper corner of the box that the projection keeps phi_k_hat in; > phi_k_min, INF = unbounded");
+    let blend_time = t.parameter("blend_time", 1, "s", vec![0.0], "Smooth start: the built-in reference is entered from x(t0) at rest by a quintic blend over this time; >= 0, 0 = off");
+    let law_var = t.enum_parameter(
+        "law",
+        "Law",
+        1,
+        "Control law: proposed (22), transpose_jacobian (41), no_actuator_adaptation (42)",
+    );
+    let reference = t.enum_parameter(
+        "reference",
+        "Reference",
+        1,
+        "Desired trajectory: built-in circle or the xd inputs",
+    );
+    let velocity_source = t.enum_parameter(
+        "velocity_source",
+        "VelocitySource",
+        1,
+        "Task velocity: the x_dot input, or x differentiated by a filter",
+    );
+    let variables = t.finish();
+
+    let info = ModelInfo {
+        identifier: Cow::Owned(robot.identifier.clone()),
+        description: Cow::Owned(format!(
+            "Adaptive inverse-Jacobian tracking controller (Zhou et al., Complexity 2020, \
+             5070354: laws (22), (41), (42) with adaptation (24)-(26)) for the robot {} ({n} \
+             joints, tip {}, task {}), its regressors computed from the URDF in resources/",
+            chain.name, chain.tip_link, chain.task
+        )),
+        variables: Cow::Owned(variables),
+        enumerations: Cow::Borrowed(Controller::ENUMERATIONS),
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 20.0,
+            step_size: DEFAULT_STEP,
+        },
+    };
+    Ok(Robot {
+        info: Arc::new(info),
+        vars: Vars {
+            theta,
+            theta_dot,
+            x,
+            x_dot,
+            xd,
+            xd_dot,
+            xd_ddot,
+            u,
+            e,
+            s,
+            phi_k_hat,
+            phi_d_hat,
+            phi_a_hat,
+            alpha,
+            phi,
+            kr,
+            k,
+            kv,
+            kp,
+            gamma_k,
+            gamma_d,
+            gamma_a,
+            phi_k_hat0,
+            phi_d_hat0,
+            phi_a_hat0,
+            gravity,
+            circle_center,
+            circle_radius,
+            circle_rate,
+            circle_phase,
+            circle_axis_a,
+            circle_axis_b,
+            velocity_filter_time_constant,
+            singularity_threshold,
+            u_max,
+            phi_k_min,
+            phi_k_max,
+            blend_time,
+            law: law_var,
+            reference,
+            velocity_source,
+        },
+        nominal_phi_d: nominal_inertials(&chain),
+        law,
+        k_index,
+        d_index,
+    })
+}
+
+/// The interface of the controller FMU for a robot description: what the packer writes to
+/// modelDescription.xml and what `fmi2Instantiate` builds (the same function, so the GUIDs
+/// agree). N must be the robot's number of moving joints.
+pub fn model_info<const N: usize>(robot: &RobotResources) -> Result<ModelInfo, String> {
+    Ok((*build::<N>(robot)?.info).clone())
+}
+
+/// The parameters in the law's types, fixed from `fmi2ExitInitializationMode` on.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+struct Config<const N: usize> {
+    law: Law,
+    gains: RobotGains<N>,
+    robust: RobotRobustness<N>,
+    /// `None`: the reference comes from the inputs.
+    circle: Option<TaskCircle<N>>,
+    smooth_start: Option<TaskSmoothStart<N>>,
+    /// `Some(τ)`: ẋ estimated by the filter of time constant τ.
+    filter_time_constant: Option<f64>,
+    singularity_threshold: f64,
+}
+
+/// The controller model of a robot of N joints. The robot (interface, law) is behind an
+/// `Arc` and not serialized: [`Model::restore_unserialized`] takes it back.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RobotController<const N: usize> {
+    #[serde(skip)]
+    robot: Option<Arc<Robot<N>>>,
+    config: Option<Config<N>>,
+    /// State z of the velocity filter ż = (x - z)/τ.
+    filter_state: SVector<f64, N>,
+    /// The near-singularity warning was logged and Ĵ has not recovered since.
+    singular_warned: bool,
+}
+
+fn vector<const N: usize>(store: &Store, r: Reals) -> SVector<f64, N> {
+    store.vector::<N>(r.vr)
+}
+
+fn check_finite(store: &Store, name: &str, r: Reals) -> Result<(), String> {
+    for i in 0..r.len {
+        let v = store.real(r.at(i));
+        if !v.is_finite() {
+            return Err(format!("{name}[{}] = {v} must be finite", i + 1));
+        }
+    }
+    Ok(())
+}
+
+impl<const N: usize> RobotController<N> {
+    /// The model for a robot description (what `fmi2Instantiate` does with resources/).
+    pub fn from_resources(robot: &RobotResources) -> Result<Self, String> {
+        Ok(Self {
+            robot: Some(Arc::new(build::<N>(robot)?)),
+            config: None,
+            filter_state: SVector::zeros(),
+            singular_warned: false,
+        })
+    }
+
+    fn robot(&self) -> &Robot<N> {
+        self.robot
+            .as_deref()
+            .expect("the robot is set at instantiation and restored after deserialization")
+    }
+
+    /// The estimates in the store, in the law's layout.
+    fn estimates(robot: &Robot<N>, store: &Store) -> RobotEstimates<N> {
+        let v = &robot.vars;
+        let mut phi_k = Offsets::<N>::zeros();
+        for (i, &(r, c)) in robot.k_index.iter().enumerate() {
+            phi_k[(r, c)] = store.real(v.phi_k_hat.at(i));
+        }
+        let mut phi_d = robot.nominal_phi_d;
+        for kind in 0..3 {
+            if let Some(h) = v.phi_d_hat[kind] {
+                for (i, &(r, c)) in robot.d_index[kind].iter().enumerate() {
+                    phi_d[(r, c)] = store.real(h.at(i));
+                }
+            }
+        }
+        RobotEstimates {
+            phi_k,
+            phi_d,
+            phi_a: vector(store, v.phi_a_hat),
+        }
+    }
+
+    fn write_estimates(robot: &Robot<N>, store: &mut Store, est: &RobotEstimates<N>) {
+        let v = &robot.vars;
+        for (i, &(r, c)) in robot.k_index.iter().enumerate() {
+            store.reals[v.phi_k_hat.at(i) as usize] = est.phi_k[(r, c)];
+        }
+        for kind in 0..3 {
+            if let Some(h) = v.phi_d_hat[kind] {
+                for (i, &(r, c)) in robot.d_index[kind].iter().enumerate() {
+                    store.reals[h.at(i) as usize] = est.phi_d[(r, c)];
+                }
+            }
+        }
+        store.set_vector(v.phi_a_hat.vr, &est.phi_a);
+    }
+
+    /// The active entries of a per-parameter array into the full layout (`fill` elsewhere).
+    fn offsets_from(robot: &Robot<N>, store: &Store, h: Reals, fill: f64) -> Offsets<N> {
+        let mut m = Offsets::<N>::repeat(fill);
+        for (i, &(r, c)) in robot.k_index.iter().enumerate() {
+            m[(r, c)] = store.real(h.at(i));
+        }
+        m
+    }
+
+    fn config(robot: &Robot<N>, store: &Store, time: f64) -> Config<N> {
+        let v = &robot.vars;
+        let mut gamma_d = Inertials::<N>::zeros();
+        for kind in 0..3 {
+            if let Some(h) = v.gamma_d[kind] {
+                for (i, &(r, c)) in robot.d_index[kind].iter().enumerate() {
+                    gamma_d[(r, c)] = store.real(h.at(i));
+                }
+            }
+        }
+        let blend_time = store.real(v.blend_time.vr);
+        Config {
+            law: match store.integer(v.law.vr) {
+                1 => Law::Proposed,
+                2 => Law::TransposeJacobian,
+                _ => Law::NoActuatorAdaptation,
+            },
+            gains: RobotGains {
+                alpha: store.real(v.alpha.vr),
+                phi: store.real(v.phi.vr),
+                kr: vector(store, v.kr),
+                k: vector(store, v.k),
+                kv: vector(store, v.kv),
+                kp: vector(store, v.kp),
+                gamma_k: Self::offsets_from(robot, store, v.gamma_k, 0.0),
+                gamma_d,
+                gamma_a: vector(store, v.gamma_a),
+            },
+            robust: RobotRobustness {
+                u_max: vector(store, v.u_max),
+                phi_k_min: Self::offsets_from(robot, store, v.phi_k_min, f64::NEG_INFINITY),
+                phi_k_max: Self::offsets_from(robot, store, v.phi_k_max, f64::INFINITY),
+            },
+            circle: (store.integer(v.reference.vr) == 1).then(|| TaskCircle {
+                center: vector(store, v.circle_center),
+                radius: store.real(v.circle_radius.vr),
+                rate: store.real(v.circle_rate.vr),
+                phase: store.real(v.circle_phase.vr),
+                axis_a: vector(store, v.circle_axis_a),
+                axis_b: vector(store, v.circle_axis_b),
+            }),
+            smooth_start: (blend_time > 0.0).then(|| TaskSmoothStart {
+                start: vector(store, v.x),
+                start_time: time,
+                duration: blend_time,
+            }),
+            filter_time_constant: (store.integer(v.velocity_source.vr) != 1)
+                .then(|| store.real(v.velocity_filter_time_constant.vr)),
+            singularity_threshold: store.real(v.singularity_threshold.vr),
+        }
+    }
+
+    fn evaluate(
+        &self,
+        config: &Config<N>,
+        est: &RobotEstimates<N>,
+        store: &Store,
+        time: f64,
+    ) -> RobotOutput<N> {
+        let robot = self.robot();
+        let v = &robot.vars;
+        let desired = match &config.circle {
+            Some(circle) => match &config.smooth_start {
+                None => circle.sample(time),
+                Some(blend) => blend.apply(time, circle.sample(time)),
+            },
+            None => TaskDesired {
+                x: vector(store, v.xd),
+                x_dot: vector(store, v.xd_dot),
+                x_ddot: vector(store, v.xd_ddot),
+            },
+        };
+        let x: SVector<f64, N> = vector(store, v.x);
+        let x_dot = match config.filter_time_constant {
+            None => vector(store, v.x_dot),
+            Some(tau) => (x - self.filter_state) / tau,
+        };
+        let meas = RobotMeasurement {
+            theta: vector(store, v.theta),
+            theta_dot: vector(store, v.theta_dot),
+            x,
+            x_dot,
+        };
+        robot.law.evaluate(
+            config.law,
+            &config.gains,
+            &config.robust,
+            est,
+            &meas,
+            &desired,
+            config.singularity_threshold,
+        )
+    }
+
+    fn write_outputs(robot: &Robot<N>, store: &mut Store, out: &RobotOutput<N>) {
+        let v = &robot.vars;
+        store.set_vector(v.u.vr, &out.u);
+        store.set_vector(v.e.vr, &out.task_error);
+        store.set_vector(v.s.vr, &out.sliding);
+    }
+
+    /// Estimates at their initial values, the filter at rest at x, u, e, s from the
+    /// current inputs; returns whether Ĵ needed the damped inverse.
+    fn initial_outputs_and_damping(&mut self, store: &mut Store, time: f64) -> bool {
+        let robot = self.robot.clone().expect("robot set at instantiation");
+        let v = &robot.vars;
+        for (from, to) in [(v.phi_k_hat0, v.phi_k_hat), (v.phi_a_hat0, v.phi_a_hat)]
+            .into_iter()
+            .chain((0..3).filter_map(|k| Some((v.phi_d_hat0[k]?, v.phi_d_hat[k]?))))
+        {
+            for i in 0..from.len {
+                store.reals[to.at(i) as usize] = store.real(from.at(i));
+            }
+        }
+        self.filter_state = vector(store, v.x);
+        let config = Self::config(&robot, store, time);
+        // The controller's gravity parameter enters the law's nominal chain (Yd).
+        let gravity = vector::<3>(store, v.gravity);
+        if gravity != robot.law.nominal.gravity {
+            let mut updated = (*robot).clone();
+            updated.law.nominal.gravity = gravity;
+            self.robot = Some(Arc::new(updated));
+        }
+        self.config = Some(config);
+        let est = Self::estimates(self.robot(), store);
+        let out = self.evaluate(&config, &est, store, time);
+        Self::write_outputs(self.robot(), store, &out);
+        out.jacobian_damped
+    }
+
+    /// Logs a warning when Ĵ becomes nearly singular (once per episode).
+    fn note_singularity(&mut self, damped: bool, time: f64, log: &mut dyn Log) -> bool {
+        if damped && !self.singular_warned {
+            self.singular_warned = true;
+            if log.enabled(Category::Warning) {
+                log.warning(&format!(
+                    "t = {time}: the estimated Jacobian J(theta; phi_k_hat) is nearly singular \
+                     (|det| < singularity_threshold); using the damped inverse J^T (J J^T + \
+                     threshold I)^-1 until it recovers"
+                ));
+            }
+            return true;
+        }
+        if !damped {
+            self.singular_warned = false;
+        }
+        false
+    }
+
+    /// The range checks of `fmi2ExitInitializationMode`.
+    fn check_parameters(&self, store: &Store) -> Result<(), String> {
+        let robot = self.robot();
+        let v = &robot.vars;
+        let config = Self::config(robot, store, 0.0);
+        // Γd per array first, so that the message names the FMI variable.
+        for (h, (name, ..)) in v.gamma_d.iter().zip(KINDS) {
+            if let Some(h) = h {
+                for i in 0..h.len {
+                    let g = store.real(h.at(i));
+                    if !(g.is_finite() && g > 0.0) {
+                        return Err(format!(
+                            "Gamma_d_{name}[{}] = {g}: must be finite and > 0 (positive \
+                             definite, Sec. 3.3)",
+                            i + 1
+                        ));
+                    }
+                }
+            }
+        }
+        config
+            .gains
+            .validate(&robot.law.kinematic, &robot.law.dynamic)
+            .map_err(|e| e.to_string())?;
+        check_finite(store, "phi_k_hat0", v.phi_k_hat0)?;
+        for (h, (name, ..)) in v.phi_d_hat0.iter().zip(KINDS) {
+            if let Some(h) = h {
+                check_finite(store, &format!("phi_d_hat0_{name}"), *h)?;
+            }
+        }
+        check_finite(store, "phi_a_hat0", v.phi_a_hat0)?;
+        check_finite(store, "gravity", v.gravity)?;
+        check_finite(store, "circle_center", v.circle_center)?;
+        check_finite(store, "circle_axis_a", v.circle_axis_a)?;
+        check_finite(store, "circle_axis_b", v.circle_axis_b)?;
+        for (name, h) in [
+            ("circle_rate", v.circle_rate),
+            ("circle_phase", v.circle_phase),
+        ] {
+            check_finite(store, name, h)?;
+        }
+        let a: SVector<f64, N> = vector(store, v.circle_axis_a);
+        let b: SVector<f64, N> = vector(store, v.circle_axis_b);
+        let cos = a.dot(&b) / (a.norm() * b.norm());
+        if !(a.norm() > 0.0 && b.norm() > 0.0 && cos.abs() < 1.0 - 1e-9) {
+            return Err(format!(
+                "circle_axis_a = {:?} and circle_axis_b = {:?} must be linearly independent",
+                a.as_slice(),
+                b.as_slice()
+            ));
+        }
+        let radius = store.real(v.circle_radius.vr);
+        if !(radius.is_finite() && radius >= 0.0) {
+            return Err(format!("circle_radius = {radius} must be finite and >= 0"));
+        }
+        let tau = store.real(v.velocity_filter_time_constant.vr);
+        if !(tau.is_finite() && tau > 0.0) {
+            return Err(format!(
+                "velocity_filter_time_constant = {tau} must be finite and > 0"
+            ));
+        }
+        let threshold = store.real(v.singularity_threshold.vr);
+        if !(threshold.is_finite() && threshold >= 0.0) {
+            return Err(format!(
+                "singularity_threshold = {threshold} must be finite and >= 0"
+            ));
+        }
+        for i in 0..N {
+            let u = store.real(v.u_max.at(i));
+            if u.is_nan() || u <= 0.0 {
+                return Err(format!(
+                    "u_max[{}] = {u} must be > 0 (+inf: no current limit)",
+                    i + 1
+                ));
+            }
+        }
+        for i in 0..v.phi_k_hat0.len {
+            let (x0, lo, hi) = (
+                store.real(v.phi_k_hat0.at(i)),
+                store.real(v.phi_k_min.at(i)),
+                store.real(v.phi_k_max.at(i)),
+            );
+            if lo.is_nan()
+                || hi.is_nan()
+                || lo >= hi
+                || lo == f64::INFINITY
+                || hi == f64::NEG_INFINITY
+            {
+                return Err(format!(
+                    "phi_k_min[{0}] = {lo} must be < phi_k_max[{0}] = {hi}, neither NaN",
+                    i + 1
+                ));
+            }
+            if !(x0 >= lo && x0 <= hi) {
+                return Err(format!(
+                    "phi_k_hat0[{}] = {x0} must lie in [phi_k_min, phi_k_max] = [{lo}, {hi}]",
+                    i + 1
+                ));
+            }
+        }
+        let blend_time = store.real(v.blend_time.vr);
+        if !(blend_time.is_finite() && blend_time >= 0.0) {
+            return Err(format!("blend_time = {blend_time} must be finite and >= 0"));
+        }
+        if blend_time > 0.0 {
+            check_finite(store, "x (the start of the smooth start)", v.x)?;
+        }
+        Ok(())
+    }
+}
+
+impl<const N: usize> Model for RobotController<N> {
+    fn instantiate(resources: Option<&Path>) -> Result<Self, String> {
+        let Some(resources) = resources else {
+            return Err(
+                "this controller is generated from a robot description and needs its \
+                 resources/ folder (robot.json, robot.urdf): the master gave no local \
+                 fmuResourceLocation"
+                    .into(),
+            );
+        };
+        Self::from_resources(&RobotResources::read(resources)?)
+    }
+
+    fn info(&self) -> Arc<ModelInfo> {
+        self.robot().info.clone()
+    }
+
+    fn restore_unserialized(&mut self, running: &Self) {
+        self.robot = running.robot.clone();
+    }
+
+    fn initial_outputs(&mut self, store: &mut Store, time: f64) {
+        self.initial_outputs_and_damping(store, time);
+    }
+
+    fn exit_initialization(
+        &mut self,
+        store: &mut Store,
+        time: f64,
+        log: &mut dyn Log,
+    ) -> Result<(), String> {
+        self.check_parameters(store)?;
+        let damped = self.initial_outputs_and_damping(store, time);
+        let u = self.robot().vars.u;
+        if !(0..N).all(|i| store.real(u.at(i)).is_finite()) {
+            return Err("the initial motor current u is not finite".into());
+        }
+        self.singular_warned = false;
+        self.note_singularity(damped, time, log);
+        Ok(())
+    }
+
+    fn do_step(
+        &mut self,
+        store: &mut Store,
+        time: f64,
+        step: f64,
+        log: &mut dyn Log,
+    ) -> StepOutcome {
+        let Some(config) = self.config else {
+            return StepOutcome::Discard {
+                message: "the controller is not initialized".into(),
+                terminate: true,
+            };
+        };
+        let robot = self.robot.clone().expect("robot set at instantiation");
+        let mut next = Self::estimates(&robot, store);
+        let out = self.evaluate(&config, &next, store, time);
+        advance_estimates(&mut next, &out.rates, step, &config.robust);
+        let finite = out.u.iter().all(|v| v.is_finite())
+            && out.sliding.iter().all(|v| v.is_finite())
+            && next.phi_k.iter().all(|v| v.is_finite())
+            && next.phi_d.iter().all(|v| v.is_finite())
+            && next.phi_a.iter().all(|v| v.is_finite());
+        if !finite {
+            return StepOutcome::Discard {
+                message: "the control law gives a non-finite current or estimate for these \
+                          inputs (the state is unchanged)"
+                    .into(),
+                terminate: false,
+            };
+        }
+        let warned = self.note_singularity(out.jacobian_damped, time, log);
+        Self::write_outputs(&robot, store, &out);
+        Self::write_estimates(&robot, store, &next);
+        if let Some(tau) = config.filter_time_constant {
+            // Exact discretisation of ż = (x - z)/τ with x held over the step.
+            let decay = crate::math::exp(-step / tau);
+            let x: SVector<f64, N> = vector(store, robot.vars.x);
+            self.filter_state = x + (self.filter_state - x) * decay;
+        }
+        if warned {
+            StepOutcome::Warning
+        } else {
+            StepOutcome::Ok
+        }
+    }
+}
+
+#[cfg(test)]
+#[path = "robot_controller_tests.rs"]
+mod tests;

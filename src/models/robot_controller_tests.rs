@@ -1,0 +1,400 @@
+//! Tests of the robot controller model: its interface for the robots in robots/, the
+//! paper's arm against the paper's controller model step by step, the range checks, and
+//! the FMU state's serialization.
+
+use nalgebra::{Vector2, Vector3};
+
+use super::*;
+use crate::chain::Task;
+use crate::fmi2::variables::{check_table, VarSpec};
+use crate::models::controller::vr as paper_vr;
+use crate::robot::{self, ArmGeometry};
+
+struct NoLog(Vec<String>);
+
+impl Log for NoLog {
+    fn enabled(&self, _category: Category) -> bool {
+        true
+    }
+    fn log(&mut self, _category: Category, message: &str) {
+        self.0.push(message.to_string());
+    }
+}
+
+fn resources(file: &str, tip: &str, task: Task, identifier: &str) -> RobotResources {
+    RobotResources {
+        identifier: identifier.into(),
+        tip: tip.into(),
+        task,
+        urdf: std::fs::read_to_string(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("robots")
+                .join(file),
+        )
+        .unwrap(),
+    }
+}
+
+fn paper() -> RobotResources {
+    resources(
+        "planar_2r_paper.urdf",
+        "tool",
+        Task::Xy,
+        "Planar2RController",
+    )
+}
+fn puma() -> RobotResources {
+    resources("puma560_3dof.urdf", "wrist", Task::Xyz, "Puma3Controller")
+}
+fn scara() -> RobotResources {
+    resources("scara_3dof.urdf", "tool", Task::Xyz, "Scara3Controller")
+}
+
+fn var<'a>(info: &'a ModelInfo, name: &str) -> &'a VarSpec {
+    info.variables
+        .iter()
+        .find(|v| v.name == name)
+        .unwrap_or_else(|| panic!("no variable {name}"))
+}
+
+#[test]
+fn interface_is_sized_by_the_robot() {
+    for (robot, n, p, kinds) in [
+        (paper(), 2, 3, [1, 2, 2]),
+        (puma(), 3, 4, [0, 0, 0]),
+        (scara(), 3, 3, [0, 0, 0]),
+    ] {
+        let info = if n == 2 {
+            model_info::<2>(&robot).unwrap()
+        } else {
+            model_info::<3>(&robot).unwrap()
+        };
+        check_table(&info.variables, &info.enumerations).unwrap();
+        assert_eq!(info.identifier, robot.identifier);
+        for name in [
+            "theta",
+            "theta_dot",
+            "u",
+            "s",
+            "Kr",
+            "K",
+            "Gamma_a",
+            "phi_a_hat",
+        ] {
+            assert_eq!(var(&info, name).len, n, "{name}");
+        }
+        for name in [
+            "x",
+            "x_dot",
+            "xd",
+            "xd_dot",
+            "xd_ddot",
+            "e",
+            "Kv",
+            "Kp",
+            "circle_center",
+        ] {
+            assert_eq!(var(&info, name).len, n, "{name} (m = n)");
+        }
+        for name in [
+            "phi_k_hat",
+            "phi_k_hat0",
+            "Gamma_k",
+            "phi_k_min",
+            "phi_k_max",
+        ] {
+            assert_eq!(var(&info, name).len, p, "{name}");
+        }
+        // Every ϕk entry is named in the descriptions.
+        let chain_names: Vec<String> = if n == 2 {
+            robot
+                .chain::<2>()
+                .unwrap()
+                .kinematic_parameters
+                .iter()
+                .map(|k| k.name.clone())
+                .collect()
+        } else {
+            robot
+                .chain::<3>()
+                .unwrap()
+                .kinematic_parameters
+                .iter()
+                .map(|k| k.name.clone())
+                .collect()
+        };
+        for (i, name) in chain_names.iter().enumerate() {
+            let d = &var(&info, "phi_k_hat").description;
+            assert!(d.contains(&format!("[{}] {name}", i + 1)), "{d}");
+        }
+        if n == 2 {
+            // The paper's arm: m2; (m cx)2, (m cy)2; Izz1, Izz2.
+            for (kind, len) in ["mass", "first_moment", "inertia"].iter().zip(kinds) {
+                assert_eq!(var(&info, &format!("phi_d_hat_{kind}")).len, len);
+            }
+            assert!(var(&info, "phi_d_hat_inertia")
+                .description
+                .contains("[1] link1.Izz, [2] link2.Izz"));
+        }
+        // Every Real has a unit (check_table: a known one) and every variable a description.
+        assert!(info.variables.iter().all(|v| !v.description.is_empty()));
+    }
+    // The three robots' interfaces differ, so do their GUIDs.
+    let g = [
+        crate::fmi2::guid(&model_info::<2>(&paper()).unwrap()),
+        crate::fmi2::guid(&model_info::<3>(&puma()).unwrap()),
+        crate::fmi2::guid(&model_info::<3>(&scara()).unwrap()),
+    ];
+    assert!(g[0] != g[1] && g[1] != g[2]);
+    // model_info is what instantiate builds.
+    let c = RobotController2::from_resources(&paper()).unwrap();
+    assert_eq!(*c.info(), model_info::<2>(&paper()).unwrap());
+}
+
+#[test]
+fn wrong_descriptions_are_refused() {
+    let e = model_info::<3>(&paper()).unwrap_err();
+    assert!(e.contains('3') || e.contains('2'), "{e}");
+    let mut bad = paper();
+    bad.identifier = "9lives".into();
+    assert!(model_info::<2>(&bad).unwrap_err().contains("identifier"));
+    let e = RobotController2::instantiate(None).unwrap_err();
+    assert!(e.contains("resources"), "{e}");
+}
+
+fn set(store: &mut Store, info: &ModelInfo, name: &str, values: &[f64]) {
+    let v = var(info, name);
+    assert!(
+        values.len() == v.len,
+        "{name}: {} values for {}",
+        values.len(),
+        v.len
+    );
+    for (i, &x) in values.iter().enumerate() {
+        store.reals[v.vr as usize + i] = x;
+    }
+}
+
+fn get(store: &Store, info: &ModelInfo, name: &str) -> Vec<f64> {
+    let v = var(info, name);
+    (0..v.len).map(|i| store.reals[v.vr as usize + i]).collect()
+}
+
+/// The paper's case 1 in the general controller: the same gains, ϕ̂k(0), ϕ̂a(0), circle,
+/// ϕ̂d(0) = 0 and gravity 0; the dynamic adaptation gains tiny (the general law adapts five
+/// inertial parameters whose map T to the paper's four cannot reproduce Γd = 0.001 I4:
+/// T Γ Tᵀ is not diagonal), so that ϕ̂d stays 0 in both and everything else must agree.
+#[test]
+fn paper_arm_follows_the_paper_controller_step_by_step() {
+    let general_robot = paper();
+    let mut general = RobotController2::from_resources(&general_robot).unwrap();
+    let info = general.info();
+    let mut gs = Store::from_start_values(&info.variables);
+    let mut paper_model = Controller::new();
+    let mut ps = Store::from_start_values(Controller::VARIABLES);
+    let tiny = 1e-300;
+    for i in 0..4 {
+        ps.reals[(paper_vr::GAMMA_D + i) as usize] = tiny;
+    }
+    set(&mut gs, &info, "alpha", &[3.2]);
+    set(&mut gs, &info, "phi", &[0.11]);
+    set(&mut gs, &info, "Kr", &[3.5, 3.5]);
+    set(&mut gs, &info, "K", &[0.8, 0.9]);
+    set(&mut gs, &info, "Kv", &[3.5, 3.5]);
+    set(&mut gs, &info, "Kp", &[11.2, 11.2]);
+    set(&mut gs, &info, "Gamma_k", &[2.8, 2.8, 2.8]);
+    set(&mut gs, &info, "Gamma_a", &[0.001, 0.001]);
+    set(&mut gs, &info, "Gamma_d_mass", &[tiny]);
+    set(&mut gs, &info, "Gamma_d_first_moment", &[tiny, tiny]);
+    set(&mut gs, &info, "Gamma_d_inertia", &[tiny, tiny]);
+    set(&mut gs, &info, "phi_k_hat0", &[0.26, 0.08, 0.07]);
+    set(&mut gs, &info, "phi_d_hat0_mass", &[0.0]);
+    set(&mut gs, &info, "phi_d_hat0_first_moment", &[0.0, 0.0]);
+    set(&mut gs, &info, "phi_d_hat0_inertia", &[0.0, 0.0]);
+    set(&mut gs, &info, "phi_a_hat0", &[-19.0, -16.0]);
+    set(&mut gs, &info, "gravity", &[0.0, 0.0, 0.0]);
+    // The circle through the start position (the paper's start is 0.65 m off its circle,
+    // and the violent first 10 ms amplify rounding differences beyond any tolerance).
+    let x0 = robot::forward_kinematics(
+        &Vector2::new(std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_6),
+        &ArmGeometry::paper().phi_k(),
+    );
+    let center = x0 - 0.1 * Vector2::new(0.54f64.sin(), 0.54f64.cos());
+    set(&mut gs, &info, "circle_center", center.as_slice());
+    ps.set_vector(paper_vr::CIRCLE_CENTER, &center);
+    set(&mut gs, &info, "circle_radius", &[0.1]);
+    set(&mut gs, &info, "circle_rate", &[3.0]);
+    set(&mut gs, &info, "circle_phase", &[0.54]);
+    set(&mut gs, &info, "circle_axis_a", &[1.0, 0.0]);
+    set(&mut gs, &info, "circle_axis_b", &[0.0, 1.0]);
+    // Each controller in closed loop with its own copy of the paper's plant (RK4 of
+    // M θ̈ + C θ̇ = KT u, true ϕk, ϕd, KT = diag(1.2, 1)), u held over the step.
+    let phi_k = ArmGeometry::paper().phi_k();
+    let phi_d = nalgebra::Vector4::from(robot::PAPER_PHI_D);
+    let kt = Vector2::new(1.2, 1.0);
+    let h = 1e-4;
+    let plant_step = |theta: &mut Vector2<f64>, theta_dot: &mut Vector2<f64>, u: &Vector2<f64>| {
+        let accel = |q: &Vector2<f64>, w: &Vector2<f64>| {
+            robot::inertia(q, &phi_d).try_inverse().unwrap()
+                * (kt.component_mul(u) - robot::coriolis(q, w, &phi_d) * w)
+        };
+        let (q, w) = (*theta, *theta_dot);
+        let k1w = accel(&q, &w);
+        let k2q = w + 0.5 * h * k1w;
+        let k2w = accel(&(q + 0.5 * h * w), &k2q);
+        let k3q = w + 0.5 * h * k2w;
+        let k3w = accel(&(q + 0.5 * h * k2q), &k3q);
+        let k4q = w + h * k3w;
+        let k4w = accel(&(q + h * k3q), &k4q);
+        *theta = q + h / 6.0 * (w + 2.0 * k2q + 2.0 * k3q + k4q);
+        *theta_dot = w + h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
+    };
+    let measure = |theta: &Vector2<f64>, theta_dot: &Vector2<f64>| {
+        [
+            *theta,
+            *theta_dot,
+            robot::forward_kinematics(theta, &phi_k),
+            robot::jacobian(theta, &phi_k) * theta_dot,
+        ]
+    };
+    let mut log = NoLog(Vec::new());
+    let mut worst = 0.0f64;
+    for velocity_source in [1, 2] {
+        for law in [1, 2, 3] {
+            let mut gs = gs.clone();
+            let mut ps = ps.clone();
+            gs.integers[var(&info, "law").vr as usize] = law;
+            ps.integers[paper_vr::LAW as usize] = law;
+            gs.integers[var(&info, "velocity_source").vr as usize] = velocity_source;
+            ps.integers[paper_vr::VELOCITY_SOURCE as usize] = velocity_source;
+            let start = Vector2::new(std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_6);
+            let (mut gq, mut gw) = (start, Vector2::zeros());
+            let (mut pq, mut pw) = (start, Vector2::zeros());
+            let put =
+                |gs: &mut Store, ps: &mut Store, g: [Vector2<f64>; 4], p: [Vector2<f64>; 4]| {
+                    for (i, (name, vr)) in [
+                        ("theta", paper_vr::THETA),
+                        ("theta_dot", paper_vr::THETA_DOT),
+                        ("x", paper_vr::X),
+                        ("x_dot", paper_vr::X_DOT),
+                    ]
+                    .into_iter()
+                    .enumerate()
+                    {
+                        set(gs, &info, name, g[i].as_slice());
+                        ps.set_vector(vr, &p[i]);
+                    }
+                };
+            put(&mut gs, &mut ps, measure(&gq, &gw), measure(&pq, &pw));
+            general.exit_initialization(&mut gs, 0.0, &mut log).unwrap();
+            paper_model
+                .exit_initialization(&mut ps, 0.0, &mut log)
+                .unwrap();
+            for k in 0..3000 {
+                let t = k as f64 * h;
+                put(&mut gs, &mut ps, measure(&gq, &gw), measure(&pq, &pw));
+                assert_eq!(general.do_step(&mut gs, t, h, &mut log), StepOutcome::Ok);
+                paper_model.do_step(&mut ps, t, h, &mut log);
+                let pu: Vector2<f64> = ps.vector(paper_vr::U);
+                let gu = Vector2::from_column_slice(&get(&gs, &info, "u"));
+                let pk: Vector3<f64> = ps.vector(paper_vr::PHI_K_HAT);
+                let gk = Vector3::from_column_slice(&get(&gs, &info, "phi_k_hat"));
+                let pa: Vector2<f64> = ps.vector(paper_vr::PHI_A_HAT);
+                let ga = Vector2::from_column_slice(&get(&gs, &info, "phi_a_hat"));
+                let dev = ((gu - pu).amax() / (1.0 + pu.amax()))
+                    .max((gk - pk).amax())
+                    .max((ga - pa).amax() / (1.0 + pa.amax()));
+                worst = worst.max(dev);
+                assert!(
+                    dev <= 1e-11,
+                    "law {law}, velocity source {velocity_source}, step {k}: u {gu} vs {pu}, \
+                     phi_k_hat {gk} vs {pk}, phi_a_hat {ga} vs {pa}"
+                );
+                plant_step(&mut gq, &mut gw, &gu);
+                plant_step(&mut pq, &mut pw, &pu);
+            }
+        }
+    }
+    println!("largest relative deviation of u, phi_k_hat, phi_a_hat: {worst:e}");
+}
+
+#[test]
+fn bad_parameters_are_refused_at_exit_initialization() {
+    let c = RobotController3::from_resources(&puma()).unwrap();
+    let info = c.info();
+    let start = Store::from_start_values(&info.variables);
+    let mut log = NoLog(Vec::new());
+    let mut ok = c.clone();
+    ok.exit_initialization(&mut start.clone(), 0.0, &mut log)
+        .unwrap();
+    let cases: [(&str, usize, f64, &str); 9] = [
+        ("Gamma_k", 2, -1.0, "Gamma_k[3]"),
+        ("Kr", 0, 0.0, "Kr[1]"),
+        ("alpha", 0, f64::NAN, "alpha"),
+        ("phi", 0, 1.0, "alpha*phi"),
+        ("circle_radius", 0, -0.1, "circle_radius"),
+        ("u_max", 1, 0.0, "u_max[2]"),
+        ("phi_k_min", 0, 10.0, "phi_k_hat0[1]"),
+        ("gravity", 2, f64::INFINITY, "gravity[3]"),
+        (
+            "velocity_filter_time_constant",
+            0,
+            0.0,
+            "velocity_filter_time_constant",
+        ),
+    ];
+    for (name, i, value, expected) in cases {
+        let mut store = start.clone();
+        store.reals[var(&info, name).vr as usize + i] = value;
+        let e = c
+            .clone()
+            .exit_initialization(&mut store, 0.0, &mut log)
+            .unwrap_err();
+        assert!(e.contains(expected), "{name}[{}] = {value}: {e}", i + 1);
+    }
+    let mut store = start.clone();
+    store.reals[var(&info, "Gamma_d_inertia").vr as usize + 1] = 0.0;
+    let e = c
+        .clone()
+        .exit_initialization(&mut store, 0.0, &mut log)
+        .unwrap_err();
+    assert!(e.starts_with("Gamma_d_inertia[2] = 0"), "{e}");
+    let mut store = start.clone();
+    set(&mut store, &info, "circle_axis_b", &[2.0, 0.0, 0.0]);
+    let e = c
+        .clone()
+        .exit_initialization(&mut store, 0.0, &mut log)
+        .unwrap_err();
+    assert!(e.contains("linearly independent"), "{e}");
+}
+
+#[test]
+fn serialized_state_restores_the_run() {
+    let mut c = RobotController3::from_resources(&scara()).unwrap();
+    let info = c.info();
+    let mut store = Store::from_start_values(&info.variables);
+    let mut log = NoLog(Vec::new());
+    c.exit_initialization(&mut store, 0.0, &mut log).unwrap();
+    for k in 0..10 {
+        c.do_step(&mut store, k as f64 * 1e-3, 1e-3, &mut log);
+    }
+    let bytes = serde_json::to_vec(&c).unwrap();
+    let mut back: RobotController3 = serde_json::from_slice(&bytes).unwrap();
+    back.restore_unserialized(&c);
+    let mut store_back = store.clone();
+    for k in 10..20 {
+        c.do_step(&mut store, k as f64 * 1e-3, 1e-3, &mut log);
+        back.do_step(&mut store_back, k as f64 * 1e-3, 1e-3, &mut log);
+    }
+    assert_eq!(store, store_back);
+    // The default run moves: the estimates adapt, u is finite and non-zero.
+    assert!(get(&store, &info, "u").iter().all(|u| u.is_finite()));
+    assert!(
+        get(&store, &info, "phi_k_hat")
+            != get(
+                &Store::from_start_values(&info.variables),
+                &info,
+                "phi_k_hat0"
+            )
+    );
+}

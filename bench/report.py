@@ -475,6 +475,34 @@ def main():
         w(math_cost.read_text().rstrip())
         w("```")
         w("")
+    robot_plants = REPO / "target" / "bench" / "robot_plant.json"
+    if robot_plants.exists():
+        rp = json.loads(robot_plants.read_text())["ns_per_step"]
+        med = {k: statistics.median(v) for k, v in rp.items()}
+        floor = med["floor_null_plant_shape"]
+        w("## 8. The plants of any arm (issue 12, `robot_plant_cost`)")
+        w("")
+        w("`cargo run --release --example robot_plant_cost -- --json target/bench/robot_plant.json`: "
+          "one communication step (h = 1e-4 s) of the generated plant FMUs for n = 2 (the "
+          "paper's arm from robots/planar_2r_paper.urdf) and n = 3 (PUMA 560, SCARA), of "
+          "today's paper plant, and of the floor (NullController in the plant's shape), "
+          "interleaved in one run; medians over the rounds. The general plant evaluates M by "
+          "CRBA and C θ̇ + g by RNEA at each of the 4 RK4 stages; the paper plant its closed "
+          "forms.")
+        w("")
+        w("| plant | sub-step | median ns/step | x floor | x paper plant |")
+        w("|---|---|---|---|---|")
+        for key, label in [("paper_plant", "PlanarArmPlant (closed forms)"),
+                           ("planar2r_plant", "Planar2RPlant (n = 2)"),
+                           ("puma3_plant", "Puma3Plant (n = 3)"),
+                           ("scara3_plant", "Scara3Plant (n = 3)")]:
+            for suffix, sub in [("", "25 µs (default, 4 RK4 steps)"),
+                                ("_canonical", "100 µs (canonical runs, 1 RK4 step)")]:
+                v = med[key + suffix]
+                w(f"| {label} | {sub} | {v:.0f} | {v / floor:.1f} | "
+                  f"{v / med['paper_plant' + suffix]:.1f} |")
+        w(f"| floor (NullController, plant shape) | - | {floor:.0f} | 1.0 | - |")
+        w("")
     w("## How to rerun")
     w("")
     w("```")

@@ -5,6 +5,7 @@ plant-side driver for their generated plant FMUs.
 target/fmu/<name>Controller.fmu and target/fmu/<name>Plant.fmu.
 """
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -84,11 +85,12 @@ class RobotControllerFMU(cosim.FMUComponent):
             self.set_reference = self.real_setter(
                 vector_names("xd", n) + vector_names("xd_dot", n) + vector_names("xd_ddot", n))
         self.get_u = self.real_getter(vector_names("u", n))
+        self.get_e = self.real_getter(vector_names("e", n))
 
 
 def circle(center, radius, rate, phase=0.0, a=(1.0, 0.0, 0.0), b=(0.0, 1.0, 0.0)):
-    """xd(t) = center + radius (cos(rate t + phase) a + sin(rate t + phase) b) and its first
-    two derivatives: a circle in the plane through `center` spanned by the orthonormal a, b
+    """xd(t) = center + radius (sin(rate t + phase) a + cos(rate t + phase) b) (the paper's
+    circle for a = e1, b = e2) and its first two derivatives: a circle in the plane through `center` spanned by the orthonormal a, b
     (m = len(center) components)."""
     import numpy as np
 
@@ -99,9 +101,9 @@ def circle(center, radius, rate, phase=0.0, a=(1.0, 0.0, 0.0), b=(0.0, 1.0, 0.0)
     def reference(t):
         p = rate * t + phase
         ca, sa = np.cos(p), np.sin(p)
-        return (c + radius * (ca * a + sa * b),
-                radius * rate * (-sa * a + ca * b),
-                -radius * rate * rate * (ca * a + sa * b))
+        return (c + radius * (sa * a + ca * b),
+                radius * rate * (ca * a - sa * b),
+                -radius * rate * rate * (sa * a + ca * b))
 
     return reference
 
@@ -109,7 +111,8 @@ def circle(center, radius, rate, phase=0.0, a=(1.0, 0.0, 0.0), b=(0.0, 1.0, 0.0)
 def simulate(controller, plant, reference, h=1e-4, t_end=20.0, record_dt=1e-3):
     """The closed loop of a robot's controller and plant FMUs (Gauss-Seidel, as
     cosim.simulate): at t_k the controller gets the plant's outputs (and xd, xd_dot, xd_ddot
-    of `reference` when it has those inputs), steps, and the plant integrates over
+    of `reference` when it has those inputs; `reference=None`: the controller's built-in
+    circle alone, xd not recorded), steps, and the plant integrates over
     [t_k, t_k + h] with u held. Returns t, x, xd, e = x - xd, u, theta sampled every
     record_dt."""
     import numpy as np
@@ -121,23 +124,25 @@ def simulate(controller, plant, reference, h=1e-4, t_end=20.0, record_dt=1e-3):
     plant.initialize(0.0)
     y = plant.outputs()
     controller.set_plant_outputs(y)
-    if controller.has_reference_inputs:
+    external = reference is not None and controller.has_reference_inputs
+    nan = [math.nan] * n
+    if external:
         controller.set_reference(np.concatenate(reference(0.0)))
     controller.initialize(0.0)
     for k in range(steps + 1):
         t = k * h
         controller.set_plant_outputs(y)
-        if controller.has_reference_inputs:
+        if external:
             controller.set_reference(np.concatenate(reference(t)))
         controller.do_step(t, h)
         u = controller.get_u()
         if k % every == 0:
-            rows.append((t, *y[2 * n:3 * n], *reference(t)[0], *u, *y[:n]))
+            rows.append((t, *y[2 * n:3 * n], *(reference(t)[0] if reference else nan), *u, *y[:n], *controller.get_e()))
         if k < steps:
             plant.set_u(u)
             plant.do_step(t, h)
             y = plant.outputs()
     a = np.array(rows)
     x, xd = a[:, 1:1 + n], a[:, 1 + n:1 + 2 * n]
-    return {"t": a[:, 0], "x": x, "xd": xd, "e": x - xd, "u": a[:, 1 + 2 * n:1 + 3 * n],
-            "theta": a[:, 1 + 3 * n:]}
+    return {"t": a[:, 0], "x": x, "xd": xd, "u": a[:, 1 + 2 * n:1 + 3 * n],
+            "theta": a[:, 1 + 3 * n:1 + 4 * n], "e": a[:, 1 + 4 * n:]}

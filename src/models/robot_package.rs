@@ -7,8 +7,8 @@
 
 use std::path::{Path, PathBuf};
 
-use super::robot_plant;
 use super::robot_resources::RobotResources;
+use super::{robot_controller, robot_plant};
 use crate::chain::urdf::{read_description, ChainDescription};
 use crate::chain::{JointKind, Task};
 use crate::fmi2::model::ModelInfo;
@@ -75,9 +75,21 @@ pub fn plan(request: &RobotRequest) -> Result<Vec<PlannedFmu>, String> {
         task,
         urdf: true_text,
     };
-    let plant_info = match n {
-        2 => robot_plant::model_info::<2>(&plant)?,
-        3 => robot_plant::model_info::<3>(&plant)?,
+    let controller = RobotResources {
+        identifier: format!("{}Controller", request.name),
+        tip: request.tip.clone(),
+        task,
+        urdf: nominal_text,
+    };
+    let (controller_info, plant_info) = match n {
+        2 => (
+            robot_controller::model_info::<2>(&controller)?,
+            robot_plant::model_info::<2>(&plant)?,
+        ),
+        3 => (
+            robot_controller::model_info::<3>(&controller)?,
+            robot_plant::model_info::<3>(&plant)?,
+        ),
         _ => {
             return Err(format!(
                 "{}: {n} moving joints; the FMU binaries are built for arms of 2 (task xy) \
@@ -86,15 +98,24 @@ pub fn plan(request: &RobotRequest) -> Result<Vec<PlannedFmu>, String> {
             ))
         }
     };
-    let _ = nominal_text;
-    check_table(&plant_info.variables, &plant_info.enumerations)
-        .map_err(|e| format!("{}: the plant's variable table: {e}", plant.identifier))?;
-    Ok(vec![PlannedFmu {
-        info: plant_info,
-        crate_name: format!("robot{n}_plant"),
-        resources: plant.files(),
-        prose: "RobotPlant",
-    }])
+    for (resources, info) in [(&controller, &controller_info), (&plant, &plant_info)] {
+        check_table(&info.variables, &info.enumerations)
+            .map_err(|e| format!("{}: the variable table: {e}", resources.identifier))?;
+    }
+    Ok(vec![
+        PlannedFmu {
+            info: controller_info,
+            crate_name: format!("robot{n}_controller"),
+            resources: controller.files(),
+            prose: "RobotController",
+        },
+        PlannedFmu {
+            info: plant_info,
+            crate_name: format!("robot{n}_plant"),
+            resources: plant.files(),
+            prose: "RobotPlant",
+        },
+    ])
 }
 
 const AXES: [&str; 3] = ["x", "y", "z"];

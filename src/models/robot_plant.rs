@@ -280,12 +280,16 @@ pub fn table<const N: usize>(chain: &Chain<N>) -> (Vec<VarSpec>, PlantVariables)
         "Joint torque (force) KT u over the last step",
         &output,
     );
+    // The home configuration (where the controller's default circle is): the grid pose of
+    // the best-conditioned Jacobian, so that the default experiment starts well posed.
+    let home = crate::chain::law::home_configuration(chain);
     let theta0 = joint_array(
         chain,
         ANGLE,
         "theta0",
-        zeros,
-        "Initial joint coordinates",
+        Some(std::array::from_fn(|i| home[i])),
+        "Initial joint coordinates (default: the home configuration of the controller's \
+         default circle)",
         &parameter,
     );
     let theta_dot0 = joint_array(
@@ -769,6 +773,56 @@ mod tests {
         check(robot::<2>("planar_2r_paper.urdf", "tool", Task::Xy));
         check(robot::<3>("puma560_3dof.urdf", "wrist", Task::Xyz));
         check(robot::<3>("scara_3dof.urdf", "tool", Task::Xyz));
+    }
+
+    fn resources(file: &str, tip: &str, task: Task) -> RobotResources {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("robots")
+            .join(file);
+        RobotResources {
+            identifier: "TestPlant".into(),
+            tip: tip.into(),
+            task,
+            urdf: std::fs::read_to_string(path).unwrap(),
+        }
+    }
+
+    /// The packer's model description and the instance's interface are one: same table,
+    /// same GUID; every table passes the layer's checks; prismatic entries get their units.
+    #[test]
+    fn interface_of_every_robot() {
+        use crate::fmi2::variables::{check_table, Kind};
+        fn check<const N: usize>(r: &RobotResources) {
+            let info = model_info::<N>(r).unwrap();
+            check_table(&info.variables, &info.enumerations).unwrap();
+            let plant = RobotPlant::<N>::from_resources(r).unwrap();
+            assert_eq!(*plant.info(), info);
+            assert_eq!(crate::fmi2::guid(&plant.info()), crate::fmi2::guid(&info));
+            let unit = |name: &str| {
+                info.variables
+                    .iter()
+                    .find(|v| v.name == name)
+                    .map(|v| match v.kind {
+                        Kind::Real { unit } => unit,
+                        _ => "",
+                    })
+                    .unwrap_or_else(|| panic!("{name}"))
+            };
+            if r.urdf.contains("prismatic") {
+                assert_eq!(unit("theta[3]"), "m");
+                assert_eq!(unit("tau[3]"), "N");
+                assert_eq!(unit("KT0[3]"), "N/A");
+                assert_eq!(unit("theta[1]"), "rad");
+            } else {
+                assert_eq!(unit("theta"), "rad");
+                assert_eq!(unit("tau"), "N.m");
+            }
+        }
+        check::<2>(&resources("planar_2r_paper.urdf", "tool", Task::Xy));
+        check::<3>(&resources("puma560_3dof.urdf", "wrist", Task::Xyz));
+        check::<3>(&resources("scara_3dof.urdf", "tool", Task::Xyz));
+        let e = model_info::<3>(&resources("planar_2r_paper.urdf", "tool", Task::Xy));
+        assert!(e.is_err());
     }
 
     #[test]

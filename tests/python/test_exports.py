@@ -26,7 +26,9 @@ fmi2GetBooleanStatus fmi2GetStringStatus
 """.split()
 
 
-MODELS = ["AdaptiveJacobianController", "PlanarArmPlant", "NullController"]
+# The paper FMUs, and one robot FMU per binary (robot{2,3}_{controller,plant}, issue 12).
+MODELS = ["AdaptiveJacobianController", "PlanarArmPlant", "NullController",
+          "Planar2RController", "Planar2RPlant", "Puma3Controller", "Puma3Plant"]
 
 # What a manylinux2014 (glibc 2.17) machine provides for a C runtime.
 ALLOWED_NEEDED = {"libc.so.6", "libm.so.6", "libdl.so.2", "libpthread.so.0", "librt.so.1",

@@ -1,0 +1,27 @@
+"""README.md's "Your own arm" example, run verbatim: package-fmus --robot builds the two
+FMUs of the PUMA 560's first three joints (nominal and true arm), and the closed loop in
+fmpy tracks the tilted circle from 50 mm off to a few mm in 10 s."""
+
+import re
+import subprocess
+
+from conftest import REPO
+
+
+def test_readme_own_arm_example():
+    text = (REPO / "README.md").read_text()
+    match = re.search(r"<!-- own-arm-example -->\s*```bash\n(.*?)```", text, re.S)
+    assert match, "README.md lost its marked 'Your own arm' example"
+    for fmu in ("MyArmController.fmu", "MyArmPlant.fmu"):
+        (REPO / "target" / "my-arm" / fmu).unlink(missing_ok=True)
+    out = subprocess.run(["bash", "-euo", "pipefail", "-c", match.group(1)], cwd=REPO,
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert "wrote target/my-arm/MyArmController.fmu" in out.stdout, out.stdout
+    assert "wrote target/my-arm/MyArmPlant.fmu" in out.stdout, out.stdout
+    found = re.search(r"tracking error at t = 10 s: ([0-9.]+) mm \(at t = 0: ([0-9.]+) mm\)",
+                      out.stdout)
+    assert found, out.stdout
+    end, start = float(found.group(1)), float(found.group(2))
+    assert start > 45.0  # it starts at the centre of the 5 cm circle
+    assert end < 0.1 * start, (end, start)

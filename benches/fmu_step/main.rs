@@ -32,6 +32,7 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, Criterion};
 
 mod fmu;
+mod robots;
 
 use fmu::{record, record_with, repo, Fmu, Parameters, Replay, CURRENTS, MEASUREMENTS, STEPS};
 
@@ -98,6 +99,21 @@ fn benches(crit: &mut Criterion) {
         k: 0,
     };
     group.bench_function("floor_null", |b| floor.bench(b));
+
+    // Issue 12: the controllers generated from robots/ (n = 2 and n = 3).
+    for (name, urdf, tip, task, n) in robots::ROBOTS {
+        let Some(fmu) = robots::load(&dir, name) else {
+            continue;
+        };
+        let id = format!("robot_controller_{name}");
+        if n == 2 {
+            let mut r = robots::replay::<2, 8>(&fmu, robots::record::<2, 8>(urdf, tip, task));
+            group.bench_function(&id, |b| r.bench(b));
+        } else {
+            let mut r = robots::replay::<3, 12>(&fmu, robots::record::<3, 12>(urdf, tip, task));
+            group.bench_function(&id, |b| r.bench(b));
+        }
+    }
 
     let mut plant_replay = Replay {
         fmu: &plant,

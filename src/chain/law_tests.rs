@@ -780,3 +780,42 @@ fn fast_regressor_equals_the_reference_one() {
     fast_regressor_equals_reference(&puma(), 72);
     fast_regressor_equals_reference(&scara(), 73);
 }
+
+/// The parameter structure of the robots for docs/robot-controller.md:
+/// `cargo test --release --lib chain::law::tests::report_structure -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn report_structure() {
+    fn show<const N: usize>(name: &str, c: &Chain<N>) {
+        let s = dynamic_structure(c, 24);
+        let circle = default_circle(c);
+        let g = RobotGains::for_chain(c, &s, &GainRule::DEFAULT, circle.radius * circle.rate);
+        let names = c.phi_d_names();
+        let active: Vec<&str> = (0..N)
+            .flat_map(|b| (0..10).map(move |r| (r, b)))
+            .filter(|&(r, b)| s.active[(r, b)])
+            .map(|(r, b)| names[b * 10 + r].as_str())
+            .collect();
+        println!(
+            "{name}: phi_k {} entries, phi_d {} active of {} ({}), {} base parameters; home {:?}, \
+             reach {:.4} m, circle r = {:.4} m at {} rad/s; Kr {:?}, Kv {:.3}, Gamma_k {:.3}, \
+             Gamma_a {:.4}",
+            c.kinematic_parameters.len(),
+            active.len(),
+            10 * N,
+            active.join(", "),
+            s.base_parameters,
+            home_configuration(c).as_slice(),
+            reach(c),
+            circle.radius,
+            circle.rate,
+            g.kr.as_slice(),
+            g.kv[0],
+            g.gamma_k.max(),
+            g.gamma_a[0],
+        );
+    }
+    show("planar_2r_paper", &paper());
+    show("puma560_3dof", &puma());
+    show("scara_3dof", &scara());
+}

@@ -10,7 +10,7 @@
 //! One binary per N (the cdylib crates export [`RobotController2`], [`RobotController3`]);
 //! the number of ϕk and ϕd entries is the robot's, read at `fmi2Instantiate`: the step path
 //! keeps the full fixed-size offset (3 x N) and inertial (10 x N) matrices and copies the
-//! active entries from and to the store through index lists built once (docs/robots.md).
+//! active entries from and to the store through index lists built once (docs/robot-controller.md).
 
 use std::borrow::Cow;
 use std::path::Path;
@@ -122,24 +122,6 @@ struct Robot<const N: usize> {
     nominal_phi_d: Inertials<N>,
 }
 
-fn joint_unit_note<const N: usize>(chain: &Chain<N>) -> String {
-    let prismatic: Vec<String> = chain
-        .joints
-        .iter()
-        .enumerate()
-        .filter(|(_, j)| j.kind == JointKind::Prismatic)
-        .map(|(i, j)| format!("{} ({})", i + 1, j.name))
-        .collect();
-    if prismatic.is_empty() {
-        String::new()
-    } else {
-        format!(
-            " (prismatic joint {}: m, m/s, N.s/m instead of rad, rad/s, N.m.s/rad)",
-            prismatic.join(", ")
-        )
-    }
-}
-
 fn list(names: &[String]) -> String {
     names
         .iter()
@@ -147,6 +129,67 @@ fn list(names: &[String]) -> String {
         .map(|(i, n)| format!("[{}] {n}", i + 1))
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// Units of a joint-space quantity per joint kind (revolute, prismatic), as the plant's.
+type JointUnits = (&'static str, &'static str);
+
+#[derive(Clone, Copy)]
+enum Causal {
+    Input,
+    Output,
+    Parameter,
+}
+
+/// Declares a joint-space array `name[1..N]`: one array when every joint has the same kind,
+/// else one scalar `name[i]` per joint (consecutive value references, the same FMI names)
+/// so that each element carries its joint's unit (the plant's convention).
+fn joint_reals<const N: usize>(
+    t: &mut TableBuilder,
+    chain: &Chain<N>,
+    causal: Causal,
+    name: &str,
+    units: JointUnits,
+    start: &[f64],
+    description: String,
+) -> Reals {
+    let unit = |i: usize| match chain.joints[i].kind {
+        JointKind::Revolute => units.0,
+        JointKind::Prismatic => units.1,
+    };
+    let mut declare = |name: String, len: usize, unit, start: Vec<f64>, d: String| match causal {
+        Causal::Input => t.input(name, len, unit, start, d),
+        Causal::Output => t.output(name, len, unit, d),
+        Causal::Parameter => t.parameter(name, len, unit, start, d),
+    };
+    if (0..N).all(|i| unit(i) == unit(0)) {
+        return declare(name.into(), N, unit(0), start.to_vec(), description);
+    }
+    let first = declare(
+        format!("{name}[1]"),
+        1,
+        unit(0),
+        start.get(0..1).unwrap_or_default().to_vec(),
+        format!("{description} (joint {})", chain.joints[0].name),
+    );
+    for i in 1..N {
+        let value = start
+            .get(i)
+            .or(start.first())
+            .map(|&v| vec![v])
+            .unwrap_or_default();
+        declare(
+            format!("{name}[{}]", i + 1),
+            1,
+            unit(i),
+            value,
+            format!("{description} (joint {})", chain.joints[i].name),
+        );
+    }
+    Reals {
+        vr: first.vr,
+        len: N,
+    }
 }
 
 /// The interface and the law for a robot description.
@@ -212,33 +255,36 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
     let n = N;
     let m = N;
     let p = k_index.len();
-    let joints = joint_unit_note(&chain);
     let axes = if m == 2 { "x, y" } else { "x, y, z" };
     let k_list = list(&k_names);
 
     let mut t = TableBuilder::new();
-    let theta = t.input(
+    let joint_names = chain
+        .joints
+        .iter()
+        .map(|j| j.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let theta = joint_reals(
+        &mut t,
+        &chain,
+        Causal::Input,
         "theta",
-        n,
-        "rad",
-        home.as_slice().to_vec(),
+        ("rad", "m"),
+        home.as_slice(),
         format!(
-            "Joint positions theta of {}{joints} (start: the home configuration, where the \
-             default circle is)",
-            chain
-                .joints
-                .iter()
-                .map(|j| j.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
+            "Joint positions theta of {joint_names} (start: the home configuration, where \
+             the default circle is)"
         ),
     );
-    let theta_dot = t.input(
+    let theta_dot = joint_reals(
+        &mut t,
+        &chain,
+        Causal::Input,
         "theta_dot",
-        n,
-        "rad/s",
-        vec![0.0],
-        format!("Joint rates theta_dot{joints}"),
+        ("rad/s", "m/s"),
+        &[0.0],
+        "Joint rates theta_dot".into(),
     );
     let x = t.input(
         "x",
@@ -281,11 +327,14 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
     );
     let u = t.output("u", n, "A", "Motor currents u, (22) / (41) / (42), computed from the inputs sampled at the start of the step");
     let e = t.output("e", m, "m", "Tracking error e = x - xd, (6)");
-    let s = t.output(
+    let s = joint_reals(
+        &mut t,
+        &chain,
+        Causal::Output,
         "s",
-        n,
-        "rad/s",
-        format!("Sliding vector s = theta_dot - theta_dot_r, (9){joints}"),
+        ("rad/s", "m/s"),
+        &[],
+        "Sliding vector s = theta_dot - theta_dot_r, (9)".into(),
     );
     let phi_k_hat = t.output(
         "phi_k_hat",
@@ -323,19 +372,25 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
         vec![gains.phi],
         "Weight phi of the velocity error in (24); phi >= 0, alpha*phi <= 1",
     );
-    let kr = t.parameter(
+    let kr = joint_reals(
+        &mut t,
+        &chain,
+        Causal::Parameter,
         "Kr",
-        n,
-        "N.m.s/rad",
-        gains.kr.as_slice().to_vec(),
-        format!("Diagonal of the sliding gain Kr of (22), (23); > 0 (default: 10/s times the largest M_ii, docs/robots.md){joints}"),
+        ("N.m.s/rad", "N.s/m"),
+        gains.kr.as_slice(),
+        "Diagonal of the sliding gain Kr of (22), (23); > 0 (default: 10/s times the largest \
+         M_ii, docs/robot-controller.md)"
+            .into(),
     );
-    let k = t.parameter(
+    let k = joint_reals(
+        &mut t,
+        &chain,
+        Causal::Parameter,
         "K",
-        n,
-        "N.m/A",
-        gains.k.as_slice().to_vec(),
-        "Diagonal of the nominal actuator gain K of (22); > 0",
+        ("N.m/A", "N/A"),
+        gains.k.as_slice(),
+        "Diagonal of the nominal actuator gain K of (22); > 0".into(),
     );
     let kv = t.parameter(
         "Kv",
@@ -356,7 +411,7 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
         p,
         "1/rad",
         pick_k(&gains.gamma_k),
-        "Diagonal of the kinematic adaptation gain of (24), entries as phi_k_hat; > 0 (default: 0.5/s alpha (reach / speed of the default circle)^2, docs/robots.md)",
+        "Diagonal of the kinematic adaptation gain of (24), entries as phi_k_hat; > 0 (default: 0.5/s alpha (reach / speed of the default circle)^2, docs/robot-controller.md)",
     );
     let mut gamma_d = [None; 3];
     for (kind, (name, _, gunit, _)) in KINDS.iter().enumerate() {

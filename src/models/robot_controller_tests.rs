@@ -50,6 +50,21 @@ fn scara() -> RobotResources {
     resources("scara_3dof.urdf", "tool", Task::Xyz, "Scara3Controller")
 }
 
+/// The number of elements of `name`: one array, or scalars `name[1]`, `name[2]`, ...
+/// (joint-space quantities of an arm with revolute and prismatic joints).
+fn len_of(info: &ModelInfo, name: &str) -> usize {
+    match info.variables.iter().find(|v| v.name == name) {
+        Some(v) => v.len,
+        None => (1..)
+            .take_while(|i| {
+                info.variables
+                    .iter()
+                    .any(|v| v.name == format!("{name}[{i}]"))
+            })
+            .count(),
+    }
+}
+
 fn var<'a>(info: &'a ModelInfo, name: &str) -> &'a VarSpec {
     info.variables
         .iter()
@@ -81,7 +96,7 @@ fn interface_is_sized_by_the_robot() {
             "Gamma_a",
             "phi_a_hat",
         ] {
-            assert_eq!(var(&info, name).len, n, "{name}");
+            assert_eq!(len_of(&info, name), n, "{name}");
         }
         for name in [
             "x",
@@ -146,6 +161,23 @@ fn interface_is_sized_by_the_robot() {
         crate::fmi2::guid(&model_info::<3>(&scara()).unwrap()),
     ];
     assert!(g[0] != g[1] && g[1] != g[2]);
+    // The SCARA's quill is prismatic: its joint-space elements carry m, N.s/m, N/A.
+    let info = model_info::<3>(&scara()).unwrap();
+    for (name, unit) in [
+        ("theta[3]", "m"),
+        ("theta_dot[3]", "m/s"),
+        ("s[3]", "m/s"),
+        ("Kr[3]", "N.s/m"),
+        ("K[3]", "N/A"),
+        ("theta[1]", "rad"),
+        ("Kr[1]", "N.m.s/rad"),
+    ] {
+        assert_eq!(
+            var(&info, name).kind,
+            crate::fmi2::variables::Kind::Real { unit },
+            "{name}"
+        );
+    }
     // model_info is what instantiate builds.
     let c = RobotController2::from_resources(&paper()).unwrap();
     assert_eq!(*c.info(), model_info::<2>(&paper()).unwrap());

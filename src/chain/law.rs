@@ -192,8 +192,8 @@ impl GainRule {
         alpha: 3.0,
         phi: 0.1,
         kappa: 10.0,
-        gamma_k: 0.5,
-        gamma_d: 1.0,
+        gamma_k: 0.03,
+        gamma_d: 30.0,
         gamma_a: 0.1,
     };
 }
@@ -204,7 +204,7 @@ impl GainRule {
 fn configuration_grid<const N: usize>(chain: &Chain<N>) -> Vec<SVector<f64, N>> {
     let values = |i: usize| -> &'static [f64] {
         match chain.joints[i].kind {
-            JointKind::Revolute => &[-1.0, -0.5, 0.0, 0.5, 1.0],
+            JointKind::Revolute => &[-1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5],
             JointKind::Prismatic => &[-0.1, 0.0, 0.1],
         }
     };
@@ -244,19 +244,35 @@ pub fn reach<const N: usize>(chain: &Chain<N>) -> f64 {
 }
 
 /// The default built-in reference of a robot: a circle of radius 0.1 L (L the reach) at
-/// 2 rad/s around the tip of the [`home_configuration`], in the plane of the first two task
-/// axes (xy), starting at phase 0 (xd(0) = centre + r e2).
+/// 2 rad/s in the plane of the first two task axes (xy), through the tip of the
+/// [`home_configuration`] at t = 0 (xd(0) = x(home): the arm starts on the reference, so
+/// the kinematic adaptation (24) does not start by explaining an initial offset).
 pub fn default_circle<const N: usize>(chain: &Chain<N>) -> TaskCircle<N> {
+    circle_through_home(
+        chain,
+        SVector::from_fn(|r, _| if r == 0 { 1.0 } else { 0.0 }),
+        SVector::from_fn(|r, _| if r == 1 { 1.0 } else { 0.0 }),
+    )
+}
+
+/// [`default_circle`] in the plane of the axes `a`, `b` (orthonormal for a circle): centre
+/// c = x(home) - r b, phase 0, so that xd(0) = c + r b = x(home).
+pub fn circle_through_home<const N: usize>(
+    chain: &Chain<N>,
+    a: SVector<f64, N>,
+    b: SVector<f64, N>,
+) -> TaskCircle<N> {
     let home = home_configuration(chain);
     let mut data = ChainData::<N>::default();
     forward_kinematics(chain, &mut data, &home);
+    let radius = 0.05 * reach(chain);
     TaskCircle {
-        center: SVector::from_fn(|r, _| data.tip[r]),
-        radius: 0.1 * reach(chain),
+        center: SVector::from_fn(|r, _| data.tip[r]) - radius * b,
+        radius,
         rate: 2.0,
         phase: 0.0,
-        axis_a: SVector::from_fn(|r, _| if r == 0 { 1.0 } else { 0.0 }),
-        axis_b: SVector::from_fn(|r, _| if r == 1 { 1.0 } else { 0.0 }),
+        axis_a: a,
+        axis_b: b,
     }
 }
 

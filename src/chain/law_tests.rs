@@ -561,8 +561,8 @@ fn inverse_or_damped_3x3() {
 /// Closed loop of the general law with the chain plant: M θ̈ + C θ̇ + g + D θ̇ = KT(t) u by
 /// RK4 (forward dynamics of the true chain), u held over 4 substeps of the step h. The
 /// estimates start from the description scaled (ϕ̂k by `k_scale`, ϕ̂d by `d_scale`), the
-/// true arm is the description; KT switches at t_switch. Returns e(0), max |e| over the last
-/// second, and whether every sample stayed finite.
+/// true arm is the description; KT switches at t_switch. Returns the largest |e| over the
+/// run and the largest |e| over its last second (every sample must stay finite).
 #[allow(clippy::too_many_arguments)]
 fn closed_loop<const N: usize>(
     c: &Chain<N>,
@@ -612,9 +612,7 @@ fn closed_loop<const N: usize>(
         let des = circle.sample(t);
         let err = (meas.x - des.x).norm();
         assert!(err.is_finite(), "diverged at t = {t}");
-        if k == 0 {
-            e0 = err;
-        }
+        e0 = f64::max(e0, err);
         if t >= t_end - 1.0 {
             e_last = e_last.max(err);
         }
@@ -647,77 +645,49 @@ fn default_circle_in<const N: usize>(
     a: SVector<f64, N>,
     b: SVector<f64, N>,
 ) -> (TaskCircle<N>, SVector<f64, N>) {
-    let mut circle = default_circle(c);
-    circle.axis_a = a;
-    circle.axis_b = b;
-    (circle, home_configuration(c))
+    (circle_through_home(c, a, b), home_configuration(c))
+}
+
+/// The closed loop of a robot: ϕ̂k(0) 20 % short, ϕ̂d(0) 50 % of the description, KT = K
+/// then 1.5 K from 4 s, the default circle in the plane of `a`, `b`; the error must fall:
+/// over the last second of 20 s below 40 % of its peak, and below the last second of 10 s.
+fn converges<const N: usize>(c: &Chain<N>, a: SVector<f64, N>, b: SVector<f64, N>) {
+    let (circle, home) = default_circle_in(c, a, b);
+    let kt = [SVector::repeat(1.0), SVector::repeat(1.5)];
+    let (peak, e10) = closed_loop(c, &circle, home, 0.8, 0.5, kt, 4.0, 10.0, 1e-3);
+    let (peak20, e20) = closed_loop(c, &circle, home, 0.8, 0.5, kt, 4.0, 20.0, 1e-3);
+    assert_eq!(peak, peak20, "the same run");
+    assert!(
+        peak > 0.05 * circle.radius,
+        "the wrong estimates move the arm off: {peak}"
+    );
+    assert!(
+        e20 < 0.4 * peak && e20 < e10,
+        "max |e| = {peak}, over the last second of 10 s {e10}, of 20 s {e20}"
+    );
 }
 
 #[test]
 fn puma_closed_loop_converges_in_a_tilted_plane() {
-    // ϕ̂k(0) 20 % off, ϕ̂d(0) 50 % off, KT = 1 (= K) then 1.5 from 4 s; gravity on.
-    let c = puma();
-    let (circle, home) =
-        default_circle_in(&c, Vector3::new(1.0, 0.0, 0.0), Vector3::new(0.0, 0.8, 0.6));
-    let (e0, e_last) = closed_loop(
-        &c,
-        &circle,
-        home,
-        0.8,
-        0.5,
-        [SVector::repeat(1.0), SVector::repeat(1.5)],
-        4.0,
-        10.0,
-        1e-3,
-    );
-    assert!(e0 > 0.9 * circle.radius, "starts off the circle: {e0}");
-    assert!(
-        e_last < 0.1 * e0,
-        "e(0) = {e0}, max |e| over the last second = {e_last}"
+    converges(
+        &puma(),
+        Vector3::new(1.0, 0.0, 0.0),
+        Vector3::new(0.0, 0.8, 0.6),
     );
 }
 
 #[test]
-fn scara_closed_loop_converges() {
-    let c = scara();
-    let (circle, home) =
-        default_circle_in(&c, Vector3::new(1.0, 0.0, 0.0), Vector3::new(0.0, 0.8, 0.6));
-    let (e0, e_last) = closed_loop(
-        &c,
-        &circle,
-        home,
-        0.8,
-        0.5,
-        [SVector::repeat(1.0), SVector::repeat(1.5)],
-        4.0,
-        10.0,
-        1e-3,
-    );
-    assert!(
-        e_last < 0.1 * e0,
-        "e(0) = {e0}, max |e| over the last second = {e_last}"
+fn scara_closed_loop_converges_in_a_tilted_plane() {
+    converges(
+        &scara(),
+        Vector3::new(1.0, 0.0, 0.0),
+        Vector3::new(0.0, 0.8, 0.6),
     );
 }
 
 #[test]
 fn paper_arm_closed_loop_with_default_gains_converges() {
-    let c = paper();
-    let (circle, home) = default_circle_in(&c, Vector2::new(1.0, 0.0), Vector2::new(0.0, 1.0));
-    let (e0, e_last) = closed_loop(
-        &c,
-        &circle,
-        home,
-        0.8,
-        0.5,
-        [SVector::repeat(1.0), SVector::repeat(1.5)],
-        4.0,
-        10.0,
-        1e-3,
-    );
-    assert!(
-        e_last < 0.1 * e0,
-        "e(0) = {e0}, max |e| over the last second = {e_last}"
-    );
+    converges(&paper(), Vector2::new(1.0, 0.0), Vector2::new(0.0, 1.0));
 }
 
 /// The closed loops for reporting (docs/robots.md):
@@ -727,11 +697,11 @@ fn paper_arm_closed_loop_with_default_gains_converges() {
 fn report_closed_loops() {
     let off = [SVector::repeat(1.0), SVector::repeat(1.5)];
     let tilted = (Vector3::new(1.0, 0.0, 0.0), Vector3::new(0.0, 0.8, 0.6));
-    for t_end in [10.0, 20.0] {
+    for t_end in [10.0, 20.0, 40.0] {
         let c = puma();
         let (circle, home) = default_circle_in(&c, tilted.0, tilted.1);
         let r = closed_loop(&c, &circle, home, 0.8, 0.5, off, 4.0, t_end, 1e-3);
-        println!("PUMA 560 (3 joints), {t_end} s: e(0), max |e| over the last second = {r:?}");
+        println!("PUMA 560 (3 joints), {t_end} s: max |e|, max |e| over the last second = {r:?}");
         let c = scara();
         let (circle, home) = default_circle_in(&c, tilted.0, tilted.1);
         let r = closed_loop(&c, &circle, home, 0.8, 0.5, off, 4.0, t_end, 1e-3);

@@ -411,7 +411,7 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
         p,
         "1/rad",
         pick_k(&gains.gamma_k),
-        "Diagonal of the kinematic adaptation gain of (24), entries as phi_k_hat; > 0 (default: 0.5/s alpha (reach / speed of the default circle)^2, docs/robot-controller.md)",
+        "Diagonal of the kinematic adaptation gain of (24), entries as phi_k_hat; > 0 (default: 0.03/s alpha (reach / speed of the default circle)^2, docs/robot-controller.md)",
     );
     let mut gamma_d = [None; 3];
     for (kind, (name, _, gunit, _)) in KINDS.iter().enumerate() {
@@ -470,14 +470,14 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
         m,
         "m",
         circle.center.as_slice().to_vec(),
-        "Centre c of the built-in reference xd = c + r (sin(phase + rate t) a + cos(phase + rate t) b) (default: the tip at the home configuration)",
+        "Centre c of the built-in reference xd = c + r (sin(phase + rate t) a + cos(phase + rate t) b) (default: the circle through the tip at the home configuration, xd(0) = x(home))",
     );
     let circle_radius = t.parameter(
         "circle_radius",
         1,
         "m",
         vec![circle.radius],
-        "Radius r of the built-in reference (default: 0.1 x the reach); >= 0",
+        "Radius r of the built-in reference (default: 0.05 x the reach); >= 0",
     );
     let circle_rate = t.parameter(
         "circle_rate",

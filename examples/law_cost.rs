@@ -7,7 +7,8 @@
 //! `control::evaluate_robust` (the paper's 2-DOF closed forms), `chain::law` on the
 //! paper's arm (N = 2), the PUMA 560's first three joints and the SCARA (N = 3), on states
 //! along a circle, and prints the median ns per evaluation of each and its ratio to the
-//! closed forms. The FMU step (inputs, law, Euler step, outputs) is timed by
+//! closed forms, by the wall clock and by the thread's CPU time (which does not count the
+//! time the thread waits on a loaded machine). The FMU step (inputs, law, Euler step, outputs) is timed by
 //! `cargo bench --bench fmu_step` against the no-math floor.
 
 use std::hint::black_box;
@@ -28,6 +29,26 @@ use adaptive_jacobian_fmu::trajectory::Circle;
 use nalgebra::{SVector, Vector2};
 
 const STEPS: usize = 20_000;
+
+#[repr(C)]
+struct Timespec {
+    sec: i64,
+    nsec: i64,
+}
+
+unsafe extern "C" {
+    fn clock_gettime(clock: i32, ts: *mut Timespec) -> i32;
+}
+
+/// CPU time of this thread, s (Linux CLOCK_THREAD_CPUTIME_ID): unlike the wall clock it
+/// does not count the time the thread waits while others run on a shared machine.
+fn thread_cpu_time() -> f64 {
+    let mut ts = Timespec { sec: 0, nsec: 0 };
+    // SAFETY: a valid clock id and a live timespec.
+    let rc = unsafe { clock_gettime(3, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID)");
+    ts.sec as f64 + ts.nsec as f64 * 1e-9
+}
 
 type Step = Box<dyn FnMut(usize) -> f64>;
 
@@ -136,13 +157,16 @@ fn main() {
         ),
     ];
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); steps.len()];
+    let mut cpu: Vec<Vec<f64>> = vec![Vec::new(); steps.len()];
     let mut sink = 0.0;
     for _ in 0..rounds {
         for (i, (_, step)) in steps.iter_mut().enumerate() {
             let start = Instant::now();
+            let start_cpu = thread_cpu_time();
             for k in 0..STEPS {
                 sink += step(k);
             }
+            cpu[i].push((thread_cpu_time() - start_cpu) * 1e9 / STEPS as f64);
             times[i].push(start.elapsed().as_secs_f64() * 1e9 / STEPS as f64);
         }
     }
@@ -152,12 +176,18 @@ fn main() {
         v[v.len() / 2]
     };
     let base = median(&mut times[0].clone());
-    println!("median ns per evaluation over {rounds} interleaved rounds of {STEPS}:");
+    let base_cpu = median(&mut cpu[0].clone());
+    println!(
+        "median ns per evaluation over {rounds} interleaved rounds of {STEPS} (wall clock | \
+         thread CPU time):"
+    );
     for (i, (name, _)) in steps.iter().enumerate() {
         let m = median(&mut times[i]);
+        let c = median(&mut cpu[i]);
         println!(
-            "  {name:<48} {m:8.1} ns  {:5.2} x the closed forms",
-            m / base
+            "  {name:<48} {m:8.1} ns {:6.2} x | {c:8.1} ns {:6.2} x the closed forms",
+            m / base,
+            c / base_cpu
         );
     }
 }

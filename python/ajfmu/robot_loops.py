@@ -12,8 +12,8 @@ scripts/robot-loops into docs/robot-loops.md and docs/results/robot_loops.png.
   about the x axis, and KT changing from 1 to 1.6 at 5 s and to 2.5 at 13 s (above
   the controller's K = 1, the lower bound the law assumes, as in the paper's case 2).
 - Scara3: the SCARA (true arm robots/true/scara_3dof.urdf), gravity on the quill, friction,
-  the default gains, the default circle (radius 0.1 x reach, 2 rad/s, horizontal) around
-  the start position with the elbow at 90 deg, the same KT change.
+  the default gains, the default circle (radius 0.05 x reach, 2 rad/s, horizontal) around
+  the start position with the elbow near 90 deg, the same KT change.
 
 The circles are centred on the true arm's start position: the nominal description's home
 tip can lie outside the true arm's reach (its links are 1/1.2 of the nominal ones).
@@ -140,9 +140,10 @@ def puma_start_values():
 
 
 def scara_start_values():
-    """The SCARA starts with the elbow at 90 deg (its best-conditioned pose; the default
-    home pose of the grid has the elbow at 1 rad, where the default circle around the tip
-    reaches beyond the true arm's shorter links)."""
+    """The SCARA starts at θ = (-0.5 rad, -1.5 rad, -0.1 m), the elbow near 90 deg. (From
+    the plant's default start, the nominal arm's home pose, this loop with the shorter true
+    arm diverges within 1.5 s (the plant discards a step: joint rate bound); measured, not
+    analysed further.)"""
     return {}, {**_kt_schedule(3), **_vec("theta0", [-0.5, -1.5, -0.1])}
 
 
@@ -159,7 +160,7 @@ def spatial_runs():
             ("Puma3", puma_start_values(),
              "circle r = 0.05 m in a plane tilted 30 deg, gravity, KT 1 -> 1.6 -> 2.5"),
             ("Scara3", scara_start_values(),
-             "default circle, elbow at 90 deg, gravity, friction, KT 1 -> 1.6 -> 2.5")]:
+             "default circle, start (-0.5, -1.5, -0.1), gravity, friction, KT 1 -> 1.6 -> 2.5")]:
         r = run(name, csv, psv, h=float(default_step(name)), center_at_start=True)
         r.update(label=f"{name}: {what}")
         out.append(r)

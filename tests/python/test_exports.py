@@ -29,6 +29,13 @@ fmi2GetBooleanStatus fmi2GetStringStatus
 # The paper FMUs, and one robot FMU per binary (robot{2,3}_{controller,plant}, issue 12).
 MODELS = ["AdaptiveJacobianController", "PlanarArmPlant", "NullController",
           "Planar2RController", "Planar2RPlant", "Puma3Controller", "Puma3Plant"]
+# The robot FMUs also link the URDF reader (urdf-rs and its XML crates) and the general
+# chain algorithms: about 0.7 MB more (Puma3Controller.so 1.25 MB, PlanarArmPlant.so 0.55 MB).
+ROBOT_EXTRA_BYTES = 1_000_000
+
+
+def size_limit(model, paper_limit):
+    return paper_limit + (ROBOT_EXTRA_BYTES if model not in MODELS[:3] else 0)
 
 # What a manylinux2014 (glibc 2.17) machine provides for a C runtime.
 ALLOWED_NEEDED = {"libc.so.6", "libm.so.6", "libdl.so.2", "libpthread.so.0", "librt.so.1",
@@ -80,7 +87,7 @@ def test_linux64_needs_glibc_2_17_and_the_c_runtime_only(model, tmp_path):
     needed = set(re.findall(r"\(NEEDED\)\s+Shared library: \[(.+?)\]", dynamic))
     assert "libc.so.6" in needed
     assert needed <= ALLOWED_NEEDED, f"unexpected NEEDED: {sorted(needed - ALLOWED_NEEDED)}"
-    assert so.stat().st_size <= 1_000_000, f"{so.stat().st_size} bytes"
+    assert so.stat().st_size <= size_limit(model, 1_000_000), f"{so.stat().st_size} bytes"
     sections = subprocess.run(["objdump", "-h", str(so)], capture_output=True, text=True,
                               check=True).stdout
     assert ".debug_info" not in sections and ".gnu_debuglink" in sections
@@ -110,7 +117,7 @@ def test_win64_exports_exactly_the_fmi2_cs_api_and_imports_only_system_dlls(mode
     assert "kernel32.dll" in imports
     assert imports <= ALLOWED_DLL_IMPORTS, (
         f"imports DLLs that are not part of Windows: {sorted(imports - ALLOWED_DLL_IMPORTS)}")
-    assert dll.stat().st_size <= 1_500_000, f"{dll.stat().st_size} bytes"
+    assert dll.stat().st_size <= size_limit(model, 1_500_000), f"{dll.stat().st_size} bytes"
     sections = subprocess.run(["objdump", "-h", str(dll)], capture_output=True, text=True,
                               check=True).stdout
     assert ".debug_info" not in sections and ".gnu_debuglink" in sections

@@ -55,7 +55,7 @@ def test_spatial_arms_converge(spatial, name):
     loop has absorbed the KT change at 5 s and keeps absorbing the one at 13 s)."""
     r = spatial[name]
     e0 = np.linalg.norm(r["e"][0])
-    assert e0 > 0.04  # it starts off the circle
+    assert e0 > 0.03  # it starts off the circle (at its centre)
     late = np.linalg.norm(loops.rmse(r, 15, 20))
     assert late < 0.1 * e0, (late, e0)
     assert late < np.linalg.norm(loops.rmse(r, 5, 10))

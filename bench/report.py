@@ -28,6 +28,12 @@ MAX_STEP_NS = 300.0
 MIN_SPEEDUP_OVER_PYTHONFMU = 100.0
 MAX_CASE_RATIO = 1.2
 
+# (FMU name, label) of the generated robot controllers benchmarked (issue 12).
+ROBOTS = {"Planar2R": "generated controller, paper's 2R (n = 2; set 8, step, get 2)",
+          "Puma3": "generated controller, PUMA 560 3 joints (n = 3; set 12, step, get 3)",
+          "Scara3": "generated controller, SCARA 3 axes (n = 3; set 12, step, get 3)"}
+MAX_ROBOT3_STEP_NS = 1000.0  # issue 12: the 3-DOF controller step at most 1 µs
+
 LAWS = [("controller_proposed", "controller, proposed law (22)"),
         ("controller_41", "controller, law (41)"),
         ("controller_42", "controller, law (42)")]
@@ -129,7 +135,12 @@ def main():
     crit = {name: criterion(name) for name in
             ["controller_proposed", "controller_41", "controller_42", "floor_null", "plant",
              "plant_canonical", "floor_null_plant_shape", "pythonfmu_proposed"]}
-    missing = [k for k, v in crit.items() if v is None and k != "pythonfmu_proposed"]
+    # Issue 12: the controllers generated from robots/ (benches/fmu_step/robots.rs), when
+    # scripts/build-fmus has built them.
+    for name in ROBOTS:
+        crit[f"robot_controller_{name}"] = criterion(f"robot_controller_{name}")
+    missing = [k for k, v in crit.items()
+               if v is None and k != "pythonfmu_proposed" and not k.startswith("robot_")]
     if missing:
         sys.exit(f"criterion results missing: {missing} (run scripts/bench)")
 
@@ -250,12 +261,23 @@ def main():
     if py:
         rows.append(("pythonfmu_proposed", "pythonfmu controller, proposed law (22)",
                      "floor_null"))
+    for name, label in ROBOTS.items():
+        if crit[f"robot_controller_{name}"] is not None:
+            rows.append((f"robot_controller_{name}", label, "floor_null"))
     for key, label, ref in rows:
         s = crit[key]
         iqr, rng = spread(s)
         r = ratio(s["median"] / crit[ref]["median"]) if ref else "—"
         w(f"| {label} | {ns(s['median'])} | {iqr} | {rng} | {r} |")
     w("")
+    robots3 = [crit[f"robot_controller_{n}"] for n in ("Puma3", "Scara3")
+               if crit[f"robot_controller_{n}"] is not None]
+    if robots3:
+        worst = max(r["median"] for r in robots3)
+        w(f"Issue 12 target, the 3-DOF controller step at most {ns(MAX_ROBOT3_STEP_NS)}: "
+          f"{ns(worst)} (the slower of PUMA and SCARA, this run's load), "
+          f"{ratio(worst / floor['median'])} the floor: {verdict(worst <= MAX_ROBOT3_STEP_NS)}.")
+        w("")
     w(f"What our math adds to the FMI boundary: {ns(c1['median'] - floor['median'])} per "
       f"controller step (proposed law), "
       f"{ns(crit['plant']['median'] - crit['floor_null_plant_shape']['median'])} per plant "

@@ -4,6 +4,9 @@
 pub mod controller;
 pub mod null;
 pub mod plant;
+pub mod robot_controller;
+pub mod robot_package;
+pub mod robot_plant;
 pub mod robot_resources;
 
 #[cfg(test)]

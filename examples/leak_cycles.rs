@@ -3,7 +3,11 @@
 //! `scripts/leak-check` runs under valgrind to show that nothing leaks and no memory
 //! error happens. Every cycle also takes one of the less common paths (a refused call,
 //! a discarded step and fmi2Reset, an invalid parameter and the Error state, a refused
-//! instantiation, FMU states left for fmi2FreeInstance to free, logging on).
+//! instantiation, FMU states left for fmi2FreeInstance to free, logging on). Every 10th
+//! cycle also passes pointers that are not live components of the FMU to every function
+//! of its API (freed, a second fmi2FreeInstance, the other FMU's component, an FMU state):
+//! each must be refused without reading the memory behind it, which valgrind would
+//! report as an invalid read.
 //!
 //! Usage: leak_cycles [CYCLES (default 10000)] [STEPS per cycle (default 3)]
 
@@ -88,8 +92,39 @@ fn cycle(fmu: &'static Fmu, i: usize, steps: usize) -> u32 {
         inst.initialize(0.0);
         assert_eq!(inst.step(0.0, h), OK);
     }
+    if i.is_multiple_of(10) {
+        refused += stale_pointers(fmu, &inst);
+    }
     assert_eq!(inst.terminate(), OK);
     inst.free();
+    refused
+}
+
+/// Calls every function with a freed component, a component of the other FMU and an FMU
+/// state of `inst` passed as a component; all refused. Returns the number of calls.
+fn stale_pointers(fmu: &'static Fmu, inst: &Instance) -> u32 {
+    let other = match fmu.which {
+        Which::Controller => plant_fmu(),
+        Which::Plant => controller_fmu(),
+    };
+    let freed = Instance::new(fmu, "freed", true);
+    let freed_c = freed.c;
+    freed.free();
+    let foreign = Instance::new(other, "foreign", false);
+    let mut state = inst.get_state();
+    let mut refused = 0;
+    for c in [freed_c, foreign.c, state as sys::fmi2Component] {
+        // SAFETY: the FMU must refuse these without reading through them.
+        let (results, written) = unsafe { call_every_function(&fmu.api, c) };
+        assert!(written.is_null());
+        for (function, s) in results {
+            assert_eq!(s, ERROR, "{function}");
+            refused += 1;
+        }
+        // SAFETY: a second free (or a free of a foreign pointer) does nothing.
+        unsafe { (fmu.api.fmi2FreeInstance)(c) };
+    }
+    assert_eq!(inst.free_state(&mut state), OK);
     refused
 }
 

@@ -17,6 +17,12 @@
 //! plant (default and canonical max_substep) and of NullController in the plant's shape, interleaved, on instances created
 //! outside the timing; prints the median ns/step and writes every round's ns/step to F
 //! (JSON) for bench/report.py.
+//!
+//!     cargo run --release --example step_profile -- ab --baseline DIR [--rounds R]
+//!
+//! adds the controller (law 1) and NullController of another build, DIR/*.fmu (e.g. the
+//! FMUs of an earlier commit), to the same interleaved rounds: a change of the shared
+//! layer measured side by side with what it changes (docs/design.md, "Live components").
 
 #[path = "../benches/fmu_step/fmu.rs"]
 mod fmu;
@@ -31,6 +37,7 @@ fn main() {
     let mut chunk = 2000;
     let mut rounds = 200;
     let mut json: Option<String> = None;
+    let mut baseline: Option<String> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut value = || {
@@ -45,6 +52,7 @@ fn main() {
             "--chunk" => chunk = value().max(1),
             "--rounds" => rounds = value(),
             "--json" => json = args.next(),
+            "--baseline" => baseline = args.next(),
             "controller" | "plant" | "null" | "ab" => which = a,
             _ => panic!("unknown argument {a}"),
         }
@@ -54,7 +62,22 @@ fn main() {
     let plant = Fmu::load(&dir.join("PlanarArmPlant.fmu"));
     let null = Fmu::load(&dir.join("NullController.fmu"));
     if which == "ab" {
-        side_by_side(&controller, &plant, &null, rounds, chunk, json);
+        let baseline = baseline.map(|d| {
+            let d = std::path::PathBuf::from(d);
+            (
+                Fmu::load(&d.join("AdaptiveJacobianController.fmu")),
+                Fmu::load(&d.join("NullController.fmu")),
+            )
+        });
+        side_by_side(
+            &controller,
+            &plant,
+            &null,
+            baseline.as_ref(),
+            rounds,
+            chunk,
+            json,
+        );
         return;
     }
     let parameters = Parameters::law(law);
@@ -152,6 +175,7 @@ fn side_by_side(
     controller: &Fmu,
     plant: &Fmu,
     null: &Fmu,
+    baseline: Option<&(Fmu, Fmu)>,
     rounds: usize,
     chunk: usize,
     json: Option<String>,
@@ -249,6 +273,32 @@ fn side_by_side(
         floor_plant.restart();
         floor_plant.run(chunk).as_nanos() as f64 / chunk as f64
     }));
+
+    if let Some((base_controller, base_null)) = baseline {
+        for (fmu, name, expected) in [
+            (base_controller, "baseline_controller_proposed", true),
+            (base_null, "baseline_floor_null", false),
+        ] {
+            let mut r = Replay {
+                fmu,
+                parameters: Parameters::law(1),
+                inputs_vr: fmu.vrs(MEASUREMENTS),
+                outputs_vr: fmu.vrs(CURRENTS),
+                inputs: rec.y[..chunk].to_vec(),
+                expected: expected.then(|| (rec.u[..chunk].to_vec(), 0.0)),
+                instance: None,
+                k: 0,
+            };
+            if !expected {
+                r.parameters = Parameters::default();
+            }
+            names.push(name);
+            runners.push(Box::new(move || {
+                r.restart();
+                r.run(chunk).as_nanos() as f64 / chunk as f64
+            }));
+        }
+    }
 
     let mut results = vec![Vec::with_capacity(rounds); runners.len()];
     for round in 0..rounds {

@@ -125,150 +125,53 @@ fn free_instance_of_null_is_a_noop() {
 /// arguments: fmi2Error, no crash.
 #[test]
 fn null_component_is_an_error_for_every_function() {
-    let c: fmi2Component = null_mut();
     for fmu in fmus() {
-        let api = &fmu.api;
-        let cat = CString::new("logEvents").unwrap();
-        let cats = [cat.as_ptr()];
-        let vr = [0u32];
-        let mut real = [0.0];
-        let mut int = [0];
-        let mut string: [*const c_char; 1] = [null()];
-        let mut state: fmi2FMUstate = null_mut();
-        let mut size = 0usize;
-        let mut buffer = [0 as c_char; 16];
-        let mut status = 0u32;
-        let mut b = 0;
-        // SAFETY: every argument but the component is valid.
-        let results: Vec<(&str, u32)> = unsafe {
-            vec![
-                (
-                    "fmi2SetDebugLogging",
-                    (api.fmi2SetDebugLogging)(c, 1, 1, cats.as_ptr()),
-                ),
-                (
-                    "fmi2SetupExperiment",
-                    (api.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0),
-                ),
-                (
-                    "fmi2EnterInitializationMode",
-                    (api.fmi2EnterInitializationMode)(c),
-                ),
-                (
-                    "fmi2ExitInitializationMode",
-                    (api.fmi2ExitInitializationMode)(c),
-                ),
-                ("fmi2Terminate", (api.fmi2Terminate)(c)),
-                ("fmi2Reset", (api.fmi2Reset)(c)),
-                (
-                    "fmi2GetReal",
-                    (api.fmi2GetReal)(c, vr.as_ptr(), 1, real.as_mut_ptr()),
-                ),
-                (
-                    "fmi2GetInteger",
-                    (api.fmi2GetInteger)(c, vr.as_ptr(), 1, int.as_mut_ptr()),
-                ),
-                (
-                    "fmi2GetBoolean",
-                    (api.fmi2GetBoolean)(c, vr.as_ptr(), 1, int.as_mut_ptr()),
-                ),
-                (
-                    "fmi2GetString",
-                    (api.fmi2GetString)(c, vr.as_ptr(), 1, string.as_mut_ptr()),
-                ),
-                (
-                    "fmi2SetReal",
-                    (api.fmi2SetReal)(c, vr.as_ptr(), 1, real.as_ptr()),
-                ),
-                (
-                    "fmi2SetInteger",
-                    (api.fmi2SetInteger)(c, vr.as_ptr(), 1, int.as_ptr()),
-                ),
-                (
-                    "fmi2SetBoolean",
-                    (api.fmi2SetBoolean)(c, vr.as_ptr(), 1, int.as_ptr()),
-                ),
-                (
-                    "fmi2SetString",
-                    (api.fmi2SetString)(c, vr.as_ptr(), 1, string.as_ptr()),
-                ),
-                ("fmi2GetFMUstate", (api.fmi2GetFMUstate)(c, &mut state)),
-                ("fmi2SetFMUstate", (api.fmi2SetFMUstate)(c, state)),
-                ("fmi2FreeFMUstate", (api.fmi2FreeFMUstate)(c, &mut state)),
-                (
-                    "fmi2SerializedFMUstateSize",
-                    (api.fmi2SerializedFMUstateSize)(c, state, &mut size),
-                ),
-                (
-                    "fmi2SerializeFMUstate",
-                    (api.fmi2SerializeFMUstate)(c, state, buffer.as_mut_ptr(), buffer.len()),
-                ),
-                (
-                    "fmi2DeSerializeFMUstate",
-                    (api.fmi2DeSerializeFMUstate)(c, buffer.as_ptr(), buffer.len(), &mut state),
-                ),
-                (
-                    "fmi2GetDirectionalDerivative",
-                    (api.fmi2GetDirectionalDerivative)(
-                        c,
-                        vr.as_ptr(),
-                        1,
-                        vr.as_ptr(),
-                        1,
-                        real.as_ptr(),
-                        real.as_mut_ptr(),
-                    ),
-                ),
-                (
-                    "fmi2SetRealInputDerivatives",
-                    (api.fmi2SetRealInputDerivatives)(
-                        c,
-                        vr.as_ptr(),
-                        1,
-                        int.as_ptr(),
-                        real.as_ptr(),
-                    ),
-                ),
-                (
-                    "fmi2GetRealOutputDerivatives",
-                    (api.fmi2GetRealOutputDerivatives)(
-                        c,
-                        vr.as_ptr(),
-                        1,
-                        int.as_ptr(),
-                        real.as_mut_ptr(),
-                    ),
-                ),
-                ("fmi2DoStep", (api.fmi2DoStep)(c, 0.0, 1e-3, 0)),
-                ("fmi2CancelStep", (api.fmi2CancelStep)(c)),
-                (
-                    "fmi2GetStatus",
-                    (api.fmi2GetStatus)(c, DO_STEP_STATUS, &mut status),
-                ),
-                (
-                    "fmi2GetRealStatus",
-                    (api.fmi2GetRealStatus)(c, LAST_SUCCESSFUL_TIME, real.as_mut_ptr()),
-                ),
-                (
-                    "fmi2GetIntegerStatus",
-                    (api.fmi2GetIntegerStatus)(c, DO_STEP_STATUS, int.as_mut_ptr()),
-                ),
-                (
-                    "fmi2GetBooleanStatus",
-                    (api.fmi2GetBooleanStatus)(c, TERMINATED, &mut b),
-                ),
-                (
-                    "fmi2GetStringStatus",
-                    (api.fmi2GetStringStatus)(c, PENDING_STATUS, string.as_mut_ptr()),
-                ),
-            ]
-        };
+        // SAFETY: NULL is never dereferenced.
+        let (results, state) = unsafe { call_every_function(&fmu.api, null_mut()) };
         // Every function of the API but the four that take no component.
         assert_eq!(results.len(), API_FUNCTIONS.len() - 4);
         for (function, s) in results {
             assert_eq!(s, ERROR, "{} {function}(NULL, ...)", fmu.identifier);
         }
         assert!(state.is_null(), "nothing written through a NULL component");
+    }
+}
+
+/// A component that is not a live one of this FMU: freed (a second fmi2FreeInstance
+/// included), the other FMU's, or an FMU state. Each is refused by every function with
+/// fmi2Error before anything behind the pointer is read (the live-component registry;
+/// `scripts/leak-check` runs the same calls under valgrind, examples/leak_cycles.rs).
+#[test]
+fn freed_and_foreign_components_are_errors_for_every_function() {
+    for fmu in fmus() {
+        let other = match fmu.which {
+            Which::Controller => plant_fmu(),
+            Which::Plant => controller_fmu(),
+        };
+        let freed = Instance::new(fmu, "freed", false);
+        let freed_c = freed.c;
+        freed.free();
+        let foreign = Instance::new(other, "foreign", false);
+        let owner = stepped(fmu);
+        let state = owner.get_state();
+        for (what, c) in [
+            ("a freed component", freed_c),
+            ("the other FMU's component", foreign.c),
+            ("an FMU state", state as fmi2Component),
+        ] {
+            // SAFETY: the FMU must refuse these pointers without reading through them.
+            let (results, written) = unsafe { call_every_function(&fmu.api, c) };
+            for (function, s) in results {
+                assert_eq!(s, ERROR, "{} {function}({what}, ...)", fmu.identifier);
+            }
+            assert!(written.is_null(), "{what}: nothing written");
+            // SAFETY: as above; fmi2FreeInstance of such a pointer does nothing.
+            unsafe { (fmu.api.fmi2FreeInstance)(c) };
+        }
+        // The pointers that were refused still work where they belong.
+        assert_eq!(foreign.step(0.0, 1e-4), ERROR, "not initialized: refused as usual");
+        assert_eq!(owner.set_state(state), OK);
+        assert_eq!(owner.step(owner.time(), 1e-4), OK);
     }
 }
 

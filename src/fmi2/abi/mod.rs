@@ -17,25 +17,10 @@ use super::instance::{Instance, Sink, Snapshot, Status};
 use super::model::Model;
 use super::resources::resource_dir;
 
-const MAGIC_FREED: u64 = 0xdead_dead_dead_dead;
-
-/// Every library that links this layer has its own copy of this static, at its own
-/// address (each FMU's shared library holds exactly one model type).
-static LIBRARY_TAG: u8 = 0;
-
-/// A tag at the start of every component: a constant mixed with the address of this
-/// library's [`LIBRARY_TAG`], so that a component of another of our FMUs (another
-/// library), an FMU state or a freed instance passed as `fmi2Component` is refused
-/// instead of misread.
-#[inline]
-fn component_magic() -> u64 {
-    0x414a_464d_5563_6f6d ^ (std::ptr::addr_of!(LIBRARY_TAG) as usize as u64)
-}
+mod registry;
 
 /// What an `fmi2Component` points to.
-#[repr(C)]
 pub struct Component<M: Model> {
-    magic: u64,
     instance: Instance<M>,
     /// FMU states handed out by this instance and not freed yet: a pointer the master
     /// passes back is dereferenced only if it is in this list.
@@ -108,22 +93,19 @@ fn guarded<M: Model, R>(c: fmi2Component, on_panic: R, f: impl FnOnce() -> R) ->
     }
 }
 
-/// The component behind `c`, if `c` is one of ours.
+/// The component behind `c`, if `c` is a live component of this library: the pointer is
+/// looked up in the [`registry`] before anything behind it is read.
 ///
 /// # Safety
-/// `c` must be NULL or a pointer returned by `fmi2Instantiate` of this library.
+/// No other reference to the component may be alive (the master calls one instance from
+/// one thread at a time, FMI 2.0.5 §2.1.5).
 unsafe fn component<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Component<M>> {
-    if c.is_null() {
+    if !registry::contains(c as usize) {
         return None;
     }
-    let p = c as *mut Component<M>;
-    // SAFETY: per the contract above; the magic number catches states passed as components.
-    unsafe {
-        if (*p).magic != component_magic() {
-            return None;
-        }
-        Some(&mut *p)
-    }
+    // SAFETY: a live component of this library, so a `Box<Component<M>>` of this
+    // library's one model type, not freed (fmi2FreeInstance removes it first).
+    Some(unsafe { &mut *(c as *mut Component<M>) })
 }
 
 /// Runs `f` on the instance behind `c`; a NULL or foreign component is `fmi2Error`.
@@ -275,12 +257,15 @@ pub unsafe fn instantiate<M: Model>(
         // SAFETY: NULL or NUL-terminated, per the standard.
         let resources = unsafe { string(fmu_resource_location) }.and_then(resource_dir);
         match Instance::<M>::new(name, guid, resources.as_deref(), logging_on != 0, sink) {
-            Ok(instance) => Box::into_raw(Box::new(Component {
-                magic: component_magic(),
-                instance,
-                states: Vec::new(),
-                serialized: None,
-            })) as fmi2Component,
+            Ok(instance) => {
+                let c = Box::into_raw(Box::new(Component {
+                    instance,
+                    states: Vec::new(),
+                    serialized: None,
+                }));
+                registry::insert(c as usize);
+                c as fmi2Component
+            }
             Err(_) => std::ptr::null_mut(),
         }
     }));
@@ -288,16 +273,18 @@ pub unsafe fn instantiate<M: Model>(
 }
 
 /// `fmi2FreeInstance`: NULL is a no-op; every FMU state of the instance is freed too.
+/// A pointer that is not a live component of this library (already freed, an FMU state,
+/// another FMU's component) is left alone: nothing behind it is read or written.
 ///
 /// # Safety
-/// `c` is NULL or was returned by `fmi2Instantiate` and not freed.
+/// Any pointer; only a live component of this library is dereferenced.
 pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
     let _ = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: per the contract above.
-        if unsafe { component::<M>(c) }.is_some() {
-            // SAFETY: allocated by Box::into_raw in instantiate.
+        // Out of the registry first: from here on no call can reach it.
+        if registry::remove(c as usize) {
+            // SAFETY: it was live, so it came from Box::into_raw in instantiate and is
+            // freed exactly once (remove succeeds once).
             let mut component = unsafe { Box::from_raw(c as *mut Component<M>) };
-            component.magic = MAGIC_FREED;
             for state in component.states.drain(..) {
                 // SAFETY: every pointer in the list came from Box::into_raw.
                 drop(unsafe { Box::from_raw(state) });

@@ -107,11 +107,12 @@ fn stale_pointers(fmu: &'static Fmu, inst: &Instance) -> u32 {
         Which::Controller => plant_fmu(),
         Which::Plant => controller_fmu(),
     };
+    let foreign = Instance::new(other, "foreign", false);
+    let mut state = inst.get_state();
+    // Freed last: an allocation after it could reuse its address.
     let freed = Instance::new(fmu, "freed", true);
     let freed_c = freed.c;
     freed.free();
-    let foreign = Instance::new(other, "foreign", false);
-    let mut state = inst.get_state();
     let mut refused = 0;
     for c in [freed_c, foreign.c, state as sys::fmi2Component] {
         // SAFETY: the FMU must refuse these without reading through them.

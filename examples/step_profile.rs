@@ -275,7 +275,9 @@ fn side_by_side(
     }));
 
     if let Some((base_controller, base_null)) = baseline {
-        for (fmu, name, expected) in [
+        // The baseline's outputs are not compared with this build's recording: another
+        // build may differ in the last digits (e.g. another libm).
+        for (fmu, name, is_controller) in [
             (base_controller, "baseline_controller_proposed", true),
             (base_null, "baseline_floor_null", false),
         ] {
@@ -285,11 +287,11 @@ fn side_by_side(
                 inputs_vr: fmu.vrs(MEASUREMENTS),
                 outputs_vr: fmu.vrs(CURRENTS),
                 inputs: rec.y[..chunk].to_vec(),
-                expected: expected.then(|| (rec.u[..chunk].to_vec(), 0.0)),
+                expected: None,
                 instance: None,
                 k: 0,
             };
-            if !expected {
+            if !is_controller {
                 r.parameters = Parameters::default();
             }
             names.push(name);

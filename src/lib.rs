@@ -7,6 +7,10 @@
 //! - [`math`]: the step path's transcendental functions, pure Rust (bit-identical on every platform);
 //! - [`models`]: the FMUs' models (controller, plant, and the no-math floor);
 //! - [`ssp`]: the closed loop as an SSP 1.0 system (SSD, parameter sets, checks).
+//!
+//! No `unsafe` code outside the C ABI ([`fmi2::abi`]).
+
+#![deny(unsafe_code)]
 
 pub mod chain;
 pub mod control;

@@ -148,12 +148,14 @@ fn freed_and_foreign_components_are_errors_for_every_function() {
             Which::Controller => plant_fmu(),
             Which::Plant => controller_fmu(),
         };
-        let freed = Instance::new(fmu, "freed", false);
-        let freed_c = freed.c;
-        freed.free();
         let foreign = Instance::new(other, "foreign", false);
         let owner = stepped(fmu);
         let state = owner.get_state();
+        // Freed last: a component allocated after it could get its address (and then be
+        // it, docs/design.md).
+        let freed = Instance::new(fmu, "freed", false);
+        let freed_c = freed.c;
+        freed.free();
         for (what, c) in [
             ("a freed component", freed_c),
             ("the other FMU's component", foreign.c),
@@ -169,9 +171,17 @@ fn freed_and_foreign_components_are_errors_for_every_function() {
             unsafe { (fmu.api.fmi2FreeInstance)(c) };
         }
         // The pointers that were refused still work where they belong.
-        assert_eq!(foreign.step(0.0, 1e-4), ERROR, "not initialized: refused as usual");
+        assert_eq!(
+            foreign.step(0.0, 1e-4),
+            ERROR,
+            "not initialized: refused as usual"
+        );
         assert_eq!(owner.set_state(state), OK);
-        assert_eq!(owner.step(owner.time(), 1e-4), OK);
+        assert_eq!(
+            owner.step(1e-4, 1e-4),
+            OK,
+            "the state of t = 1e-4 is restored"
+        );
     }
 }
 

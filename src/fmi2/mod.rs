@@ -9,6 +9,7 @@
 //! - [`package`]: the `.fmu` archive;
 //! - [`resources`]: `fmuResourceLocation` as a local path.
 
+#[allow(unsafe_code)]
 pub mod abi;
 pub mod description;
 pub mod documentation;

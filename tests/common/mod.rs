@@ -831,141 +831,138 @@ impl Rng {
 ///
 /// # Safety
 /// `c` is NULL or any pointer the FMU is expected to check before use.
-pub unsafe fn call_every_function(api: &Api, c: fmi2Component) -> (Vec<(&'static str, u32)>, fmi2FMUstate) {
-        let cat = CString::new("logEvents").unwrap();
-        let cats = [cat.as_ptr()];
-        let vr = [0u32];
-        let mut real = [0.0];
-        let mut int = [0];
-        let mut string: [*const c_char; 1] = [null()];
-        let mut state: fmi2FMUstate = null_mut();
-        let mut size = 0usize;
-        let mut buffer = [0 as c_char; 16];
-        let mut status = 0u32;
-        let mut b = 0;
-        // SAFETY: every argument but the component is valid.
-        let results: Vec<(&'static str, u32)> = unsafe {
-            vec![
-                (
-                    "fmi2SetDebugLogging",
-                    (api.fmi2SetDebugLogging)(c, 1, 1, cats.as_ptr()),
+pub unsafe fn call_every_function(
+    api: &Api,
+    c: fmi2Component,
+) -> (Vec<(&'static str, u32)>, fmi2FMUstate) {
+    let cat = CString::new("logEvents").unwrap();
+    let cats = [cat.as_ptr()];
+    let vr = [0u32];
+    let mut real = [0.0];
+    let mut int = [0];
+    let mut string: [*const c_char; 1] = [std::ptr::null()];
+    let mut state: fmi2FMUstate = std::ptr::null_mut();
+    let mut size = 0usize;
+    let mut buffer = [0 as c_char; 16];
+    let mut status = 0u32;
+    let mut b = 0;
+    // SAFETY: every argument but the component is valid.
+    let results: Vec<(&'static str, u32)> = unsafe {
+        vec![
+            (
+                "fmi2SetDebugLogging",
+                (api.fmi2SetDebugLogging)(c, 1, 1, cats.as_ptr()),
+            ),
+            (
+                "fmi2SetupExperiment",
+                (api.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0),
+            ),
+            (
+                "fmi2EnterInitializationMode",
+                (api.fmi2EnterInitializationMode)(c),
+            ),
+            (
+                "fmi2ExitInitializationMode",
+                (api.fmi2ExitInitializationMode)(c),
+            ),
+            ("fmi2Terminate", (api.fmi2Terminate)(c)),
+            ("fmi2Reset", (api.fmi2Reset)(c)),
+            (
+                "fmi2GetReal",
+                (api.fmi2GetReal)(c, vr.as_ptr(), 1, real.as_mut_ptr()),
+            ),
+            (
+                "fmi2GetInteger",
+                (api.fmi2GetInteger)(c, vr.as_ptr(), 1, int.as_mut_ptr()),
+            ),
+            (
+                "fmi2GetBoolean",
+                (api.fmi2GetBoolean)(c, vr.as_ptr(), 1, int.as_mut_ptr()),
+            ),
+            (
+                "fmi2GetString",
+                (api.fmi2GetString)(c, vr.as_ptr(), 1, string.as_mut_ptr()),
+            ),
+            (
+                "fmi2SetReal",
+                (api.fmi2SetReal)(c, vr.as_ptr(), 1, real.as_ptr()),
+            ),
+            (
+                "fmi2SetInteger",
+                (api.fmi2SetInteger)(c, vr.as_ptr(), 1, int.as_ptr()),
+            ),
+            (
+                "fmi2SetBoolean",
+                (api.fmi2SetBoolean)(c, vr.as_ptr(), 1, int.as_ptr()),
+            ),
+            (
+                "fmi2SetString",
+                (api.fmi2SetString)(c, vr.as_ptr(), 1, string.as_ptr()),
+            ),
+            ("fmi2GetFMUstate", (api.fmi2GetFMUstate)(c, &mut state)),
+            ("fmi2SetFMUstate", (api.fmi2SetFMUstate)(c, state)),
+            ("fmi2FreeFMUstate", (api.fmi2FreeFMUstate)(c, &mut state)),
+            (
+                "fmi2SerializedFMUstateSize",
+                (api.fmi2SerializedFMUstateSize)(c, state, &mut size),
+            ),
+            (
+                "fmi2SerializeFMUstate",
+                (api.fmi2SerializeFMUstate)(c, state, buffer.as_mut_ptr(), buffer.len()),
+            ),
+            (
+                "fmi2DeSerializeFMUstate",
+                (api.fmi2DeSerializeFMUstate)(c, buffer.as_ptr(), buffer.len(), &mut state),
+            ),
+            (
+                "fmi2GetDirectionalDerivative",
+                (api.fmi2GetDirectionalDerivative)(
+                    c,
+                    vr.as_ptr(),
+                    1,
+                    vr.as_ptr(),
+                    1,
+                    real.as_ptr(),
+                    real.as_mut_ptr(),
                 ),
-                (
-                    "fmi2SetupExperiment",
-                    (api.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0),
+            ),
+            (
+                "fmi2SetRealInputDerivatives",
+                (api.fmi2SetRealInputDerivatives)(c, vr.as_ptr(), 1, int.as_ptr(), real.as_ptr()),
+            ),
+            (
+                "fmi2GetRealOutputDerivatives",
+                (api.fmi2GetRealOutputDerivatives)(
+                    c,
+                    vr.as_ptr(),
+                    1,
+                    int.as_ptr(),
+                    real.as_mut_ptr(),
                 ),
-                (
-                    "fmi2EnterInitializationMode",
-                    (api.fmi2EnterInitializationMode)(c),
-                ),
-                (
-                    "fmi2ExitInitializationMode",
-                    (api.fmi2ExitInitializationMode)(c),
-                ),
-                ("fmi2Terminate", (api.fmi2Terminate)(c)),
-                ("fmi2Reset", (api.fmi2Reset)(c)),
-                (
-                    "fmi2GetReal",
-                    (api.fmi2GetReal)(c, vr.as_ptr(), 1, real.as_mut_ptr()),
-                ),
-                (
-                    "fmi2GetInteger",
-                    (api.fmi2GetInteger)(c, vr.as_ptr(), 1, int.as_mut_ptr()),
-                ),
-                (
-                    "fmi2GetBoolean",
-                    (api.fmi2GetBoolean)(c, vr.as_ptr(), 1, int.as_mut_ptr()),
-                ),
-                (
-                    "fmi2GetString",
-                    (api.fmi2GetString)(c, vr.as_ptr(), 1, string.as_mut_ptr()),
-                ),
-                (
-                    "fmi2SetReal",
-                    (api.fmi2SetReal)(c, vr.as_ptr(), 1, real.as_ptr()),
-                ),
-                (
-                    "fmi2SetInteger",
-                    (api.fmi2SetInteger)(c, vr.as_ptr(), 1, int.as_ptr()),
-                ),
-                (
-                    "fmi2SetBoolean",
-                    (api.fmi2SetBoolean)(c, vr.as_ptr(), 1, int.as_ptr()),
-                ),
-                (
-                    "fmi2SetString",
-                    (api.fmi2SetString)(c, vr.as_ptr(), 1, string.as_ptr()),
-                ),
-                ("fmi2GetFMUstate", (api.fmi2GetFMUstate)(c, &mut state)),
-                ("fmi2SetFMUstate", (api.fmi2SetFMUstate)(c, state)),
-                ("fmi2FreeFMUstate", (api.fmi2FreeFMUstate)(c, &mut state)),
-                (
-                    "fmi2SerializedFMUstateSize",
-                    (api.fmi2SerializedFMUstateSize)(c, state, &mut size),
-                ),
-                (
-                    "fmi2SerializeFMUstate",
-                    (api.fmi2SerializeFMUstate)(c, state, buffer.as_mut_ptr(), buffer.len()),
-                ),
-                (
-                    "fmi2DeSerializeFMUstate",
-                    (api.fmi2DeSerializeFMUstate)(c, buffer.as_ptr(), buffer.len(), &mut state),
-                ),
-                (
-                    "fmi2GetDirectionalDerivative",
-                    (api.fmi2GetDirectionalDerivative)(
-                        c,
-                        vr.as_ptr(),
-                        1,
-                        vr.as_ptr(),
-                        1,
-                        real.as_ptr(),
-                        real.as_mut_ptr(),
-                    ),
-                ),
-                (
-                    "fmi2SetRealInputDerivatives",
-                    (api.fmi2SetRealInputDerivatives)(
-                        c,
-                        vr.as_ptr(),
-                        1,
-                        int.as_ptr(),
-                        real.as_ptr(),
-                    ),
-                ),
-                (
-                    "fmi2GetRealOutputDerivatives",
-                    (api.fmi2GetRealOutputDerivatives)(
-                        c,
-                        vr.as_ptr(),
-                        1,
-                        int.as_ptr(),
-                        real.as_mut_ptr(),
-                    ),
-                ),
-                ("fmi2DoStep", (api.fmi2DoStep)(c, 0.0, 1e-3, 0)),
-                ("fmi2CancelStep", (api.fmi2CancelStep)(c)),
-                (
-                    "fmi2GetStatus",
-                    (api.fmi2GetStatus)(c, DO_STEP_STATUS, &mut status),
-                ),
-                (
-                    "fmi2GetRealStatus",
-                    (api.fmi2GetRealStatus)(c, LAST_SUCCESSFUL_TIME, real.as_mut_ptr()),
-                ),
-                (
-                    "fmi2GetIntegerStatus",
-                    (api.fmi2GetIntegerStatus)(c, DO_STEP_STATUS, int.as_mut_ptr()),
-                ),
-                (
-                    "fmi2GetBooleanStatus",
-                    (api.fmi2GetBooleanStatus)(c, TERMINATED, &mut b),
-                ),
-                (
-                    "fmi2GetStringStatus",
-                    (api.fmi2GetStringStatus)(c, PENDING_STATUS, string.as_mut_ptr()),
-                ),
-            ]
-        };
-        (results, state)
+            ),
+            ("fmi2DoStep", (api.fmi2DoStep)(c, 0.0, 1e-3, 0)),
+            ("fmi2CancelStep", (api.fmi2CancelStep)(c)),
+            (
+                "fmi2GetStatus",
+                (api.fmi2GetStatus)(c, DO_STEP_STATUS, &mut status),
+            ),
+            (
+                "fmi2GetRealStatus",
+                (api.fmi2GetRealStatus)(c, LAST_SUCCESSFUL_TIME, real.as_mut_ptr()),
+            ),
+            (
+                "fmi2GetIntegerStatus",
+                (api.fmi2GetIntegerStatus)(c, DO_STEP_STATUS, int.as_mut_ptr()),
+            ),
+            (
+                "fmi2GetBooleanStatus",
+                (api.fmi2GetBooleanStatus)(c, TERMINATED, &mut b),
+            ),
+            (
+                "fmi2GetStringStatus",
+                (api.fmi2GetStringStatus)(c, PENDING_STATUS, string.as_mut_ptr()),
+            ),
+        ]
+    };
+    (results, state)
 }

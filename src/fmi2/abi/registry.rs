@@ -4,16 +4,28 @@
 //! A pointer the master passes is dereferenced only after it is found here, so a freed
 //! component (a second `fmi2FreeInstance`, a call after it), an FMU state, a component of
 //! another of our FMUs (each shared library has its own registry) or any other pointer
-//! is refused without reading the memory behind it. (A freed address that the allocator
+//! is refused without reading the memory behind it. Each entry also records the model type
+//! of the component, so that a binary with more than one model type (e.g. a test that
+//! links two) cannot mistake one for another. (A freed address that the allocator
 //! has since given to a new instance of this library is that new instance: no check on
 //! the pointer alone can tell them apart.)
 //!
 //! This is process-wide state, but not model state (checklist 8): it holds addresses
-//! only, and instances stay independent of each other. Its cost per call is one
-//! uncontended read lock and one hash lookup (docs/design.md, "Live components").
+//! only, and instances stay independent of each other.
+//!
+//! Cost: a lookup takes a read lock and a hash lookup, about 7 ns per call (20 ns per
+//! set/step/get of the benchmark floor, docs/design.md, "Live components"). So each thread
+//! remembers the component it last found, with the registry's removal count at that time:
+//! while no component has been freed since, the same pointer is still live and the lock
+//! is skipped. (A component freed on another thread while this one calls it would be a
+//! concurrent call on one instance, which FMI 2.0.5 §2.1.5 rules out; a free that happens
+//! before the call in the master's order is seen through the count's acquire load.)
 
-use std::collections::HashSet;
+use std::any::TypeId;
+use std::cell::Cell;
+use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::RwLock;
 
 /// A hasher for addresses: they are distinct and aligned, so a multiplication spreads
@@ -36,9 +48,18 @@ impl Hasher for AddressHasher {
     }
 }
 
-type Addresses = HashSet<usize, BuildHasherDefault<AddressHasher>>;
+type Addresses = HashMap<usize, TypeId, BuildHasherDefault<AddressHasher>>;
 
-static LIVE: RwLock<Addresses> = RwLock::new(HashSet::with_hasher(BuildHasherDefault::new()));
+static LIVE: RwLock<Addresses> = RwLock::new(HashMap::with_hasher(BuildHasherDefault::new()));
+
+/// How many components have been removed, ever: a thread's remembered lookup is valid
+/// while this has not changed.
+static REMOVALS: AtomicU64 = AtomicU64::new(0);
+
+thread_local! {
+    /// The last live component this thread found: address, model type, [`REMOVALS`] then.
+    static LAST_FOUND: Cell<Option<(usize, TypeId, u64)>> = const { Cell::new(None) };
+}
 
 fn live() -> std::sync::RwLockReadGuard<'static, Addresses> {
     // A panic while the lock was held cannot leave the set half-updated (insert and
@@ -50,20 +71,41 @@ fn live_mut() -> std::sync::RwLockWriteGuard<'static, Addresses> {
     LIVE.write().unwrap_or_else(|e| e.into_inner())
 }
 
-/// Records a new component.
-pub fn insert(address: usize) {
-    live_mut().insert(address);
+/// Records a new component of model type `model`.
+pub fn insert(address: usize, model: TypeId) {
+    live_mut().insert(address, model);
 }
 
-/// Is `address` a live component of this library?
+/// Is `address` a live component of model type `model`?
 #[inline]
-pub fn contains(address: usize) -> bool {
-    address != 0 && live().contains(&address)
+pub fn contains(address: usize, model: TypeId) -> bool {
+    if address == 0 {
+        return false;
+    }
+    let removals = REMOVALS.load(Ordering::Acquire);
+    let last = LAST_FOUND.try_with(Cell::get).ok().flatten();
+    if last == Some((address, model, removals)) {
+        return true;
+    }
+    let found = live().get(&address) == Some(&model);
+    if found {
+        let _ = LAST_FOUND.try_with(|l| l.set(Some((address, model, removals))));
+    }
+    found
 }
 
-/// Forgets a component; `false` if it was not live (then it must not be freed).
-pub fn remove(address: usize) -> bool {
-    live_mut().remove(&address)
+/// Forgets a component of model type `model`; `false` if there is none at `address`
+/// (then nothing may be freed).
+pub fn remove(address: usize, model: TypeId) -> bool {
+    let mut live = live_mut();
+    if live.get(&address) == Some(&model) {
+        live.remove(&address);
+        // Before the memory is freed (by the caller), every remembered lookup expires.
+        REMOVALS.fetch_add(1, Ordering::AcqRel);
+        true
+    } else {
+        false
+    }
 }
 
 #[cfg(test)]
@@ -73,14 +115,26 @@ mod tests {
     #[test]
     fn an_address_is_live_from_insert_to_remove() {
         let a = Box::into_raw(Box::new(0u64)) as usize;
-        assert!(!contains(a));
-        insert(a);
-        assert!(contains(a));
-        assert!(remove(a));
-        assert!(!contains(a));
-        assert!(!remove(a), "a second remove finds nothing");
-        assert!(!contains(0));
+        let (t, other) = (TypeId::of::<u64>(), TypeId::of::<u32>());
+        assert!(!contains(a, t));
+        insert(a, t);
+        assert!(contains(a, t));
+        assert!(!contains(a, other), "another model type's component");
+        assert!(!remove(a, other));
+        assert!(remove(a, t));
+        assert!(!contains(a, t));
+        assert!(!remove(a, t), "a second remove finds nothing");
+        assert!(!contains(0, t));
+        // The remembered lookup expires with any removal, on every thread.
+        let b = Box::into_raw(Box::new(1u64)) as usize;
+        insert(b, t);
+        assert!(contains(b, t) && contains(b, t));
+        let other_thread = std::thread::spawn(move || remove(b, t));
+        assert!(other_thread.join().unwrap());
+        assert!(!contains(b, t), "freed on another thread");
         // SAFETY: from Box::into_raw above, freed once.
         drop(unsafe { Box::from_raw(a as *mut u64) });
+        // SAFETY: from Box::into_raw above, freed once.
+        drop(unsafe { Box::from_raw(b as *mut u64) });
     }
 }

@@ -47,8 +47,8 @@ fn cycle(fmu: &'static Fmu, i: usize, steps: usize) -> u32 {
     if i.is_multiple_of(11) {
         // An invalid parameter: exit -> Error, then fmi2Reset.
         let (vr, bad) = match fmu.which {
-            Which::Controller => (controller::vr::ALPHA, -1.0),
-            Which::Plant => (plant::vr::MAX_SUBSTEP, 0.0),
+            Which::Controller => (controller::vars().alpha.vr, -1.0),
+            Which::Plant => (plant::vars().max_substep.vr, 0.0),
         };
         assert_eq!(inst.setup(0.0, None), OK);
         assert_eq!(inst.set_real(vr, bad), OK);
@@ -83,8 +83,8 @@ fn cycle(fmu: &'static Fmu, i: usize, steps: usize) -> u32 {
     if i.is_multiple_of(7) {
         // A discarded step, then fmi2Reset.
         let vr = match fmu.which {
-            Which::Controller => controller::vr::THETA,
-            Which::Plant => plant::vr::U,
+            Which::Controller => controller::vars().theta.vr,
+            Which::Plant => plant::vars().u.vr,
         };
         assert_eq!(inst.set_real(vr, f64::NAN), OK);
         assert_eq!(inst.step(t, h), DISCARD);

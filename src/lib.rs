@@ -6,6 +6,7 @@
 //! - [`fmi2`]: the FMI 2.0 layer shared by every FMU;
 //! - [`math`]: the step path's transcendental functions, pure Rust (bit-identical on every platform);
 //! - [`models`]: the FMUs' models (controller, plant, and the no-math floor);
+//! - [`paper`]: the numbers of the paper's simulation (arm, gains, cases), in one place;
 //! - [`ssp`]: the closed loop as an SSP 1.0 system (SSD, parameter sets, checks).
 //!
 //! No `unsafe` code outside the C ABI ([`fmi2::abi`]).
@@ -17,6 +18,7 @@ pub mod control;
 pub mod fmi2;
 pub mod math;
 pub mod models;
+pub mod paper;
 pub mod robot;
 pub mod robust;
 pub mod ssp;

@@ -18,7 +18,7 @@ use crate::math;
 use nalgebra::{Matrix2, Matrix2x3, Matrix2x4, Vector2, Vector3, Vector4};
 
 /// True dynamic parameters ϕd = [a1, a2, a3, a4] of the paper's arm (Sec. 4.2.1), in kg m².
-pub const PAPER_PHI_D: [f64; 4] = [0.6278, 0.2875, 0.1162, 0.2013];
+pub const PAPER_PHI_D: [f64; 4] = crate::paper::PHI_D;
 
 /// Trigonometric terms of the joint angles shared by (2)-(5), (40): computed once per
 /// controller step (two sin/cos pairs; those of θ1 + θ2 by the addition theorem).

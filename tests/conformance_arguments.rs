@@ -408,8 +408,8 @@ fn unknown_value_references_are_errors_and_nothing_is_written() {
         let ni = integer_count(fmu);
         // An input, settable now; an Integer read back.
         let input = match fmu.which {
-            Which::Controller => controller::vr::X_DOT,
-            Which::Plant => plant::vr::U,
+            Which::Controller => controller::vars().x_dot.vr,
+            Which::Plant => plant::vars().u.vr,
         };
         let input_value = inst.get_real(input);
         for bad in [nr, nr + 1, 1000, u32::MAX] {
@@ -479,17 +479,17 @@ fn variables_are_settable_only_as_the_standard_says() {
     for fmu in fmus() {
         let (param, input, output, enum_vr, enum_items) = match fmu.which {
             Which::Controller => (
-                controller::vr::ALPHA,
-                controller::vr::X,
-                controller::vr::U,
-                controller::vr::LAW,
+                controller::vars().alpha.vr,
+                controller::vars().x.vr,
+                controller::vars().u.vr,
+                controller::vars().law.vr,
                 3,
             ),
             Which::Plant => (
-                plant::vr::L1,
-                plant::vr::U,
-                plant::vr::X,
-                plant::vr::KT_SOURCE,
+                plant::vars().l1.vr,
+                plant::vars().u.vr,
+                plant::vars().x.vr,
+                plant::vars().kt_source.vr,
                 2,
             ),
         };
@@ -729,8 +729,8 @@ fn set_debug_logging_honours_categories() {
 
         // logStatusDiscard: a discarded step is reported only when enabled.
         let (in_vr, _) = match fmu.which {
-            Which::Controller => (controller::vr::THETA, 0),
-            Which::Plant => (plant::vr::U, 0),
+            Which::Controller => (controller::vars().theta.vr, 0),
+            Which::Plant => (plant::vars().u.vr, 0),
         };
         assert_eq!(inst.set_real(in_vr, f64::NAN), OK);
         let state = inst.get_state();

@@ -18,7 +18,7 @@ const STEPS: usize = 2000;
 fn lp(i: usize) -> ClosedLoop {
     let mut lp = ClosedLoop::new(&format!("pair{i}"), 2.0 + 0.05 * i as f64);
     lp.ctrl_parameters
-        .push((controller::vr::CIRCLE_RADIUS, 0.05 + 0.002 * i as f64));
+        .push((controller::vars().circle_radius.vr, 0.05 + 0.002 * i as f64));
     lp
 }
 

@@ -54,12 +54,13 @@ fn reset_restores_start_values_and_reruns_like_a_fresh_instance() {
     // Some parameters away from their start values, on top of the loop's own
     // (max_substep = h differs from the plant's start value).
     lp.ctrl_parameters
-        .push((controller::vr::CIRCLE_RADIUS, 0.12));
-    lp.ctrl_parameters.push((controller::vr::GAMMA_K, 2.5));
-    lp.plant_parameters.push((plant::vr::L1, 0.32));
+        .push((controller::vars().circle_radius.vr, 0.12));
+    lp.ctrl_parameters
+        .push((controller::vars().gamma_k.vr, 2.5));
+    lp.plant_parameters.push((plant::vars().l1.vr, 0.32));
     lp.initialize();
     assert_eq!(
-        lp.ctrl.set_integers(&[controller::vr::LAW], &[2]),
+        lp.ctrl.set_integers(&[controller::vars().law.vr], &[2]),
         ERROR,
         "fixed after initialization"
     );
@@ -97,8 +98,8 @@ fn reset_from_error_and_step_failed_reruns_like_a_fresh_instance() {
     let ctrl = Instance::new(controller_fmu(), "err.controller", false);
     let plant = Instance::new(plant_fmu(), "err.plant", false);
     for (inst, vr, bad) in [
-        (&ctrl, controller::vr::ALPHA, -1.0),
-        (&plant, plant::vr::MAX_SUBSTEP, 0.0),
+        (&ctrl, controller::vars().alpha.vr, -1.0),
+        (&plant, plant::vars().max_substep.vr, 0.0),
     ] {
         assert_eq!(inst.setup(0.0, None), OK);
         assert_eq!(inst.set_real(vr, bad), OK);
@@ -119,7 +120,10 @@ fn reset_from_error_and_step_failed_reruns_like_a_fresh_instance() {
     );
 
     // stepFailed: a NaN input, then fmi2DoStep -> fmi2Discard.
-    for (inst, vr) in [(&lp.ctrl, controller::vr::X), (&lp.plant, plant::vr::U)] {
+    for (inst, vr) in [
+        (&lp.ctrl, controller::vars().x.vr),
+        (&lp.plant, plant::vars().u.vr),
+    ] {
         assert_eq!(inst.set_real(vr, f64::NAN), OK);
         assert_eq!(inst.step(lp.time(), lp.h), DISCARD);
         assert_eq!(inst.reset(), OK);

@@ -104,24 +104,24 @@ const H: f64 = 1e-4; // below the controller's step-size bound: steps return fmi
 /// A Real input of the model and its start value.
 fn input(fmu: &Fmu) -> (u32, f64) {
     match fmu.which {
-        Which::Controller => (controller::vr::THETA, std::f64::consts::FRAC_PI_2),
-        Which::Plant => (plant::vr::U, 0.0),
+        Which::Controller => (controller::vars().theta.vr, std::f64::consts::FRAC_PI_2),
+        Which::Plant => (plant::vars().u.vr, 0.0),
     }
 }
 
 /// A Real output of the model.
 fn output(fmu: &Fmu) -> u32 {
     match fmu.which {
-        Which::Controller => controller::vr::U,
-        Which::Plant => plant::vr::THETA,
+        Which::Controller => controller::vars().u.vr,
+        Which::Plant => plant::vars().theta.vr,
     }
 }
 
 /// A fixed Real parameter, its start value, and a value that breaks a design rule.
 fn parameter(fmu: &Fmu) -> (u32, f64, f64) {
     match fmu.which {
-        Which::Controller => (controller::vr::ALPHA, 3.2, -1.0),
-        Which::Plant => (plant::vr::MAX_SUBSTEP, 2.5e-5, 0.0),
+        Which::Controller => (controller::vars().alpha.vr, 3.2, -1.0),
+        Which::Plant => (plant::vars().max_substep.vr, 2.5e-5, 0.0),
     }
 }
 
@@ -607,7 +607,7 @@ fn status_after_discard() {
     plant.initialize(0.0);
     assert_eq!(plant.step(0.0, h), OK);
     assert_eq!(
-        plant.set_reals(&[plant::vr::U, plant::vr::U + 1], &[1e9, -1e9]),
+        plant.set_reals(&[plant::vars().u.vr, plant::vars().u.vr + 1], &[1e9, -1e9]),
         OK
     );
     plant.clear_log();

@@ -94,18 +94,18 @@ fn in_process_ports() -> Ports {
     };
     Ports {
         controller_inputs: four([
-            controller::vr::THETA,
-            controller::vr::THETA_DOT,
-            controller::vr::X,
-            controller::vr::X_DOT,
+            controller::vars().theta.vr,
+            controller::vars().theta_dot.vr,
+            controller::vars().x.vr,
+            controller::vars().x_dot.vr,
         ]),
-        controller_u: [controller::vr::U, controller::vr::U + 1],
-        plant_u: [plant::vr::U, plant::vr::U + 1],
+        controller_u: [controller::vars().u.vr, controller::vars().u.vr + 1],
+        plant_u: [plant::vars().u.vr, plant::vars().u.vr + 1],
         plant_outputs: four([
-            plant::vr::THETA,
-            plant::vr::THETA_DOT,
-            plant::vr::X,
-            plant::vr::X_DOT,
+            plant::vars().theta.vr,
+            plant::vars().theta_dot.vr,
+            plant::vars().x.vr,
+            plant::vars().x_dot.vr,
         ]),
     }
 }

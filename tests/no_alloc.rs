@@ -14,7 +14,7 @@ mod support;
 
 use adaptive_jacobian_fmu::fmi2::guid;
 use adaptive_jacobian_fmu::fmi2::instance::{Instance, Status};
-use adaptive_jacobian_fmu::models::controller::{vr, Controller};
+use adaptive_jacobian_fmu::models::controller::{vars, Controller};
 use adaptive_jacobian_fmu::models::plant::{self, Plant};
 
 use support::{count_allocations, ok, sys, H, STEPS};
@@ -29,7 +29,7 @@ use fmi2_exports as fmu;
 fn plant() -> Instance<Plant> {
     let mut p = Instance::<Plant>::new(
         "plant",
-        &guid(&Plant::INFO),
+        &guid(Plant::interface()),
         None,
         false,
         Box::new(|_, _, _| {}),
@@ -45,12 +45,12 @@ fn plant() -> Instance<Plant> {
 fn case2_gains() -> ([u32; 6], [f64; 6]) {
     (
         [
-            vr::ALPHA,
-            vr::GAMMA_K,
-            vr::GAMMA_K + 1,
-            vr::GAMMA_K + 2,
-            vr::KP,
-            vr::KP + 1,
+            vars().alpha.vr,
+            vars().gamma_k.vr,
+            vars().gamma_k.vr + 1,
+            vars().gamma_k.vr + 2,
+            vars().kp.vr,
+            vars().kp.vr + 1,
         ],
         [3.5, 2.5, 2.5, 2.5, 3.5 * 3.5, 3.5 * 3.5],
     )
@@ -59,21 +59,29 @@ fn case2_gains() -> ([u32; 6], [f64; 6]) {
 /// Runs the closed loop with law `law` and returns the allocations counted over all
 /// steps (the calls of the controller FMU only).
 fn allocations_per_run(law: i32) -> usize {
-    let inputs: [u32; 8] = support::consecutive(&[vr::THETA, vr::THETA_DOT, vr::X, vr::X_DOT], 2);
-    let outputs: [u32; 2] = [vr::U, vr::U + 1];
-    let all_outputs: [u32; 15] = support::consecutive(&[vr::U], 15);
-    let plant_outputs: [u32; 8] = support::consecutive(
+    let inputs: [u32; 8] = support::consecutive(
         &[
-            plant::vr::THETA,
-            plant::vr::THETA_DOT,
-            plant::vr::X,
-            plant::vr::X_DOT,
+            vars().theta.vr,
+            vars().theta_dot.vr,
+            vars().x.vr,
+            vars().x_dot.vr,
         ],
         2,
     );
-    let plant_u = [plant::vr::U, plant::vr::U + 1];
+    let outputs: [u32; 2] = [vars().u.vr, vars().u.vr + 1];
+    let all_outputs: [u32; 15] = support::consecutive(&[vars().u.vr], 15);
+    let plant_outputs: [u32; 8] = support::consecutive(
+        &[
+            plant::vars().theta.vr,
+            plant::vars().theta_dot.vr,
+            plant::vars().x.vr,
+            plant::vars().x_dot.vr,
+        ],
+        2,
+    );
+    let plant_u = [plant::vars().u.vr, plant::vars().u.vr + 1];
 
-    let (name, guid) = support::c_strings("controller", &guid(&Controller::INFO));
+    let (name, guid) = support::c_strings("controller", &guid(Controller::interface()));
     // SAFETY: every pointer below points to live data of the right length.
     unsafe {
         let c = support::instantiate(Some(fmu::fmi2Instantiate), &name, &guid);
@@ -84,7 +92,7 @@ fn allocations_per_run(law: i32) -> usize {
         );
         ok(
             "fmi2SetInteger(law)",
-            fmu::fmi2SetInteger(c, &vr::LAW, 1, &law),
+            fmu::fmi2SetInteger(c, &vars().law.vr, 1, &law),
         );
         if law != 1 {
             let (vrs, values) = case2_gains();
@@ -139,7 +147,7 @@ fn allocations_per_run(law: i32) -> usize {
 
 #[test]
 fn the_counter_sees_allocations_inside_the_exported_functions() {
-    let (name, guid) = support::c_strings("controller", &guid(&Controller::INFO));
+    let (name, guid) = support::c_strings("controller", &guid(Controller::interface()));
     let (c, n) = count_allocations(|| unsafe {
         support::instantiate(Some(fmu::fmi2Instantiate), &name, &guid)
     });

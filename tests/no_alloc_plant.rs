@@ -12,7 +12,7 @@ mod support;
 use adaptive_jacobian_fmu::fmi2::guid;
 use adaptive_jacobian_fmu::fmi2::instance::{Instance, Status};
 use adaptive_jacobian_fmu::models::controller::{self, Controller};
-use adaptive_jacobian_fmu::models::plant::{vr, Plant};
+use adaptive_jacobian_fmu::models::plant::{vars, Plant};
 
 use support::{count_allocations, ok, H, STEPS};
 
@@ -24,7 +24,7 @@ use fmi2_exports as fmu;
 
 #[test]
 fn the_counter_sees_allocations_inside_the_exported_functions() {
-    let (name, guid) = support::c_strings("plant", &guid(&Plant::INFO));
+    let (name, guid) = support::c_strings("plant", &guid(Plant::interface()));
     let (c, n) = count_allocations(|| unsafe {
         support::instantiate(Some(fmu::fmi2Instantiate), &name, &guid)
     });
@@ -35,23 +35,31 @@ fn the_counter_sees_allocations_inside_the_exported_functions() {
 
 #[test]
 fn plant_step_allocates_nothing_after_initialization() {
-    let u_vr = [vr::U, vr::U + 1];
-    let outputs: [u32; 8] = support::consecutive(&[vr::THETA, vr::THETA_DOT, vr::X, vr::X_DOT], 2);
-    let tau = [vr::TAU, vr::TAU + 1];
-    let controller_inputs: [u32; 8] = support::consecutive(
+    let u_vr = [vars().u.vr, vars().u.vr + 1];
+    let outputs: [u32; 8] = support::consecutive(
         &[
-            controller::vr::THETA,
-            controller::vr::THETA_DOT,
-            controller::vr::X,
-            controller::vr::X_DOT,
+            vars().theta.vr,
+            vars().theta_dot.vr,
+            vars().x.vr,
+            vars().x_dot.vr,
         ],
         2,
     );
-    let controller_u = [controller::vr::U, controller::vr::U + 1];
+    let tau = [vars().tau.vr, vars().tau.vr + 1];
+    let controller_inputs: [u32; 8] = support::consecutive(
+        &[
+            controller::vars().theta.vr,
+            controller::vars().theta_dot.vr,
+            controller::vars().x.vr,
+            controller::vars().x_dot.vr,
+        ],
+        2,
+    );
+    let controller_u = [controller::vars().u.vr, controller::vars().u.vr + 1];
 
     let mut ctrl = Instance::<Controller>::new(
         "controller",
-        &guid(&Controller::INFO),
+        &guid(Controller::interface()),
         None,
         false,
         Box::new(|_, _, _| {}),
@@ -60,7 +68,7 @@ fn plant_step_allocates_nothing_after_initialization() {
     assert_eq!(ctrl.setup_experiment(None, 0.0, None), Status::Ok);
     assert_eq!(ctrl.enter_initialization_mode(), Status::Ok);
 
-    let (name, guid) = support::c_strings("plant", &guid(&Plant::INFO));
+    let (name, guid) = support::c_strings("plant", &guid(Plant::interface()));
     // SAFETY: every pointer below points to live data of the right length.
     let total = unsafe {
         let c = support::instantiate(Some(fmu::fmi2Instantiate), &name, &guid);

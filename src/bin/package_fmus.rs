@@ -270,8 +270,8 @@ fn main() {
             "--write-descriptions" => write_descriptions = true,
             "--interface-tables" => {
                 use adaptive_jacobian_fmu::fmi2::description::interface_table;
-                println!("{}", interface_table(&Controller::INFO));
-                println!("{}", interface_table(&Plant::INFO));
+                println!("{}", interface_table(Controller::interface()));
+                println!("{}", interface_table(Plant::interface()));
                 return;
             }
             other => {
@@ -316,7 +316,7 @@ fn main() {
     };
     let results = [
         pack(
-            &Controller::INFO,
+            Controller::interface(),
             &root,
             &target,
             &profile,
@@ -327,7 +327,7 @@ fn main() {
             write_descriptions,
         ),
         pack(
-            &Plant::INFO,
+            Plant::interface(),
             &root,
             &target,
             &profile,
@@ -338,7 +338,7 @@ fn main() {
             write_descriptions,
         ),
         pack(
-            &NullController::INFO,
+            NullController::interface(),
             &root,
             &target,
             &profile,

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
-use super::variables::{BaseType, EnumerationType, VarSpec};
+use super::variables::{BaseType, Choice, EnumerationType, OptionEnum, VarSpec};
 
 /// A model's interface: what `modelDescription.xml` says about it and what the shared
 /// layer checks every call against. A `const` for the paper's models; built at
@@ -97,6 +97,14 @@ impl Store {
     #[inline]
     pub fn integer(&self, vr: u32) -> i32 {
         self.integers[vr as usize]
+    }
+
+    /// The variant an option is set to. The layer only lets an option take one of its
+    /// items (fmi2SetInteger checks, start values are checked by `check_table`), so the
+    /// fallback to the first variant is never taken.
+    #[inline]
+    pub fn option<E: OptionEnum>(&self, choice: Choice<E>) -> E {
+        E::from_item(self.integer(choice.vr)).unwrap_or(E::VARIANTS[0])
     }
 }
 

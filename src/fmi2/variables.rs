@@ -422,6 +422,57 @@ pub struct Integer {
     pub vr: u32,
 }
 
+/// A Rust enum offered as an FMU option: an Enumeration type whose items are the enum's
+/// variants in [`VARIANTS`](OptionEnum::VARIANTS) order, numbered from 1, so that the
+/// integer an option takes in the FMU and the variant the model sees come from one list.
+pub trait OptionEnum: Copy + PartialEq + 'static {
+    /// The Enumeration type's name.
+    const TYPE_NAME: &'static str;
+    /// Every variant, in item order.
+    const VARIANTS: &'static [Self];
+    /// The item of each variant (name and description), in the same order.
+    const ITEMS: &'static [EnumerationItem];
+
+    /// The `<Enumeration>` type.
+    fn enumeration() -> EnumerationType {
+        debug_assert_eq!(Self::VARIANTS.len(), Self::ITEMS.len());
+        EnumerationType {
+            name: Self::TYPE_NAME,
+            items: Self::ITEMS,
+        }
+    }
+
+    /// The 1-based item number of a variant.
+    fn to_item(self) -> i32 {
+        Self::VARIANTS
+            .iter()
+            .position(|&v| v == self)
+            .map_or(0, |i| i as i32 + 1)
+    }
+
+    /// The variant of item number `item` (1-based), if there is one.
+    fn from_item(item: i32) -> Option<Self> {
+        usize::try_from(item)
+            .ok()
+            .and_then(|i| i.checked_sub(1))
+            .and_then(|i| Self::VARIANTS.get(i).copied())
+    }
+}
+
+/// A handle to an option (an Enumeration parameter whose items are the variants of `E`).
+#[derive(Debug, PartialEq, Eq)]
+pub struct Choice<E> {
+    pub vr: u32,
+    variant: std::marker::PhantomData<E>,
+}
+
+impl<E> Clone for Choice<E> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<E> Copy for Choice<E> {}
+
 /// Builds a variable table in declaration order, computing each variable's value
 /// references (consecutive within each base type, from 0) and returning a typed handle,
 /// so that a model's variables are declared once.
@@ -525,6 +576,21 @@ impl TableBuilder {
         Integer { vr }
     }
 
+    /// A fixed option parameter: an Enumeration whose items are the variants of `E`,
+    /// starting at `start`.
+    pub fn option<E: OptionEnum>(
+        &mut self,
+        name: impl Into<Cow<'static, str>>,
+        start: E,
+        description: impl Into<Cow<'static, str>>,
+    ) -> Choice<E> {
+        let Integer { vr } = self.enum_parameter(name, E::TYPE_NAME, start.to_item(), description);
+        Choice {
+            vr,
+            variant: std::marker::PhantomData,
+        }
+    }
+
     /// The table, in declaration order.
     pub fn finish(self) -> Vec<VarSpec> {
         self.variables
@@ -534,6 +600,43 @@ impl TableBuilder {
 #[cfg(test)]
 mod builder_tests {
     use super::*;
+
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    enum Fruit {
+        Apple,
+        Pear,
+    }
+
+    impl OptionEnum for Fruit {
+        const TYPE_NAME: &'static str = "Fruit";
+        const VARIANTS: &'static [Self] = &[Fruit::Apple, Fruit::Pear];
+        const ITEMS: &'static [EnumerationItem] = &[
+            EnumerationItem {
+                name: "apple",
+                description: "",
+            },
+            EnumerationItem {
+                name: "pear",
+                description: "",
+            },
+        ];
+    }
+
+    #[test]
+    fn an_option_numbers_the_variants_from_one() {
+        assert_eq!((Fruit::Apple.to_item(), Fruit::Pear.to_item()), (1, 2));
+        assert_eq!(Fruit::from_item(2), Some(Fruit::Pear));
+        for bad in [0, 3, -1, i32::MIN] {
+            assert_eq!(Fruit::from_item(bad), None);
+        }
+        let mut t = TableBuilder::new();
+        let first = t.enum_parameter("n", "Fruit", 1, "");
+        let fruit = t.option("fruit", Fruit::Pear, "which");
+        assert_eq!((first.vr, fruit.vr), (0, 1));
+        let table = t.finish();
+        assert_eq!(table[1].integer_start(0), Some(2));
+        check_table(&table, &[Fruit::enumeration()]).unwrap();
+    }
 
     #[test]
     fn builder_numbers_each_base_type_from_zero_without_holes() {

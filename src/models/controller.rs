@@ -3,19 +3,17 @@
 //! sets `u` from them with the estimates at `t`, then advances the estimates to `t + h`
 //! by explicit Euler (control-law.md, "Discretisation").
 
-use std::f64::consts::{FRAC_PI_2, FRAC_PI_6};
+use std::borrow::Cow;
+use std::path::Path;
+use std::sync::{Arc, LazyLock};
 
 use nalgebra::{Vector2, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::control::{self, Estimates, Gains, Law, Measurement};
-use std::borrow::Cow;
-use std::path::Path;
-use std::sync::{Arc, LazyLock};
-
 use crate::fmi2::model::{Category, DefaultExperiment, Log, Model, ModelInfo, StepOutcome, Store};
-use crate::fmi2::variables::{EnumerationItem, EnumerationType, VarSpec};
-use crate::robot::PAPER_PHI_D;
+use crate::fmi2::variables::{Choice, EnumerationItem, OptionEnum, Reals, TableBuilder};
+use crate::paper::{self, CASE1};
 use crate::robust::{self, NominalPlant, Robustness};
 use crate::trajectory::{Circle, DesiredState, SmoothStart};
 
@@ -23,52 +21,43 @@ use crate::trajectory::{Circle, DesiredState, SmoothStart};
 /// θ(0) = [π/2, π/6] and x = f(θ(0)) with the true ϕk = [0.31, 0.35 + 0.1 cos 45°,
 /// 0.1 sin 45°] (control-law.md; checked against `forward_kinematics` by a test), so that
 /// a standalone run with the start values starts from a possible state.
-const THETA_START: [f64; 2] = [FRAC_PI_2, FRAC_PI_6];
+const THETA_START: [f64; 2] = paper::THETA0;
 const X_START: [f64; 2] = [-0.27159258262890673, 0.6389907958348058];
 
-/// Value references (Reals unless noted). Arrays take consecutive references.
-pub mod vr {
-    pub const THETA: u32 = 0;
-    pub const THETA_DOT: u32 = 2;
-    pub const X: u32 = 4;
-    pub const X_DOT: u32 = 6;
-    pub const XD: u32 = 8;
-    pub const XD_DOT: u32 = 10;
-    pub const XD_DDOT: u32 = 12;
-    pub const U: u32 = 14;
-    pub const E: u32 = 16;
-    pub const S: u32 = 18;
-    pub const PHI_K_HAT: u32 = 20;
-    pub const PHI_D_HAT: u32 = 23;
-    pub const PHI_A_HAT: u32 = 27;
-    pub const ALPHA: u32 = 29;
-    pub const PHI: u32 = 30;
-    pub const KR: u32 = 31;
-    pub const K: u32 = 33;
-    pub const KV: u32 = 35;
-    pub const KP: u32 = 37;
-    pub const GAMMA_K: u32 = 39;
-    pub const GAMMA_D: u32 = 42;
-    pub const GAMMA_A: u32 = 46;
-    pub const PHI_K_HAT0: u32 = 48;
-    pub const PHI_D_HAT0: u32 = 51;
-    pub const PHI_A_HAT0: u32 = 55;
-    pub const CIRCLE_CENTER: u32 = 57;
-    pub const CIRCLE_RADIUS: u32 = 59;
-    pub const CIRCLE_RATE: u32 = 60;
-    pub const CIRCLE_PHASE: u32 = 61;
-    pub const VELOCITY_FILTER_TIME_CONSTANT: u32 = 62;
-    pub const SINGULARITY_THRESHOLD: u32 = 63;
-    pub const U_MAX: u32 = 64;
-    pub const PHI_K_MIN: u32 = 66;
-    pub const PHI_K_MAX: u32 = 69;
-    pub const BLEND_TIME: u32 = 72;
-    pub const STEP_CHECK_KT: u32 = 73;
-    pub const STEP_CHECK_PHI_D: u32 = 75;
-    /// Integer (Enumeration) value references.
-    pub const LAW: u32 = 0;
-    pub const REFERENCE: u32 = 1;
-    pub const VELOCITY_SOURCE: u32 = 2;
+impl OptionEnum for Law {
+    const TYPE_NAME: &'static str = "Law";
+    const VARIANTS: &'static [Self] = &[
+        Law::Proposed,
+        Law::TransposeJacobian,
+        Law::NoActuatorAdaptation,
+    ];
+    const ITEMS: &'static [EnumerationItem] = LAW_ITEMS;
+}
+
+/// Where the desired trajectory comes from (option `reference`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reference {
+    InternalCircle,
+    External,
+}
+
+impl OptionEnum for Reference {
+    const TYPE_NAME: &'static str = "Reference";
+    const VARIANTS: &'static [Self] = &[Reference::InternalCircle, Reference::External];
+    const ITEMS: &'static [EnumerationItem] = REFERENCE_ITEMS;
+}
+
+/// Where the task velocity ẋ comes from (option `velocity_source`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VelocitySource {
+    Measured,
+    FilteredPosition,
+}
+
+impl OptionEnum for VelocitySource {
+    const TYPE_NAME: &'static str = "VelocitySource";
+    const VARIANTS: &'static [Self] = &[VelocitySource::Measured, VelocitySource::FilteredPosition];
+    const ITEMS: &'static [EnumerationItem] = VELOCITY_SOURCE_ITEMS;
 }
 
 const LAW_ITEMS: &[EnumerationItem] = &[
@@ -107,11 +96,6 @@ const VELOCITY_SOURCE_ITEMS: &[EnumerationItem] = &[
     },
 ];
 
-const LAW_PROPOSED: i32 = 1;
-const LAW_TRANSPOSE: i32 = 2;
-const REFERENCE_INTERNAL: i32 = 1;
-const VELOCITY_MEASURED: i32 = 1;
-
 /// The parameters, fixed from `fmi2ExitInitializationMode` on, in the math core's types
 /// (read once there instead of from the store at every step).
 #[derive(Clone, Copy, Debug, Serialize, Deserialize)]
@@ -133,28 +117,30 @@ struct Config {
 
 impl Config {
     fn from_store(store: &Store, time: f64) -> Config {
-        let blend_time = store.real(vr::BLEND_TIME);
+        let blend_time = store.real(vars().blend_time.vr);
         Config {
             robust: Robustness {
-                u_max: store.vector(vr::U_MAX),
-                phi_k_min: store.vector(vr::PHI_K_MIN),
-                phi_k_max: store.vector(vr::PHI_K_MAX),
+                u_max: store.vector(vars().u_max.vr),
+                phi_k_min: store.vector(vars().phi_k_min.vr),
+                phi_k_max: store.vector(vars().phi_k_max.vr),
             },
             smooth_start: (blend_time > 0.0).then(|| SmoothStart {
-                start: store.vector(vr::X),
+                start: store.vector(vars().x.vr),
                 start_time: time,
                 duration: blend_time,
             }),
             nominal: NominalPlant {
-                kt: store.vector(vr::STEP_CHECK_KT),
-                phi_d: store.vector(vr::STEP_CHECK_PHI_D),
+                kt: store.vector(vars().step_check_kt.vr),
+                phi_d: store.vector(vars().step_check_phi_d.vr),
             },
-            law: law(store),
+            law: store.option(vars().law),
             gains: gains(store),
-            circle: (store.integer(vr::REFERENCE) == REFERENCE_INTERNAL).then(|| circle(store)),
-            filter_time_constant: (store.integer(vr::VELOCITY_SOURCE) != VELOCITY_MEASURED)
-                .then(|| store.real(vr::VELOCITY_FILTER_TIME_CONSTANT)),
-            singularity_threshold: store.real(vr::SINGULARITY_THRESHOLD),
+            circle: (store.option(vars().reference) == Reference::InternalCircle)
+                .then(|| circle(store)),
+            filter_time_constant: (store.option(vars().velocity_source)
+                == VelocitySource::FilteredPosition)
+                .then(|| store.real(vars().velocity_filter_time_constant.vr)),
+            singularity_threshold: store.real(vars().singularity_threshold.vr),
         }
     }
 }
@@ -179,40 +165,32 @@ pub struct Controller {
 
 fn gains(store: &Store) -> Gains {
     Gains {
-        alpha: store.real(vr::ALPHA),
-        phi: store.real(vr::PHI),
-        kr: store.vector(vr::KR),
-        k: store.vector(vr::K),
-        kv: store.vector(vr::KV),
-        kp: store.vector(vr::KP),
-        gamma_k: store.vector(vr::GAMMA_K),
-        gamma_d: store.vector(vr::GAMMA_D),
-        gamma_a: store.vector(vr::GAMMA_A),
+        alpha: store.real(vars().alpha.vr),
+        phi: store.real(vars().phi.vr),
+        kr: store.vector(vars().kr.vr),
+        k: store.vector(vars().k.vr),
+        kv: store.vector(vars().kv.vr),
+        kp: store.vector(vars().kp.vr),
+        gamma_k: store.vector(vars().gamma_k.vr),
+        gamma_d: store.vector(vars().gamma_d.vr),
+        gamma_a: store.vector(vars().gamma_a.vr),
     }
 }
 
 fn estimates(store: &Store) -> Estimates {
     Estimates {
-        phi_k: store.vector(vr::PHI_K_HAT),
-        phi_d: store.vector(vr::PHI_D_HAT),
-        phi_a: store.vector(vr::PHI_A_HAT),
-    }
-}
-
-fn law(store: &Store) -> Law {
-    match store.integer(vr::LAW) {
-        LAW_PROPOSED => Law::Proposed,
-        LAW_TRANSPOSE => Law::TransposeJacobian,
-        _ => Law::NoActuatorAdaptation,
+        phi_k: store.vector(vars().phi_k_hat.vr),
+        phi_d: store.vector(vars().phi_d_hat.vr),
+        phi_a: store.vector(vars().phi_a_hat.vr),
     }
 }
 
 fn circle(store: &Store) -> Circle {
     Circle {
-        center: store.vector(vr::CIRCLE_CENTER),
-        radius: store.real(vr::CIRCLE_RADIUS),
-        rate: store.real(vr::CIRCLE_RATE),
-        phase: store.real(vr::CIRCLE_PHASE),
+        center: store.vector(vars().circle_center.vr),
+        radius: store.real(vars().circle_radius.vr),
+        rate: store.real(vars().circle_rate.vr),
+        phase: store.real(vars().circle_phase.vr),
     }
 }
 
@@ -224,22 +202,22 @@ impl Controller {
                 Some(blend) => blend.apply(time, circle.sample(time)),
             },
             None => DesiredState {
-                x: store.vector(vr::XD),
-                x_dot: store.vector(vr::XD_DOT),
-                x_ddot: store.vector(vr::XD_DDOT),
+                x: store.vector(vars().xd.vr),
+                x_dot: store.vector(vars().xd_dot.vr),
+                x_ddot: store.vector(vars().xd_ddot.vr),
             },
         }
     }
 
     fn measurement(&self, config: &Config, store: &Store) -> Measurement {
-        let x: Vector2<f64> = store.vector(vr::X);
+        let x: Vector2<f64> = store.vector(vars().x.vr);
         let x_dot = match config.filter_time_constant {
-            None => store.vector(vr::X_DOT),
+            None => store.vector(vars().x_dot.vr),
             Some(tau) => (x - Vector2::from(self.filter_state)) / tau,
         };
         Measurement {
-            theta: store.vector(vr::THETA),
-            theta_dot: store.vector(vr::THETA_DOT),
+            theta: store.vector(vars().theta.vr),
+            theta_dot: store.vector(vars().theta_dot.vr),
             x,
             x_dot,
         }
@@ -267,13 +245,13 @@ impl Controller {
     /// The estimates at their initial values, the filter at rest at x, and u, e, s from
     /// the current inputs; returns whether Ĵ needed the damped inverse.
     fn initial_outputs_and_damping(&mut self, store: &mut Store, time: f64) -> bool {
-        let phi_k: Vector3<f64> = store.vector(vr::PHI_K_HAT0);
-        let phi_d: Vector4<f64> = store.vector(vr::PHI_D_HAT0);
-        let phi_a: Vector2<f64> = store.vector(vr::PHI_A_HAT0);
-        store.set_vector(vr::PHI_K_HAT, &phi_k);
-        store.set_vector(vr::PHI_D_HAT, &phi_d);
-        store.set_vector(vr::PHI_A_HAT, &phi_a);
-        let x: Vector2<f64> = store.vector(vr::X);
+        let phi_k: Vector3<f64> = store.vector(vars().phi_k_hat0.vr);
+        let phi_d: Vector4<f64> = store.vector(vars().phi_d_hat0.vr);
+        let phi_a: Vector2<f64> = store.vector(vars().phi_a_hat0.vr);
+        store.set_vector(vars().phi_k_hat.vr, &phi_k);
+        store.set_vector(vars().phi_d_hat.vr, &phi_d);
+        store.set_vector(vars().phi_a_hat.vr, &phi_a);
+        let x: Vector2<f64> = store.vector(vars().x.vr);
         self.filter_state = [x[0], x[1]];
         let config = Config::from_store(store, time);
         self.config = Some(config);
@@ -283,24 +261,24 @@ impl Controller {
     }
 
     fn write_outputs(store: &mut Store, out: &control::ControlOutput) {
-        store.set_vector(vr::U, &out.u);
-        store.set_vector(vr::E, &out.task_error);
-        store.set_vector(vr::S, &out.sliding);
+        store.set_vector(vars().u.vr, &out.u);
+        store.set_vector(vars().e.vr, &out.task_error);
+        store.set_vector(vars().s.vr, &out.sliding);
     }
 
     /// The step-size check (docs/design.md, "Step-size check"): the largest stable step
     /// estimated from the gains, K, ϕ̂a(0) and the nominal plant.
     fn step_bound(config: &Config, store: &Store) -> f64 {
         let est0 = Estimates {
-            phi_k: store.vector(vr::PHI_K_HAT0),
-            phi_d: store.vector(vr::PHI_D_HAT0),
-            phi_a: store.vector(vr::PHI_A_HAT0),
+            phi_k: store.vector(vars().phi_k_hat0.vr),
+            phi_d: store.vector(vars().phi_d_hat0.vr),
+            phi_a: store.vector(vars().phi_a_hat0.vr),
         };
         robust::largest_stable_step(
             config.law,
             &config.gains,
             &est0,
-            store.real(vr::THETA),
+            store.real(vars().theta.vr),
             &config.nominal,
         )
     }
@@ -365,72 +343,147 @@ fn check_finite(store: &Store, name: &str, first: u32, len: usize) -> Result<(),
     Ok(())
 }
 
+/// The controller's variables: one handle per variable, in the order of the table. The
+/// handles and the table come from one declaration ([`declare`]), which computes the
+/// value references.
+#[derive(Debug)]
+pub struct Vars {
+    pub theta: Reals,
+    pub theta_dot: Reals,
+    pub x: Reals,
+    pub x_dot: Reals,
+    pub xd: Reals,
+    pub xd_dot: Reals,
+    pub xd_ddot: Reals,
+    pub u: Reals,
+    pub e: Reals,
+    pub s: Reals,
+    pub phi_k_hat: Reals,
+    pub phi_d_hat: Reals,
+    pub phi_a_hat: Reals,
+    pub alpha: Reals,
+    pub phi: Reals,
+    pub kr: Reals,
+    pub k: Reals,
+    pub kv: Reals,
+    pub kp: Reals,
+    pub gamma_k: Reals,
+    pub gamma_d: Reals,
+    pub gamma_a: Reals,
+    pub phi_k_hat0: Reals,
+    pub phi_d_hat0: Reals,
+    pub phi_a_hat0: Reals,
+    pub circle_center: Reals,
+    pub circle_radius: Reals,
+    pub circle_rate: Reals,
+    pub circle_phase: Reals,
+    pub velocity_filter_time_constant: Reals,
+    pub singularity_threshold: Reals,
+    pub u_max: Reals,
+    pub phi_k_min: Reals,
+    pub phi_k_max: Reals,
+    pub blend_time: Reals,
+    pub step_check_kt: Reals,
+    pub step_check_phi_d: Reals,
+    pub law: Choice<Law>,
+    pub reference: Choice<Reference>,
+    pub velocity_source: Choice<VelocitySource>,
+}
+
+/// Borrowed start values (the table keeps them without a copy).
+fn s(values: &'static [f64]) -> Cow<'static, [f64]> {
+    Cow::Borrowed(values)
+}
+
+/// The one declaration of the controller's interface. The defaults are the paper's case 1
+/// ([`paper::CASE1`], checked by a test against the SSP parameter set `case1`).
+fn declare() -> (Vars, ModelInfo) {
+    let mut t = TableBuilder::new();
+    let case = CASE1;
+    let vars = Vars {
+        theta: t.input("theta", 2, "rad", s(&THETA_START), "Joint angles theta"),
+        theta_dot: t.input("theta_dot", 2, "rad/s", s(&[0.0]), "Joint rates theta_dot"),
+        x: t.input("x", 2, "m", s(&X_START), "Measured end-effector position x (start: the forward kinematics of the start theta for the paper's arm)"),
+        x_dot: t.input("x_dot", 2, "m/s", s(&[0.0]), "Measured end-effector velocity x_dot (used when velocity_source = measured)"),
+        xd: t.input("xd", 2, "m", s(&[0.0]), "Desired position xd (used when reference = external)"),
+        xd_dot: t.input("xd_dot", 2, "m/s", s(&[0.0]), "Desired velocity xd_dot (used when reference = external)"),
+        xd_ddot: t.input("xd_ddot", 2, "m/s2", s(&[0.0]), "Desired acceleration xd_ddot (used when reference = external)"),
+        u: t.output("u", 2, "A", "Motor currents u, (22) / (41) / (42), computed from the inputs sampled at the start of the step"),
+        e: t.output("e", 2, "m", "Tracking error e = x - xd, (6)"),
+        s: t.output("s", 2, "rad/s", "Sliding vector s = theta_dot - theta_dot_r, (9)"),
+        phi_k_hat: t.output("phi_k_hat", 3, "m", "Kinematic parameter estimate, (24)"),
+        phi_d_hat: t.output("phi_d_hat", 4, "kg.m2", "Dynamic parameter estimate, (25)"),
+        phi_a_hat: t.output("phi_a_hat", 2, "1", "Actuator parameter estimate, (26)"),
+        alpha: t.parameter("alpha", 1, "1/s", vec![case.alpha], "Task-space error gain alpha of (7); alpha > 0"),
+        phi: t.parameter("phi", 1, "s", s(&[paper::PHI]), "Weight phi of the velocity error in (24); phi >= 0, alpha*phi <= 1"),
+        kr: t.parameter("Kr", 2, "N.m.s/rad", s(&[paper::KR]), "Diagonal of the sliding gain Kr of (22), (23); > 0"),
+        k: t.parameter("K", 2, "N.m/A", s(&paper::K), "Diagonal of the nominal actuator gain K of (22); > 0"),
+        kv: t.parameter("Kv", 2, "N.s/m", s(&[paper::KV]), "Diagonal of the velocity gain Kv of law (41); > 0"),
+        // 11.2, not case.alpha * KV = 11.200000000000001 (one ulp above) as the cases set
+        // it: the published default (only law (41) reads Kp; the case test names it).
+        kp: t.parameter("Kp", 2, "N/m", s(&[11.2]), "Diagonal of the position gain Kp of law (41) (alpha Kv by default); > 0"),
+        gamma_k: t.parameter("Gamma_k", 3, "1/rad", vec![case.gamma_k], "Diagonal of the kinematic adaptation gain of (24); > 0"),
+        gamma_d: t.parameter("Gamma_d", 4, "kg.m2.s2/rad2", s(&[paper::GAMMA_D]), "Diagonal of the dynamic adaptation gain of (25); > 0"),
+        gamma_a: t.parameter("Gamma_a", 2, "1/(N.m.rad)", s(&[paper::GAMMA_A]), "Diagonal of the actuator adaptation gain of (26); >= 0 (0 switches it off)"),
+        phi_k_hat0: t.parameter("phi_k_hat0", 3, "m", s(&paper::PHI_K_HAT0), "Initial kinematic estimate"),
+        phi_d_hat0: t.parameter("phi_d_hat0", 4, "kg.m2", s(&[0.0]), "Initial dynamic estimate"),
+        phi_a_hat0: t.parameter("phi_a_hat0", 2, "1", s(&paper::PHI_A_HAT0), "Initial actuator estimate (the paper's; 1 - K/KT would be exact)"),
+        circle_center: t.parameter("circle_center", 2, "m", s(&paper::CIRCLE_CENTER), "Centre of the built-in desired circle"),
+        circle_radius: t.parameter("circle_radius", 1, "m", s(&[paper::CIRCLE_RADIUS]), "Radius of the built-in desired circle; >= 0"),
+        circle_rate: t.parameter("circle_rate", 1, "rad/s", s(&[paper::CIRCLE_RATE]), "Angular rate of the built-in desired circle"),
+        circle_phase: t.parameter("circle_phase", 1, "rad", s(&[paper::CIRCLE_PHASE]), "Phase of the built-in desired circle at t = 0"),
+        velocity_filter_time_constant: t.parameter("velocity_filter_time_constant", 1, "s", s(&[0.002]), "Time constant of the filter that differentiates x (velocity_source = filtered_position); > 0"),
+        singularity_threshold: t.parameter("singularity_threshold", 1, "m2", s(&[control::DEFAULT_SINGULARITY_THRESHOLD]), "Below this |det J_hat| the damped inverse is used (with a warning); >= 0"),
+        u_max: t.parameter("u_max", 2, "A", s(&[f64::INFINITY]), "Current limit: |u_i| <= u_max_i; while a channel is limited the adaptation (24)-(26) stops (anti-windup); > 0, INF = no limit"),
+        phi_k_min: t.parameter("phi_k_min", 3, "m", s(&[f64::NEG_INFINITY]), "Lower corner of the box that the projection keeps phi_k_hat in; < phi_k_max, -INF = unbounded"),
+        phi_k_max: t.parameter("phi_k_max", 3, "m", s(&[f64::INFINITY]), "Upper corner of the box that the projection keeps phi_k_hat in; > phi_k_min, INF = unbounded"),
+        blend_time: t.parameter("blend_time", 1, "s", s(&[0.0]), "Smooth start: the built-in circle is entered from x(t0) at rest by a quintic blend over this time; >= 0, 0 = off"),
+        step_check_kt: t.parameter("step_check_KT", 2, "N.m/A", s(&paper::KT0), "Largest motor gain KT the step-size check assumes (not used by the law); > 0"),
+        step_check_phi_d: t.parameter("step_check_phi_d", 4, "kg.m2", s(&paper::PHI_D), "Nominal dynamic parameters the step-size check assumes (not used by the law); M(theta) positive definite"),
+        law: t.option("law", Law::Proposed, "Control law: proposed (22), transpose_jacobian (41), no_actuator_adaptation (42)"),
+        reference: t.option("reference", Reference::InternalCircle, "Desired trajectory: built-in circle or the xd inputs"),
+        velocity_source: t.option("velocity_source", VelocitySource::Measured, "Task velocity: the x_dot input, or x differentiated by a filter"),
+    };
+    let info = ModelInfo {
+        identifier: Cow::Borrowed(Controller::MODEL_IDENTIFIER),
+        description: Cow::Borrowed(
+            "Adaptive inverse-Jacobian tracking controller for a 2-DOF arm with uncertain \
+             kinematics, dynamics and actuator gains (Zhou et al., Complexity 2020, 5070354): \
+             laws (22), (41), (42) with adaptation (24)-(26)",
+        ),
+        variables: t.finish().into(),
+        enumerations: vec![
+            Law::enumeration(),
+            Reference::enumeration(),
+            VelocitySource::enumeration(),
+        ]
+        .into(),
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 20.0,
+            step_size: 1e-4,
+        },
+    };
+    (vars, info)
+}
+
+static DECLARED: LazyLock<(Vars, Arc<ModelInfo>)> = LazyLock::new(|| {
+    let (vars, info) = declare();
+    (vars, Arc::new(info))
+});
+
+/// The controller's variable handles (value references: `vars().alpha.vr`).
+pub fn vars() -> &'static Vars {
+    &DECLARED.0
+}
+
 impl Controller {
     pub const MODEL_IDENTIFIER: &'static str = "AdaptiveJacobianController";
-    pub const DESCRIPTION: &'static str = "Adaptive inverse-Jacobian tracking controller for a \
-        2-DOF arm with uncertain kinematics, dynamics and actuator gains (Zhou et al., \
-        Complexity 2020, 5070354): laws (22), (41), (42) with adaptation (24)-(26)";
-    pub const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {
-        start_time: 0.0,
-        stop_time: 20.0,
-        step_size: 1e-4,
-    };
-    pub const ENUMERATIONS: &'static [EnumerationType] = &[
-        EnumerationType {
-            name: "Law",
-            items: LAW_ITEMS,
-        },
-        EnumerationType {
-            name: "Reference",
-            items: REFERENCE_ITEMS,
-        },
-        EnumerationType {
-            name: "VelocitySource",
-            items: VELOCITY_SOURCE_ITEMS,
-        },
-    ];
-    pub const VARIABLES: &'static [VarSpec] = &[
-        VarSpec::input("theta", 2, vr::THETA, "rad", &THETA_START, "Joint angles theta"),
-        VarSpec::input("theta_dot", 2, vr::THETA_DOT, "rad/s", &[0.0], "Joint rates theta_dot"),
-        VarSpec::input("x", 2, vr::X, "m", &X_START, "Measured end-effector position x (start: the forward kinematics of the start theta for the paper's arm)"),
-        VarSpec::input("x_dot", 2, vr::X_DOT, "m/s", &[0.0], "Measured end-effector velocity x_dot (used when velocity_source = measured)"),
-        VarSpec::input("xd", 2, vr::XD, "m", &[0.0], "Desired position xd (used when reference = external)"),
-        VarSpec::input("xd_dot", 2, vr::XD_DOT, "m/s", &[0.0], "Desired velocity xd_dot (used when reference = external)"),
-        VarSpec::input("xd_ddot", 2, vr::XD_DDOT, "m/s2", &[0.0], "Desired acceleration xd_ddot (used when reference = external)"),
-        VarSpec::output("u", 2, vr::U, "A", "Motor currents u, (22) / (41) / (42), computed from the inputs sampled at the start of the step"),
-        VarSpec::output("e", 2, vr::E, "m", "Tracking error e = x - xd, (6)"),
-        VarSpec::output("s", 2, vr::S, "rad/s", "Sliding vector s = theta_dot - theta_dot_r, (9)"),
-        VarSpec::output("phi_k_hat", 3, vr::PHI_K_HAT, "m", "Kinematic parameter estimate, (24)"),
-        VarSpec::output("phi_d_hat", 4, vr::PHI_D_HAT, "kg.m2", "Dynamic parameter estimate, (25)"),
-        VarSpec::output("phi_a_hat", 2, vr::PHI_A_HAT, "1", "Actuator parameter estimate, (26)"),
-        VarSpec::parameter("alpha", 1, vr::ALPHA, "1/s", &[3.2], "Task-space error gain alpha of (7); alpha > 0"),
-        VarSpec::parameter("phi", 1, vr::PHI, "s", &[0.11], "Weight phi of the velocity error in (24); phi >= 0, alpha*phi <= 1"),
-        VarSpec::parameter("Kr", 2, vr::KR, "N.m.s/rad", &[3.5], "Diagonal of the sliding gain Kr of (22), (23); > 0"),
-        VarSpec::parameter("K", 2, vr::K, "N.m/A", &[0.8, 0.9], "Diagonal of the nominal actuator gain K of (22); > 0"),
-        VarSpec::parameter("Kv", 2, vr::KV, "N.s/m", &[3.5], "Diagonal of the velocity gain Kv of law (41); > 0"),
-        VarSpec::parameter("Kp", 2, vr::KP, "N/m", &[11.2], "Diagonal of the position gain Kp of law (41) (alpha Kv by default); > 0"),
-        VarSpec::parameter("Gamma_k", 3, vr::GAMMA_K, "1/rad", &[2.8], "Diagonal of the kinematic adaptation gain of (24); > 0"),
-        VarSpec::parameter("Gamma_d", 4, vr::GAMMA_D, "kg.m2.s2/rad2", &[0.001], "Diagonal of the dynamic adaptation gain of (25); > 0"),
-        VarSpec::parameter("Gamma_a", 2, vr::GAMMA_A, "1/(N.m.rad)", &[0.001], "Diagonal of the actuator adaptation gain of (26); >= 0 (0 switches it off)"),
-        VarSpec::parameter("phi_k_hat0", 3, vr::PHI_K_HAT0, "m", &[0.26, 0.08, 0.07], "Initial kinematic estimate"),
-        VarSpec::parameter("phi_d_hat0", 4, vr::PHI_D_HAT0, "kg.m2", &[0.0], "Initial dynamic estimate"),
-        VarSpec::parameter("phi_a_hat0", 2, vr::PHI_A_HAT0, "1", &[-19.0, -16.0], "Initial actuator estimate (the paper's; 1 - K/KT would be exact)"),
-        VarSpec::parameter("circle_center", 2, vr::CIRCLE_CENTER, "m", &[0.33, 0.41], "Centre of the built-in desired circle"),
-        VarSpec::parameter("circle_radius", 1, vr::CIRCLE_RADIUS, "m", &[0.1], "Radius of the built-in desired circle; >= 0"),
-        VarSpec::parameter("circle_rate", 1, vr::CIRCLE_RATE, "rad/s", &[3.0], "Angular rate of the built-in desired circle"),
-        VarSpec::parameter("circle_phase", 1, vr::CIRCLE_PHASE, "rad", &[0.54], "Phase of the built-in desired circle at t = 0"),
-        VarSpec::parameter("velocity_filter_time_constant", 1, vr::VELOCITY_FILTER_TIME_CONSTANT, "s", &[0.002], "Time constant of the filter that differentiates x (velocity_source = filtered_position); > 0"),
-        VarSpec::parameter("singularity_threshold", 1, vr::SINGULARITY_THRESHOLD, "m2", &[control::DEFAULT_SINGULARITY_THRESHOLD], "Below this |det J_hat| the damped inverse is used (with a warning); >= 0"),
-        VarSpec::parameter("u_max", 2, vr::U_MAX, "A", &[f64::INFINITY], "Current limit: |u_i| <= u_max_i; while a channel is limited the adaptation (24)-(26) stops (anti-windup); > 0, INF = no limit"),
-        VarSpec::parameter("phi_k_min", 3, vr::PHI_K_MIN, "m", &[f64::NEG_INFINITY], "Lower corner of the box that the projection keeps phi_k_hat in; < phi_k_max, -INF = unbounded"),
-        VarSpec::parameter("phi_k_max", 3, vr::PHI_K_MAX, "m", &[f64::INFINITY], "Upper corner of the box that the projection keeps phi_k_hat in; > phi_k_min, INF = unbounded"),
-        VarSpec::parameter("blend_time", 1, vr::BLEND_TIME, "s", &[0.0], "Smooth start: the built-in circle is entered from x(t0) at rest by a quintic blend over this time; >= 0, 0 = off"),
-        VarSpec::parameter("step_check_KT", 2, vr::STEP_CHECK_KT, "N.m/A", &[1.2, 1.0], "Largest motor gain KT the step-size check assumes (not used by the law); > 0"),
-        VarSpec::parameter("step_check_phi_d", 4, vr::STEP_CHECK_PHI_D, "kg.m2", &PAPER_PHI_D, "Nominal dynamic parameters the step-size check assumes (not used by the law); M(theta) positive definite"),
-        VarSpec::enum_parameter("law", vr::LAW, "Law", 1, "Control law: proposed (22), transpose_jacobian (41), no_actuator_adaptation (42)"),
-        VarSpec::enum_parameter("reference", vr::REFERENCE, "Reference", 1, "Desired trajectory: built-in circle or the xd inputs"),
-        VarSpec::enum_parameter("velocity_source", vr::VELOCITY_SOURCE, "VelocitySource", 1, "Task velocity: the x_dot input, or x differentiated by a filter"),
-    ];
+
+    /// The interface (what modelDescription.xml is generated from).
+    pub fn interface() -> &'static ModelInfo {
+        &DECLARED.1
+    }
 
     /// The model before initialization.
     pub fn new() -> Self {
@@ -443,15 +496,6 @@ impl Controller {
             step_bound_bits: f64::INFINITY.to_bits(),
         }
     }
-
-    /// The interface, from the constants above.
-    pub const INFO: ModelInfo = ModelInfo {
-        identifier: Cow::Borrowed(Self::MODEL_IDENTIFIER),
-        description: Cow::Borrowed(Self::DESCRIPTION),
-        variables: Cow::Borrowed(Self::VARIABLES),
-        enumerations: Cow::Borrowed(Self::ENUMERATIONS),
-        default_experiment: Self::DEFAULT_EXPERIMENT,
-    };
 }
 
 impl Default for Controller {
@@ -466,8 +510,7 @@ impl Model for Controller {
     }
 
     fn info(&self) -> Arc<ModelInfo> {
-        static INFO: LazyLock<Arc<ModelInfo>> = LazyLock::new(|| Arc::new(Controller::INFO));
-        INFO.clone()
+        DECLARED.1.clone()
     }
 
     fn initial_outputs(&mut self, store: &mut Store, time: f64) {
@@ -481,46 +524,46 @@ impl Model for Controller {
         log: &mut dyn Log,
     ) -> Result<(), String> {
         gains(store).validate().map_err(|v| v.to_string())?;
-        check_finite(store, "phi_k_hat0", vr::PHI_K_HAT0, 3)?;
-        check_finite(store, "phi_d_hat0", vr::PHI_D_HAT0, 4)?;
-        check_finite(store, "phi_a_hat0", vr::PHI_A_HAT0, 2)?;
-        check_finite(store, "circle_center", vr::CIRCLE_CENTER, 2)?;
+        check_finite(store, "phi_k_hat0", vars().phi_k_hat0.vr, 3)?;
+        check_finite(store, "phi_d_hat0", vars().phi_d_hat0.vr, 4)?;
+        check_finite(store, "phi_a_hat0", vars().phi_a_hat0.vr, 2)?;
+        check_finite(store, "circle_center", vars().circle_center.vr, 2)?;
         for (name, at) in [
-            ("circle_rate", vr::CIRCLE_RATE),
-            ("circle_phase", vr::CIRCLE_PHASE),
+            ("circle_rate", vars().circle_rate.vr),
+            ("circle_phase", vars().circle_phase.vr),
         ] {
             if !store.real(at).is_finite() {
                 return Err(format!("{name} = {} must be finite", store.real(at)));
             }
         }
-        let radius = store.real(vr::CIRCLE_RADIUS);
+        let radius = store.real(vars().circle_radius.vr);
         if !(radius.is_finite() && radius >= 0.0) {
             return Err(format!("circle_radius = {radius} must be finite and >= 0"));
         }
-        let tau = store.real(vr::VELOCITY_FILTER_TIME_CONSTANT);
+        let tau = store.real(vars().velocity_filter_time_constant.vr);
         if !(tau.is_finite() && tau > 0.0) {
             return Err(format!(
                 "velocity_filter_time_constant = {tau} must be finite and > 0"
             ));
         }
-        let threshold = store.real(vr::SINGULARITY_THRESHOLD);
+        let threshold = store.real(vars().singularity_threshold.vr);
         if !(threshold.is_finite() && threshold >= 0.0) {
             return Err(format!(
                 "singularity_threshold = {threshold} must be finite and >= 0"
             ));
         }
         Robustness {
-            u_max: store.vector(vr::U_MAX),
-            phi_k_min: store.vector(vr::PHI_K_MIN),
-            phi_k_max: store.vector(vr::PHI_K_MAX),
+            u_max: store.vector(vars().u_max.vr),
+            phi_k_min: store.vector(vars().phi_k_min.vr),
+            phi_k_max: store.vector(vars().phi_k_max.vr),
         }
         .validate()
         .map_err(|v| v.to_string())?;
         for i in 0..3 {
             let (v, lo, hi) = (
-                store.real(vr::PHI_K_HAT0 + i),
-                store.real(vr::PHI_K_MIN + i),
-                store.real(vr::PHI_K_MAX + i),
+                store.real(vars().phi_k_hat0.vr + i),
+                store.real(vars().phi_k_min.vr + i),
+                store.real(vars().phi_k_max.vr + i),
             );
             if !(v >= lo && v <= hi) {
                 return Err(format!(
@@ -529,15 +572,15 @@ impl Model for Controller {
                 ));
             }
         }
-        let blend_time = store.real(vr::BLEND_TIME);
+        let blend_time = store.real(vars().blend_time.vr);
         if !(blend_time.is_finite() && blend_time >= 0.0) {
             return Err(format!("blend_time = {blend_time} must be finite and >= 0"));
         }
         if blend_time > 0.0 {
-            check_finite(store, "x (the start of the smooth start)", vr::X, 2)?;
+            check_finite(store, "x (the start of the smooth start)", vars().x.vr, 2)?;
         }
         for i in 0..2 {
-            let v = store.real(vr::STEP_CHECK_KT + i);
+            let v = store.real(vars().step_check_kt.vr + i);
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!(
                     "step_check_KT[{}] = {v} must be finite and > 0",
@@ -545,8 +588,8 @@ impl Model for Controller {
                 ));
             }
         }
-        check_finite(store, "step_check_phi_d", vr::STEP_CHECK_PHI_D, 4)?;
-        let [a1, a2, a3, a4] = [0, 1, 2, 3].map(|i| store.real(vr::STEP_CHECK_PHI_D + i));
+        check_finite(store, "step_check_phi_d", vars().step_check_phi_d.vr, 4)?;
+        let [a1, a2, a3, a4] = [0, 1, 2, 3].map(|i| store.real(vars().step_check_phi_d.vr + i));
         if !(a2 > 0.0 && a2 * (a1 - a2) > a3 * a3 + a4 * a4) {
             return Err(format!(
                 "step_check_phi_d = [{a1}, {a2}, {a3}, {a4}] must give a positive definite \
@@ -554,7 +597,7 @@ impl Model for Controller {
             ));
         }
         let damped = self.initial_outputs_and_damping(store, time);
-        if !store.vector::<2>(vr::U).iter().all(|v| v.is_finite()) {
+        if !store.vector::<2>(vars().u.vr).iter().all(|v| v.is_finite()) {
             return Err("the initial motor current u is not finite".into());
         }
         self.singular_warned = false;
@@ -612,13 +655,13 @@ impl Model for Controller {
         let warned = self.note_singularity(out.jacobian_damped, time, log);
         let warned = self.check_step(step, log) || warned;
         Self::write_outputs(store, &out);
-        store.set_vector(vr::PHI_K_HAT, &next.phi_k);
-        store.set_vector(vr::PHI_D_HAT, &next.phi_d);
-        store.set_vector(vr::PHI_A_HAT, &next.phi_a);
+        store.set_vector(vars().phi_k_hat.vr, &next.phi_k);
+        store.set_vector(vars().phi_d_hat.vr, &next.phi_d);
+        store.set_vector(vars().phi_a_hat.vr, &next.phi_a);
         if let Some(tau) = filter_time_constant {
             // Exact discretisation of ż = (x - z)/τ with x held over the step.
             let decay = crate::math::exp(-step / tau);
-            let x: Vector2<f64> = store.vector(vr::X);
+            let x: Vector2<f64> = store.vector(vars().x.vr);
             for i in 0..2 {
                 self.filter_state[i] = x[i] + (self.filter_state[i] - x[i]) * decay;
             }

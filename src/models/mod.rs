@@ -9,11 +9,16 @@ pub mod robot_resources;
 #[cfg(test)]
 mod tests {
     use super::{controller::Controller, null::NullController, plant::Plant};
+    use std::f64::consts::FRAC_PI_6;
+
     use crate::fmi2::description::model_description;
     use crate::fmi2::model::ModelInfo;
-    use crate::fmi2::variables::check_table;
+    use crate::fmi2::variables::{check_table, BaseType};
+    use crate::paper::CASES;
+    use crate::ssp::cases::parameter_set;
+    use crate::ssp::Value;
 
-    fn checks(info: ModelInfo) {
+    fn checks(info: &ModelInfo) {
         check_table(&info.variables, &info.enumerations).unwrap();
         // The checked-in model description is the generated one: regenerate it with
         // `scripts/build-fmus --write-descriptions` after changing a variable table.
@@ -24,7 +29,7 @@ mod tests {
         );
         let checked_in = std::fs::read_to_string(&path).unwrap_or_default();
         assert!(
-            checked_in == model_description(&info),
+            checked_in == model_description(info),
             "{path} has drifted from the variable table of {}: run \
              scripts/build-fmus --write-descriptions and review the diff",
             info.identifier
@@ -33,27 +38,134 @@ mod tests {
 
     #[test]
     fn controller_table_and_description() {
-        checks(Controller::INFO);
+        checks(Controller::interface());
     }
 
     #[test]
     fn plant_table_and_description() {
-        checks(Plant::INFO);
+        checks(Plant::interface());
     }
 
     #[test]
     fn null_table_and_description() {
-        checks(NullController::INFO);
+        checks(NullController::interface());
     }
 
     #[test]
     fn every_guid_differs() {
         let g = [
-            crate::fmi2::guid(&Controller::INFO),
-            crate::fmi2::guid(&Plant::INFO),
-            crate::fmi2::guid(&NullController::INFO),
+            crate::fmi2::guid(Controller::interface()),
+            crate::fmi2::guid(Plant::interface()),
+            crate::fmi2::guid(NullController::interface()),
         ];
         assert!(g[0] != g[1] && g[1] != g[2] && g[0] != g[2]);
+    }
+
+    /// The GUIDs of the checked-in model descriptions: the declaration through the
+    /// TableBuilder gives the interface the hand-numbered tables gave, value for value.
+    #[test]
+    fn the_guids_are_those_of_the_checked_in_descriptions() {
+        for info in [
+            Controller::interface(),
+            Plant::interface(),
+            NullController::interface(),
+        ] {
+            let path = format!(
+                "{}/modelDescription/{}.xml",
+                env!("CARGO_MANIFEST_DIR"),
+                info.identifier
+            );
+            let xml = std::fs::read_to_string(&path).unwrap();
+            assert!(
+                xml.contains(&format!("guid=\"{}\"", crate::fmi2::guid(info))),
+                "{path}"
+            );
+        }
+    }
+
+    /// The value of each element of a table's variables by scalar name.
+    fn start_values(info: &ModelInfo) -> Vec<(String, Value)> {
+        let mut out = Vec::new();
+        for v in info.variables.iter() {
+            for i in 0..v.len {
+                let value = match v.kind.base_type() {
+                    BaseType::Real => v.real_start(i).map(Value::Real),
+                    BaseType::Integer => v.integer_start(i).map(Value::Integer),
+                    BaseType::Boolean => None,
+                };
+                if let Some(value) = value {
+                    out.push((v.element_name(i), value));
+                }
+            }
+        }
+        out
+    }
+
+    /// Every controller parameter of the SSP parameter set `case1` (the canonical case 1,
+    /// which tests/python/test_ssp.py checks value for value against the independent
+    /// python/ajfmu/cases.py) is the controller's start value, bit for bit. One named
+    /// exception: Kp, whose published default 11.2 is one ulp below alpha Kv =
+    /// 3.2 * 3.5 = 11.200000000000001 as the cases compute it (only law (41) reads Kp).
+    #[test]
+    fn the_controller_defaults_are_the_papers_case_1() {
+        let case1 = parameter_set(&CASES[0]);
+        let defaults = start_values(Controller::interface());
+        let mut checked = 0;
+        for (name, value) in &case1.parameters {
+            let Some((_, default)) = defaults.iter().find(|(n, _)| n == name) else {
+                continue; // a plant parameter
+            };
+            checked += 1;
+            match (name.as_str(), value, default) {
+                ("Kp[1]" | "Kp[2]", Value::Real(case), Value::Real(d)) => {
+                    assert_eq!((*d, case.to_bits() - d.to_bits()), (11.2, 1), "{name}")
+                }
+                (_, Value::Real(case), Value::Real(d)) => {
+                    assert_eq!(
+                        case.to_bits(),
+                        d.to_bits(),
+                        "{name}: case 1 {case}, default {d}"
+                    )
+                }
+                _ => assert_eq!(value, default, "{name}"),
+            }
+        }
+        // law, reference, velocity_source and 33 Real elements of the gains, initial
+        // estimates and circle
+        assert_eq!(checked, 36);
+    }
+
+    /// The plant's defaults are case 1's arm and KT schedule, but for two named
+    /// differences: theta0[2] = FRAC_PI_6 where the cases use pi / 6 (one ulp below, as
+    /// cases.py computes it) and max_substep 2.5e-5 s where the canonical runs use 1e-4 s.
+    #[test]
+    fn the_plant_defaults_are_the_papers_arm() {
+        let case1 = parameter_set(&CASES[0]);
+        let defaults = start_values(Plant::interface());
+        let mut checked = 0;
+        for (name, value) in &case1.parameters {
+            let Some((_, default)) = defaults.iter().find(|(n, _)| n == name) else {
+                continue;
+            };
+            checked += 1;
+            match (name.as_str(), value, default) {
+                ("theta0[2]", Value::Real(case), Value::Real(d)) => {
+                    assert_eq!((*d, d.to_bits() - case.to_bits()), (FRAC_PI_6, 1))
+                }
+                ("max_substep", Value::Real(case), Value::Real(d)) => {
+                    assert_eq!((*case, *d), (1e-4, 2.5e-5))
+                }
+                (_, Value::Real(case), Value::Real(d)) => {
+                    assert_eq!(
+                        case.to_bits(),
+                        d.to_bits(),
+                        "{name}: case 1 {case}, default {d}"
+                    )
+                }
+                _ => assert_eq!(value, default, "{name}"),
+            }
+        }
+        assert_eq!(checked, 22);
     }
 }
 
@@ -63,7 +175,7 @@ mod readme {
     use crate::fmi2::description::interface_table;
     use crate::fmi2::model::ModelInfo;
 
-    fn check(info: ModelInfo) {
+    fn check(info: &ModelInfo) {
         let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
             .expect("README.md");
         let open = format!("<!-- interface:{} -->\n", info.identifier);
@@ -73,7 +185,7 @@ mod readme {
                 .find("<!-- /interface -->")
                 .expect("end marker");
         assert!(
-            readme[start..end] == interface_table(&info),
+            readme[start..end] == interface_table(info),
             "README.md's interface table of {} is out of date: paste the output of \
              `cargo run --release --bin package-fmus -- --interface-tables`",
             info.identifier
@@ -82,11 +194,11 @@ mod readme {
 
     #[test]
     fn controller_interface_table_is_current() {
-        check(Controller::INFO);
+        check(Controller::interface());
     }
 
     #[test]
     fn plant_interface_table_is_current() {
-        check(Plant::INFO);
+        check(Plant::interface());
     }
 }

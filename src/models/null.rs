@@ -8,49 +8,52 @@ use std::path::Path;
 use std::sync::{Arc, LazyLock};
 
 use crate::fmi2::model::{DefaultExperiment, Log, Model, ModelInfo, StepOutcome, Store};
-use crate::fmi2::variables::VarSpec;
+use crate::fmi2::variables::TableBuilder;
 
 /// The no-math model.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct NullController {}
 
+/// The one declaration of the floor's interface: the controller's 8 measured inputs and
+/// its output u.
+fn declare() -> ModelInfo {
+    let mut t = TableBuilder::new();
+    const ZERO: &[f64] = &[0.0];
+    let zero = || Cow::Borrowed(ZERO);
+    t.input("theta", 2, "rad", zero(), "Joint angles (ignored)");
+    t.input("theta_dot", 2, "rad/s", zero(), "Joint rates (ignored)");
+    t.input("x", 2, "m", zero(), "End-effector position (ignored)");
+    t.input("x_dot", 2, "m/s", zero(), "End-effector velocity (ignored)");
+    t.output("u", 2, "A", "Always 0");
+    ModelInfo {
+        identifier: Cow::Borrowed(NullController::MODEL_IDENTIFIER),
+        description: Cow::Borrowed(
+            "Benchmark floor: the controller's 8 inputs and 2 outputs, and no computation",
+        ),
+        variables: t.finish().into(),
+        enumerations: Cow::Borrowed(&[]),
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 20.0,
+            step_size: 1e-4,
+        },
+    }
+}
+
+static INFO: LazyLock<Arc<ModelInfo>> = LazyLock::new(|| Arc::new(declare()));
+
 impl NullController {
     pub const MODEL_IDENTIFIER: &'static str = "NullController";
-    pub const DESCRIPTION: &'static str =
-        "Benchmark floor: the controller's 8 inputs and 2 outputs, and no computation";
-    pub const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {
-        start_time: 0.0,
-        stop_time: 20.0,
-        step_size: 1e-4,
-    };
-    pub const VARIABLES: &'static [VarSpec] = &[
-        VarSpec::input("theta", 2, 0, "rad", &[0.0], "Joint angles (ignored)"),
-        VarSpec::input("theta_dot", 2, 2, "rad/s", &[0.0], "Joint rates (ignored)"),
-        VarSpec::input("x", 2, 4, "m", &[0.0], "End-effector position (ignored)"),
-        VarSpec::input(
-            "x_dot",
-            2,
-            6,
-            "m/s",
-            &[0.0],
-            "End-effector velocity (ignored)",
-        ),
-        VarSpec::output("u", 2, 8, "A", "Always 0"),
-    ];
+
+    /// The interface (what modelDescription.xml is generated from).
+    pub fn interface() -> &'static ModelInfo {
+        &INFO
+    }
 
     /// The model before initialization.
     pub fn new() -> Self {
         NullController {}
     }
-
-    /// The interface, from the constants above.
-    pub const INFO: ModelInfo = ModelInfo {
-        identifier: Cow::Borrowed(Self::MODEL_IDENTIFIER),
-        description: Cow::Borrowed(Self::DESCRIPTION),
-        variables: Cow::Borrowed(Self::VARIABLES),
-        enumerations: Cow::Borrowed(&[]),
-        default_experiment: Self::DEFAULT_EXPERIMENT,
-    };
 }
 
 impl Model for NullController {
@@ -59,7 +62,6 @@ impl Model for NullController {
     }
 
     fn info(&self) -> Arc<ModelInfo> {
-        static INFO: LazyLock<Arc<ModelInfo>> = LazyLock::new(|| Arc::new(NullController::INFO));
         INFO.clone()
     }
 

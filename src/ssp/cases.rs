@@ -7,38 +7,9 @@
 use std::f64::consts::PI;
 
 use super::{ParameterSet, Value};
+use crate::paper::{self, KV};
+pub use crate::paper::{Case, CASES, KT_SWITCH_TIMES};
 
-/// What differs between the two cases (control-law.md's table).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Case {
-    pub number: u8,
-    /// α of (7).
-    pub alpha: f64,
-    /// Diagonal of Γk, (24).
-    pub gamma_k: f64,
-    /// diag KT on [0, 5), [5, 13), [13, 20] s.
-    pub kt: [[f64; 2]; 3],
-}
-
-pub const CASES: [Case; 2] = [
-    Case {
-        number: 1,
-        alpha: 3.2,
-        gamma_k: 2.8,
-        kt: [[1.2, 1.0], [1.2, 1.0], [1.2, 1.0]],
-    },
-    Case {
-        number: 2,
-        alpha: 3.5,
-        gamma_k: 2.5,
-        kt: [[1.2, 1.0], [2.0, 1.2], [4.0, 3.0]],
-    },
-];
-
-/// Switching times of the KT schedule, s.
-pub const KT_SWITCH_TIMES: [f64; 2] = [5.0, 13.0];
-/// The velocity gain of (41), Kv = 3.5 I; Kp = α Kv (control-law.md, note 4).
-pub const KV: f64 = 3.5;
 /// The plant's RK4 sub-step in the canonical runs: one RK4 step per communication step
 /// (h = 1e-4 s), as in `python/ajfmu/cases.py` and Table 1 of README.md.
 pub const PLANT_MAX_SUBSTEP: f64 = 1e-4;
@@ -71,27 +42,27 @@ pub fn parameter_set(case: &Case) -> ParameterSet {
         .integer("reference", 1)
         .integer("velocity_source", 1)
         .real("alpha", &[case.alpha])
-        .real("phi", &[0.11])
-        .real("Kr", &[3.5, 3.5])
-        .real("K", &[0.8, 0.9])
+        .real("phi", &[paper::PHI])
+        .real("Kr", &[paper::KR; 2])
+        .real("K", &paper::K)
         .real("Kv", &[KV, KV])
         .real("Kp", &[case.alpha * KV, case.alpha * KV])
         .real("Gamma_k", &[case.gamma_k; 3])
-        .real("Gamma_d", &[0.001; 4])
-        .real("Gamma_a", &[0.001; 2])
-        .real("phi_k_hat0", &[0.26, 0.08, 0.07])
-        .real("phi_d_hat0", &[0.0; 4])
-        .real("phi_a_hat0", &[-19.0, -16.0])
-        .real("circle_center", &[0.33, 0.41])
-        .real("circle_radius", &[0.1])
-        .real("circle_rate", &[3.0])
-        .real("circle_phase", &[0.54]);
+        .real("Gamma_d", &[paper::GAMMA_D; 4])
+        .real("Gamma_a", &[paper::GAMMA_A; 2])
+        .real("phi_k_hat0", &paper::PHI_K_HAT0)
+        .real("phi_d_hat0", &paper::PHI_D_HAT0)
+        .real("phi_a_hat0", &paper::PHI_A_HAT0)
+        .real("circle_center", &paper::CIRCLE_CENTER)
+        .real("circle_radius", &[paper::CIRCLE_RADIUS])
+        .real("circle_rate", &[paper::CIRCLE_RATE])
+        .real("circle_phase", &[paper::CIRCLE_PHASE]);
     // Plant: the arm of Sec. 4 and its KT schedule.
-    p.real("l1", &[0.31])
-        .real("l2", &[0.35])
-        .real("lo", &[0.10])
+    p.real("l1", &[paper::L1])
+        .real("l2", &[paper::L2])
+        .real("lo", &[paper::LO])
         .real("theta_o", &[PI / 4.0])
-        .real("phi_d", &[0.6278, 0.2875, 0.1162, 0.2013])
+        .real("phi_d", &paper::PHI_D)
         // π/6 as cases.py computes it (math.pi / 6), one ulp below FRAC_PI_6, so that
         // the .ssp reruns the runs of Table 1 exactly
         .real("theta0", &[PI / 2.0, PI / 6.0])

@@ -426,11 +426,11 @@ mod tests {
         let mds = [
             (
                 "resources/AdaptiveJacobianController.fmu".to_string(),
-                model_description(&Controller::INFO),
+                model_description(Controller::interface()),
             ),
             (
                 "resources/PlanarArmPlant.fmu".to_string(),
-                model_description(&Plant::INFO),
+                model_description(Plant::interface()),
             ),
         ]
         .into_iter()

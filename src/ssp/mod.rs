@@ -147,9 +147,13 @@ pub fn planar_arm_tracking() -> Result<SystemSpec, String> {
     let controller = ComponentSpec::new(
         "controller",
         Controller::MODEL_IDENTIFIER,
-        Controller::VARIABLES,
+        &Controller::interface().variables,
     );
-    let plant = ComponentSpec::new("plant", Plant::MODEL_IDENTIFIER, Plant::VARIABLES);
+    let plant = ComponentSpec::new(
+        "plant",
+        Plant::MODEL_IDENTIFIER,
+        &Plant::interface().variables,
+    );
     let mut connections = Vec::new();
     let mut connect = |from: &ComponentSpec, to: &ComponentSpec, name: &str| {
         let out = from.scalar_names(name)?;

@@ -166,8 +166,11 @@ pub fn attribute<'a>(xml: &'a str, name: &str) -> Option<&'a str> {
 
 fn load(which: Which) -> Fmu {
     let (identifier, variables) = match which {
-        Which::Controller => (Controller::MODEL_IDENTIFIER, Controller::VARIABLES),
-        Which::Plant => (Plant::MODEL_IDENTIFIER, Plant::VARIABLES),
+        Which::Controller => (
+            Controller::MODEL_IDENTIFIER,
+            &Controller::interface().variables,
+        ),
+        Which::Plant => (Plant::MODEL_IDENTIFIER, &Plant::interface().variables),
     };
     let path = repo_root()
         .join("target/fmu")
@@ -717,8 +720,8 @@ impl ClosedLoop {
             plant,
             h: Self::H,
             k: 0,
-            ctrl_parameters: vec![(controller::vr::ALPHA, alpha)],
-            plant_parameters: vec![(plant::vr::MAX_SUBSTEP, Self::H)],
+            ctrl_parameters: vec![(controller::vars().alpha.vr, alpha)],
+            plant_parameters: vec![(plant::vars().max_substep.vr, Self::H)],
         }
     }
 
@@ -737,7 +740,7 @@ impl ClosedLoop {
             assert_eq!(inst.enter(), OK);
         }
         assert_eq!(self.plant.exit(), OK, "{:?}", self.plant.texts());
-        let y = self.plant.get_range(plant::vr::THETA, MEASUREMENTS);
+        let y = self.plant.get_range(plant::vars().theta.vr, MEASUREMENTS);
         assert_eq!(
             self.ctrl
                 .set_reals(&(0..MEASUREMENTS).collect::<Vec<_>>(), &y),
@@ -753,8 +756,9 @@ impl ClosedLoop {
     /// One communication step of both; returns every output after it.
     pub fn step(&mut self) -> Sample {
         let t = self.time();
-        let y = self.plant.get_range(plant::vr::THETA, MEASUREMENTS);
-        let vrs: Vec<u32> = (controller::vr::THETA..controller::vr::THETA + MEASUREMENTS).collect();
+        let y = self.plant.get_range(plant::vars().theta.vr, MEASUREMENTS);
+        let vrs: Vec<u32> =
+            (controller::vars().theta.vr..controller::vars().theta.vr + MEASUREMENTS).collect();
         assert_eq!(self.ctrl.set_reals(&vrs, &y), OK);
         let s = self.ctrl.step(t, self.h);
         assert!(
@@ -762,9 +766,10 @@ impl ClosedLoop {
             "controller step at {t}: {}",
             status_name(s)
         );
-        let u = self.ctrl.get_range(controller::vr::U, 2);
+        let u = self.ctrl.get_range(controller::vars().u.vr, 2);
         assert_eq!(
-            self.plant.set_reals(&[plant::vr::U, plant::vr::U + 1], &u),
+            self.plant
+                .set_reals(&[plant::vars().u.vr, plant::vars().u.vr + 1], &u),
             OK
         );
         let s = self.plant.step(t, self.h);
@@ -779,12 +784,14 @@ impl ClosedLoop {
 
     /// Every output of both FMUs now (bit patterns).
     pub fn outputs(&self) -> Sample {
-        let c = self
-            .ctrl
-            .get_range(controller::vr::U, controller::vr::ALPHA - controller::vr::U);
-        let p = self
-            .plant
-            .get_range(plant::vr::THETA, plant::vr::PHI_D - plant::vr::THETA);
+        let c = self.ctrl.get_range(
+            controller::vars().u.vr,
+            controller::vars().alpha.vr - controller::vars().u.vr,
+        );
+        let p = self.plant.get_range(
+            plant::vars().theta.vr,
+            plant::vars().phi_d.vr - plant::vars().theta.vr,
+        );
         c.iter().chain(p.iter()).map(|v| v.to_bits()).collect()
     }
 

@@ -16,17 +16,7 @@ pub const H: f64 = 1e-4;
 pub const STEPS: usize = 20_000;
 pub const OK: u32 = sys::fmi2Status_fmi2OK;
 
-pub const MEASUREMENTS: [&str; 8] = [
-    "theta[1]",
-    "theta[2]",
-    "theta_dot[1]",
-    "theta_dot[2]",
-    "x[1]",
-    "x[2]",
-    "x_dot[1]",
-    "x_dot[2]",
-];
-pub const CURRENTS: [&str; 2] = ["u[1]", "u[2]"];
+pub use adaptive_jacobian_fmu::models::{CURRENTS, MEASUREMENTS};
 
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

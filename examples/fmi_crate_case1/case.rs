@@ -31,20 +31,8 @@ pub const H_NS: i64 = 100_000;
 /// 2 s of the case.
 pub const DEFAULT_STEPS: usize = 20_000;
 
-/// The controller inputs that come from the plant, and the plant outputs that feed them
-/// (the same names on both sides).
-pub const MEASUREMENTS: [&str; 8] = [
-    "theta[1]",
-    "theta[2]",
-    "theta_dot[1]",
-    "theta_dot[2]",
-    "x[1]",
-    "x[2]",
-    "x_dot[1]",
-    "x_dot[2]",
-];
-/// The controller output that drives the plant, and the plant input (same names).
-pub const CURRENTS: [&str; 2] = ["u[1]", "u[2]"];
+/// The coupled names (the same on both sides), from the library.
+pub use adaptive_jacobian_fmu::models::{CURRENTS, MEASUREMENTS};
 
 /// How the master couples the two slaves.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -39,16 +39,7 @@ use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::fmi2::Fmi2Res;
 use fmi::traits::{FmiImport, FmiInstance};
 
-const MEASUREMENTS: [&str; 8] = [
-    "theta[1]",
-    "theta[2]",
-    "theta_dot[1]",
-    "theta_dot[2]",
-    "x[1]",
-    "x[2]",
-    "x_dot[1]",
-    "x_dot[2]",
-];
+use adaptive_jacobian_fmu::models::MEASUREMENTS;
 const INTEGERS: [&str; 4] = ["law", "reference", "velocity_source", "kt_source"];
 const CONVERGED_M: f64 = 3e-3;
 

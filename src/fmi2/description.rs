@@ -22,7 +22,7 @@ pub(crate) fn escape(text: &str) -> String {
 }
 
 /// A Real in xs:double form that parses back to the same value.
-fn real(value: f64) -> String {
+pub(crate) fn real(value: f64) -> String {
     if value.is_infinite() {
         // xs:double spells infinities INF and -INF.
         return if value > 0.0 { "INF" } else { "-INF" }.into();

@@ -117,30 +117,31 @@ struct Config {
 
 impl Config {
     fn from_store(store: &Store, time: f64) -> Config {
-        let blend_time = store.real(vars().blend_time.vr);
+        let vars = vars();
+        let blend_time = store.real(vars.blend_time.vr);
         Config {
             robust: Robustness {
-                u_max: store.vector(vars().u_max.vr),
-                phi_k_min: store.vector(vars().phi_k_min.vr),
-                phi_k_max: store.vector(vars().phi_k_max.vr),
+                u_max: store.vector(vars.u_max.vr),
+                phi_k_min: store.vector(vars.phi_k_min.vr),
+                phi_k_max: store.vector(vars.phi_k_max.vr),
             },
             smooth_start: (blend_time > 0.0).then(|| SmoothStart {
-                start: store.vector(vars().x.vr),
+                start: store.vector(vars.x.vr),
                 start_time: time,
                 duration: blend_time,
             }),
             nominal: NominalPlant {
-                kt: store.vector(vars().step_check_kt.vr),
-                phi_d: store.vector(vars().step_check_phi_d.vr),
+                kt: store.vector(vars.step_check_kt.vr),
+                phi_d: store.vector(vars.step_check_phi_d.vr),
             },
-            law: store.option(vars().law),
+            law: store.option(vars.law),
             gains: gains(store),
-            circle: (store.option(vars().reference) == Reference::InternalCircle)
+            circle: (store.option(vars.reference) == Reference::InternalCircle)
                 .then(|| circle(store)),
-            filter_time_constant: (store.option(vars().velocity_source)
+            filter_time_constant: (store.option(vars.velocity_source)
                 == VelocitySource::FilteredPosition)
-                .then(|| store.real(vars().velocity_filter_time_constant.vr)),
-            singularity_threshold: store.real(vars().singularity_threshold.vr),
+                .then(|| store.real(vars.velocity_filter_time_constant.vr)),
+            singularity_threshold: store.real(vars.singularity_threshold.vr),
         }
     }
 }
@@ -164,24 +165,26 @@ pub struct Controller {
 }
 
 fn gains(store: &Store) -> Gains {
+    let vars = vars();
     Gains {
-        alpha: store.real(vars().alpha.vr),
-        phi: store.real(vars().phi.vr),
-        kr: store.vector(vars().kr.vr),
-        k: store.vector(vars().k.vr),
-        kv: store.vector(vars().kv.vr),
-        kp: store.vector(vars().kp.vr),
-        gamma_k: store.vector(vars().gamma_k.vr),
-        gamma_d: store.vector(vars().gamma_d.vr),
-        gamma_a: store.vector(vars().gamma_a.vr),
+        alpha: store.real(vars.alpha.vr),
+        phi: store.real(vars.phi.vr),
+        kr: store.vector(vars.kr.vr),
+        k: store.vector(vars.k.vr),
+        kv: store.vector(vars.kv.vr),
+        kp: store.vector(vars.kp.vr),
+        gamma_k: store.vector(vars.gamma_k.vr),
+        gamma_d: store.vector(vars.gamma_d.vr),
+        gamma_a: store.vector(vars.gamma_a.vr),
     }
 }
 
 fn estimates(store: &Store) -> Estimates {
+    let vars = vars();
     Estimates {
-        phi_k: store.vector(vars().phi_k_hat.vr),
-        phi_d: store.vector(vars().phi_d_hat.vr),
-        phi_a: store.vector(vars().phi_a_hat.vr),
+        phi_k: store.vector(vars.phi_k_hat.vr),
+        phi_d: store.vector(vars.phi_d_hat.vr),
+        phi_a: store.vector(vars.phi_a_hat.vr),
     }
 }
 
@@ -196,28 +199,30 @@ fn circle(store: &Store) -> Circle {
 
 impl Controller {
     fn desired(config: &Config, store: &Store, time: f64) -> DesiredState {
+        let vars = vars();
         match &config.circle {
             Some(circle) => match &config.smooth_start {
                 None => circle.sample(time),
                 Some(blend) => blend.apply(time, circle.sample(time)),
             },
             None => DesiredState {
-                x: store.vector(vars().xd.vr),
-                x_dot: store.vector(vars().xd_dot.vr),
-                x_ddot: store.vector(vars().xd_ddot.vr),
+                x: store.vector(vars.xd.vr),
+                x_dot: store.vector(vars.xd_dot.vr),
+                x_ddot: store.vector(vars.xd_ddot.vr),
             },
         }
     }
 
     fn measurement(&self, config: &Config, store: &Store) -> Measurement {
-        let x: Vector2<f64> = store.vector(vars().x.vr);
+        let vars = vars();
+        let x: Vector2<f64> = store.vector(vars.x.vr);
         let x_dot = match config.filter_time_constant {
-            None => store.vector(vars().x_dot.vr),
+            None => store.vector(vars.x_dot.vr),
             Some(tau) => (x - Vector2::from(self.filter_state)) / tau,
         };
         Measurement {
-            theta: store.vector(vars().theta.vr),
-            theta_dot: store.vector(vars().theta_dot.vr),
+            theta: store.vector(vars.theta.vr),
+            theta_dot: store.vector(vars.theta_dot.vr),
             x,
             x_dot,
         }
@@ -261,9 +266,10 @@ impl Controller {
     }
 
     fn write_outputs(store: &mut Store, out: &control::ControlOutput) {
-        store.set_vector(vars().u.vr, &out.u);
-        store.set_vector(vars().e.vr, &out.task_error);
-        store.set_vector(vars().s.vr, &out.sliding);
+        let vars = vars();
+        store.set_vector(vars.u.vr, &out.u);
+        store.set_vector(vars.e.vr, &out.task_error);
+        store.set_vector(vars.s.vr, &out.sliding);
     }
 
     /// The step-size check (docs/design.md, "Step-size check"): the largest stable step
@@ -627,6 +633,7 @@ impl Model for Controller {
         step: f64,
         log: &mut dyn Log,
     ) -> StepOutcome {
+        let vars = vars();
         let Some(config) = self.config.as_ref() else {
             return StepOutcome::Discard {
                 message: "the controller is not initialized".into(),
@@ -655,13 +662,13 @@ impl Model for Controller {
         let warned = self.note_singularity(out.jacobian_damped, time, log);
         let warned = self.check_step(step, log) || warned;
         Self::write_outputs(store, &out);
-        store.set_vector(vars().phi_k_hat.vr, &next.phi_k);
-        store.set_vector(vars().phi_d_hat.vr, &next.phi_d);
-        store.set_vector(vars().phi_a_hat.vr, &next.phi_a);
+        store.set_vector(vars.phi_k_hat.vr, &next.phi_k);
+        store.set_vector(vars.phi_d_hat.vr, &next.phi_d);
+        store.set_vector(vars.phi_a_hat.vr, &next.phi_a);
         if let Some(tau) = filter_time_constant {
             // Exact discretisation of ż = (x - z)/τ with x held over the step.
             let decay = crate::math::exp(-step / tau);
-            let x: Vector2<f64> = store.vector(vars().x.vr);
+            let x: Vector2<f64> = store.vector(vars.x.vr);
             for i in 0..2 {
                 self.filter_state[i] = x[i] + (self.filter_state[i] - x[i]) * decay;
             }

@@ -6,6 +6,22 @@ pub mod null;
 pub mod plant;
 pub mod robot_resources;
 
+/// The controller inputs that come from the plant and the plant outputs that feed them,
+/// by scalar name: the same names on both sides (θ, θ̇, x, ẋ; control-law.md,
+/// "Discretisation"; the variables of [`crate::ssp::MEASURED`]).
+pub const MEASUREMENTS: [&str; 8] = [
+    "theta[1]",
+    "theta[2]",
+    "theta_dot[1]",
+    "theta_dot[2]",
+    "x[1]",
+    "x[2]",
+    "x_dot[1]",
+    "x_dot[2]",
+];
+/// The controller output that drives the plant, and the plant input (same names).
+pub const CURRENTS: [&str; 2] = ["u[1]", "u[2]"];
+
 #[cfg(test)]
 mod tests {
     use super::{controller::Controller, null::NullController, plant::Plant};
@@ -166,6 +182,34 @@ mod tests {
             }
         }
         assert_eq!(checked, 22);
+    }
+}
+
+#[cfg(test)]
+mod coupling {
+    use super::{controller::Controller, plant::Plant, CURRENTS, MEASUREMENTS};
+    use crate::fmi2::description::scalars;
+    use crate::fmi2::model::ModelInfo;
+    use crate::fmi2::variables::Causality;
+
+    fn names(info: &ModelInfo, of: &[&str], causality: Causality) -> Vec<String> {
+        scalars(&info.variables)
+            .into_iter()
+            .filter(|(_, v, _)| of.contains(&&*v.name))
+            .inspect(|(_, v, _)| assert_eq!(v.causality, causality, "{}", v.name))
+            .map(|(_, v, i)| v.element_name(i))
+            .collect()
+    }
+
+    #[test]
+    fn the_coupled_names_are_the_tables_inputs_and_outputs() {
+        let measured = crate::ssp::MEASURED;
+        let controller = Controller::interface();
+        let plant = Plant::interface();
+        assert_eq!(names(controller, &measured, Causality::Input), MEASUREMENTS);
+        assert_eq!(names(plant, &measured, Causality::Output), MEASUREMENTS);
+        assert_eq!(names(controller, &["u"], Causality::Output), CURRENTS);
+        assert_eq!(names(plant, &["u"], Causality::Input), CURRENTS);
     }
 }
 

@@ -87,28 +87,30 @@ fn geometry(store: &Store) -> ArmGeometry {
 
 /// KT at time `t`: the schedule, or the input.
 fn actuator_gain(store: &Store, t: f64) -> Vector2<f64> {
-    if store.option(vars().kt_source) == KtSource::Input {
-        store.vector(vars().kt.vr)
-    } else if t < store.real(vars().t_kt1.vr) {
-        store.vector(vars().kt0.vr)
-    } else if t < store.real(vars().t_kt2.vr) {
-        store.vector(vars().kt1.vr)
+    let vars = vars();
+    if store.option(vars.kt_source) == KtSource::Input {
+        store.vector(vars.kt.vr)
+    } else if t < store.real(vars.t_kt1.vr) {
+        store.vector(vars.kt0.vr)
+    } else if t < store.real(vars.t_kt2.vr) {
+        store.vector(vars.kt1.vr)
     } else {
-        store.vector(vars().kt2.vr)
+        store.vector(vars.kt2.vr)
     }
 }
 
 /// Writes x, ẋ (true kinematics) and τ for the state in the store.
 fn write_outputs(store: &mut Store, phi_k: &Vector3<f64>, torque: &Vector2<f64>) {
-    let theta: Vector2<f64> = store.vector(vars().theta.vr);
-    let theta_dot: Vector2<f64> = store.vector(vars().theta_dot.vr);
+    let vars = vars();
+    let theta: Vector2<f64> = store.vector(vars.theta.vr);
+    let theta_dot: Vector2<f64> = store.vector(vars.theta_dot.vr);
     let trig = robot::Trig::new(&theta);
-    store.set_vector(vars().x.vr, &robot::forward_kinematics_at(&trig, phi_k));
+    store.set_vector(vars.x.vr, &robot::forward_kinematics_at(&trig, phi_k));
     store.set_vector(
-        vars().x_dot.vr,
+        vars.x_dot.vr,
         &(robot::jacobian_at(&trig, phi_k) * theta_dot),
     );
-    store.set_vector(vars().tau.vr, torque);
+    store.set_vector(vars.tau.vr, torque);
 }
 
 /// The plant's variables: one handle per variable, in the order of the table, from one
@@ -390,17 +392,18 @@ impl Model for Plant {
         step: f64,
         _log: &mut dyn Log,
     ) -> StepOutcome {
+        let vars = vars();
         // KT is held over the step at its value at the step's midpoint, so a switch
         // time that falls on a step boundary is never blurred by rounding.
         let kt = actuator_gain(store, time + 0.5 * step);
-        let u: Vector2<f64> = store.vector(vars().u.vr);
+        let u: Vector2<f64> = store.vector(vars.u.vr);
         let arm = Arm {
-            phi_d: store.vector(vars().phi_d.vr),
+            phi_d: store.vector(vars.phi_d.vr),
             torque: kt.component_mul(&u),
         };
         // The fewest equal sub-steps of at most max_substep; the factor keeps a ratio that
         // rounding lifts just above an integer (1e-4 / 2.5e-5) from costing a sub-step more.
-        let substeps = (step / store.real(vars().max_substep.vr) * (1.0 - 1e-12))
+        let substeps = (step / store.real(vars.max_substep.vr) * (1.0 - 1e-12))
             .ceil()
             .max(1.0);
         if substeps > 1e7 {
@@ -413,9 +416,9 @@ impl Model for Plant {
             };
         }
         let h = step / substeps;
-        let mut theta: Vector2<f64> = store.vector(vars().theta.vr);
-        let mut theta_dot: Vector2<f64> = store.vector(vars().theta_dot.vr);
-        let bound = store.real(vars().max_joint_rate.vr);
+        let mut theta: Vector2<f64> = store.vector(vars.theta.vr);
+        let mut theta_dot: Vector2<f64> = store.vector(vars.theta_dot.vr);
+        let bound = store.real(vars.max_joint_rate.vr);
         for _ in 0..substeps as u64 {
             let ok = arm.rk4(&mut theta, &mut theta_dot, h).is_some()
                 && theta.iter().chain(theta_dot.iter()).all(|v| v.is_finite())
@@ -433,8 +436,8 @@ impl Model for Plant {
                 };
             }
         }
-        store.set_vector(vars().theta.vr, &theta);
-        store.set_vector(vars().theta_dot.vr, &theta_dot);
+        store.set_vector(vars.theta.vr, &theta);
+        store.set_vector(vars.theta_dot.vr, &theta_dot);
         write_outputs(store, &Vector3::from(self.phi_k), &arm.torque);
         StepOutcome::Ok
     }

@@ -12,6 +12,7 @@ use std::path::Path;
 use zip::write::SimpleFileOptions;
 
 use super::{connector_kind, unit_of, ComponentSpec, ParameterSet, SystemSpec, Value, SSD_FILE};
+pub(crate) use crate::fmi2::description::{escape, real};
 use crate::fmi2::variables::{unit_def, BaseType, Causality, UnitDef};
 
 pub const NS_SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
@@ -22,26 +23,6 @@ pub const NS_SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterV
 /// `ssd:DefaultExperiment` (its `ssp_parser.cpp` matches the prefix `osp:` literally).
 pub const OSP_ANNOTATION_TYPE: &str = "com.opensimulationplatform";
 pub const NS_OSP: &str = "http://opensimulationplatform.com/SSP/OSPAnnotations";
-
-pub(crate) fn escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            c => out.push(c),
-        }
-    }
-    out
-}
-
-/// xs:double text that parses back to the same value.
-fn real(value: f64) -> String {
-    format!("{value:?}")
-}
 
 fn unit_xml(x: &mut String, indent: &str, prefix: &str, u: &UnitDef) {
     let mut base = String::new();

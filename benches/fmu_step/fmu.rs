@@ -1,11 +1,11 @@
-//! Loading packaged FMUs and driving them through their C ABI, for the step benchmark
-//! (benches/fmu_step/main.rs) and the profile driver (examples/step_profile.rs).
+//! Driving packaged FMUs through their C ABI, for the step benchmark
+//! (benches/fmu_step/main.rs) and the profile driver (examples/step_profile.rs). Loading
+//! is the tests' loader (tests/common/mod.rs, `load_archive`).
 
 #![allow(dead_code)]
 
 use std::ffi::{c_void, CString};
 use std::hint::black_box;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -22,144 +22,27 @@ pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Pointer of the `Option<fn>` types of fmi-sys (`fmi2XxxTYPE`).
-macro_rules! symbol {
-    ($lib:expr, $name:literal, $ty:ty) => {{
-        // SAFETY: the FMI 2.0 function of that name has the standard's signature.
-        let s: libloading::Symbol<$ty> = unsafe { $lib.get(concat!($name, "\0").as_bytes()) }
-            .unwrap_or_else(|e| panic!("{}: {e}", $name));
-        (*s).unwrap_or_else(|| panic!("{} is NULL", $name))
-    }};
-}
-
-/// The FMI functions of one loaded FMU.
-pub struct Api {
-    pub instantiate: unsafe extern "C" fn(
-        sys::fmi2String,
-        sys::fmi2Type,
-        sys::fmi2String,
-        sys::fmi2String,
-        *const sys::fmi2CallbackFunctions,
-        sys::fmi2Boolean,
-        sys::fmi2Boolean,
-    ) -> sys::fmi2Component,
-    pub free_instance: unsafe extern "C" fn(sys::fmi2Component),
-    pub setup_experiment: unsafe extern "C" fn(
-        sys::fmi2Component,
-        sys::fmi2Boolean,
-        f64,
-        f64,
-        sys::fmi2Boolean,
-        f64,
-    ) -> sys::fmi2Status,
-    pub enter_initialization_mode: unsafe extern "C" fn(sys::fmi2Component) -> sys::fmi2Status,
-    pub exit_initialization_mode: unsafe extern "C" fn(sys::fmi2Component) -> sys::fmi2Status,
-    pub terminate: unsafe extern "C" fn(sys::fmi2Component) -> sys::fmi2Status,
-    pub set_real: unsafe extern "C" fn(
-        sys::fmi2Component,
-        *const sys::fmi2ValueReference,
-        usize,
-        *const f64,
-    ) -> sys::fmi2Status,
-    pub get_real: unsafe extern "C" fn(
-        sys::fmi2Component,
-        *const sys::fmi2ValueReference,
-        usize,
-        *mut f64,
-    ) -> sys::fmi2Status,
-    pub set_integer: unsafe extern "C" fn(
-        sys::fmi2Component,
-        *const sys::fmi2ValueReference,
-        usize,
-        *const i32,
-    ) -> sys::fmi2Status,
-    pub do_step:
-        unsafe extern "C" fn(sys::fmi2Component, f64, f64, sys::fmi2Boolean) -> sys::fmi2Status,
-}
+#[path = "../../tests/common/mod.rs"]
+mod common;
 
 /// A packaged FMU, unzipped and loaded.
 pub struct Fmu {
-    pub api: Api,
+    pub api: common::Api,
     pub guid: CString,
     pub resources: CString,
     pub variables: Vec<(String, u32)>,
-    pub _lib: libloading::Library,
-    pub _dir: tempfile::TempDir,
-}
-
-/// The value of attribute `name` in an XML start tag.
-pub fn attribute<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
-    let key = format!(" {name}=\"");
-    let start = tag.find(&key)? + key.len();
-    let len = tag[start..].find('"')?;
-    Some(&tag[start..start + len])
+    pub _loaded: (libloading::Library, tempfile::TempDir),
 }
 
 impl Fmu {
     pub fn load(path: &Path) -> Fmu {
-        let file = std::fs::File::open(path).unwrap_or_else(|e| {
-            panic!(
-                "{}: {e} (build it with scripts/build-fmus or scripts/bench)",
-                path.display()
-            )
-        });
-        let dir = tempfile::Builder::new()
-            .prefix("fmu-bench-")
-            .tempdir()
-            .unwrap();
-        let mut archive = zip::ZipArchive::new(file).unwrap();
-        archive.extract(dir.path()).unwrap();
-        let mut xml = String::new();
-        std::fs::File::open(dir.path().join("modelDescription.xml"))
-            .unwrap()
-            .read_to_string(&mut xml)
-            .unwrap();
-        let root = &xml[xml.find("<fmiModelDescription").unwrap()..];
-        let guid = attribute(root, "guid").unwrap().to_string();
-        let cs = &xml[xml.find("<CoSimulation").unwrap()..];
-        let identifier = attribute(cs, "modelIdentifier").unwrap().to_string();
-        let mut variables = Vec::new();
-        for chunk in xml.split("<ScalarVariable").skip(1) {
-            let tag = format!(" {}", &chunk[..chunk.find('>').unwrap()]);
-            let name = attribute(&tag, "name").unwrap().to_string();
-            let vr = attribute(&tag, "valueReference").unwrap().parse().unwrap();
-            variables.push((name, vr));
-        }
-        let so = dir
-            .path()
-            .join("binaries/linux64")
-            .join(format!("{identifier}.so"));
-        // SAFETY: loading an FMU's binary runs its initializers, as any master does.
-        let lib = unsafe { libloading::Library::new(&so) }
-            .unwrap_or_else(|e| panic!("{}: {e}", so.display()));
-        let api = Api {
-            instantiate: symbol!(lib, "fmi2Instantiate", sys::fmi2InstantiateTYPE),
-            free_instance: symbol!(lib, "fmi2FreeInstance", sys::fmi2FreeInstanceTYPE),
-            setup_experiment: symbol!(lib, "fmi2SetupExperiment", sys::fmi2SetupExperimentTYPE),
-            enter_initialization_mode: symbol!(
-                lib,
-                "fmi2EnterInitializationMode",
-                sys::fmi2EnterInitializationModeTYPE
-            ),
-            exit_initialization_mode: symbol!(
-                lib,
-                "fmi2ExitInitializationMode",
-                sys::fmi2ExitInitializationModeTYPE
-            ),
-            terminate: symbol!(lib, "fmi2Terminate", sys::fmi2TerminateTYPE),
-            set_real: symbol!(lib, "fmi2SetReal", sys::fmi2SetRealTYPE),
-            get_real: symbol!(lib, "fmi2GetReal", sys::fmi2GetRealTYPE),
-            set_integer: symbol!(lib, "fmi2SetInteger", sys::fmi2SetIntegerTYPE),
-            do_step: symbol!(lib, "fmi2DoStep", sys::fmi2DoStepTYPE),
-        };
-        let resources = format!("file://{}/resources", dir.path().display());
+        let l = common::load_archive(path);
         Fmu {
-            api,
-            guid: CString::new(guid).unwrap(),
-            resources: CString::new(resources).unwrap(),
-            variables,
-            _lib: lib,
-            _dir: dir,
+            api: l.api,
+            guid: l.guid,
+            resources: l.resources,
+            variables: l.scalars,
+            _loaded: (l.lib, l.dir),
         }
     }
 
@@ -248,7 +131,7 @@ impl<'a> Instance<'a> {
         // SAFETY: pointers to live, NUL-terminated data; the callbacks outlive the
         // instance.
         unsafe {
-            let c = (fmu.api.instantiate)(
+            let c = (fmu.api.fmi2Instantiate)(
                 name.as_ptr(),
                 sys::fmi2Type_fmi2CoSimulation,
                 fmu.guid.as_ptr(),
@@ -260,17 +143,17 @@ impl<'a> Instance<'a> {
             assert!(!c.is_null(), "fmi2Instantiate returned NULL");
             check(
                 "fmi2SetupExperiment",
-                (fmu.api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0),
+                (fmu.api.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0),
             );
             for (n, v) in &parameters.reals {
-                check(n, (fmu.api.set_real)(c, &fmu.vr(n), 1, v));
+                check(n, (fmu.api.fmi2SetReal)(c, &fmu.vr(n), 1, v));
             }
             for (n, v) in &parameters.integers {
-                check(n, (fmu.api.set_integer)(c, &fmu.vr(n), 1, v));
+                check(n, (fmu.api.fmi2SetInteger)(c, &fmu.vr(n), 1, v));
             }
             check(
                 "fmi2EnterInitializationMode",
-                (fmu.api.enter_initialization_mode)(c),
+                (fmu.api.fmi2EnterInitializationMode)(c),
             );
             Instance {
                 fmu,
@@ -283,28 +166,28 @@ impl<'a> Instance<'a> {
     pub fn set(&self, vrs: &[u32], values: &[f64]) {
         // SAFETY: equal lengths, live component.
         check("fmi2SetReal", unsafe {
-            (self.fmu.api.set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr())
+            (self.fmu.api.fmi2SetReal)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr())
         });
     }
 
     pub fn get(&self, vrs: &[u32], values: &mut [f64]) {
         // SAFETY: equal lengths, live component.
         check("fmi2GetReal", unsafe {
-            (self.fmu.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+            (self.fmu.api.fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
         });
     }
 
     pub fn exit_initialization(&self) {
         // SAFETY: live component.
         check("fmi2ExitInitializationMode", unsafe {
-            (self.fmu.api.exit_initialization_mode)(self.c)
+            (self.fmu.api.fmi2ExitInitializationMode)(self.c)
         });
     }
 
     pub fn step(&self, t: f64) {
         // SAFETY: live component.
         check("fmi2DoStep", unsafe {
-            (self.fmu.api.do_step)(self.c, t, H, 1)
+            (self.fmu.api.fmi2DoStep)(self.c, t, H, 1)
         });
     }
 }
@@ -313,8 +196,8 @@ impl Drop for Instance<'_> {
     fn drop(&mut self) {
         // SAFETY: the component is live and freed once.
         unsafe {
-            (self.fmu.api.terminate)(self.c);
-            (self.fmu.api.free_instance)(self.c);
+            (self.fmu.api.fmi2Terminate)(self.c);
+            (self.fmu.api.fmi2FreeInstance)(self.c);
         }
     }
 }
@@ -398,9 +281,10 @@ impl<'a, const NI: usize, const NO: usize> Replay<'a, NI, NO> {
         for k in self.k..self.k + n {
             // SAFETY: live component, arrays of the announced lengths.
             unsafe {
-                status |= (api.set_real)(c, self.inputs_vr.as_ptr(), NI, self.inputs[k].as_ptr());
-                status |= (api.do_step)(c, k as f64 * H, H, 1);
-                status |= (api.get_real)(c, self.outputs_vr.as_ptr(), NO, out.as_mut_ptr());
+                status |=
+                    (api.fmi2SetReal)(c, self.inputs_vr.as_ptr(), NI, self.inputs[k].as_ptr());
+                status |= (api.fmi2DoStep)(c, k as f64 * H, H, 1);
+                status |= (api.fmi2GetReal)(c, self.outputs_vr.as_ptr(), NO, out.as_mut_ptr());
             }
             black_box(&out);
         }

@@ -164,8 +164,11 @@ fn benches(crit: &mut Criterion) {
         group.bench_function("pythonfmu_proposed", |b| py_replay.bench(b));
         drop(py_replay);
         // The embedded interpreter stays initialized: never unload its FMU's library.
-        let Fmu { _lib, .. } = py;
-        std::mem::forget(_lib);
+        let Fmu {
+            _loaded: (lib, _dir),
+            ..
+        } = py;
+        std::mem::forget(lib);
     }
     group.finish();
 }

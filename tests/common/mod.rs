@@ -1,6 +1,7 @@
 //! Shared helpers of the conformance tests: they load the REAL packaged FMUs
 //! (`target/fmu/*.fmu`, built by `scripts/build-fmus`) and drive them through the C ABI
-//! only, as a master would. Nothing here links the models' Rust code into the test: the
+//! only, as a master would. [`load_archive`] is the one FMU loader of the project's
+//! tests, benchmark and examples (benches/fmu_step/fmu.rs builds on it). Nothing here links the models' Rust code into the test: the
 //! library crate is used only for value-reference constants and the variable table
 //! (the single source `modelDescription.xml` is generated from).
 //!
@@ -11,7 +12,7 @@
 
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::io::Read;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
 pub use adaptive_jacobian_fmu::fmi2::abi::sys;
@@ -145,6 +146,7 @@ pub struct Fmu {
     /// The variable table of the model (what `modelDescription.xml` was generated from).
     pub variables: &'static [VarSpec],
     _lib: Library,
+    _dir: tempfile::TempDir,
 }
 
 // SAFETY: the API is a set of plain C function pointers; the FMUs keep no global
@@ -164,6 +166,94 @@ pub fn attribute<'a>(xml: &'a str, name: &str) -> Option<&'a str> {
     Some(&xml[start..end])
 }
 
+/// An FMU archive unpacked into a temporary directory (kept while this lives: the
+/// `resources/` folder, and on Windows the loaded DLL) with its binary for the platform
+/// the program runs on loaded and every FMI function resolved.
+pub struct Loaded {
+    /// The `modelIdentifier` of `<CoSimulation>`.
+    pub identifier: String,
+    /// The `guid` attribute of `modelDescription.xml`.
+    pub guid: CString,
+    pub model_description: String,
+    /// `file://` URI of the unpacked `resources/` folder (for fmuResourceLocation).
+    pub resources: CString,
+    /// Name and value reference of every `<ScalarVariable>`, in document order.
+    pub scalars: Vec<(String, u32)>,
+    pub api: Api,
+    pub lib: Library,
+    pub dir: tempfile::TempDir,
+}
+
+/// Unpacks and loads the FMU at `path` (panics with a message naming it if it cannot).
+pub fn load_archive(path: &Path) -> Loaded {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e}; build the FMUs first with scripts/build-fmus",
+            path.display()
+        )
+    });
+    let dir = tempfile::Builder::new()
+        .prefix("fmu-")
+        .tempdir()
+        .expect("a temporary directory");
+    zip::ZipArchive::new(file)
+        .expect("the .fmu is a zip archive")
+        .extract(dir.path())
+        .expect("the archive unpacks");
+    let mut model_description = String::new();
+    std::fs::File::open(dir.path().join("modelDescription.xml"))
+        .expect("modelDescription.xml at the root of the archive")
+        .read_to_string(&mut model_description)
+        .expect("readable modelDescription.xml");
+    let root = &model_description[model_description
+        .find("<fmiModelDescription")
+        .expect("<fmiModelDescription>")..];
+    let guid = attribute(root, "guid").expect("guid attribute").to_string();
+    let cs = &model_description[model_description
+        .find("<CoSimulation")
+        .expect("<CoSimulation>")..];
+    let identifier = attribute(cs, "modelIdentifier")
+        .expect("modelIdentifier")
+        .to_string();
+    let mut scalars = Vec::new();
+    for chunk in model_description.split("<ScalarVariable").skip(1) {
+        let tag = format!(" {}", &chunk[..chunk.find('>').expect("a closed tag")]);
+        let name = attribute(&tag, "name").expect("name").to_string();
+        let vr = attribute(&tag, "valueReference")
+            .and_then(|v| v.parse().ok())
+            .expect("valueReference");
+        scalars.push((name, vr));
+    }
+    // The binary of the platform the program runs on (scripts/test-win64 runs the tests
+    // under wine against the win64 DLLs).
+    let (platform, suffix) = if cfg!(windows) {
+        ("win64", "dll")
+    } else {
+        ("linux64", "so")
+    };
+    let binary = dir
+        .path()
+        .join("binaries")
+        .join(platform)
+        .join(format!("{identifier}.{suffix}"));
+    // SAFETY: loading the FMU's library runs no initialisers beyond Rust's std.
+    let lib = unsafe { Library::new(&binary) }
+        .unwrap_or_else(|e| panic!("dlopen of {}: {e}", binary.display()));
+    // SAFETY: it is an FMI 2.0 FMU.
+    let api = unsafe { Api::load(&lib) };
+    let resources = format!("file://{}/resources", dir.path().display());
+    Loaded {
+        identifier,
+        guid: CString::new(guid).unwrap(),
+        model_description,
+        resources: CString::new(resources).unwrap(),
+        scalars,
+        api,
+        lib,
+        dir,
+    }
+}
+
 fn load(which: Which) -> Fmu {
     let (identifier, variables) = match which {
         Which::Controller => (
@@ -175,49 +265,17 @@ fn load(which: Which) -> Fmu {
     let path = repo_root()
         .join("target/fmu")
         .join(format!("{identifier}.fmu"));
-    let file = std::fs::File::open(&path).unwrap_or_else(|e| {
-        panic!(
-            "{}: {e}; build the FMUs first with scripts/build-fmus",
-            path.display()
-        )
-    });
-    let mut zip = zip::ZipArchive::new(file).expect("the .fmu is a zip archive");
-    let mut model_description = String::new();
-    zip.by_name("modelDescription.xml")
-        .expect("modelDescription.xml at the root of the archive")
-        .read_to_string(&mut model_description)
-        .expect("readable modelDescription.xml");
-    let dir = tempfile::tempdir().expect("a temporary directory");
-    // The binary of the platform the test runs on (scripts/test-win64 runs these tests
-    // under wine against the win64 DLLs).
-    let (platform, suffix) = if cfg!(windows) {
-        ("win64", "dll")
-    } else {
-        ("linux64", "so")
-    };
-    let so = dir.path().join(format!("{identifier}.{suffix}"));
-    {
-        let mut entry = zip
-            .by_name(&format!("binaries/{platform}/{identifier}.{suffix}"))
-            .expect("binaries/<platform>/<modelIdentifier>.<so|dll> in the archive");
-        let mut out = std::fs::File::create(&so).expect("writable temporary file");
-        std::io::copy(&mut entry, &mut out).expect("unpacked shared library");
-    }
-    // SAFETY: loading the FMU's library runs no initialisers beyond Rust's std.
-    let lib = unsafe { Library::new(&so) }.expect("dlopen of the FMU's shared library");
-    // SAFETY: it is an FMI 2.0 FMU.
-    let api = unsafe { Api::load(&lib) };
-    // The mapping stays valid after the file is removed (the temporary directory goes).
-    drop(dir);
-    let guid = attribute(&model_description, "guid").expect("guid attribute");
+    let loaded = load_archive(&path);
+    assert_eq!(loaded.identifier, identifier, "{}", path.display());
     Fmu {
         which,
         identifier,
-        guid: CString::new(guid).unwrap(),
-        model_description,
-        api,
+        guid: loaded.guid,
+        model_description: loaded.model_description,
+        api: loaded.api,
         variables,
-        _lib: lib,
+        _lib: loaded.lib,
+        _dir: loaded.dir,
     }
 }
 

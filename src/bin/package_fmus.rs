@@ -353,8 +353,8 @@ fn main() {
             "--name" => robot_request(&mut robot).name = args.next().expect("--name needs a name"),
             "--interface-tables" => {
                 use adaptive_jacobian_fmu::fmi2::description::interface_table;
-                println!("{}", interface_table(&Controller::INFO));
-                println!("{}", interface_table(&Plant::INFO));
+                println!("{}", interface_table(Controller::interface()));
+                println!("{}", interface_table(Plant::interface()));
                 return;
             }
             other => {
@@ -424,7 +424,7 @@ fn main() {
     };
     let results = [
         pack(
-            &Controller::INFO,
+            Controller::interface(),
             &root,
             &target,
             &profile,
@@ -435,7 +435,7 @@ fn main() {
             write_descriptions,
         ),
         pack(
-            &Plant::INFO,
+            Plant::interface(),
             &root,
             &target,
             &profile,
@@ -446,7 +446,7 @@ fn main() {
             write_descriptions,
         ),
         pack(
-            &NullController::INFO,
+            NullController::interface(),
             &root,
             &target,
             &profile,

@@ -9,7 +9,9 @@
 //! PLAN.tsv has one run per line, tab-separated:
 //!     id  h  t_end  noise_sd  delay_steps  seed  controller_params  plant_params
 //! where the params are space-separated `name=value` (FMI names; `law`, `reference`,
-//! `velocity_source`, `kt_source` are Integers, everything else Real; `-` for none).
+//! `velocity_source`, `kt_source`, `step_check` are Integers, everything else Real; `-` for
+//! none). The driver sets the controller's `step_check` to online (2) unless the plan
+//! sets it, so that step_bound follows the run.
 //!
 //! The controller key `step_check_KT_from_plant=1` is the driver's, not the FMU's: before
 //! every controller step it sets the controller's tunable step_check_KT to the plant's
@@ -46,17 +48,14 @@ use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::fmi2::Fmi2Res;
 use fmi::traits::{FmiImport, FmiInstance};
 
-const MEASUREMENTS: [&str; 8] = [
-    "theta[1]",
-    "theta[2]",
-    "theta_dot[1]",
-    "theta_dot[2]",
-    "x[1]",
-    "x[2]",
-    "x_dot[1]",
-    "x_dot[2]",
+use adaptive_jacobian_fmu::models::MEASUREMENTS;
+const INTEGERS: [&str; 5] = [
+    "law",
+    "reference",
+    "velocity_source",
+    "kt_source",
+    "step_check",
 ];
-const INTEGERS: [&str; 4] = ["law", "reference", "velocity_source", "kt_source"];
 const CONVERGED_M: f64 = 3e-3;
 const FOLLOW_KT: &str = "step_check_KT_from_plant";
 /// The start transient of the step study (python/ajfmu/step_modes.py, T_TRANSIENT).
@@ -266,12 +265,18 @@ fn simulate(run: &Run, controller_fmu: &Fmu, plant_fmu: &Fmu) -> Metrics {
     // `step_check_KT_from_plant=1` (a key of the driver, not of the FMU): before every
     // controller step, its tunable step_check_KT is set to the plant's scheduled KT(t).
     let follow_kt = param(&run.controller, FOLLOW_KT, 0.0) != 0.0;
-    let controller_params: Vec<(String, f64)> = run
+    let mut controller_params: Vec<(String, f64)> = run
         .controller
         .iter()
         .filter(|(k, _)| k != FOLLOW_KT)
         .cloned()
         .collect();
+    // The metrics follow the online step-size check (output step_bound): the driver turns
+    // it on (step_check = online, item 2) unless the plan sets step_check. It only reads
+    // the state: u is the same either way.
+    if !controller_params.iter().any(|(k, _)| k == "step_check") {
+        controller_params.push(("step_check".into(), 2.0));
+    }
     let (mut c, mut p) = match (
         controller_fmu.start("controller", &controller_params),
         plant_fmu.start("plant", &run.plant),

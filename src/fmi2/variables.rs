@@ -294,12 +294,21 @@ pub const UNITS: &[UnitDef] = &[
     unit("A", 0, 0, 0, 1, 0),
     unit("N.m", 1, 2, -2, 0, 0),
     unit("N.m/A", 1, 2, -2, -1, 0),
+    // Joint-space quantities of prismatic joints (src/models/robot_plant.rs).
+    unit("N", 1, 1, -2, 0, 0),
+    unit("N/A", 1, 1, -2, -1, 0),
     unit("N.m.s/rad", 1, 2, -1, 0, -1),
     unit("N.s/m", 1, 0, -1, 0, 0),
     unit("N/m", 1, 0, -2, 0, 0),
     unit("kg.m2", 1, 2, 0, 0, 0),
     unit("kg.m2.s2/rad2", 1, 2, 2, 0, -2),
     unit("1/(N.m.rad)", -1, -2, 2, 0, -1),
+    // The controllers generated from a robot description (src/models/robot_controller.rs).
+    unit("m3", 0, 3, 0, 0, 0),
+    unit("kg", 1, 0, 0, 0, 0),
+    unit("kg.m", 1, 1, 0, 0, 0),
+    unit("kg.s2/(m2.rad2)", 1, -2, 2, 0, -2),
+    unit("kg.s2/rad2", 1, 0, 2, 0, -2),
 ];
 
 /// Looks a unit up in [`UNITS`].
@@ -422,6 +431,57 @@ pub struct Integer {
     pub vr: u32,
 }
 
+/// A Rust enum offered as an FMU option: an Enumeration type whose items are the enum's
+/// variants in [`VARIANTS`](OptionEnum::VARIANTS) order, numbered from 1, so that the
+/// integer an option takes in the FMU and the variant the model sees come from one list.
+pub trait OptionEnum: Copy + PartialEq + 'static {
+    /// The Enumeration type's name.
+    const TYPE_NAME: &'static str;
+    /// Every variant, in item order.
+    const VARIANTS: &'static [Self];
+    /// The item of each variant (name and description), in the same order.
+    const ITEMS: &'static [EnumerationItem];
+
+    /// The `<Enumeration>` type.
+    fn enumeration() -> EnumerationType {
+        debug_assert_eq!(Self::VARIANTS.len(), Self::ITEMS.len());
+        EnumerationType {
+            name: Self::TYPE_NAME,
+            items: Self::ITEMS,
+        }
+    }
+
+    /// The 1-based item number of a variant.
+    fn to_item(self) -> i32 {
+        Self::VARIANTS
+            .iter()
+            .position(|&v| v == self)
+            .map_or(0, |i| i as i32 + 1)
+    }
+
+    /// The variant of item number `item` (1-based), if there is one.
+    fn from_item(item: i32) -> Option<Self> {
+        usize::try_from(item)
+            .ok()
+            .and_then(|i| i.checked_sub(1))
+            .and_then(|i| Self::VARIANTS.get(i).copied())
+    }
+}
+
+/// A handle to an option (an Enumeration parameter whose items are the variants of `E`).
+#[derive(Debug, PartialEq, Eq)]
+pub struct Choice<E> {
+    pub vr: u32,
+    variant: std::marker::PhantomData<E>,
+}
+
+impl<E> Clone for Choice<E> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<E> Copy for Choice<E> {}
+
 /// Builds a variable table in declaration order, computing each variable's value
 /// references (consecutive within each base type, from 0) and returning a typed handle,
 /// so that a model's variables are declared once.
@@ -501,6 +561,32 @@ impl TableBuilder {
         self.push_real(name, len, unit, Causality::Parameter, start, description)
     }
 
+    /// A tunable Real parameter (settable between steps) with start values.
+    pub fn tunable_parameter(
+        &mut self,
+        name: impl Into<Cow<'static, str>>,
+        len: usize,
+        unit: &'static str,
+        start: impl Into<Cow<'static, [f64]>>,
+        description: impl Into<Cow<'static, str>>,
+    ) -> Reals {
+        let start = Start::Real(start.into());
+        let vars = self.push_real(name, len, unit, Causality::Parameter, start, description);
+        self.variables.last_mut().expect("just pushed").variability = Variability::Tunable;
+        vars
+    }
+
+    /// A continuous Real local (a diagnostic to read, not a signal to connect).
+    pub fn local(
+        &mut self,
+        name: impl Into<Cow<'static, str>>,
+        len: usize,
+        unit: &'static str,
+        description: impl Into<Cow<'static, str>>,
+    ) -> Reals {
+        self.push_real(name, len, unit, Causality::Local, Start::None, description)
+    }
+
     /// A fixed Enumeration parameter of the type `type_name`, starting at item `start`
     /// (1-based).
     pub fn enum_parameter(
@@ -525,6 +611,21 @@ impl TableBuilder {
         Integer { vr }
     }
 
+    /// A fixed option parameter: an Enumeration whose items are the variants of `E`,
+    /// starting at `start`.
+    pub fn option<E: OptionEnum>(
+        &mut self,
+        name: impl Into<Cow<'static, str>>,
+        start: E,
+        description: impl Into<Cow<'static, str>>,
+    ) -> Choice<E> {
+        let Integer { vr } = self.enum_parameter(name, E::TYPE_NAME, start.to_item(), description);
+        Choice {
+            vr,
+            variant: std::marker::PhantomData,
+        }
+    }
+
     /// The table, in declaration order.
     pub fn finish(self) -> Vec<VarSpec> {
         self.variables
@@ -534,6 +635,43 @@ impl TableBuilder {
 #[cfg(test)]
 mod builder_tests {
     use super::*;
+
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    enum Fruit {
+        Apple,
+        Pear,
+    }
+
+    impl OptionEnum for Fruit {
+        const TYPE_NAME: &'static str = "Fruit";
+        const VARIANTS: &'static [Self] = &[Fruit::Apple, Fruit::Pear];
+        const ITEMS: &'static [EnumerationItem] = &[
+            EnumerationItem {
+                name: "apple",
+                description: "",
+            },
+            EnumerationItem {
+                name: "pear",
+                description: "",
+            },
+        ];
+    }
+
+    #[test]
+    fn an_option_numbers_the_variants_from_one() {
+        assert_eq!((Fruit::Apple.to_item(), Fruit::Pear.to_item()), (1, 2));
+        assert_eq!(Fruit::from_item(2), Some(Fruit::Pear));
+        for bad in [0, 3, -1, i32::MIN] {
+            assert_eq!(Fruit::from_item(bad), None);
+        }
+        let mut t = TableBuilder::new();
+        let first = t.enum_parameter("n", "Fruit", 1, "");
+        let fruit = t.option("fruit", Fruit::Pear, "which");
+        assert_eq!((first.vr, fruit.vr), (0, 1));
+        let table = t.finish();
+        assert_eq!(table[1].integer_start(0), Some(2));
+        check_table(&table, &[Fruit::enumeration()]).unwrap();
+    }
 
     #[test]
     fn builder_numbers_each_base_type_from_zero_without_holes() {

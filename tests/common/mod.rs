@@ -1,6 +1,7 @@
 //! Shared helpers of the conformance tests: they load the REAL packaged FMUs
 //! (`target/fmu/*.fmu`, built by `scripts/build-fmus`) and drive them through the C ABI
-//! only, as a master would. Nothing here links the models' Rust code into the test: the
+//! only, as a master would. [`load_archive`] is the one FMU loader of the project's
+//! tests, benchmark and examples (benches/fmu_step/fmu.rs builds on it). Nothing here links the models' Rust code into the test: the
 //! library crate is used only for value-reference constants and the variable table
 //! (the single source `modelDescription.xml` is generated from).
 //!
@@ -11,7 +12,7 @@
 
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::io::Read;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
 pub use adaptive_jacobian_fmu::fmi2::abi::sys;
@@ -145,6 +146,7 @@ pub struct Fmu {
     /// The variable table of the model (what `modelDescription.xml` was generated from).
     pub variables: &'static [VarSpec],
     _lib: Library,
+    _dir: tempfile::TempDir,
 }
 
 // SAFETY: the API is a set of plain C function pointers; the FMUs keep no global
@@ -164,57 +166,116 @@ pub fn attribute<'a>(xml: &'a str, name: &str) -> Option<&'a str> {
     Some(&xml[start..end])
 }
 
-fn load(which: Which) -> Fmu {
-    let (identifier, variables) = match which {
-        Which::Controller => (Controller::MODEL_IDENTIFIER, Controller::VARIABLES),
-        Which::Plant => (Plant::MODEL_IDENTIFIER, Plant::VARIABLES),
-    };
-    let path = repo_root()
-        .join("target/fmu")
-        .join(format!("{identifier}.fmu"));
-    let file = std::fs::File::open(&path).unwrap_or_else(|e| {
+/// An FMU archive unpacked into a temporary directory (kept while this lives: the
+/// `resources/` folder, and on Windows the loaded DLL) with its binary for the platform
+/// the program runs on loaded and every FMI function resolved.
+pub struct Loaded {
+    /// The `modelIdentifier` of `<CoSimulation>`.
+    pub identifier: String,
+    /// The `guid` attribute of `modelDescription.xml`.
+    pub guid: CString,
+    pub model_description: String,
+    /// `file://` URI of the unpacked `resources/` folder (for fmuResourceLocation).
+    pub resources: CString,
+    /// Name and value reference of every `<ScalarVariable>`, in document order.
+    pub scalars: Vec<(String, u32)>,
+    pub api: Api,
+    pub lib: Library,
+    pub dir: tempfile::TempDir,
+}
+
+/// Unpacks and loads the FMU at `path` (panics with a message naming it if it cannot).
+pub fn load_archive(path: &Path) -> Loaded {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| {
         panic!(
             "{}: {e}; build the FMUs first with scripts/build-fmus",
             path.display()
         )
     });
-    let mut zip = zip::ZipArchive::new(file).expect("the .fmu is a zip archive");
+    let dir = tempfile::Builder::new()
+        .prefix("fmu-")
+        .tempdir()
+        .expect("a temporary directory");
+    zip::ZipArchive::new(file)
+        .expect("the .fmu is a zip archive")
+        .extract(dir.path())
+        .expect("the archive unpacks");
     let mut model_description = String::new();
-    zip.by_name("modelDescription.xml")
+    std::fs::File::open(dir.path().join("modelDescription.xml"))
         .expect("modelDescription.xml at the root of the archive")
         .read_to_string(&mut model_description)
         .expect("readable modelDescription.xml");
-    let dir = tempfile::tempdir().expect("a temporary directory");
-    // The binary of the platform the test runs on (scripts/test-win64 runs these tests
+    let root = &model_description[model_description
+        .find("<fmiModelDescription")
+        .expect("<fmiModelDescription>")..];
+    let guid = attribute(root, "guid").expect("guid attribute").to_string();
+    let cs = &model_description[model_description
+        .find("<CoSimulation")
+        .expect("<CoSimulation>")..];
+    let identifier = attribute(cs, "modelIdentifier")
+        .expect("modelIdentifier")
+        .to_string();
+    let mut scalars = Vec::new();
+    for chunk in model_description.split("<ScalarVariable").skip(1) {
+        let tag = format!(" {}", &chunk[..chunk.find('>').expect("a closed tag")]);
+        let name = attribute(&tag, "name").expect("name").to_string();
+        let vr = attribute(&tag, "valueReference")
+            .and_then(|v| v.parse().ok())
+            .expect("valueReference");
+        scalars.push((name, vr));
+    }
+    // The binary of the platform the program runs on (scripts/test-win64 runs the tests
     // under wine against the win64 DLLs).
     let (platform, suffix) = if cfg!(windows) {
         ("win64", "dll")
     } else {
         ("linux64", "so")
     };
-    let so = dir.path().join(format!("{identifier}.{suffix}"));
-    {
-        let mut entry = zip
-            .by_name(&format!("binaries/{platform}/{identifier}.{suffix}"))
-            .expect("binaries/<platform>/<modelIdentifier>.<so|dll> in the archive");
-        let mut out = std::fs::File::create(&so).expect("writable temporary file");
-        std::io::copy(&mut entry, &mut out).expect("unpacked shared library");
-    }
+    let binary = dir
+        .path()
+        .join("binaries")
+        .join(platform)
+        .join(format!("{identifier}.{suffix}"));
     // SAFETY: loading the FMU's library runs no initialisers beyond Rust's std.
-    let lib = unsafe { Library::new(&so) }.expect("dlopen of the FMU's shared library");
+    let lib = unsafe { Library::new(&binary) }
+        .unwrap_or_else(|e| panic!("dlopen of {}: {e}", binary.display()));
     // SAFETY: it is an FMI 2.0 FMU.
     let api = unsafe { Api::load(&lib) };
-    // The mapping stays valid after the file is removed (the temporary directory goes).
-    drop(dir);
-    let guid = attribute(&model_description, "guid").expect("guid attribute");
-    Fmu {
-        which,
+    let resources = format!("file://{}/resources", dir.path().display());
+    Loaded {
         identifier,
         guid: CString::new(guid).unwrap(),
         model_description,
+        resources: CString::new(resources).unwrap(),
+        scalars,
         api,
+        lib,
+        dir,
+    }
+}
+
+fn load(which: Which) -> Fmu {
+    let (identifier, variables) = match which {
+        Which::Controller => (
+            Controller::MODEL_IDENTIFIER,
+            &Controller::interface().variables,
+        ),
+        Which::Plant => (Plant::MODEL_IDENTIFIER, &Plant::interface().variables),
+    };
+    let path = repo_root()
+        .join("target/fmu")
+        .join(format!("{identifier}.fmu"));
+    let loaded = load_archive(&path);
+    assert_eq!(loaded.identifier, identifier, "{}", path.display());
+    Fmu {
+        which,
+        identifier,
+        guid: loaded.guid,
+        model_description: loaded.model_description,
+        api: loaded.api,
         variables,
-        _lib: lib,
+        _lib: loaded.lib,
+        _dir: loaded.dir,
     }
 }
 
@@ -717,8 +778,8 @@ impl ClosedLoop {
             plant,
             h: Self::H,
             k: 0,
-            ctrl_parameters: vec![(controller::vr::ALPHA, alpha)],
-            plant_parameters: vec![(plant::vr::MAX_SUBSTEP, Self::H)],
+            ctrl_parameters: vec![(controller::vars().alpha.vr, alpha)],
+            plant_parameters: vec![(plant::vars().max_substep.vr, Self::H)],
         }
     }
 
@@ -737,7 +798,7 @@ impl ClosedLoop {
             assert_eq!(inst.enter(), OK);
         }
         assert_eq!(self.plant.exit(), OK, "{:?}", self.plant.texts());
-        let y = self.plant.get_range(plant::vr::THETA, MEASUREMENTS);
+        let y = self.plant.get_range(plant::vars().theta.vr, MEASUREMENTS);
         assert_eq!(
             self.ctrl
                 .set_reals(&(0..MEASUREMENTS).collect::<Vec<_>>(), &y),
@@ -753,8 +814,9 @@ impl ClosedLoop {
     /// One communication step of both; returns every output after it.
     pub fn step(&mut self) -> Sample {
         let t = self.time();
-        let y = self.plant.get_range(plant::vr::THETA, MEASUREMENTS);
-        let vrs: Vec<u32> = (controller::vr::THETA..controller::vr::THETA + MEASUREMENTS).collect();
+        let y = self.plant.get_range(plant::vars().theta.vr, MEASUREMENTS);
+        let vrs: Vec<u32> =
+            (controller::vars().theta.vr..controller::vars().theta.vr + MEASUREMENTS).collect();
         assert_eq!(self.ctrl.set_reals(&vrs, &y), OK);
         let s = self.ctrl.step(t, self.h);
         assert!(
@@ -762,9 +824,10 @@ impl ClosedLoop {
             "controller step at {t}: {}",
             status_name(s)
         );
-        let u = self.ctrl.get_range(controller::vr::U, 2);
+        let u = self.ctrl.get_range(controller::vars().u.vr, 2);
         assert_eq!(
-            self.plant.set_reals(&[plant::vr::U, plant::vr::U + 1], &u),
+            self.plant
+                .set_reals(&[plant::vars().u.vr, plant::vars().u.vr + 1], &u),
             OK
         );
         let s = self.plant.step(t, self.h);
@@ -779,12 +842,14 @@ impl ClosedLoop {
 
     /// Every output of both FMUs now (bit patterns).
     pub fn outputs(&self) -> Sample {
-        let c = self
-            .ctrl
-            .get_range(controller::vr::U, controller::vr::ALPHA - controller::vr::U);
-        let p = self
-            .plant
-            .get_range(plant::vr::THETA, plant::vr::PHI_D - plant::vr::THETA);
+        let c = self.ctrl.get_range(
+            controller::vars().u.vr,
+            controller::vars().alpha.vr - controller::vars().u.vr,
+        );
+        let p = self.plant.get_range(
+            plant::vars().theta.vr,
+            plant::vars().phi_d.vr - plant::vars().theta.vr,
+        );
         c.iter().chain(p.iter()).map(|v| v.to_bits()).collect()
     }
 
@@ -823,4 +888,146 @@ impl Rng {
     pub fn pick<'a, T>(&mut self, items: &'a [T]) -> &'a T {
         &items[self.below(items.len() as u64) as usize]
     }
+}
+
+/// Calls every function of the API that takes a component with `c` and otherwise valid
+/// arguments; returns each function's status, and the FMU state variable that the state
+/// functions were given (NULL unless one of them wrote it).
+///
+/// # Safety
+/// `c` is NULL or any pointer the FMU is expected to check before use.
+pub unsafe fn call_every_function(
+    api: &Api,
+    c: fmi2Component,
+) -> (Vec<(&'static str, u32)>, fmi2FMUstate) {
+    let cat = CString::new("logEvents").unwrap();
+    let cats = [cat.as_ptr()];
+    let vr = [0u32];
+    let mut real = [0.0];
+    let mut int = [0];
+    let mut string: [*const c_char; 1] = [std::ptr::null()];
+    let mut state: fmi2FMUstate = std::ptr::null_mut();
+    let mut size = 0usize;
+    let mut buffer = [0 as c_char; 16];
+    let mut status = 0u32;
+    let mut b = 0;
+    // SAFETY: every argument but the component is valid.
+    let results: Vec<(&'static str, u32)> = unsafe {
+        vec![
+            (
+                "fmi2SetDebugLogging",
+                (api.fmi2SetDebugLogging)(c, 1, 1, cats.as_ptr()),
+            ),
+            (
+                "fmi2SetupExperiment",
+                (api.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0),
+            ),
+            (
+                "fmi2EnterInitializationMode",
+                (api.fmi2EnterInitializationMode)(c),
+            ),
+            (
+                "fmi2ExitInitializationMode",
+                (api.fmi2ExitInitializationMode)(c),
+            ),
+            ("fmi2Terminate", (api.fmi2Terminate)(c)),
+            ("fmi2Reset", (api.fmi2Reset)(c)),
+            (
+                "fmi2GetReal",
+                (api.fmi2GetReal)(c, vr.as_ptr(), 1, real.as_mut_ptr()),
+            ),
+            (
+                "fmi2GetInteger",
+                (api.fmi2GetInteger)(c, vr.as_ptr(), 1, int.as_mut_ptr()),
+            ),
+            (
+                "fmi2GetBoolean",
+                (api.fmi2GetBoolean)(c, vr.as_ptr(), 1, int.as_mut_ptr()),
+            ),
+            (
+                "fmi2GetString",
+                (api.fmi2GetString)(c, vr.as_ptr(), 1, string.as_mut_ptr()),
+            ),
+            (
+                "fmi2SetReal",
+                (api.fmi2SetReal)(c, vr.as_ptr(), 1, real.as_ptr()),
+            ),
+            (
+                "fmi2SetInteger",
+                (api.fmi2SetInteger)(c, vr.as_ptr(), 1, int.as_ptr()),
+            ),
+            (
+                "fmi2SetBoolean",
+                (api.fmi2SetBoolean)(c, vr.as_ptr(), 1, int.as_ptr()),
+            ),
+            (
+                "fmi2SetString",
+                (api.fmi2SetString)(c, vr.as_ptr(), 1, string.as_ptr()),
+            ),
+            ("fmi2GetFMUstate", (api.fmi2GetFMUstate)(c, &mut state)),
+            ("fmi2SetFMUstate", (api.fmi2SetFMUstate)(c, state)),
+            ("fmi2FreeFMUstate", (api.fmi2FreeFMUstate)(c, &mut state)),
+            (
+                "fmi2SerializedFMUstateSize",
+                (api.fmi2SerializedFMUstateSize)(c, state, &mut size),
+            ),
+            (
+                "fmi2SerializeFMUstate",
+                (api.fmi2SerializeFMUstate)(c, state, buffer.as_mut_ptr(), buffer.len()),
+            ),
+            (
+                "fmi2DeSerializeFMUstate",
+                (api.fmi2DeSerializeFMUstate)(c, buffer.as_ptr(), buffer.len(), &mut state),
+            ),
+            (
+                "fmi2GetDirectionalDerivative",
+                (api.fmi2GetDirectionalDerivative)(
+                    c,
+                    vr.as_ptr(),
+                    1,
+                    vr.as_ptr(),
+                    1,
+                    real.as_ptr(),
+                    real.as_mut_ptr(),
+                ),
+            ),
+            (
+                "fmi2SetRealInputDerivatives",
+                (api.fmi2SetRealInputDerivatives)(c, vr.as_ptr(), 1, int.as_ptr(), real.as_ptr()),
+            ),
+            (
+                "fmi2GetRealOutputDerivatives",
+                (api.fmi2GetRealOutputDerivatives)(
+                    c,
+                    vr.as_ptr(),
+                    1,
+                    int.as_ptr(),
+                    real.as_mut_ptr(),
+                ),
+            ),
+            ("fmi2DoStep", (api.fmi2DoStep)(c, 0.0, 1e-3, 0)),
+            ("fmi2CancelStep", (api.fmi2CancelStep)(c)),
+            (
+                "fmi2GetStatus",
+                (api.fmi2GetStatus)(c, DO_STEP_STATUS, &mut status),
+            ),
+            (
+                "fmi2GetRealStatus",
+                (api.fmi2GetRealStatus)(c, LAST_SUCCESSFUL_TIME, real.as_mut_ptr()),
+            ),
+            (
+                "fmi2GetIntegerStatus",
+                (api.fmi2GetIntegerStatus)(c, DO_STEP_STATUS, int.as_mut_ptr()),
+            ),
+            (
+                "fmi2GetBooleanStatus",
+                (api.fmi2GetBooleanStatus)(c, TERMINATED, &mut b),
+            ),
+            (
+                "fmi2GetStringStatus",
+                (api.fmi2GetStringStatus)(c, PENDING_STATUS, string.as_mut_ptr()),
+            ),
+        ]
+    };
+    (results, state)
 }

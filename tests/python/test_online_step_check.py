@@ -16,6 +16,7 @@ STEPS = [1e-4, 1.5e-4, 2e-4, 2.5e-4, 3e-4, 4e-4, 5e-4, 6e-4, 7e-4, 8e-4, 9e-4, 1
          1.5e-3, 2e-3]
 TRANSIENT = 0.1
 LAWS = {"22": "proposed", "41": "41", "42": "42"}
+ONLINE = 2  # step_check = online (the default, initial, has no per-step cost)
 
 
 def loop(law, case, h, seconds, controller=None):
@@ -24,7 +25,8 @@ def loop(law, case, h, seconds, controller=None):
     loop was refused or None)."""
     c_start, p_start = cases.start_values(LAWS[law], case)
     log = Recorder()
-    c, cv = open_fmu(CONTROLLER, "controller", {**c_start, **(controller or {})}, log)
+    c, cv = open_fmu(CONTROLLER, "controller",
+                     {**c_start, "step_check": ONLINE, **(controller or {})}, log)
     p, pv = open_fmu(PLANT, "plant", p_start)
     p.exitInitializationMode()
     c_in, p_out = [cv[n] for n in MEASURED], [pv[n] for n in MEASURED]
@@ -81,7 +83,7 @@ def test_step_bound_is_an_output_that_only_reads_the_state(tmp_path):
     _, _, bounds, _ = loop("22", 1, 1e-4, 0.05)
     assert np.all(np.isfinite(bounds)) and np.all(bounds > 0)
     log = Recorder()
-    c, cv = open_fmu(CONTROLLER, "controller", None, log)
+    c, cv = open_fmu(CONTROLLER, "controller", {"step_check": ONLINE}, log)
     c.exitInitializationMode()
     c.doStep(0.0, 1e-4)
     # tunable: a new KT is taken between steps (a larger KT, a smaller bound) ...

@@ -1,0 +1,321 @@
+//! What `package-fmus --robot` checks before it writes anything: the robot descriptions
+//! (the controller's nominal one and the plant's true one, `--plant-robot`), read and
+//! validated by [`crate::chain::urdf`], and their structural agreement: the true arm must
+//! be the nominal arm with other numbers (offsets, inertias, friction), never another
+//! chain, since the controller's parametrization (ϕk, ϕd, one actuator gain per joint) is
+//! built from the nominal description.
+
+use std::path::{Path, PathBuf};
+
+use super::robot_resources::RobotResources;
+use super::{robot_controller, robot_plant};
+use crate::chain::urdf::{read_description, ChainDescription};
+use crate::chain::{JointKind, Task};
+use crate::fmi2::model::ModelInfo;
+use crate::fmi2::package::ArchiveFile;
+use crate::fmi2::variables::check_table;
+
+/// What `package-fmus --robot` is asked for.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RobotRequest {
+    /// `--name`: the FMUs are `<name>Controller` and `<name>Plant`.
+    pub name: String,
+    /// `--robot`: the nominal description (the controller's).
+    pub robot: PathBuf,
+    /// `--plant-robot`: the true arm (the plant's); `None`: the nominal one.
+    pub plant_robot: Option<PathBuf>,
+    /// `--tip`: the link whose origin is the task point.
+    pub tip: String,
+    /// `--task`: `xy` or `xyz`.
+    pub task: String,
+}
+
+/// One FMU to write: its interface, the cdylib crate whose binary it ships (renamed to the
+/// identifier), its `resources/` files and the name of its prose in docs/fmu/.
+pub struct PlannedFmu {
+    pub info: ModelInfo,
+    pub crate_name: String,
+    pub resources: Vec<ArchiveFile>,
+    pub prose: &'static str,
+}
+
+fn read_robot(path: &Path, tip: &str, task: Task) -> Result<(String, ChainDescription), String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let description =
+        read_description(&text, tip, task).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok((text, description))
+}
+
+/// Reads and checks everything `request` names and returns the FMUs to write; nothing is
+/// written, so a bad description writes no FMU. The errors name the file and the element.
+pub fn plan(request: &RobotRequest) -> Result<Vec<PlannedFmu>, String> {
+    check_name(&request.name)?;
+    let task: Task = request.task.parse().map_err(|e| format!("--task: {e}"))?;
+    let (nominal_text, nominal) = read_robot(&request.robot, &request.tip, task)?;
+    let (true_text, truth) = match &request.plant_robot {
+        Some(path) => {
+            let (text, truth) = read_robot(path, &request.tip, task)?;
+            check_same_structure(&nominal, &truth).map_err(|e| {
+                format!(
+                    "--plant-robot {} does not have the structure of --robot {}: {e}",
+                    path.display(),
+                    request.robot.display()
+                )
+            })?;
+            (text, truth)
+        }
+        None => (nominal_text.clone(), nominal.clone()),
+    };
+    debug_assert_eq!(nominal.joints.len(), truth.joints.len());
+    let n = nominal.joints.len();
+    let plant = RobotResources {
+        identifier: format!("{}Plant", request.name),
+        tip: request.tip.clone(),
+        task,
+        urdf: true_text,
+    };
+    let controller = RobotResources {
+        identifier: format!("{}Controller", request.name),
+        tip: request.tip.clone(),
+        task,
+        urdf: nominal_text,
+    };
+    let (controller_info, plant_info) = match n {
+        2 => (
+            robot_controller::model_info::<2>(&controller)?,
+            robot_plant::model_info::<2>(&plant)?,
+        ),
+        3 => (
+            robot_controller::model_info::<3>(&controller)?,
+            robot_plant::model_info::<3>(&plant)?,
+        ),
+        _ => {
+            return Err(format!(
+                "{}: {n} moving joints; the FMU binaries are built for arms of 2 (task xy) \
+                 and 3 (task xyz) joints",
+                request.robot.display()
+            ))
+        }
+    };
+    for (resources, info) in [(&controller, &controller_info), (&plant, &plant_info)] {
+        check_table(&info.variables, &info.enumerations)
+            .map_err(|e| format!("{}: the variable table: {e}", resources.identifier))?;
+    }
+    Ok(vec![
+        PlannedFmu {
+            info: controller_info,
+            crate_name: format!("robot{n}_controller"),
+            resources: controller.files(),
+            prose: "RobotController",
+        },
+        PlannedFmu {
+            info: plant_info,
+            crate_name: format!("robot{n}_plant"),
+            resources: plant.files(),
+            prose: "RobotPlant",
+        },
+    ])
+}
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// Rotations and axes are structure (they are not parameters of the law): equal to this.
+const STRUCTURE_TOLERANCE: f64 = 1e-9;
+
+fn kind_name(kind: JointKind) -> &'static str {
+    match kind {
+        JointKind::Revolute => "revolute",
+        JointKind::Prismatic => "prismatic",
+    }
+}
+
+/// Checks that `truth` (the plant's description) has the structure of `nominal` (the
+/// controller's): the same moving joints in the same order (names, types, axes, origin
+/// rotations), the same tip link, and the same non-zero offset components, so that the
+/// nominal ϕk names every offset of the true arm. Masses, inertias, friction and the
+/// values of the offsets may differ. The error names the joint (or the tip link).
+pub fn check_same_structure(
+    nominal: &ChainDescription,
+    truth: &ChainDescription,
+) -> Result<(), String> {
+    for i in 0..nominal.joints.len().max(truth.joints.len()) {
+        let (a, b) = match (nominal.joints.get(i), truth.joints.get(i)) {
+            (Some(a), Some(b)) => (a, b),
+            (Some(a), None) => {
+                return Err(format!(
+                    "moving joint '{}' (number {}) of the nominal description is missing in \
+                     the plant's",
+                    a.name,
+                    i + 1
+                ))
+            }
+            (None, Some(b)) => {
+                return Err(format!(
+                    "the plant's description has a moving joint '{}' (number {}) that the \
+                     nominal description does not have",
+                    b.name,
+                    i + 1
+                ))
+            }
+            (None, None) => unreachable!(),
+        };
+        if a.name != b.name {
+            return Err(format!(
+                "moving joint number {} is '{}' in the nominal description and '{}' in the \
+                 plant's",
+                i + 1,
+                a.name,
+                b.name
+            ));
+        }
+        let joint = &a.name;
+        if a.kind != b.kind {
+            return Err(format!(
+                "joint '{joint}' is {} in the nominal description and {} in the plant's",
+                kind_name(a.kind),
+                kind_name(b.kind)
+            ));
+        }
+        if (a.axis - b.axis).amax() > STRUCTURE_TOLERANCE {
+            return Err(format!(
+                "joint '{joint}' has axis {:?} in the nominal description and {:?} in the \
+                 plant's",
+                a.axis.as_slice(),
+                b.axis.as_slice()
+            ));
+        }
+        if (a.origin_rotation - b.origin_rotation).amax() > STRUCTURE_TOLERANCE {
+            return Err(format!(
+                "joint '{joint}' has another origin rotation (rpy) in the plant's description \
+                 than in the nominal one"
+            ));
+        }
+        // d_0 (the first joint's origin) is constant and not a parameter; the others are.
+        if i > 0 {
+            offsets_match(
+                &a.origin_translation,
+                &b.origin_translation,
+                &format!("joint '{joint}'"),
+            )?;
+        }
+    }
+    if nominal.tip_link != truth.tip_link {
+        return Err(format!(
+            "tip link '{}' of the nominal description, '{}' in the plant's",
+            nominal.tip_link, truth.tip_link
+        ));
+    }
+    offsets_match(
+        &nominal.tip_offset,
+        &truth.tip_offset,
+        &format!("tip link '{}'", nominal.tip_link),
+    )
+}
+
+fn offsets_match(
+    nominal: &nalgebra::Vector3<f64>,
+    truth: &nalgebra::Vector3<f64>,
+    what: &str,
+) -> Result<(), String> {
+    for c in 0..3 {
+        if (nominal[c] == 0.0) != (truth[c] == 0.0) {
+            return Err(format!(
+                "{what}: offset component {} is {} in the nominal description and {} in the \
+                 plant's; the kinematic parameters phi_k are the components that are non-zero \
+                 in the nominal description, so both must have the same non-zero components",
+                AXES[c], nominal[c], truth[c]
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A model identifier that is also a portable file name and C identifier prefix.
+pub fn check_name(name: &str) -> Result<(), String> {
+    let mut chars = name.chars();
+    let ok = chars
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if ok {
+        Ok(())
+    } else {
+        Err(format!(
+            "--name {name:?}: the FMUs' modelIdentifier must be a letter or '_' followed by \
+             letters, digits or '_'"
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::chain::urdf::read_description;
+    use crate::chain::Task;
+
+    fn puma() -> String {
+        std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/robots/puma560_3dof.urdf"
+        ))
+        .unwrap()
+    }
+
+    fn describe(xml: &str) -> ChainDescription {
+        read_description(xml, "wrist", Task::Xyz).unwrap()
+    }
+
+    #[test]
+    fn other_numbers_are_the_same_structure() {
+        let a = describe(&puma());
+        let b = describe(
+            &puma()
+                .replace("0.4318 0 0", "0.5 0 0")
+                .replace("17.4", "20"),
+        );
+        check_same_structure(&a, &b).unwrap();
+    }
+
+    #[test]
+    fn mismatches_name_the_joint() {
+        let a = describe(&puma());
+        let cases = [
+            (
+                puma().replace(
+                    "<joint name=\"elbow\" type=\"revolute\">",
+                    "<joint name=\"elbow\" type=\"prismatic\">",
+                ),
+                "joint 'elbow' is revolute in the nominal description and prismatic",
+            ),
+            (
+                puma().replace("0.4318 0 0", "0.4318 0.1 0"),
+                "joint 'elbow': offset component y",
+            ),
+            (
+                puma().replace(
+                    "<origin xyz=\"0 0 0\" rpy=\"1.5707963267948966 0 0\"/>\n    <parent link=\"link1\"/>",
+                    "<origin xyz=\"0 0 0\" rpy=\"0 0 0\"/>\n    <parent link=\"link1\"/>",
+                ),
+                "joint 'shoulder' has another origin rotation",
+            ),
+            (
+                puma().replace("name=\"elbow\"", "name=\"knee\""),
+                "moving joint number 3 is 'elbow' in the nominal description and 'knee'",
+            ),
+        ];
+        for (xml, needle) in cases {
+            let err = check_same_structure(&a, &describe(&xml)).unwrap_err();
+            assert!(err.contains(needle), "{err}\nexpected: {needle}");
+        }
+    }
+
+    #[test]
+    fn names() {
+        check_name("Puma3").unwrap();
+        check_name("_x1").unwrap();
+        for bad in ["", "3dof", "my arm", "a-b", "ä"] {
+            assert!(check_name(bad).is_err(), "{bad}");
+        }
+    }
+}

@@ -9,55 +9,72 @@
 
 use std::time::Instant;
 
-use crate::fmu::{LoadedFmu, Refused};
+use crate::fmu::{LoadedFmu, Refused, Slave};
 use crate::sim::{self, Ports, Trace};
 use crate::spec::{Run, Spec};
 
-fn replay_controller(
-    run: &Run,
-    c: &LoadedFmu,
-    p: &LoadedFmu,
-    ports: &Ports,
+/// Times `slave` (initialized) stepping once per element of `inputs` with the calls the
+/// runner makes per step: set the inputs, fmi2DoStep, get the outputs.
+fn replay<const I: usize, const O: usize>(
+    slave: &mut Slave,
+    input_vrs: &[u32; I],
+    output_vrs: &[u32; O],
     h: f64,
-    trace: &Trace,
+    inputs: &[[f64; I]],
 ) -> Result<f64, Refused> {
-    let (mut controller, _plant) = sim::instantiate(run, c, p)?;
-    controller.enter_initialization()?;
-    controller.set_real(&ports.controller_inputs, &trace.y[0])?;
-    controller.exit_initialization()?;
-    let mut out = [0.0; 5];
+    let mut out = [0.0; O];
     let start = Instant::now();
-    for (k, y) in trace.y.iter().enumerate() {
-        controller.set_real(&ports.controller_inputs, y)?;
-        controller.do_step(k as f64 * h, h)?;
-        controller.get_real(&ports.controller_step_outputs, &mut out)?;
+    for (k, values) in inputs.iter().enumerate() {
+        slave.set_real(input_vrs, values)?;
+        slave.do_step(k as f64 * h, h)?;
+        slave.get_real(output_vrs, &mut out)?;
     }
     let elapsed = start.elapsed().as_secs_f64();
     std::hint::black_box(out);
     Ok(elapsed)
 }
 
+/// The controller alone, fed the recorded plant outputs (also at initialization, as in
+/// the run).
+fn replay_controller(
+    run: &Run,
+    c: &LoadedFmu,
+    p: &LoadedFmu,
+    ports: &Ports,
+    trace: &Trace,
+) -> Result<f64, Refused> {
+    let (mut controller, _plant) = sim::instantiate(run, c, p)?;
+    controller.enter_initialization()?;
+    controller.set_real(&ports.controller_inputs, &trace.y[0])?;
+    controller.exit_initialization()?;
+    let outputs = &ports.controller_step_outputs;
+    replay(
+        &mut controller,
+        &ports.controller_inputs,
+        outputs,
+        run.h,
+        &trace.y,
+    )
+}
+
+/// The plant alone, fed the recorded u.
 fn replay_plant(
     run: &Run,
     c: &LoadedFmu,
     p: &LoadedFmu,
     ports: &Ports,
-    h: f64,
     trace: &Trace,
 ) -> Result<f64, Refused> {
     let (_controller, mut plant) = sim::instantiate(run, c, p)?;
     plant.enter_initialization()?;
     plant.exit_initialization()?;
-    let mut y = [0.0; 8];
-    let start = Instant::now();
-    for (k, u) in trace.u.iter().enumerate() {
-        plant.set_real(&ports.plant_u, u)?;
-        plant.do_step(k as f64 * h, h)?;
-        plant.get_real(&ports.plant_outputs, &mut y)?;
-    }
-    let elapsed = start.elapsed().as_secs_f64();
-    std::hint::black_box(y);
-    Ok(elapsed)
+    replay(
+        &mut plant,
+        &ports.plant_u,
+        &ports.plant_outputs,
+        run.h,
+        &trace.u,
+    )
 }
 
 pub fn bench(
@@ -77,8 +94,8 @@ pub fn bench(
     let mut rows = Vec::new();
     for _ in 0..rounds {
         let o = sim::simulate(spec, run, c, p, ports, None, None);
-        let ctrl = replay_controller(run, c, p, ports, run.h, &trace).map_err(fail)?;
-        let plant = replay_plant(run, c, p, ports, run.h, &trace).map_err(fail)?;
+        let ctrl = replay_controller(run, c, p, ports, &trace).map_err(fail)?;
+        let plant = replay_plant(run, c, p, ports, &trace).map_err(fail)?;
         rows.push(format!(
             "{{\"run_s\": {}, \"controller_s\": {ctrl}, \"plant_s\": {plant}}}",
             o.wall_s

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from ajfmu import cases, cosim
+from fmu_helpers import fmu_matches_python_twin
 
 
 def test_case1_error_at_20s_below_3mm(case1_fmu_controller_python_arm):
@@ -66,16 +67,7 @@ def test_fmu_u_matches_python_controller(controller_fmu, law, case):
     below 1 A), and so do the estimates at the end (for (42) too: ϕ̂a does not enter u
     there, but control-law.md says the comparison laws keep the same adaptation laws, so
     both implementations integrate (26))."""
-    csv, psv = cases.start_values(law, case)
-    ctrl = cosim.FMUController(controller_fmu, csv)
-    shadow = cosim.PythonController(csv)
-    try:
-        r = cosim.simulate(ctrl, cosim.PythonPlant(psv), t_end=0.5, shadow=shadow)
-        assert r["shadow_max_rel_du"] < 1e-9, r["shadow_max_abs_du"]
-        np.testing.assert_allclose(ctrl.get_estimates(), shadow.get_estimates(),
-                                   rtol=1e-9, atol=1e-12)
-    finally:
-        ctrl.close()
+    r = fmu_matches_python_twin(controller_fmu, *cases.start_values(law, case))
     assert np.abs(r["u"]).max() > 10.0  # the comparison covers the large initial currents
 
 

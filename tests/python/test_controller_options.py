@@ -6,109 +6,12 @@ Each test drives the packaged FMUs directly with fmpy's FMU2Slave (no project dr
 it checks what a user scripting fmpy sees.
 """
 import math
-import pathlib
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
-from ctypes import byref
 
-from fmpy import calloc, free
-from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-from fmpy.logging import addLoggerProxy
-
-ROOT = pathlib.Path(__file__).resolve().parents[2]
-CONTROLLER = ROOT / "target" / "fmu" / "AdaptiveJacobianController.fmu"
-PLANT = ROOT / "target" / "fmu" / "PlanarArmPlant.fmu"
-MEASURED = ["theta[1]", "theta[2]", "theta_dot[1]", "theta_dot[2]",
-            "x[1]", "x[2]", "x_dot[1]", "x_dot[2]"]
-_extracted = {}
-
-
-class Recorder:
-    """fmpy logger callback that keeps every message."""
-
-    def __init__(self):
-        self.messages = []
-
-    def __call__(self, env, instance, status, category, message):
-        self.messages.append((status, category.decode(), message.decode()))
-
-    def text(self):
-        return "\n".join(m for _, _, m in self.messages)
-
-
-def open_fmu(path, name, start=None, logger=None):
-    start = start or {}
-    md = read_model_description(path)
-    variables = {v.name: v for v in md.modelVariables}
-    if path not in _extracted:
-        _extracted[path] = extract(path)
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=_extracted[path],
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-    if logger is None:
-        fmu.instantiate()
-    else:
-        # Our own callbacks; fmpy's C proxy expands the "%s" format before calling us.
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(logger)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(cb))
-        fmu._test_callbacks = cb  # keep the ctypes objects alive
-        fmu.instantiate(loggingOn=True, callbacks=cb)
-    fmu.setupExperiment(startTime=0.0)
-    for key, value in start.items():
-        vr = [variables[key].valueReference]
-        if variables[key].type in ("Integer", "Enumeration"):
-            fmu.setInteger(vr, [value])
-        else:
-            fmu.setReal(vr, [value])
-    fmu.enterInitializationMode()
-    return fmu, {k: v.valueReference for k, v in variables.items()}
-
-
-def closed_loop(seconds, controller_start=None, steps=None, reference=None, logger=None):
-    """Controller FMU + plant FMU, Gauss-Seidel. `steps` is a function k -> h;
-    `reference(t)` -> (xd, xd_dot, xd_ddot) feeds the external reference inputs."""
-    c, cv = open_fmu(CONTROLLER, "controller", controller_start, logger)
-    p, pv = open_fmu(PLANT, "plant")
-    p.exitInitializationMode()
-    plant_out = [pv[n] for n in MEASURED]
-    c_in = [cv[n] for n in MEASURED]
-    ref_in = [cv[n] for n in ("xd[1]", "xd[2]", "xd_dot[1]", "xd_dot[2]",
-                              "xd_ddot[1]", "xd_ddot[2]")]
-    u_out, u_in = [cv["u[1]"], cv["u[2]"]], [pv["u[1]"], pv["u[2]"]]
-    e_out = [cv["e[1]"], cv["e[2]"]]
-
-    def set_reference(t):
-        if reference is not None:
-            xd, xd_dot, xd_ddot = reference(t)
-            c.setReal(ref_in, list(xd) + list(xd_dot) + list(xd_ddot))
-
-    c.setReal(c_in, p.getReal(plant_out))
-    set_reference(0.0)
-    c.exitInitializationMode()
-    t, k, us, es, ts = 0.0, 0, [], [], []
-    while t < seconds - 1e-12:
-        h = steps(k) if steps else 1e-4
-        c.setReal(c_in, p.getReal(plant_out))
-        set_reference(t)
-        c.doStep(t, h)
-        u = c.getReal(u_out)
-        us.append(u)
-        es.append(c.getReal(e_out))
-        ts.append(t)
-        p.setReal(u_in, u)
-        p.doStep(t, h)
-        t += h
-        k += 1
-    for fmu in (c, p):
-        fmu.terminate()
-        fmu.freeInstance()
-    return np.array(ts), np.array(us), np.array(es)
+from fmu_helpers import (CONTROLLER, MEASURED, PLANT, Recorder, closed_loop, open_fmu,
+                         refused_at_initialization)
 
 
 def paper_circle(t):
@@ -184,20 +87,8 @@ def test_singular_estimated_jacobian_gives_finite_output_and_a_warning():
     ("alpha", float("nan"), ["alpha", "finite"]),
 ])
 def test_design_rule_violations_are_refused_with_the_parameter_named(parameter, value, words):
-    log = Recorder()
-    c, _ = open_fmu(CONTROLLER, "controller", {parameter: value}, log)
-    with pytest.raises(FMICallException):
-        c.exitInitializationMode()
-    errors = "\n".join(m for s, cat, m in log.messages if cat == "logStatusError")
-    for word in words:
-        assert word in errors, errors
-    # The instance is usable again after fmi2Reset, with the start values back.
-    c.reset()
-    c.setupExperiment(startTime=0.0)
-    c.enterInitializationMode()
-    c.exitInitializationMode()
-    c.doStep(0.0, 1e-4)
-    c.freeInstance()
+    # ... and the instance is usable again after fmi2Reset, with the start values back.
+    refused_at_initialization({parameter: value}, words)
 
 
 def test_nan_input_is_discarded_with_the_variable_named_and_nothing_changed():

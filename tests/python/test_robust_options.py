@@ -10,10 +10,10 @@ import subprocess
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
-from fmpy.fmi1 import FMICallException
 
-from ajfmu import cases, cosim
-from test_controller_options import CONTROLLER, MEASURED, Recorder, closed_loop, open_fmu
+from ajfmu import cases
+from fmu_helpers import (CONTROLLER, MEASURED, Recorder, closed_loop, fmu_matches_python_twin,
+                         open_fmu, refused_at_initialization)
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 # A box around the paper's arm, true ϕk = [0.31, 0.4207, 0.0707], containing ϕ̂k(0) =
@@ -51,15 +51,7 @@ def test_defaults_equal_the_options_set_to_off_bit_for_bit(law):
 def test_python_twin_matches_the_fmu_with_the_robust_options(controller_fmu):
     csv, psv = cases.start_values("proposed", 1)
     csv = {**csv, **BOX, "u_max[1]": 20.0, "u_max[2]": 20.0, "blend_time": 0.3}
-    ctrl = cosim.FMUController(controller_fmu, csv)
-    shadow = cosim.PythonController(csv)
-    try:
-        r = cosim.simulate(ctrl, cosim.PythonPlant(psv), t_end=0.5, shadow=shadow)
-        assert r["shadow_max_rel_du"] < 1e-9, r["shadow_max_abs_du"]
-        np.testing.assert_allclose(ctrl.get_estimates(), shadow.get_estimates(),
-                                   rtol=1e-9, atol=1e-12)
-    finally:
-        ctrl.close()
+    r = fmu_matches_python_twin(controller_fmu, csv, psv)
     assert np.abs(r["u"]).max() <= 20.0
 
 
@@ -164,18 +156,7 @@ def test_step_size_warning_at_1ms_with_the_paper_gains_and_not_at_1e_4():
     ({"step_check_phi_d[2]": -1.0}, ["step_check_phi_d", "positive definite"]),
 ])
 def test_bad_robust_parameters_are_refused_with_the_parameter_named(start, words):
-    log = Recorder()
-    c, _ = open_fmu(CONTROLLER, "controller", start, log)
-    with pytest.raises(FMICallException):
-        c.exitInitializationMode()
-    errors = "\n".join(m for s, cat, m in log.messages if cat == "logStatusError")
-    for word in words:
-        assert word in errors, errors
-    c.reset()
-    c.setupExperiment(startTime=0.0)
-    c.enterInitializationMode()
-    c.exitInitializationMode()
-    c.freeInstance()
+    refused_at_initialization(start, words)
 
 
 def test_input_start_values_are_one_state_of_the_paper_arm():

@@ -103,7 +103,10 @@ def section(s):
              f"{sw['runs']} runs diverged), timed from the command's start to its end "
              "(Python start, LocalCluster start-up and shut-down included). The single-run "
              "throughput is the runner's in one process on 20 runs of the same spec (every "
-             "50th), measured just before and just after the sweep and averaged.")
+             "50th), measured just before and just after the sweep and averaged. "
+             f"The sweep as `scripts/sweep` runs it by default (variant `{sw['variant']}`: "
+             "LocalCluster workers on threads, a runner kept alive per worker, guided "
+             "batches); where several repeats ran, the median one:")
     w.append("")
     w.append("| | value |")
     w.append("|---|---|")
@@ -120,15 +123,49 @@ def section(s):
              f"= {n['slowdown']:.2f}x |")
     w.append(f"| time the workers spent inside runs / ({s['cores']} x sweep wall) | "
              f"{100 * n['busy']:.0f} % |")
+    w.append(f"| CPU time of the whole sweep (every process) / 1000 x a serial run's | "
+             f"{sw['cpu_s']:.1f} s / {sw['runs'] * sw['single_cpu_s']:.1f} s = "
+             f"{sw['cpu_s'] / (sw['runs'] * sw['single_cpu_s']):.2f}x |")
+    w.append(f"| load average before / after the sweep | {' '.join(sw['load_before'])} / "
+             f"{' '.join(sw['load_after'])} |")
     w.append("")
-    w.append("The two last rows split the shortfall: the second is what Dask and the "
-             "batching leave idle (scheduling, the runner's start and unzip per batch, the "
-             "cluster's start-up within the wall time); the first is how much slower each "
-             "run went while both cores were in use than when one process ran alone, "
-             "which with the load average above 2 on this 2-core machine is most likely the other "
-             "processes competing for "
-             "the cores (a run shares nothing with another run but the machine).")
+    w.append("The two rows after the verdict split a shortfall: the second is what Dask and "
+             "the batching leave idle (scheduling, the start-up within the wall time, "
+             "the end of the sweep); the first is how much slower each run went while both "
+             "cores were in use than when one process ran alone, which on a machine shared "
+             "with other processes (load average above) is mostly those processes "
+             "competing for the cores: a run shares nothing with another run but the "
+             "machine. The CPU row is the sweep's own overhead, whatever the load: Python, "
+             "Dask, the runner's start-ups, against the runs alone.")
     w.append("")
+    sweeps = s.get("sweeps", [sw])
+    if len(sweeps) > 1:
+        w.append("#### The variants side by side")
+        w.append("")
+        w.append("Each sweep between two serial measurements, in the order run "
+                 "(bench/sweep_bench.py --variants, VARIANTS): `now` is the default; "
+                 "`before` is the sweep as it was before (worker processes, batches of 50, "
+                 "a runner process per batch).")
+        w.append("")
+        w.append("| # | variant | options of scripts/sweep | wall | single run | "
+                 "achieved / (cores x single) | busy | CPU / serial CPU | load after |")
+        w.append("|---|---|---|---|---|---|---|---|---|")
+        for i, e in enumerate(sweeps):
+            single = (e["single_before_s"] + e["single_after_s"]) / 2
+            busy = sum(e["run_wall_s_in_sweep"]) / (s["cores"] * e["wall_s"])
+            opts = " ".join(e["options"]) or "(none)"
+            w.append(f"| {i + 1} | `{e['variant']}` | `{opts}` | {e['wall_s']:.1f} s | "
+                     f"{single * 1e3:.0f} ms | {100 * e['efficiency']:.0f} % | "
+                     f"{100 * busy:.0f} % | {e['cpu_s'] / (e['runs'] * e['single_cpu_s']):.2f}x"
+                     f" | {' '.join(e['load_after'])} |")
+        w.append("")
+        by = {}
+        for e in sweeps:
+            by.setdefault(e["variant"], []).append(e["efficiency"])
+        w.append("Median per variant: " + "; ".join(
+            f"`{v}` {100 * statistics.median(x):.0f} % ({len(x)} sweeps)"
+            for v, x in by.items()) + ".")
+        w.append("")
     w.append("### The same through fmpy")
     w.append("")
     w.append(f"{fm['runs']} runs of the same grid through the fmpy driver "

@@ -10,7 +10,9 @@
    `scripts/sweep` on a LocalCluster (one worker per core), wall time from the command's
    start to its end (cluster start-up included); against the single-run throughput of
    the runner measured just before and just after on 20 runs of the same spec, in one
-   process.
+   process. Each of --variants (VARIANTS: the sweep as it is, and as it was before its
+   batches went to runners kept alive on threads) is run --repeats times, interleaved,
+   each between two serial measurements, so that their ratios are taken side by side.
 3. The same runs through the fmpy driver (python/ajfmu/cosim.py, the same coupling and
    settings), timed on a subset and extrapolated to 1000 runs on all cores assuming
    perfect scaling (which favours fmpy).
@@ -21,6 +23,8 @@ import csv
 import io
 import json
 import os
+import resource
+import statistics
 import subprocess
 import time
 from pathlib import Path
@@ -34,13 +38,27 @@ RUNNER = REPO / "target" / "release" / "ajfmu-run"
 SWEEP = REPO / "scripts" / "sweep"
 THETA1 = np.linspace(1.45, 1.70, 40)
 THETA2 = np.linspace(0.40, 0.65, 25)
+# scripts/sweep's options per variant.
+VARIANTS = {
+    # as it is: LocalCluster threads, a runner kept alive per worker, guided batches
+    "now": [],
+    # the same with one runner process per batch (a process start and an unzip each)
+    "runner-per-batch": ["--runner-per-batch"],
+    # the same on worker processes
+    "processes": ["--processes"],
+    # as it was until this change: worker processes, batches of 50, a runner per batch
+    "before": ["--processes", "--batch-size", "50", "--runner-per-batch"],
+}
+
+
+FMUS = {"controller": cosim.CONTROLLER_FMU, "plant": cosim.PLANT_FMU}  # --fmu-dir changes
 
 
 def case1_spec(grid=None):
     csv_, psv = cases.start_values("proposed", 1)
     base = {f"controller.{k}": v for k, v in csv_.items()}
     base.update({f"plant.{k}": v for k, v in psv.items()})
-    spec = {"controller": str(cosim.CONTROLLER_FMU), "plant": str(cosim.PLANT_FMU),
+    spec = {"controller": str(FMUS["controller"]), "plant": str(FMUS["plant"]),
             "h": cases.H_CANONICAL, "T": cases.T_END, "coupling": "gauss-seidel",
             "base": base}
     if grid:
@@ -53,21 +71,41 @@ def write(path, spec):
     return path
 
 
+def children_cpu_s():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def serial(spec_path, ids):
-    t = time.perf_counter()
+    """(wall s per run, CPU s per run, each run's own wall_s) of the runner on `ids`."""
+    cpu, t = children_cpu_s(), time.perf_counter()
     p = subprocess.run([str(RUNNER), str(spec_path), "--runs", ",".join(map(str, ids))],
                        capture_output=True, text=True, check=True)
     wall = time.perf_counter() - t
+    cpu = children_cpu_s() - cpu
     rows = list(csv.DictReader(io.StringIO(p.stdout)))
-    return wall / len(ids), [float(r["wall_s"]) for r in rows]
+    return wall / len(ids), cpu / len(ids), [float(r["wall_s"]) for r in rows]
+
+
+def load():
+    return open("/proc/loadavg").read().split()[:3]
+
+
+def timed_sweep(spec_path, out, options):
+    """(wall s, CPU s of the whole process tree) of scripts/sweep, start-up included."""
+    out.unlink(missing_ok=True)
+    cpu, t = children_cpu_s(), time.perf_counter()
+    subprocess.run([str(SWEEP), str(spec_path), "--out", str(out), "--no-progress",
+                    *options], check=True)
+    return time.perf_counter() - t, children_cpu_s() - cpu
 
 
 def fmpy_run(theta1, theta2):
     csv_, psv = cases.start_values("proposed", 1)
     psv.update({"theta0[1]": float(theta1), "theta0[2]": float(theta2)})
     t = time.perf_counter()
-    ctrl = cosim.FMUController(cosim.CONTROLLER_FMU, csv_)
-    plant = cosim.FMUPlant(cosim.PLANT_FMU, psv)
+    ctrl = cosim.FMUController(FMUS["controller"], csv_)
+    plant = cosim.FMUPlant(FMUS["plant"], psv)
     try:
         r = cosim.simulate(ctrl, plant, h=cases.H_CANONICAL, t_end=cases.T_END,
                            circle=cases.circle_from(csv_))
@@ -82,7 +120,14 @@ def main():
     ap.add_argument("--out", default=str(REPO / "target" / "bench" / "sweep.json"))
     ap.add_argument("--rounds", type=int, default=10)
     ap.add_argument("--fmpy-runs", type=int, default=4)
+    ap.add_argument("--variants", default="now,before",
+                    help=f"comma-separated, the first is the one reported: {', '.join(VARIANTS)}")
+    ap.add_argument("--repeats", type=int, default=1)
+    ap.add_argument("--fmu-dir", default=None,
+                    help="the two FMUs from here (a copy, while a build rewrites target/fmu)")
     a = ap.parse_args()
+    if a.fmu_dir:
+        FMUS.update({k: Path(a.fmu_dir).resolve() / v.name for k, v in FMUS.items()})
     bench_dir = Path(a.out).parent
     bench_dir.mkdir(parents=True, exist_ok=True)
     cores = os.cpu_count() or 1
@@ -99,22 +144,45 @@ def main():
             "plant.theta0[2]": [float(x) for x in THETA2]}
     big = write(bench_dir / "sweep-1000.json", case1_spec(grid))
     sample = list(range(0, 1000, 50))
-    before, before_runs = serial(big, sample)
     out = bench_dir / "sweep-1000.csv"
-    out.unlink(missing_ok=True)
-    t = time.perf_counter()
-    subprocess.run([str(SWEEP), str(big), "--out", str(out), "--no-progress"], check=True)
-    sweep_wall = time.perf_counter() - t
-    after, after_runs = serial(big, sample)
-    rows = list(csv.DictReader(out.open()))
-    assert len(rows) == 1000 and len({r["run"] for r in rows}) == 1000
-    result["sweep"] = {
-        "runs": len(rows), "wall_s": sweep_wall,
-        "diverged": sum(1 for r in rows if r["diverged_at"]),
-        "single_before_s": before, "single_after_s": after,
-        "single_runs_wall_s": before_runs + after_runs,
-        "run_wall_s_in_sweep": [float(r["wall_s"]) for r in rows],
-    }
+    variants = a.variants.split(",")
+    sweeps, reference = [], None
+    after = serial(big, sample)
+    for repeat in range(a.repeats):
+        # rotated per repeat, so that no variant always follows the same one
+        for name in variants[repeat % len(variants):] + variants[:repeat % len(variants)]:
+            before, load_before = after, load()
+            wall, cpu = timed_sweep(big, out, VARIANTS[name])
+            load_after = load()
+            after = serial(big, sample)
+            rows = list(csv.DictReader(out.open()))
+            assert len(rows) == 1000 and len({r["run"] for r in rows}) == 1000
+            by_run = {r["run"]: {k: v for k, v in r.items() if k != "wall_s"} for r in rows}
+            reference = reference or by_run
+            assert by_run == reference, f"{name}: other results than the first sweep's"
+            single = (before[0] + after[0]) / 2
+            entry = {
+                "variant": name, "options": VARIANTS[name], "repeat": repeat,
+                "runs": len(rows), "wall_s": wall, "cpu_s": cpu,
+                "diverged": sum(1 for r in rows if r["diverged_at"]),
+                "single_before_s": before[0], "single_after_s": after[0],
+                "single_cpu_s": (before[1] + after[1]) / 2,
+                "single_runs_wall_s": before[2] + after[2],
+                "run_wall_s_in_sweep": [float(r["wall_s"]) for r in rows],
+                "efficiency": len(rows) * single / (cores * wall),
+                "load_before": load_before, "load_after": load_after,
+            }
+            sweeps.append(entry)
+            # kept as they come: a long run stopped midway still has its sweeps
+            Path(a.out).write_text(json.dumps({**result, "sweeps": sweeps}, indent=1))
+            print(f"   {name} #{repeat}: {wall:.1f} s, {100 * entry['efficiency']:.0f} % of "
+                  f"{cores} x single run ({single * 1e3:.0f} ms), CPU {cpu:.1f} s, "
+                  f"load {' '.join(load_after)}", flush=True)
+    result["sweeps"] = sweeps
+    main_runs = sorted((e for e in sweeps if e["variant"] == variants[0]),
+                       key=lambda e: e["efficiency"])
+    result["sweep"] = main_runs[(len(main_runs) - 1) // 2]  # the median (lower) of variant 1
+    rows = list(csv.DictReader(out.open()))  # the last sweep's rows, for the fmpy check
 
     print("== fmpy subset", flush=True)
     times, ratios = [], []
@@ -125,10 +193,10 @@ def main():
         wall, rmse = fmpy_run(th1, th2)
         assert abs(rmse[0] - float(by_id[i]["rmse_x1"])) <= 1e-12 * rmse[0], (i, rmse)
         times.append(wall)
-        _, native = serial(big, [i])
+        _, _, native = serial(big, [i])
         ratios.append(wall / native[0])
     result["fmpy"] = {"runs": len(times), "run_s": times, "ratio_to_runner": ratios}
-    result["load"] = open("/proc/loadavg").read().split()[:3]
+    result["load"] = load()
     Path(a.out).write_text(json.dumps(result, indent=1))
     print(f"wrote {a.out}")
 

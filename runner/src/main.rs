@@ -1,7 +1,7 @@
 //! `ajfmu-run`: the native co-simulation runner (issue 10).
 //!
 //!     ajfmu-run SPEC.json [--runs IDS] [--out FILE.csv] [--series DIR]
-//!               [--list | --header | --check]
+//!               [--list | --header | --check | --serve]
 //!
 //! Loads the two packaged FMUs named by the spec through the `fmi` crate (each unzipped
 //! once per process), checks every key of the spec against their modelDescription.xml
@@ -15,6 +15,11 @@
 //! - `--list`: the run table (`run` and the key columns) without running;
 //! - `--header`: the CSV header of the output (what `scripts/sweep` expects);
 //! - `--check`: validate the spec and exit;
+//! - `--serve`: a runner that stays alive for many batches (what `scripts/sweep` keeps on
+//!   each worker, so that a batch costs neither a process start nor an unzip): writes the
+//!   header once, then reads batches from stdin, one line of run ids each (the `--runs`
+//!   syntax), and answers each with its rows followed by an empty line; ends at the end
+//!   of stdin. The rows are the same as with `--runs`;
 //! - `--bench ROUNDS`: the master's overhead per step on run 0 (runner/src/bench.rs).
 //!
 //! Spec and metrics: runner/src/spec.rs and runner/src/sim.rs; README, "Sweeps".
@@ -25,15 +30,15 @@ mod json;
 mod sim;
 mod spec;
 
-use std::io::Write;
+use std::io::{BufRead, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use fmu::LoadedFmu;
 use spec::Spec;
 
-const USAGE: &str =
-    "usage: ajfmu-run SPEC.json [--runs IDS] [--out FILE.csv] [--series DIR] [--list | --header | --check]";
+const USAGE: &str = "usage: ajfmu-run SPEC.json [--runs IDS] [--out FILE.csv] [--series DIR] \
+                     [--list | --header | --check | --serve | --bench ROUNDS]";
 
 struct Args {
     spec: PathBuf,
@@ -43,6 +48,7 @@ struct Args {
     list: bool,
     header: bool,
     check: bool,
+    serve: bool,
     bench: Option<usize>,
 }
 
@@ -56,6 +62,7 @@ fn parse_args() -> Result<Args, String> {
         list: false,
         header: false,
         check: false,
+        serve: false,
         bench: None,
     };
     let mut args = std::env::args().skip(1);
@@ -68,6 +75,7 @@ fn parse_args() -> Result<Args, String> {
             "--list" => a.list = true,
             "--header" => a.header = true,
             "--check" => a.check = true,
+            "--serve" => a.serve = true,
             "--bench" => {
                 let v = value("--bench")?;
                 a.bench = Some(v.parse().map_err(|_| format!("--bench {v}: not a count"))?);
@@ -78,6 +86,9 @@ fn parse_args() -> Result<Args, String> {
         }
     }
     a.spec = spec.ok_or("no SPEC.json given")?;
+    if a.serve && a.runs.is_some() {
+        return Err("--serve takes its run ids from stdin, not --runs".into());
+    }
     Ok(a)
 }
 
@@ -150,22 +161,68 @@ fn run(args: &Args) -> Result<(), String> {
     }
     writeln!(out, "{}", sim::header(&spec)).map_err(write_err)?;
     out.flush().map_err(write_err)?;
-    for &id in &ids {
-        let r = &runs[id];
-        let mut series = args
-            .series
-            .as_ref()
-            .map(|_| format!("{}\n", sim::SERIES_HEADER));
-        let outcome = sim::simulate(&spec, r, &controller, &plant, &ports, series.as_mut(), None);
-        if let Some(message) = &outcome.message {
-            eprintln!("ajfmu-run: run {id} stopped: {message}");
+    let batch = Batch {
+        spec: &spec,
+        runs: &runs,
+        controller: &controller,
+        plant: &plant,
+        ports: &ports,
+        series: args.series.as_deref(),
+    };
+    if !args.serve {
+        return batch.run(&ids, &mut out);
+    }
+    // --serve: one batch per line of stdin, each answered by its rows and an empty line.
+    for line in std::io::stdin().lock().lines() {
+        let line = line.map_err(|e| format!("cannot read stdin: {e}"))?;
+        if line.trim().is_empty() {
+            continue;
         }
-        if let (Some(dir), Some(s)) = (&args.series, series) {
-            let path = dir.join(format!("run-{id}.csv"));
-            std::fs::write(&path, s).map_err(|e| format!("{}: {e}", path.display()))?;
-        }
-        writeln!(out, "{}", sim::row(r, &outcome)).map_err(write_err)?;
+        let ids = spec::parse_run_ids(line.trim(), runs.len())
+            .map_err(|e| format!("--serve: batch {:?}: {e}", line.trim()))?;
+        batch.run(&ids, &mut out)?;
+        writeln!(out).map_err(write_err)?;
         out.flush().map_err(write_err)?;
     }
     Ok(())
+}
+
+/// What a batch of runs needs: the spec, its runs, the loaded FMUs.
+struct Batch<'a> {
+    spec: &'a Spec,
+    runs: &'a [spec::Run],
+    controller: &'a LoadedFmu,
+    plant: &'a LoadedFmu,
+    ports: &'a sim::Ports,
+    series: Option<&'a std::path::Path>,
+}
+
+impl Batch<'_> {
+    /// Runs `ids` in their order, one CSV row each to `out`, flushed when its run ends.
+    fn run(&self, ids: &[usize], out: &mut dyn Write) -> Result<(), String> {
+        let write_err = |e: std::io::Error| format!("cannot write the output: {e}");
+        for &id in ids {
+            let r = &self.runs[id];
+            let mut series = self.series.map(|_| format!("{}\n", sim::SERIES_HEADER));
+            let outcome = sim::simulate(
+                self.spec,
+                r,
+                self.controller,
+                self.plant,
+                self.ports,
+                series.as_mut(),
+                None,
+            );
+            if let Some(message) = &outcome.message {
+                eprintln!("ajfmu-run: run {id} stopped: {message}");
+            }
+            if let (Some(dir), Some(s)) = (self.series, series) {
+                let path = dir.join(format!("run-{id}.csv"));
+                std::fs::write(&path, s).map_err(|e| format!("{}: {e}", path.display()))?;
+            }
+            writeln!(out, "{}", sim::row(r, &outcome)).map_err(write_err)?;
+            out.flush().map_err(write_err)?;
+        }
+        Ok(())
+    }
 }

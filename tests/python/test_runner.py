@@ -195,6 +195,36 @@ def test_rows_do_not_depend_on_batching(tmp_path):
     assert len(set(strip(whole))) == 12
 
 
+def test_serve_answers_each_batch_as_runs_would(tmp_path):
+    """`--serve` (the runner scripts/sweep keeps per worker): the header once, then per
+    line of run ids on stdin the rows `--runs` gives for them, then an empty line; the
+    FMUs are loaded once for every batch; it ends at the end of stdin, and refuses a bad
+    batch naming it."""
+    spec = write_spec(tmp_path, T=0.2, base={"plant.max_substep": 1e-4},
+                      grid={"plant.theta0[1]": [1.2, 1.5, 1.8], "plant.theta0[2]": [0.4, 0.6]})
+    p = subprocess.run([str(RUNNER), str(spec), "--serve"], input="4,0\n\n5\n1-3\n",
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    header, *answers = p.stdout.split("\n", 1)[0], *p.stdout.split("\n", 1)[1].split("\n\n")
+    assert answers[-1] == ""  # the last batch ends with its empty line too
+    batches = [a.splitlines() for a in answers[:-1]]
+    assert [len(b) for b in batches] == [2, 1, 3]
+    wall = header.split(",").index("wall_s")
+
+    def strip(lines):  # the rows without wall_s
+        return [[c for i, c in enumerate(line.split(",")) if i != wall] for line in lines]
+
+    for ids, rows in (("4,0", batches[0]), ("5", batches[1]), ("1-3", batches[2])):
+        expected = run_runner(spec, "--runs", ids).stdout.splitlines()
+        assert expected[0] == header
+        assert strip(rows) == strip(expected[1:])
+    p = subprocess.run([str(RUNNER), str(spec), "--serve"], input="1\n7\n0\n",
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode != 0
+    assert 'batch "7"' in p.stderr and "run 7 does not exist" in p.stderr, p.stderr
+    assert len(p.stdout.split("\n\n")) == 2  # batch 1 answered, nothing after the bad one
+
+
 def test_example_specs_are_valid_and_the_readme_shows_one():
     """The example specs run on a fresh clone (paths relative to the checkout), and the
     README's spec is examples/sweeps/initial-pose.json."""

@@ -83,6 +83,31 @@ def test_local_cluster_sweep_and_resume(tmp_path):
     assert p.returncode == 0 and "0 to run" in p.stderr, p.stderr
 
 
+def test_runner_per_batch_on_worker_processes_gives_the_same_rows(tmp_path):
+    """The other ways scripts/sweep can run: worker processes, a runner process per batch
+    (`ajfmu-run --runs`) instead of one kept alive per worker, fixed batches."""
+    spec = spec_file(tmp_path, 0.3, [0.8, 1.6], [0.3, 0.6])
+    out = tmp_path / "out.csv"
+    expected = without_wall(serial_rows(spec))
+    p = subprocess.run(sweep_cmd(spec, out, "--processes", "--runner-per-batch",
+                                 "--batch-size", "3"),
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert without_wall(out.read_text().splitlines()) == expected
+
+
+def test_guided_batches_cover_every_run_once_and_shrink():
+    from ajfmu.sweep import batches
+
+    ids = list(range(1000))
+    b = batches(ids, n_workers=2)
+    assert [i for batch in b for i in batch] == ids
+    sizes = [len(batch) for batch in b]
+    assert sizes[0] == 50 and sizes[-1] == 1  # at most 50; single runs at the end
+    assert all(x >= y for x, y in zip(sizes, sizes[1:]))
+    assert [len(batch) for batch in batches(ids[:7], 3)] == [3, 3, 1]
+
+
 def test_sweep_refuses_a_bad_spec_before_any_run(tmp_path):
     spec = tmp_path / "bad.json"
     spec.write_text(json.dumps({"controller": str(cosim.CONTROLLER_FMU),
@@ -136,6 +161,20 @@ class Processes:
             p.wait()
 
 
+def runners_under(pid):
+    """The ajfmu-run processes whose parent is `pid`."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            cmdline = (stat.parent / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue  # ended meanwhile
+        if int(fields[1]) == pid and Path(cmdline[0].decode()).name == "ajfmu-run":
+            found.append(int(stat.parent.name))
+    return found
+
+
 def data_rows(path):
     if not path.exists():
         return 0
@@ -175,10 +214,14 @@ def test_killed_worker_every_run_exactly_once(tmp_path):
                 time.sleep(0.02)
             assert sweep.poll() is None, "the sweep ended before the kill: make it longer"
             rows_at_kill = data_rows(out)
+            # the runs go through runners that stay alive on the workers between batches
+            assert runners_under(workers[0].pid) + runners_under(workers[1].pid)
             os.kill(workers[0].pid, signal.SIGKILL)
             workers[0].wait(timeout=30)
             assert sweep.wait(timeout=600) == 0, (tmp_path / "sweep.log").read_text()
             assert workers[1].poll() is None
+            # the sweep ended the runners it kept alive on the surviving worker
+            assert runners_under(workers[1].pid) == [], runners_under(workers[1].pid)
     finally:
         for f in logs.values():
             f.close()

@@ -2,6 +2,7 @@
 (bench/sweep_bench.py); called by bench/report.py."""
 
 import json
+import math
 import statistics
 from pathlib import Path
 
@@ -135,8 +136,9 @@ def section(s):
              "cores were in use than when one process ran alone, which on a machine shared "
              "with other processes (load average above) is mostly those processes "
              "competing for the cores: a run shares nothing with another run but the "
-             "machine. The CPU row is the sweep's own overhead, whatever the load: Python, "
-             "Dask, the runner's start-ups, against the runs alone.")
+             "machine. The CPU row is the sweep's own overhead (Python, Dask, the runner's "
+             "start-ups) against the runs alone; less exposed to the load than wall times, "
+             "not immune to it (a run's CPU time also grows when the cores are shared).")
     w.append("")
     sweeps = s.get("sweeps", [sw])
     if len(sweeps) > 1:
@@ -148,14 +150,16 @@ def section(s):
                  "a runner process per batch).")
         w.append("")
         w.append("| # | variant | options of scripts/sweep | wall | single run | "
-                 "achieved / (cores x single) | busy | CPU / serial CPU | load after |")
-        w.append("|---|---|---|---|---|---|---|---|---|")
+                 "achieved / (cores x single) | the same against the serial runs' own "
+                 "wall_s | busy | CPU / serial CPU | load after |")
+        w.append("|---|---|---|---|---|---|---|---|---|---|")
         for i, e in enumerate(sweeps):
             single = (e["single_before_s"] + e["single_after_s"]) / 2
             busy = sum(e["run_wall_s_in_sweep"]) / (s["cores"] * e["wall_s"])
             opts = " ".join(e["options"]) or "(none)"
             w.append(f"| {i + 1} | `{e['variant']}` | `{opts}` | {e['wall_s']:.1f} s | "
                      f"{single * 1e3:.0f} ms | {100 * e['efficiency']:.0f} % | "
+                     f"{100 * e.get('efficiency_runs_only', math.nan):.0f} % | "
                      f"{100 * busy:.0f} % | {e['cpu_s'] / (e['runs'] * e['single_cpu_s']):.2f}x"
                      f" | {' '.join(e['load_after'])} |")
         w.append("")
@@ -165,6 +169,22 @@ def section(s):
         w.append("Median per variant: " + "; ".join(
             f"`{v}` {100 * statistics.median(x):.0f} % ({len(x)} sweeps)"
             for v, x in by.items()) + ".")
+        w.append("")
+    costs = s.get("sweep_cost")
+    if costs:
+        w.append("#### The sweep's own cost")
+        w.append("")
+        w.append("The same 1000 runs with T = 1 ms (10 steps, about 0.1 ms a run), so that "
+                 "the sweep's wall and CPU time are its overhead: Python and Dask start-up, "
+                 "the runner's starts and unzips, scheduling. Medians over "
+                 f"{len(costs) // len({c['variant'] for c in costs})} interleaved repeats:")
+        w.append("")
+        w.append("| variant | wall | CPU (every process) |")
+        w.append("|---|---|---|")
+        for v in dict.fromkeys(c["variant"] for c in costs):
+            cs = [c for c in costs if c["variant"] == v]
+            w.append(f"| `{v}` | {statistics.median(c['wall_s'] for c in cs):.2f} s | "
+                     f"{statistics.median(c['cpu_s'] for c in cs):.2f} s |")
         w.append("")
     w.append("### The same through fmpy")
     w.append("")

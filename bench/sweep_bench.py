@@ -170,6 +170,10 @@ def main():
                 "single_runs_wall_s": before[2] + after[2],
                 "run_wall_s_in_sweep": [float(r["wall_s"]) for r in rows],
                 "efficiency": len(rows) * single / (cores * wall),
+                # the same against the serial runs' own wall_s (without the serial
+                # runner's start and unzip, which `single` spreads over its 20 runs)
+                "efficiency_runs_only":
+                    len(rows) * statistics.median(before[2] + after[2]) / (cores * wall),
                 "load_before": load_before, "load_after": load_after,
             }
             sweeps.append(entry)
@@ -183,6 +187,21 @@ def main():
                        key=lambda e: e["efficiency"])
     result["sweep"] = main_runs[(len(main_runs) - 1) // 2]  # the median (lower) of variant 1
     rows = list(csv.DictReader(out.open()))  # the last sweep's rows, for the fmpy check
+
+    print("== the sweep's own cost: 1000 runs of 1 ms", flush=True)
+    # 10 steps a run (about 0.1 ms): wall and CPU time are the sweep's overhead (Python,
+    # Dask, runner starts and unzips, scheduling), which the load inflates less than runs.
+    tiny = write(bench_dir / "sweep-1000-1ms.json", {**case1_spec(grid), "T": 1e-3})
+    tiny_out = bench_dir / "sweep-1000-1ms.csv"
+    costs = []
+    for repeat in range(max(3, a.repeats)):
+        for name in variants:
+            wall, cpu = timed_sweep(tiny, tiny_out, VARIANTS[name])
+            costs.append({"variant": name, "repeat": repeat, "wall_s": wall, "cpu_s": cpu,
+                          "load": load()})
+            print(f"   {name} #{repeat}: {wall:.2f} s, CPU {cpu:.2f} s", flush=True)
+    result["sweep_cost"] = costs
+    Path(a.out).write_text(json.dumps({**result, "sweeps": sweeps}, indent=1))
 
     print("== fmpy subset", flush=True)
     times, ratios = [], []

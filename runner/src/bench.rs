@@ -9,7 +9,7 @@
 
 use std::time::Instant;
 
-use crate::fmu::{LoadedFmu, Refused, Slave};
+use crate::fmu::{Component, LoadedFmu, Refused, Slave};
 use crate::sim::{self, Ports, Trace};
 use crate::spec::{Run, Spec};
 
@@ -34,47 +34,38 @@ fn replay<const I: usize, const O: usize>(
     Ok(elapsed)
 }
 
-/// The controller alone, fed the recorded plant outputs (also at initialization, as in
-/// the run).
-fn replay_controller(
+/// One FMU alone, a fresh instance with the run's settings: the controller fed the
+/// recorded plant outputs (also at initialization, as in the run), or the plant fed the
+/// recorded u.
+fn replay_alone(
+    alone: Component,
     run: &Run,
     c: &LoadedFmu,
     p: &LoadedFmu,
     ports: &Ports,
     trace: &Trace,
 ) -> Result<f64, Refused> {
-    let (mut controller, _plant) = sim::instantiate(run, c, p)?;
-    controller.enter_initialization()?;
-    controller.set_real(&ports.controller_inputs, &trace.y[0])?;
-    controller.exit_initialization()?;
-    let outputs = &ports.controller_step_outputs;
-    replay(
-        &mut controller,
-        &ports.controller_inputs,
-        outputs,
-        run.h,
-        &trace.y,
-    )
-}
-
-/// The plant alone, fed the recorded u.
-fn replay_plant(
-    run: &Run,
-    c: &LoadedFmu,
-    p: &LoadedFmu,
-    ports: &Ports,
-    trace: &Trace,
-) -> Result<f64, Refused> {
-    let (_controller, mut plant) = sim::instantiate(run, c, p)?;
-    plant.enter_initialization()?;
-    plant.exit_initialization()?;
-    replay(
-        &mut plant,
-        &ports.plant_u,
-        &ports.plant_outputs,
-        run.h,
-        &trace.u,
-    )
+    let (mut controller, mut plant) = sim::instantiate(run, c, p)?;
+    match alone {
+        Component::Controller => {
+            controller.enter_initialization()?;
+            controller.set_real(&ports.controller_inputs, &trace.y[0])?;
+            controller.exit_initialization()?;
+            let (inputs, outputs) = (&ports.controller_inputs, &ports.controller_step_outputs);
+            replay(&mut controller, inputs, outputs, run.h, &trace.y)
+        }
+        Component::Plant => {
+            plant.enter_initialization()?;
+            plant.exit_initialization()?;
+            replay(
+                &mut plant,
+                &ports.plant_u,
+                &ports.plant_outputs,
+                run.h,
+                &trace.u,
+            )
+        }
+    }
 }
 
 pub fn bench(
@@ -94,8 +85,8 @@ pub fn bench(
     let mut rows = Vec::new();
     for _ in 0..rounds {
         let o = sim::simulate(spec, run, c, p, ports, None, None);
-        let ctrl = replay_controller(run, c, p, ports, &trace).map_err(fail)?;
-        let plant = replay_plant(run, c, p, ports, &trace).map_err(fail)?;
+        let ctrl = replay_alone(Component::Controller, run, c, p, ports, &trace).map_err(fail)?;
+        let plant = replay_alone(Component::Plant, run, c, p, ports, &trace).map_err(fail)?;
         rows.push(format!(
             "{{\"run_s\": {}, \"controller_s\": {ctrl}, \"plant_s\": {plant}}}",
             o.wall_s

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AdaptiveJacobianController" guid="{6257dec1-c3d9-7a41-f68b-13ff8d275499}" description="Adaptive inverse-Jacobian tracking controller for a 2-DOF arm with uncertain kinematics, dynamics and actuator gains (Zhou et al., Complexity 2020, 5070354): laws (22), (41), (42) with adaptation (24)-(26)" author="adaptive-jacobian-fmu" version="0.1.0" copyright="Copyright (c) 2026 The adaptive-jacobian-fmu developers" license="MIT OR Apache-2.0 (at your option); texts in documentation/licenses/" generationTool="adaptive-jacobian-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AdaptiveJacobianController" guid="{421cfaa4-b0ce-6c31-8d29-75edd67d402e}" description="Adaptive inverse-Jacobian tracking controller for a 2-DOF arm with uncertain kinematics, dynamics and actuator gains (Zhou et al., Complexity 2020, 5070354): laws (22), (41), (42) with adaptation (24)-(26)" author="adaptive-jacobian-fmu" version="0.1.0" copyright="Copyright (c) 2026 The adaptive-jacobian-fmu developers" license="MIT OR Apache-2.0 (at your option); texts in documentation/licenses/" generationTool="adaptive-jacobian-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AdaptiveJacobianController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
@@ -10,8 +10,8 @@
     <Unit name="A"><BaseUnit A="1"/></Unit>
     <Unit name="kg.m2"><BaseUnit kg="1" m="2"/></Unit>
     <Unit name="1"/>
-    <Unit name="s"><BaseUnit s="1"/></Unit>
     <Unit name="1/s"><BaseUnit s="-1"/></Unit>
+    <Unit name="s"><BaseUnit s="1"/></Unit>
     <Unit name="N.m.s/rad"><BaseUnit kg="1" m="2" s="-1" rad="-1"/></Unit>
     <Unit name="N.m/A"><BaseUnit kg="1" m="2" s="-2" A="-1"/></Unit>
     <Unit name="N.s/m"><BaseUnit kg="1" s="-1"/></Unit>
@@ -91,107 +91,107 @@
     <!-- 29 -->
     <ScalarVariable name="phi_a_hat[2]" valueReference="28" description="Actuator parameter estimate, (26)" causality="output" variability="continuous" initial="calculated"><Real unit="1"/></ScalarVariable>
     <!-- 30 -->
-    <ScalarVariable name="step_bound" valueReference="79" description="Online step-size check: the largest stable communication step estimated at the last sample from the current estimates and state (INF: no fast mode); see docs/design.md" causality="local" variability="continuous" initial="calculated"><Real unit="s"/></ScalarVariable>
-    <!-- 31 -->
     <ScalarVariable name="alpha" valueReference="29" description="Task-space error gain alpha of (7); alpha &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="1/s" start="3.2"/></ScalarVariable>
-    <!-- 32 -->
+    <!-- 31 -->
     <ScalarVariable name="phi" valueReference="30" description="Weight phi of the velocity error in (24); phi &gt;= 0, alpha*phi &lt;= 1" causality="parameter" variability="fixed" initial="exact"><Real unit="s" start="0.11"/></ScalarVariable>
-    <!-- 33 -->
+    <!-- 32 -->
     <ScalarVariable name="Kr[1]" valueReference="31" description="Diagonal of the sliding gain Kr of (22), (23); &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="N.m.s/rad" start="3.5"/></ScalarVariable>
-    <!-- 34 -->
+    <!-- 33 -->
     <ScalarVariable name="Kr[2]" valueReference="32" description="Diagonal of the sliding gain Kr of (22), (23); &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="N.m.s/rad" start="3.5"/></ScalarVariable>
-    <!-- 35 -->
+    <!-- 34 -->
     <ScalarVariable name="K[1]" valueReference="33" description="Diagonal of the nominal actuator gain K of (22); &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="N.m/A" start="0.8"/></ScalarVariable>
-    <!-- 36 -->
+    <!-- 35 -->
     <ScalarVariable name="K[2]" valueReference="34" description="Diagonal of the nominal actuator gain K of (22); &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="N.m/A" start="0.9"/></ScalarVariable>
-    <!-- 37 -->
+    <!-- 36 -->
     <ScalarVariable name="Kv[1]" valueReference="35" description="Diagonal of the velocity gain Kv of law (41); &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="N.s/m" start="3.5"/></ScalarVariable>
-    <!-- 38 -->
+    <!-- 37 -->
     <ScalarVariable name="Kv[2]" valueReference="36" description="Diagonal of the velocity gain Kv of law (41); &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="N.s/m" start="3.5"/></ScalarVariable>
-    <!-- 39 -->
+    <!-- 38 -->
     <ScalarVariable name="Kp[1]" valueReference="37" description="Diagonal of the position gain Kp of law (41) (alpha Kv by default); &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="N/m" start="11.2"/></ScalarVariable>
-    <!-- 40 -->
+    <!-- 39 -->
     <ScalarVariable name="Kp[2]" valueReference="38" description="Diagonal of the position gain Kp of law (41) (alpha Kv by default); &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="N/m" start="11.2"/></ScalarVariable>
-    <!-- 41 -->
+    <!-- 40 -->
     <ScalarVariable name="Gamma_k[1]" valueReference="39" description="Diagonal of the kinematic adaptation gain of (24); &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="1/rad" start="2.8"/></ScalarVariable>
-    <!-- 42 -->
+    <!-- 41 -->
     <ScalarVariable name="Gamma_k[2]" valueReference="40" description="Diagonal of the kinematic adaptation gain of (24); &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="1/rad" start="2.8"/></ScalarVariable>
-    <!-- 43 -->
+    <!-- 42 -->
     <ScalarVariable name="Gamma_k[3]" valueReference="41" description="Diagonal of the kinematic adaptation gain of (24); &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="1/rad" start="2.8"/></ScalarVariable>
-    <!-- 44 -->
+    <!-- 43 -->
     <ScalarVariable name="Gamma_d[1]" valueReference="42" description="Diagonal of the dynamic adaptation gain of (25); &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="kg.m2.s2/rad2" start="0.001"/></ScalarVariable>
-    <!-- 45 -->
+    <!-- 44 -->
     <ScalarVariable name="Gamma_d[2]" valueReference="43" description="Diagonal of the dynamic adaptation gain of (25); &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="kg.m2.s2/rad2" start="0.001"/></ScalarVariable>
-    <!-- 46 -->
+    <!-- 45 -->
     <ScalarVariable name="Gamma_d[3]" valueReference="44" description="Diagonal of the dynamic adaptation gain of (25); &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="kg.m2.s2/rad2" start="0.001"/></ScalarVariable>
-    <!-- 47 -->
+    <!-- 46 -->
     <ScalarVariable name="Gamma_d[4]" valueReference="45" description="Diagonal of the dynamic adaptation gain of (25); &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="kg.m2.s2/rad2" start="0.001"/></ScalarVariable>
-    <!-- 48 -->
+    <!-- 47 -->
     <ScalarVariable name="Gamma_a[1]" valueReference="46" description="Diagonal of the actuator adaptation gain of (26); &gt;= 0 (0 switches it off)" causality="parameter" variability="fixed" initial="exact"><Real unit="1/(N.m.rad)" start="0.001"/></ScalarVariable>
-    <!-- 49 -->
+    <!-- 48 -->
     <ScalarVariable name="Gamma_a[2]" valueReference="47" description="Diagonal of the actuator adaptation gain of (26); &gt;= 0 (0 switches it off)" causality="parameter" variability="fixed" initial="exact"><Real unit="1/(N.m.rad)" start="0.001"/></ScalarVariable>
-    <!-- 50 -->
+    <!-- 49 -->
     <ScalarVariable name="phi_k_hat0[1]" valueReference="48" description="Initial kinematic estimate" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="0.26"/></ScalarVariable>
-    <!-- 51 -->
+    <!-- 50 -->
     <ScalarVariable name="phi_k_hat0[2]" valueReference="49" description="Initial kinematic estimate" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="0.08"/></ScalarVariable>
-    <!-- 52 -->
+    <!-- 51 -->
     <ScalarVariable name="phi_k_hat0[3]" valueReference="50" description="Initial kinematic estimate" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="0.07"/></ScalarVariable>
-    <!-- 53 -->
+    <!-- 52 -->
     <ScalarVariable name="phi_d_hat0[1]" valueReference="51" description="Initial dynamic estimate" causality="parameter" variability="fixed" initial="exact"><Real unit="kg.m2" start="0.0"/></ScalarVariable>
-    <!-- 54 -->
+    <!-- 53 -->
     <ScalarVariable name="phi_d_hat0[2]" valueReference="52" description="Initial dynamic estimate" causality="parameter" variability="fixed" initial="exact"><Real unit="kg.m2" start="0.0"/></ScalarVariable>
-    <!-- 55 -->
+    <!-- 54 -->
     <ScalarVariable name="phi_d_hat0[3]" valueReference="53" description="Initial dynamic estimate" causality="parameter" variability="fixed" initial="exact"><Real unit="kg.m2" start="0.0"/></ScalarVariable>
-    <!-- 56 -->
+    <!-- 55 -->
     <ScalarVariable name="phi_d_hat0[4]" valueReference="54" description="Initial dynamic estimate" causality="parameter" variability="fixed" initial="exact"><Real unit="kg.m2" start="0.0"/></ScalarVariable>
-    <!-- 57 -->
+    <!-- 56 -->
     <ScalarVariable name="phi_a_hat0[1]" valueReference="55" description="Initial actuator estimate (the paper&apos;s; 1 - K/KT would be exact)" causality="parameter" variability="fixed" initial="exact"><Real unit="1" start="-19.0"/></ScalarVariable>
-    <!-- 58 -->
+    <!-- 57 -->
     <ScalarVariable name="phi_a_hat0[2]" valueReference="56" description="Initial actuator estimate (the paper&apos;s; 1 - K/KT would be exact)" causality="parameter" variability="fixed" initial="exact"><Real unit="1" start="-16.0"/></ScalarVariable>
-    <!-- 59 -->
+    <!-- 58 -->
     <ScalarVariable name="circle_center[1]" valueReference="57" description="Centre of the built-in desired circle" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="0.33"/></ScalarVariable>
-    <!-- 60 -->
+    <!-- 59 -->
     <ScalarVariable name="circle_center[2]" valueReference="58" description="Centre of the built-in desired circle" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="0.41"/></ScalarVariable>
-    <!-- 61 -->
+    <!-- 60 -->
     <ScalarVariable name="circle_radius" valueReference="59" description="Radius of the built-in desired circle; &gt;= 0" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="0.1"/></ScalarVariable>
-    <!-- 62 -->
+    <!-- 61 -->
     <ScalarVariable name="circle_rate" valueReference="60" description="Angular rate of the built-in desired circle" causality="parameter" variability="fixed" initial="exact"><Real unit="rad/s" start="3.0"/></ScalarVariable>
-    <!-- 63 -->
+    <!-- 62 -->
     <ScalarVariable name="circle_phase" valueReference="61" description="Phase of the built-in desired circle at t = 0" causality="parameter" variability="fixed" initial="exact"><Real unit="rad" start="0.54"/></ScalarVariable>
-    <!-- 64 -->
+    <!-- 63 -->
     <ScalarVariable name="velocity_filter_time_constant" valueReference="62" description="Time constant of the filter that differentiates x (velocity_source = filtered_position); &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="s" start="0.002"/></ScalarVariable>
-    <!-- 65 -->
+    <!-- 64 -->
     <ScalarVariable name="singularity_threshold" valueReference="63" description="Below this |det J_hat| the damped inverse is used (with a warning); &gt;= 0" causality="parameter" variability="fixed" initial="exact"><Real unit="m2" start="1e-6"/></ScalarVariable>
-    <!-- 66 -->
+    <!-- 65 -->
     <ScalarVariable name="u_max[1]" valueReference="64" description="Current limit: |u_i| &lt;= u_max_i; while a channel is limited the adaptation (24)-(26) stops (anti-windup); &gt; 0, INF = no limit" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="INF"/></ScalarVariable>
-    <!-- 67 -->
+    <!-- 66 -->
     <ScalarVariable name="u_max[2]" valueReference="65" description="Current limit: |u_i| &lt;= u_max_i; while a channel is limited the adaptation (24)-(26) stops (anti-windup); &gt; 0, INF = no limit" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="INF"/></ScalarVariable>
-    <!-- 68 -->
+    <!-- 67 -->
     <ScalarVariable name="phi_k_min[1]" valueReference="66" description="Lower corner of the box that the projection keeps phi_k_hat in; &lt; phi_k_max, -INF = unbounded" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="-INF"/></ScalarVariable>
-    <!-- 69 -->
+    <!-- 68 -->
     <ScalarVariable name="phi_k_min[2]" valueReference="67" description="Lower corner of the box that the projection keeps phi_k_hat in; &lt; phi_k_max, -INF = unbounded" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="-INF"/></ScalarVariable>
-    <!-- 70 -->
+    <!-- 69 -->
     <ScalarVariable name="phi_k_min[3]" valueReference="68" description="Lower corner of the box that the projection keeps phi_k_hat in; &lt; phi_k_max, -INF = unbounded" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="-INF"/></ScalarVariable>
-    <!-- 71 -->
+    <!-- 70 -->
     <ScalarVariable name="phi_k_max[1]" valueReference="69" description="Upper corner of the box that the projection keeps phi_k_hat in; &gt; phi_k_min, INF = unbounded" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="INF"/></ScalarVariable>
-    <!-- 72 -->
+    <!-- 71 -->
     <ScalarVariable name="phi_k_max[2]" valueReference="70" description="Upper corner of the box that the projection keeps phi_k_hat in; &gt; phi_k_min, INF = unbounded" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="INF"/></ScalarVariable>
-    <!-- 73 -->
+    <!-- 72 -->
     <ScalarVariable name="phi_k_max[3]" valueReference="71" description="Upper corner of the box that the projection keeps phi_k_hat in; &gt; phi_k_min, INF = unbounded" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="INF"/></ScalarVariable>
-    <!-- 74 -->
+    <!-- 73 -->
     <ScalarVariable name="blend_time" valueReference="72" description="Smooth start: the built-in circle is entered from x(t0) at rest by a quintic blend over this time; &gt;= 0, 0 = off" causality="parameter" variability="fixed" initial="exact"><Real unit="s" start="0.0"/></ScalarVariable>
-    <!-- 75 -->
+    <!-- 74 -->
     <ScalarVariable name="step_check_KT[1]" valueReference="73" description="Motor gain KT the step-size check assumes (not used by the law): at exit-init the largest expected (init check); tunable, the online check uses its current value, so a master that knows KT(t) may set it; finite, &gt; 0" causality="parameter" variability="tunable" initial="exact"><Real unit="N.m/A" start="1.2"/></ScalarVariable>
-    <!-- 76 -->
+    <!-- 75 -->
     <ScalarVariable name="step_check_KT[2]" valueReference="74" description="Motor gain KT the step-size check assumes (not used by the law): at exit-init the largest expected (init check); tunable, the online check uses its current value, so a master that knows KT(t) may set it; finite, &gt; 0" causality="parameter" variability="tunable" initial="exact"><Real unit="N.m/A" start="1.0"/></ScalarVariable>
-    <!-- 77 -->
+    <!-- 76 -->
     <ScalarVariable name="step_check_phi_d[1]" valueReference="75" description="Nominal dynamic parameters the step-size check assumes (not used by the law); M(theta) positive definite" causality="parameter" variability="fixed" initial="exact"><Real unit="kg.m2" start="0.6278"/></ScalarVariable>
-    <!-- 78 -->
+    <!-- 77 -->
     <ScalarVariable name="step_check_phi_d[2]" valueReference="76" description="Nominal dynamic parameters the step-size check assumes (not used by the law); M(theta) positive definite" causality="parameter" variability="fixed" initial="exact"><Real unit="kg.m2" start="0.2875"/></ScalarVariable>
-    <!-- 79 -->
+    <!-- 78 -->
     <ScalarVariable name="step_check_phi_d[3]" valueReference="77" description="Nominal dynamic parameters the step-size check assumes (not used by the law); M(theta) positive definite" causality="parameter" variability="fixed" initial="exact"><Real unit="kg.m2" start="0.1162"/></ScalarVariable>
-    <!-- 80 -->
+    <!-- 79 -->
     <ScalarVariable name="step_check_phi_d[4]" valueReference="78" description="Nominal dynamic parameters the step-size check assumes (not used by the law); M(theta) positive definite" causality="parameter" variability="fixed" initial="exact"><Real unit="kg.m2" start="0.2013"/></ScalarVariable>
+    <!-- 80 -->
+    <ScalarVariable name="step_bound" valueReference="79" description="Step-size check: the largest stable communication step estimated from the initial estimates (step_check = initial) or at the last sample from the current estimates and state (step_check = online); INF: no fast mode; see docs/design.md" causality="local" variability="continuous" initial="calculated"><Real unit="s"/></ScalarVariable>
     <!-- 81 -->
     <ScalarVariable name="step_check_phi_k[1]" valueReference="80" description="Nominal kinematic parameters the online step-size check assumes for d(x_dot)/d(theta_dot) = J(theta) (not used by the law); finite" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="0.31"/></ScalarVariable>
     <!-- 82 -->
@@ -204,6 +204,8 @@
     <ScalarVariable name="reference" valueReference="1" description="Desired trajectory: built-in circle or the xd inputs (1 = internal_circle, 2 = external)" causality="parameter" variability="fixed" initial="exact"><Integer start="1" min="1" max="2"/></ScalarVariable>
     <!-- 86 -->
     <ScalarVariable name="velocity_source" valueReference="2" description="Task velocity: the x_dot input, or x differentiated by a filter (1 = measured, 2 = filtered_position)" causality="parameter" variability="fixed" initial="exact"><Integer start="1" min="1" max="2"/></ScalarVariable>
+    <!-- 87 -->
+    <ScalarVariable name="step_check" valueReference="3" description="Step-size check: at exit-init and on a change of h (initial), or also at every step from the current state (online, output step_bound) (1 = initial, 2 = online)" causality="parameter" variability="fixed" initial="exact"><Integer start="1" min="1" max="2"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

@@ -14,8 +14,8 @@ use crate::control::{self, Estimates, Gains, Law, Measurement};
 use crate::fmi2::model::{Category, DefaultExperiment, Log, Model, ModelInfo, StepOutcome, Store};
 use crate::fmi2::variables::{Choice, EnumerationItem, OptionEnum, Reals, TableBuilder};
 use crate::online_step;
-use crate::robot::PAPER_PHI_K;
 use crate::paper::{self, CASE1};
+use crate::robot::PAPER_PHI_K;
 use crate::robust::{self, NominalPlant, Robustness};
 use crate::trajectory::{Circle, DesiredState, SmoothStart};
 

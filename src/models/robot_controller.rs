@@ -19,7 +19,7 @@ use std::sync::Arc;
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
-use super::controller::Controller;
+use super::controller::{Reference, VelocitySource};
 use super::robot_resources::RobotResources;
 use crate::chain::kinematics::{forward_kinematics, task_position};
 use crate::chain::law::{
@@ -30,7 +30,7 @@ use crate::chain::law::{
 use crate::chain::{Chain, ChainData, JointKind, INERTIAL_PARAMETER_NAMES};
 use crate::control::{Law, DEFAULT_SINGULARITY_THRESHOLD};
 use crate::fmi2::model::{Category, DefaultExperiment, Log, Model, ModelInfo, StepOutcome, Store};
-use crate::fmi2::variables::{Integer, Reals, TableBuilder};
+use crate::fmi2::variables::{Choice, OptionEnum, Reals, TableBuilder};
 
 /// The controller for a robot of N moving joints.
 pub type RobotController2 = RobotController<2>;
@@ -102,9 +102,9 @@ struct Vars {
     phi_k_min: Reals,
     phi_k_max: Reals,
     blend_time: Reals,
-    law: Integer,
-    reference: Integer,
-    velocity_source: Integer,
+    law: Choice<Law>,
+    reference: Choice<Reference>,
+    velocity_source: Choice<VelocitySource>,
 }
 
 /// What is built once from the robot description and shared by every copy of the model
@@ -519,22 +519,20 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
     let phi_k_min = t.parameter("phi_k_min", p, "m", vec![f64::NEG_INFINITY], "Lower corner of the box that the projection keeps phi_k_hat in; < phi_k_max, -INF = unbounded");
     let phi_k_max = t.parameter("phi_k_max", p, "m", vec![f64::INFINITY], "Upper corner of the box that the projection keeps phi_k_hat in; > phi_k_min, INF = unbounded");
     let blend_time = t.parameter("blend_time", 1, "s", vec![0.0], "Smooth start: the built-in reference is entered from x(t0) at rest by a quintic blend over this time; >= 0, 0 = off");
-    let law_var = t.enum_parameter(
+    // The options are the paper controller's enumerations (the same Rust enums).
+    let law_var = t.option(
         "law",
-        "Law",
-        1,
+        Law::Proposed,
         "Control law: proposed (22), transpose_jacobian (41), no_actuator_adaptation (42)",
     );
-    let reference = t.enum_parameter(
+    let reference = t.option(
         "reference",
-        "Reference",
-        1,
+        Reference::InternalCircle,
         "Desired trajectory: built-in circle or the xd inputs",
     );
-    let velocity_source = t.enum_parameter(
+    let velocity_source = t.option(
         "velocity_source",
-        "VelocitySource",
-        1,
+        VelocitySource::Measured,
         "Task velocity: the x_dot input, or x differentiated by a filter",
     );
     let variables = t.finish();
@@ -548,7 +546,12 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
             chain.name, chain.tip_link, chain.task
         )),
         variables: Cow::Owned(variables),
-        enumerations: Cow::Borrowed(Controller::ENUMERATIONS),
+        enumerations: vec![
+            Law::enumeration(),
+            Reference::enumeration(),
+            VelocitySource::enumeration(),
+        ]
+        .into(),
         default_experiment: DefaultExperiment {
             start_time: 0.0,
             stop_time: 20.0,
@@ -730,11 +733,7 @@ impl<const N: usize> RobotController<N> {
         }
         let blend_time = store.real(v.blend_time.vr);
         Config {
-            law: match store.integer(v.law.vr) {
-                1 => Law::Proposed,
-                2 => Law::TransposeJacobian,
-                _ => Law::NoActuatorAdaptation,
-            },
+            law: store.option(v.law),
             gains: RobotGains {
                 alpha: store.real(v.alpha.vr),
                 phi: store.real(v.phi.vr),
@@ -751,7 +750,7 @@ impl<const N: usize> RobotController<N> {
                 phi_k_min: Self::offsets_from(robot, store, v.phi_k_min, f64::NEG_INFINITY),
                 phi_k_max: Self::offsets_from(robot, store, v.phi_k_max, f64::INFINITY),
             },
-            circle: (store.integer(v.reference.vr) == 1).then(|| TaskCircle {
+            circle: (store.option(v.reference) == Reference::InternalCircle).then(|| TaskCircle {
                 center: vector(store, v.circle_center),
                 radius: store.real(v.circle_radius.vr),
                 rate: store.real(v.circle_rate.vr),
@@ -764,7 +763,8 @@ impl<const N: usize> RobotController<N> {
                 start_time: time,
                 duration: blend_time,
             }),
-            filter_time_constant: (store.integer(v.velocity_source.vr) != 1)
+            filter_time_constant: (store.option(v.velocity_source)
+                == VelocitySource::FilteredPosition)
                 .then(|| store.real(v.velocity_filter_time_constant.vr)),
             singularity_threshold: store.real(v.singularity_threshold.vr),
         }

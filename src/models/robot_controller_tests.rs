@@ -7,7 +7,7 @@ use nalgebra::{Vector2, Vector3};
 use super::*;
 use crate::chain::Task;
 use crate::fmi2::variables::{check_table, VarSpec};
-use crate::models::controller::vr as paper_vr;
+use crate::models::controller::{vars as paper_vars, Controller};
 use crate::robot::{self, ArmGeometry};
 
 struct NoLog(Vec<String>);
@@ -223,10 +223,10 @@ fn paper_arm_follows_the_paper_controller_step_by_step() {
     let info = general.info();
     let mut gs = Store::from_start_values(&info.variables);
     let mut paper_model = Controller::new();
-    let mut ps = Store::from_start_values(Controller::VARIABLES);
+    let mut ps = Store::from_start_values(&Controller::interface().variables);
     let tiny = 1e-300;
     for i in 0..4 {
-        ps.reals[(paper_vr::GAMMA_D + i) as usize] = tiny;
+        ps.reals[(paper_vars().gamma_d.vr + i) as usize] = tiny;
     }
     set(&mut gs, &info, "alpha", &[3.2]);
     set(&mut gs, &info, "phi", &[0.11]);
@@ -253,7 +253,7 @@ fn paper_arm_follows_the_paper_controller_step_by_step() {
     );
     let center = x0 - 0.1 * Vector2::new(0.54f64.sin(), 0.54f64.cos());
     set(&mut gs, &info, "circle_center", center.as_slice());
-    ps.set_vector(paper_vr::CIRCLE_CENTER, &center);
+    ps.set_vector(paper_vars().circle_center.vr, &center);
     set(&mut gs, &info, "circle_radius", &[0.1]);
     set(&mut gs, &info, "circle_rate", &[3.0]);
     set(&mut gs, &info, "circle_phase", &[0.54]);
@@ -296,19 +296,19 @@ fn paper_arm_follows_the_paper_controller_step_by_step() {
             let mut gs = gs.clone();
             let mut ps = ps.clone();
             gs.integers[var(&info, "law").vr as usize] = law;
-            ps.integers[paper_vr::LAW as usize] = law;
+            ps.integers[paper_vars().law.vr as usize] = law;
             gs.integers[var(&info, "velocity_source").vr as usize] = velocity_source;
-            ps.integers[paper_vr::VELOCITY_SOURCE as usize] = velocity_source;
+            ps.integers[paper_vars().velocity_source.vr as usize] = velocity_source;
             let start = Vector2::new(std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_6);
             let (mut gq, mut gw) = (start, Vector2::zeros());
             let (mut pq, mut pw) = (start, Vector2::zeros());
             let put =
                 |gs: &mut Store, ps: &mut Store, g: [Vector2<f64>; 4], p: [Vector2<f64>; 4]| {
                     for (i, (name, vr)) in [
-                        ("theta", paper_vr::THETA),
-                        ("theta_dot", paper_vr::THETA_DOT),
-                        ("x", paper_vr::X),
-                        ("x_dot", paper_vr::X_DOT),
+                        ("theta", paper_vars().theta.vr),
+                        ("theta_dot", paper_vars().theta_dot.vr),
+                        ("x", paper_vars().x.vr),
+                        ("x_dot", paper_vars().x_dot.vr),
                     ]
                     .into_iter()
                     .enumerate()
@@ -327,11 +327,11 @@ fn paper_arm_follows_the_paper_controller_step_by_step() {
                 put(&mut gs, &mut ps, measure(&gq, &gw), measure(&pq, &pw));
                 assert_eq!(general.do_step(&mut gs, t, h, &mut log), StepOutcome::Ok);
                 paper_model.do_step(&mut ps, t, h, &mut log);
-                let pu: Vector2<f64> = ps.vector(paper_vr::U);
+                let pu: Vector2<f64> = ps.vector(paper_vars().u.vr);
                 let gu = Vector2::from_column_slice(&get(&gs, &info, "u"));
-                let pk: Vector3<f64> = ps.vector(paper_vr::PHI_K_HAT);
+                let pk: Vector3<f64> = ps.vector(paper_vars().phi_k_hat.vr);
                 let gk = Vector3::from_column_slice(&get(&gs, &info, "phi_k_hat"));
-                let pa: Vector2<f64> = ps.vector(paper_vr::PHI_A_HAT);
+                let pa: Vector2<f64> = ps.vector(paper_vars().phi_a_hat.vr);
                 let ga = Vector2::from_column_slice(&get(&gs, &info, "phi_a_hat"));
                 let dev = ((gu - pu).amax() / (1.0 + pu.amax()))
                     .max((gk - pk).amax())

@@ -18,17 +18,19 @@ use std::sync::Arc;
 use nalgebra::{Matrix3, SVector, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::plant::Plant;
+use super::plant::KtSource;
 use super::robot_resources::RobotResources;
 use crate::chain::dynamics::forward_dynamics;
 use crate::chain::kinematics::{forward_kinematics, jacobian, task_position};
 use crate::chain::{BodyInertia, Chain, ChainData, Joint, JointKind, Task};
 use crate::fmi2::model::{DefaultExperiment, Log, Model, ModelInfo, StepOutcome, Store};
-use crate::fmi2::variables::{EnumerationType, Integer, Reals, TableBuilder, VarSpec};
+use crate::fmi2::variables::{EnumerationType, Integer, OptionEnum, Reals, TableBuilder, VarSpec};
 
 /// The enumeration `kt_source` takes its items from: the paper plant's, so both plants
 /// read the same start values.
-const ACTUATOR_GAIN_SOURCE: EnumerationType = Plant::ENUMERATIONS[0];
+fn actuator_gain_source() -> EnumerationType {
+    KtSource::enumeration()
+}
 /// Item 1 of [`ACTUATOR_GAIN_SOURCE`]: KT from the schedule parameters.
 const KT_FROM_SCHEDULE: i32 = 1;
 
@@ -374,7 +376,7 @@ pub fn table<const N: usize>(chain: &Chain<N>) -> (Vec<VarSpec>, PlantVariables)
     );
     let kt_source = b.borrow_mut().enum_parameter(
         "kt_source",
-        ACTUATOR_GAIN_SOURCE.name,
+        actuator_gain_source().name,
         1,
         "Where KT comes from: the schedule parameters or the KT input",
     );
@@ -421,7 +423,7 @@ fn info_for<const N: usize>(identifier: &str, chain: &Chain<N>) -> (ModelInfo, P
             chain.name, chain.tip_link, chain.task
         )),
         variables: variables.into(),
-        enumerations: vec![ACTUATOR_GAIN_SOURCE].into(),
+        enumerations: vec![actuator_gain_source()].into(),
         default_experiment: DefaultExperiment {
             start_time: 0.0,
             stop_time: 20.0,

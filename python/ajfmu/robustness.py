@@ -632,7 +632,8 @@ min(h\*, b); the last column checks it against the measured boundary, given as t
 
 {pred}
 
-**The FMU's online step-size check** (docs/design.md, "Online step-size check"): the
+**The FMU's online step-size check** (docs/design.md, "Online step-size check"; option
+`step_check = online`, which the driver turns on for every run): the
 controller's output `step_bound`, the bound from the current estimates and state at every
 step, recorded by the driver along the same runs (its minimum over the run, and the first
 time it fell below h, which is when the FMU logs its one logStepSize warning), with

@@ -19,6 +19,7 @@ use adaptive_jacobian_fmu::chain::kinematics::{forward_kinematics, jacobian, tas
 use adaptive_jacobian_fmu::chain::{Chain, ChainData, Task};
 use adaptive_jacobian_fmu::fmi2::guid;
 use adaptive_jacobian_fmu::fmi2::model::ModelInfo;
+use adaptive_jacobian_fmu::fmi2::resources::file_uri;
 use adaptive_jacobian_fmu::models::robot_controller::{model_info, RobotController3};
 use adaptive_jacobian_fmu::models::robot_resources::RobotResources;
 use nalgebra::SVector;
@@ -108,7 +109,7 @@ fn allocations_per_run(robot: &RobotResources, law: i32) -> usize {
     let law_vr = vrs(&info, ["law"]);
     let name = CString::new("controller").unwrap();
     let guid = CString::new(guid(&info)).unwrap();
-    let location = CString::new(format!("file://{}/resources", dir.path().display())).unwrap();
+    let location = CString::new(file_uri(&dir.path().join("resources"))).unwrap();
     let callbacks = support::callbacks();
     let mut theta: SVector<f64, 3> = SVector::zeros();
     let mut theta_dot: SVector<f64, 3> = SVector::zeros();

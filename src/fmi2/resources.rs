@@ -1,7 +1,7 @@
 //! `fmuResourceLocation` (FMI 2.0.5 §2.1.5): the URI of the unzipped FMU's `resources`
 //! folder, turned into a local path for the models that read files there.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The local folder named by a `file:` URI, if it is one: `file:///abs/path`,
 /// `file://localhost/abs/path`, `file:/abs/path` (the form some masters write), Windows'
@@ -38,6 +38,27 @@ pub fn resource_dir(uri: &str) -> Option<PathBuf> {
     Some(PathBuf::from(local))
 }
 
+/// The `file:` URI of a local absolute path, the inverse of [`resource_dir`]:
+/// `file:///tmp/x` on Unix, `file:///C:/dir/x` for `C:\dir\x` on Windows (backslashes
+/// become slashes), every byte but the unreserved ones, `/` and a drive's `:` %-escaped.
+pub fn file_uri(path: &Path) -> String {
+    let text = path.to_string_lossy().replace('\\', "/");
+    let bytes = text.as_bytes();
+    let drive = bytes.len() >= 2 && bytes[0].is_ascii_alphabetic() && bytes[1] == b':';
+    let mut uri = String::from(if drive { "file:///" } else { "file://" });
+    for (i, &b) in bytes.iter().enumerate() {
+        let keep = b.is_ascii_alphanumeric()
+            || matches!(b, b'-' | b'.' | b'_' | b'~' | b'/')
+            || (drive && i == 1);
+        if keep {
+            uri.push(b as char);
+        } else {
+            uri.push_str(&format!("%{b:02X}"));
+        }
+    }
+    uri
+}
+
 fn percent_decode(s: &str) -> Option<String> {
     let mut out = Vec::with_capacity(s.len());
     let bytes = s.as_bytes();
@@ -57,7 +78,25 @@ fn percent_decode(s: &str) -> Option<String> {
 
 #[cfg(test)]
 mod tests {
-    use super::resource_dir;
+    use super::{file_uri, resource_dir};
+
+    #[test]
+    fn file_uri_is_the_inverse_of_resource_dir() {
+        use std::path::{Path, PathBuf};
+        for path in ["/tmp/fmu/resources", "/tmp/a dir/%x#y/r\u{e9}s", "/"] {
+            let uri = file_uri(Path::new(path));
+            assert!(uri.starts_with("file:///"), "{uri}");
+            assert!(!uri.contains(' ') && !uri.contains('#'), "{uri}");
+            assert_eq!(resource_dir(&uri), Some(PathBuf::from(path)), "{uri}");
+        }
+        // A Windows path (as wine and Windows give it), whatever the host platform.
+        let uri = file_uri(Path::new("C:\\users\\me\\Temp\\.tmp1\\resources"));
+        assert_eq!(uri, "file:///C:/users/me/Temp/.tmp1/resources");
+        assert_eq!(
+            resource_dir(&uri),
+            Some(PathBuf::from("C:/users/me/Temp/.tmp1/resources"))
+        );
+    }
     use std::path::PathBuf;
 
     #[test]

@@ -426,25 +426,6 @@ impl Controller {
         }
         true
     }
-
-    /// Logs a warning when Ĵ becomes nearly singular (once per episode).
-    fn note_singularity(&mut self, damped: bool, time: f64, log: &mut dyn Log) -> bool {
-        if damped && !self.singular_warned {
-            self.singular_warned = true;
-            if log.enabled(Category::Warning) {
-                log.warning(&format!(
-                    "t = {time}: the estimated Jacobian J(theta; phi_k_hat) is nearly singular \
-                 (|det| < singularity_threshold); using the damped inverse J^T (J J^T + \
-                 threshold I)^-1 until it recovers"
-                ));
-            }
-            return true;
-        }
-        if !damped {
-            self.singular_warned = false;
-        }
-        false
-    }
 }
 
 fn check_finite(store: &Store, name: &str, first: u32, len: usize) -> Result<(), String> {
@@ -743,7 +724,7 @@ impl Model for Controller {
                 );
             }
         }
-        self.note_singularity(damped, time, log);
+        super::note_singularity(&mut self.singular_warned, damped, time, log);
         Ok(())
     }
 
@@ -798,7 +779,8 @@ impl Model for Controller {
                 terminate: false,
             };
         }
-        let warned = self.note_singularity(out.jacobian_damped, time, log);
+        let warned =
+            super::note_singularity(&mut self.singular_warned, out.jacobian_damped, time, log);
         let warned = self.check_step(step, log) || warned;
         let warned = match online {
             Some((parts, plant)) => {

@@ -25,6 +25,33 @@ pub const MEASUREMENTS: [&str; 8] = [
 /// The controller output that drives the plant, and the plant input (same names).
 pub const CURRENTS: [&str; 2] = ["u[1]", "u[2]"];
 
+/// Logs a warning when the controller's Ĵ becomes nearly singular, once per episode
+/// (`warned` is set until Ĵ recovers); returns whether it warned. Shared by the paper's
+/// controller and the controllers of any arm.
+pub(crate) fn note_singularity(
+    warned: &mut bool,
+    damped: bool,
+    time: f64,
+    log: &mut dyn crate::fmi2::model::Log,
+) -> bool {
+    use crate::fmi2::model::Category;
+    if damped && !*warned {
+        *warned = true;
+        if log.enabled(Category::Warning) {
+            log.warning(&format!(
+                "t = {time}: the estimated Jacobian J(theta; phi_k_hat) is nearly singular \
+                 (|det| < singularity_threshold); using the damped inverse J^T (J J^T + \
+                 threshold I)^-1 until it recovers"
+            ));
+        }
+        return true;
+    }
+    if !damped {
+        *warned = false;
+    }
+    false
+}
+
 #[cfg(test)]
 mod tests {
     use super::{controller::Controller, null::NullController, plant::Plant};

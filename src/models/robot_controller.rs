@@ -29,7 +29,7 @@ use crate::chain::law::{
 };
 use crate::chain::{Chain, ChainData, JointKind, INERTIAL_PARAMETER_NAMES};
 use crate::control::{Law, DEFAULT_SINGULARITY_THRESHOLD};
-use crate::fmi2::model::{Category, DefaultExperiment, Log, Model, ModelInfo, StepOutcome, Store};
+use crate::fmi2::model::{DefaultExperiment, Log, Model, ModelInfo, StepOutcome, Store};
 use crate::fmi2::variables::{Choice, OptionEnum, Reals, TableBuilder};
 
 /// The controller for a robot of N moving joints.
@@ -848,25 +848,6 @@ impl<const N: usize> RobotController<N> {
         out.jacobian_damped
     }
 
-    /// Logs a warning when Ĵ becomes nearly singular (once per episode).
-    fn note_singularity(&mut self, damped: bool, time: f64, log: &mut dyn Log) -> bool {
-        if damped && !self.singular_warned {
-            self.singular_warned = true;
-            if log.enabled(Category::Warning) {
-                log.warning(&format!(
-                    "t = {time}: the estimated Jacobian J(theta; phi_k_hat) is nearly singular \
-                     (|det| < singularity_threshold); using the damped inverse J^T (J J^T + \
-                     threshold I)^-1 until it recovers"
-                ));
-            }
-            return true;
-        }
-        if !damped {
-            self.singular_warned = false;
-        }
-        false
-    }
-
     /// The range checks of `fmi2ExitInitializationMode`.
     fn check_parameters(&self, store: &Store) -> Result<(), String> {
         let robot = self.robot();
@@ -1016,7 +997,7 @@ impl<const N: usize> Model for RobotController<N> {
             return Err("the initial motor current u is not finite".into());
         }
         self.singular_warned = false;
-        self.note_singularity(damped, time, log);
+        super::note_singularity(&mut self.singular_warned, damped, time, log);
         Ok(())
     }
 
@@ -1050,7 +1031,8 @@ impl<const N: usize> Model for RobotController<N> {
                 terminate: false,
             };
         }
-        let warned = self.note_singularity(out.jacobian_damped, time, log);
+        let warned =
+            super::note_singularity(&mut self.singular_warned, out.jacobian_damped, time, log);
         Self::write_outputs(&robot, store, &out);
         Self::write_estimates(&robot, store, &next);
         if let Some(tau) = config.filter_time_constant {

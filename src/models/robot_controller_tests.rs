@@ -6,6 +6,7 @@ use nalgebra::{Vector2, Vector3};
 
 use super::*;
 use crate::chain::Task;
+use crate::fmi2::model::Category;
 use crate::fmi2::variables::{check_table, VarSpec};
 use crate::models::controller::{vars as paper_vars, Controller};
 use crate::robot::{self, ArmGeometry};

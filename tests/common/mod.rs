@@ -241,7 +241,7 @@ pub fn load_archive(path: &Path) -> Loaded {
         .unwrap_or_else(|e| panic!("dlopen of {}: {e}", binary.display()));
     // SAFETY: it is an FMI 2.0 FMU.
     let api = unsafe { Api::load(&lib) };
-    let resources = format!("file://{}/resources", dir.path().display());
+    let resources = adaptive_jacobian_fmu::fmi2::resources::file_uri(&dir.path().join("resources"));
     Loaded {
         identifier,
         guid: CString::new(guid).unwrap(),

@@ -482,6 +482,17 @@ impl<E> Clone for Choice<E> {
 }
 impl<E> Copy for Choice<E> {}
 
+impl<E> Choice<E> {
+    /// A handle at value reference `vr` (for a model's placeholder before its table exists;
+    /// tables make handles with [`TableBuilder::option`]).
+    pub(crate) const fn at(vr: u32) -> Self {
+        Choice {
+            vr,
+            variant: std::marker::PhantomData,
+        }
+    }
+}
+
 /// Builds a variable table in declaration order, computing each variable's value
 /// references (consecutive within each base type, from 0) and returning a typed handle,
 /// so that a model's variables are declared once.
@@ -570,8 +581,7 @@ impl TableBuilder {
         start: impl Into<Cow<'static, [f64]>>,
         description: impl Into<Cow<'static, str>>,
     ) -> Reals {
-        let start = Start::Real(start.into());
-        let vars = self.push_real(name, len, unit, Causality::Parameter, start, description);
+        let vars = self.parameter(name, len, unit, start, description);
         self.variables.last_mut().expect("just pushed").variability = Variability::Tunable;
         vars
     }
@@ -620,10 +630,7 @@ impl TableBuilder {
         description: impl Into<Cow<'static, str>>,
     ) -> Choice<E> {
         let Integer { vr } = self.enum_parameter(name, E::TYPE_NAME, start.to_item(), description);
-        Choice {
-            vr,
-            variant: std::marker::PhantomData,
-        }
+        Choice::at(vr)
     }
 
     /// The table, in declaration order.

@@ -24,15 +24,7 @@ use crate::chain::dynamics::forward_dynamics;
 use crate::chain::kinematics::{forward_kinematics, jacobian, task_position};
 use crate::chain::{BodyInertia, Chain, ChainData, Joint, JointKind, Task};
 use crate::fmi2::model::{DefaultExperiment, Log, Model, ModelInfo, StepOutcome, Store};
-use crate::fmi2::variables::{EnumerationType, Integer, OptionEnum, Reals, TableBuilder, VarSpec};
-
-/// The enumeration `kt_source` takes its items from: the paper plant's, so both plants
-/// read the same start values.
-fn actuator_gain_source() -> EnumerationType {
-    KtSource::enumeration()
-}
-/// Item 1 of [`ACTUATOR_GAIN_SOURCE`]: KT from the schedule parameters.
-const KT_FROM_SCHEDULE: i32 = 1;
+use crate::fmi2::variables::{Choice, OptionEnum, Reals, TableBuilder, VarSpec};
 
 /// θ̈ = M⁻¹ (τ - C θ̇ - g - D θ̇) of `chain` at (q, qd); `None` where M is not positive
 /// definite or the result is not finite. `data` is the workspace (left placed at q).
@@ -160,7 +152,7 @@ pub struct PlantVariables {
     pub damping: Reals,
     pub max_substep: Reals,
     pub max_joint_rate: Reals,
-    pub kt_source: Integer,
+    pub kt_source: Choice<KtSource>,
 }
 
 /// Units of a joint-space quantity per joint kind: (revolute, prismatic).
@@ -374,10 +366,10 @@ pub fn table<const N: usize>(chain: &Chain<N>) -> (Vec<VarSpec>, PlantVariables)
         "A joint rate beyond this (rad/s, or m/s for a prismatic joint) counts as \
          divergence: the step is discarded",
     );
-    let kt_source = b.borrow_mut().enum_parameter(
+    // The paper plant's option enum, so both plants read the same start values.
+    let kt_source = b.borrow_mut().option(
         "kt_source",
-        actuator_gain_source().name,
-        1,
+        KtSource::Schedule,
         "Where KT comes from: the schedule parameters or the KT input",
     );
     let vars = PlantVariables {
@@ -423,7 +415,7 @@ fn info_for<const N: usize>(identifier: &str, chain: &Chain<N>) -> (ModelInfo, P
             chain.name, chain.tip_link, chain.task
         )),
         variables: variables.into(),
-        enumerations: vec![actuator_gain_source()].into(),
+        enumerations: vec![KtSource::enumeration()].into(),
         default_experiment: DefaultExperiment {
             start_time: 0.0,
             stop_time: 20.0,
@@ -488,7 +480,7 @@ impl<const N: usize> Default for Robot<N> {
                 damping: none,
                 max_substep: none,
                 max_joint_rate: none,
-                kt_source: Integer { vr: 0 },
+                kt_source: Choice::at(0),
             },
         }
     }
@@ -546,7 +538,7 @@ impl<const N: usize> RobotPlant<N> {
     /// KT at time `t`: the schedule, or the input.
     fn actuator_gain(&self, store: &Store, t: f64) -> SVector<f64, N> {
         let v = &self.robot.vars;
-        if store.integer(v.kt_source.vr) != KT_FROM_SCHEDULE {
+        if store.option(v.kt_source) == KtSource::Input {
             store.vector(v.kt.vr)
         } else if t < store.real(v.t_kt1.vr) {
             store.vector(v.kt0.vr)

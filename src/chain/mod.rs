@@ -97,6 +97,21 @@ pub struct Joint {
     pub origin_translation: Vector3<f64>,
     /// Viscous friction coefficient (URDF `<dynamics damping>`), N m s/rad or N s/m.
     pub damping: f64,
+    /// The URDF's `<limit>` of the joint, where it gives one.
+    pub limits: JointLimits,
+}
+
+/// A joint's limits as its URDF `<limit>` states them; `None` where the URDF gives none
+/// (a `continuous` joint has no position limits; urdf-rs reads an absent attribute as 0,
+/// so a zero effort or velocity, or `lower >= upper`, counts as not given).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JointLimits {
+    /// `(lower, upper)`, rad or m, with lower < upper.
+    pub position: Option<(f64, f64)>,
+    /// Largest joint torque or force, N m or N.
+    pub effort: Option<f64>,
+    /// Largest joint rate, rad/s or m/s.
+    pub velocity: Option<f64>,
 }
 
 /// The 10 inertial parameters of a body in its own frame, in Pinocchio's order

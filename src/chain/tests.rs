@@ -420,3 +420,39 @@ fn bad_descriptions_name_the_element() {
         Err(ChainError::UnknownTask { .. })
     ));
 }
+
+/// The `<limit>` elements of the robot descriptions, as their URDF texts state them.
+#[test]
+fn joint_limits_are_read_as_the_urdf_states_them() {
+    let scara = scara();
+    let limits: Vec<_> = scara.joints.iter().map(|j| j.limits).collect();
+    assert_eq!(limits[0].position, Some((-2.9, 2.9)));
+    assert_eq!(limits[1].effort, Some(30.0));
+    assert_eq!(limits[2].position, Some((-0.2, 0.0)));
+    assert_eq!(limits[2].velocity, Some(1.0));
+    // A continuous joint has no position limits; an absent effort (read as 0) is none, and
+    // so are lower = upper (both absent).
+    let link = |name: &str| {
+        format!(
+            r#"<link name="{name}"><inertial><mass value="1"/><origin xyz="0.5 0 0"/>
+            <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>"#
+        )
+    };
+    let xml = format!(
+        r#"<robot name="c"><link name="base"/>{}{}<link name="tool"/>
+      <joint name="j1" type="continuous"><parent link="base"/><child link="a1"/>
+        <axis xyz="0 0 1"/><limit effort="0" velocity="3"/></joint>
+      <joint name="j2" type="revolute"><parent link="a1"/><child link="a2"/>
+        <origin xyz="1 0 0"/><axis xyz="0 0 1"/><limit effort="5" velocity="2"/></joint>
+      <joint name="t" type="fixed"><parent link="a2"/><child link="tool"/>
+        <origin xyz="1 0 0"/></joint></robot>"#,
+        link("a1"),
+        link("a2")
+    );
+    let d = super::urdf::read_description(&xml, "tool", Task::Xy).unwrap();
+    assert_eq!(d.joints[0].limits.position, None);
+    assert_eq!(d.joints[0].limits.effort, None);
+    assert_eq!(d.joints[0].limits.velocity, Some(3.0));
+    assert_eq!(d.joints[1].limits.position, None);
+    assert_eq!(d.joints[1].limits.effort, Some(5.0));
+}

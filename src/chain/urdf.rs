@@ -7,7 +7,9 @@ use std::collections::HashMap;
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
-use super::{BodyInertia, Chain, ChainError, Joint, JointKind, KinematicParameter, Task};
+use super::{
+    BodyInertia, Chain, ChainError, Joint, JointKind, JointLimits, KinematicParameter, Task,
+};
 
 /// A chain of any length, before it is fixed into a `Chain<N>`.
 #[derive(Clone, Debug, PartialEq)]
@@ -188,6 +190,7 @@ pub fn read_description(
                         element: format!("dynamics of joint '{}'", joint.name),
                     });
                 }
+                let limits = joint_limits(joint)?;
                 joints.push(Joint {
                     name: joint.name.clone(),
                     child_link: child.name.clone(),
@@ -200,6 +203,7 @@ pub fn read_description(
                     origin_rotation: acc_rotation * r,
                     origin_translation: acc_translation + acc_rotation * p,
                     damping,
+                    limits,
                 });
                 bodies.push(link_inertia(child)?);
                 acc_rotation = Matrix3::identity();
@@ -369,4 +373,28 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<BodyInertia, ChainError> {
         c,
         r * inertia_com * r.transpose(),
     ))
+}
+
+/// The `<limit>` of a moving joint: position limits for `revolute` and `prismatic` joints
+/// (none for `continuous`), effort and velocity where positive; a non-finite value is an
+/// error naming the joint.
+fn joint_limits(joint: &urdf_rs::Joint) -> Result<JointLimits, ChainError> {
+    let l = &joint.limit;
+    for value in [l.lower, l.upper, l.effort, l.velocity] {
+        if !value.is_finite() {
+            return Err(ChainError::NotFinite {
+                element: format!("limit of joint '{}'", joint.name),
+            });
+        }
+    }
+    let bounded = matches!(
+        joint.joint_type,
+        urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic
+    );
+    let positive = |v: f64| (v > 0.0).then_some(v);
+    Ok(JointLimits {
+        position: (bounded && l.lower < l.upper).then_some((l.lower, l.upper)),
+        effort: positive(l.effort),
+        velocity: positive(l.velocity),
+    })
 }

@@ -498,6 +498,7 @@ fn placeholder_chain<const N: usize>() -> Chain<N> {
             origin_rotation: Matrix3::identity(),
             origin_translation: Vector3::zeros(),
             damping: 0.0,
+            limits: Default::default(),
         }),
         bodies: [BodyInertia::zero(); N],
         tip_link: String::new(),

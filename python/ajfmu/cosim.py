@@ -465,16 +465,69 @@ def _run_case_kw(kw):
     return run_case(**kw)
 
 
-def run_many(specs, jobs=None):
+def run_many(specs, jobs=None, progress=None):
     """run_case(**spec) for every spec, in `jobs` worker processes (default: CPU count).
 
     Returns the results in the order of `specs`. Each worker extracts the FMUs once.
+    `progress`: a label for a progress bar (tqdm, on stderr) of the finished runs; none
+    without it.
     """
     specs = list(specs)
     jobs = jobs or os.cpu_count() or 1
-    if jobs == 1 or len(specs) == 1:
-        return [run_case(**kw) for kw in specs]
-    from concurrent.futures import ProcessPoolExecutor
+    bar = None
+    if progress:
+        from tqdm import tqdm
 
-    with ProcessPoolExecutor(max_workers=min(jobs, len(specs))) as pool:
-        return list(pool.map(_run_case_kw, specs))
+        bar = tqdm(total=len(specs), desc=progress, unit="run")
+    try:
+        if jobs == 1 or len(specs) == 1:
+            results = []
+            for kw in specs:
+                results.append(run_case(**kw))
+                if bar is not None:
+                    bar.update()
+            return results
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        with ProcessPoolExecutor(max_workers=min(jobs, len(specs))) as pool:
+            futures = [pool.submit(_run_case_kw, kw) for kw in specs]
+            for f in as_completed(futures):
+                if bar is not None:
+                    bar.update()
+            return [f.result() for f in futures]
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def main(argv=None):
+    """`ajfmu run`: one closed loop of the paper's cases; prints its RMSE (43)."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description="One closed loop of the paper's canonical cases "
+                                 "(control-law.md): the controller drives the plant "
+                                 "(Gauss-Seidel, fmpy); prints the RMSE (43) and the error "
+                                 "at the end.")
+    ap.add_argument("law", choices=("proposed", "22", "41", "42"))
+    ap.add_argument("case", type=int, choices=(1, 2))
+    ap.add_argument("--controller", choices=("fmu", "python"), default="fmu")
+    ap.add_argument("--plant", choices=("fmu", "python"), default="fmu")
+    ap.add_argument("--h", type=float, default=cases.H_CANONICAL,
+                    help="communication step (s), default 1e-4")
+    ap.add_argument("--t-end", type=float, default=cases.T_END, help="end time (s)")
+    ap.add_argument("--csv", help="write t, x1, x2, xd1, xd2, u1, u2 to this file")
+    a = ap.parse_args(argv)
+    r = run_case(a.law, a.case, controller=a.controller, plant=a.plant, h=a.h,
+                 t_end=a.t_end)
+    if r["diverged_at"] is not None:
+        print(f"diverged at t = {r['diverged_at']:.4f} s: {r['diverged_because']}")
+        return 1
+    e1, e2 = rmse(r)
+    print(f"law {a.law}, case {a.case}, h = {a.h:g} s, {a.controller} controller, {a.plant} "
+          f"plant: RMSE x1 {e1:.6f} m, x2 {e2:.6f} m; |x - xd| at {a.t_end:g} s "
+          f"{1e3 * error_norm_at_end(r):.4f} mm")
+    if a.csv:
+        table = np.column_stack([r["t"], r["x"], r["xd"], r["u"]])
+        np.savetxt(a.csv, table, delimiter=",", header="t,x1,x2,xd1,xd2,u1,u2", comments="")
+        print(f"wrote {a.csv}")
+    return 0

@@ -113,10 +113,10 @@ def write_csv(path, names, rows):
             w.writerow([point(k)] + [float(v) for v in row])
 
 
-def main():
+def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=OUT_DIR)
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     inputs = closed_loop_inputs()
     for model, rows in inputs.items():
         d = args.out / model

@@ -21,7 +21,7 @@ and converges at least as fast (underdamped, Re λ = -(α + φκ)/2). Nothing in
 looks at the study's outcome: it needs α, φ, the desired circle and the nominal
 kinematics. The fast loop is checked separately (the online step-size check).
 
-    PYTHONPATH=python .venv/bin/python -m ajfmu.gamma_k_rule     (prints the rule's numbers)
+    ajfmu gamma-k-rule     (prints the rule's numbers)
 """
 import math
 
@@ -90,7 +90,10 @@ def slow_root(alpha, phi, gamma, sigma2):
     return max(np.roots([1.0, alpha + phi * kappa, kappa]).real)
 
 
-def main():
+def main(argv=None):
+    import argparse
+
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args(argv)
     ev = averaged_excitation()
     print(f"averaged excitation mean(Yk^T Yk) over the circle: eigenvalues {np.round(ev, 4)} (rad/s)^2")
     for case, alpha, phi, gk in ((1, 3.2, 0.11, 2.8), (2, 3.5, 0.11, 2.5)):

@@ -6,7 +6,7 @@ step_check_phi_k) and P = J(θ; ϕ̂k); then min 2 Re λ/|λ|² over the eigenva
 M(θ)⁻¹ KT K⁻¹ G, minimised over the first 0.1 s of a run of the Python twins at the
 paper's start pose, with KT = diag(1.2, 1) (the KT in effect for t < 5 s in both cases).
 
-    PYTHONPATH=python .venv/bin/python -m ajfmu.online_twin      (about a minute)
+    ajfmu online-twin      (about a minute)
 """
 import math
 
@@ -67,7 +67,10 @@ def transient_bounds(law, case, h, kt=(1.2, 1.0), t_end=0.1, every=5):
     return out
 
 
-def main():
+def main(argv=None):
+    import argparse
+
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args(argv)
     for law, case, h in (("42", 2, 1e-4), ("42", 2, 5e-4), ("42", 1, 1e-4), ("42", 1, 4e-4),
                          ("proposed", 1, 1e-4)):
         r = transient_bounds(law, case, h)

@@ -1,17 +1,21 @@
 """Reproduce the paper's Table 1 and Figures 1-4 with the two FMUs.
 
-    PYTHONPATH=python .venv/bin/python -m ajfmu.reproduce [--h 1e-4] [--out out]
+    ajfmu reproduce [--h 1e-4] [--out out] [--jobs N] [--update-docs]
 
 Runs the canonical cases of control-law.md at h = 1e-4 s: the proposed law (22) and
 the comparison laws (41) and (42), each in cases 1 and 2, with the controller FMU driving
 the plant FMU (Gauss-Seidel, fmpy). Every run is repeated with the independent Python
 models (controller and arm) as a cross-check. Prints the RMSE table (43) beside the
-paper's Table 1 and writes out/table1.json, out/table1.md and out/figure1..4.png.
+paper's Table 1 and writes out/table1.json, out/table1.md and out/figure1..4.png, and
+says whether the numbers are those of the committed docs/results/table1.json (bit for bit).
+`--update-docs` also copies them to docs/results/ (what README.md shows), without the wall
+times, so that a rerun of the same code leaves docs/results/ as it was.
 """
 
 import argparse
 import json
 import math
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -217,6 +221,37 @@ def write_figures(results, out):
 
 # ---------------------------------------------------------------------------------------
 
+DOCS_RESULTS = cosim.REPO / "docs" / "results"
+
+
+def committed_rows(rows):
+    """The rows as docs/results/table1.json keeps them: without the wall times, which change
+    from run to run."""
+    return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]
+
+
+def compare_with_committed(rows, path=DOCS_RESULTS / "table1.json"):
+    """The names of the runs whose numbers differ (in any bit) from `path`'s; None if
+    there is no such file."""
+    if not path.is_file():
+        return None
+    old = {r["name"]: r for r in committed_rows(json.loads(path.read_text()))}
+    new = committed_rows(json.loads(json.dumps(rows)))
+    return [r["name"] for r in new if old.get(r["name"]) != r] + \
+        [name for name in old if name not in {r["name"] for r in new}]
+
+
+def update_docs(out, figures):
+    """Copies the results in `out` to docs/results/ (table1.json without wall times)."""
+    DOCS_RESULTS.mkdir(parents=True, exist_ok=True)
+    rows = json.loads((out / "table1.json").read_text())
+    (DOCS_RESULTS / "table1.json").write_text(json.dumps(committed_rows(rows), indent=2)
+                                              + "\n")
+    for p in [out / "table1.md", *figures]:
+        shutil.copyfile(p, DOCS_RESULTS / p.name)
+    print(f"copied table1.json (without wall times), table1.md and the figures to "
+          f"{DOCS_RESULTS}")
+
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -226,6 +261,8 @@ def main(argv=None):
     ap.add_argument("--jobs", type=int, default=None, help="worker processes")
     ap.add_argument("--no-python-crosscheck", action="store_true",
                     help="skip the runs with the Python models")
+    ap.add_argument("--update-docs", action="store_true",
+                    help="also copy the results to docs/results/ (README.md's copy)")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     for p in (cosim.CONTROLLER_FMU, cosim.PLANT_FMU):
@@ -236,7 +273,7 @@ def main(argv=None):
     specs = canonical_specs(args.h)
     if not args.no_python_crosscheck:
         specs += canonical_specs(args.h, controller="python", plant="python")
-    results = cosim.run_many(specs, args.jobs)
+    results = cosim.run_many(specs, args.jobs, progress="closed loops")
     fmu_results, py_results = results[:6], results[6:] or None
     rows = table_rows(fmu_results, py_results, args.h)
 
@@ -252,6 +289,15 @@ def main(argv=None):
     print(f"wrote {args.out / 'table1.json'}, {args.out / 'table1.md'}, "
           + ", ".join(str(p.name) for p in figures)
           + f" ({time.perf_counter() - wall:.0f} s)")
+    differ = compare_with_committed(rows)
+    if differ is None:
+        print("no docs/results/table1.json to compare with")
+    elif differ:
+        print("differs from docs/results/table1.json in: " + ", ".join(differ))
+    else:
+        print("same numbers as docs/results/table1.json, bit for bit")
+    if args.update_docs:
+        update_docs(args.out, figures)
 
 
 if __name__ == "__main__":

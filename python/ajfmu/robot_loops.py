@@ -208,3 +208,23 @@ def figure(results, path):
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
+
+
+def main(argv=None):
+    """`ajfmu robot-loops` (scripts/robot-loops): the closed loops, docs/robot-loops.md's
+    table and docs/results/robot_loops.png."""
+    import argparse
+    from pathlib import Path
+
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args(argv)
+    root = Path(__file__).resolve().parents[2]
+    today = today_table1(root / "docs/results/table1.json")
+    paper = [paper_run(law, case) for law, case in PAPER_RUNS]
+    spatial = spatial_runs()
+    figure([paper[0]] + spatial, root / "docs/results/robot_loops.png")
+    doc = root / "docs/robot-loops.md"
+    text = doc.read_text()
+    start, end = "<!-- robot-loops-table -->\n", "<!-- /robot-loops-table -->"
+    i, j = text.index(start) + len(start), text.index(end)
+    doc.write_text(text[:i] + table(paper, spatial, today) + text[j:])
+    print(f"wrote {doc} and docs/results/robot_loops.png")

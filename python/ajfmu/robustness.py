@@ -1,6 +1,6 @@
 """The robustness study of issue 9: writes docs/robustness.md and its figures.
 
-    scripts/robustness            (= PYTHONPATH=python .venv/bin/python -m ajfmu.robustness)
+    scripts/robustness            (= ajfmu robustness)
 
 Every run is a closed loop of the packaged AdaptiveJacobianController.fmu and
 PlanarArmPlant.fmu, driven by the native driver examples/robustness_study (Gauss-Seidel over
@@ -23,6 +23,15 @@ from ajfmu.step_modes import T_TRANSIENT, along_run_boundary
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 OUT = ROOT / "out" / "robustness"
+# The native driver (examples/robustness_study), built by scripts/robustness.
+STUDY = ROOT / "target" / "release" / "examples" / "robustness_study"
+
+
+def study_binary():
+    if not STUDY.is_file():
+        raise SystemExit(f"{STUDY} is missing: build it with "
+                         "`cargo build --release --example robustness_study`")
+    return str(STUDY)
 DOC = ROOT / "docs" / "robustness.md"
 FIG = ROOT / "docs" / "robustness"
 
@@ -211,9 +220,8 @@ def run(jobs, fmu_dir=None, reuse=None):
     t = time.time()
     (OUT / "seconds.txt").unlink(missing_ok=True)
     extra = ["--fmu-dir", str(fmu_dir)] if fmu_dir else []
-    subprocess.run(["cargo", "run", "--quiet", "--release", "--example", "robustness_study",
-                    "--", "--jobs", str(jobs), *extra, str(plan), str(out)], cwd=ROOT,
-                   check=True)
+    subprocess.run([study_binary(), "--jobs", str(jobs), *extra, str(plan), str(out)],
+                   cwd=ROOT, check=True)
     seconds = time.time() - t
     (OUT / "seconds.txt").write_text(f"{seconds:.0f}\n")
     REUSED.unlink(missing_ok=True)
@@ -659,7 +667,7 @@ The paper setting at its start pose with only u_max = {U_MAX:g} A added:
     print(f"wrote {DOC}")
 
 
-def main():
+def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--fmu-dir", help="the FMUs to run (default target/fmu)")
@@ -667,14 +675,14 @@ def main():
                     help="copy the paper setting's grid rows from an earlier runs.csv")
     ap.add_argument("--report-only", action="store_true",
                     help="rebuild docs/robustness.md from out/robustness/runs.csv")
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     if a.report_only:
         t = OUT / "seconds.txt"
         report(OUT / "runs.csv", float(t.read_text()) if t.exists() else math.nan)
     else:
         path, seconds = run(a.jobs, a.fmu_dir, a.reuse_paper_grid)
         from ajfmu import gamma_k_probe  # the side experiment of the report's "Targets"
-        gamma_k_probe.main(a.fmu_dir)
+        gamma_k_probe.main([], a.fmu_dir)
         report(path, seconds)
 
 

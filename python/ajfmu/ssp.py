@@ -268,7 +268,10 @@ def run_ecos(ssp_path=SSP, case=1, t_end=cases.T_END, every=10):
     return a[:, 0], a[:, 1:3]
 
 
-def main():
+def main(argv=None):
+    import argparse
+
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args(argv)
     print(f"{SSP.relative_to(REPO)} in libcosim, 20 s, h = {H} s, and in fmpy")
     for case in (1, 2):
         values = parameter_set(SSP, case)

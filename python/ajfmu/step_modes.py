@@ -10,8 +10,10 @@ the estimates and θ held; with λ the eigenvalues of (I - J_ww)/h the explicit-
 velocity-dependent term of u (Ĉ(θ, θ̇) θ̇r and M̂ θ̈r in Yd ϕ̂d, through ϕ̂d and the
 φ Γk term of dĴ/dt), which the initialization bound cannot see because ϕ̂d(0) = 0.
 
-    python -m ajfmu.step_modes [law case [h [T]]]      (default: every law, both cases)
-    python -m ajfmu.step_modes robust [law case]       (the robust setting, Γk x 1 ... 32)
+    ajfmu step-modes [law case [h [T]]]      (default: every law, both cases)
+
+The same bound in the robustness study's robust setting with Γk x 1 ... 32:
+`ajfmu gamma-k-probe --bounds [LAW CASE]` (ajfmu/gamma_k_probe.py).
 """
 
 import math
@@ -109,27 +111,11 @@ def along_run_boundary(law, case, steps):
     return h_ok, b_ok, None
 
 
-def robust_gamma_k(law="22", case=2, multipliers=(1, 4, 8, 16, 32), t_end=4.0):
-    """The along-run bound of the study's robust setting (h = 1 ms, smooth start) at the
-    paper's start pose with Γk multiplied by each of `multipliers`: [(multiplier, b)]."""
-    from ajfmu import robustness
-    c, p = robustness.robust_params(law, case)
-    gk = 2.8 if case == 1 else 2.5  # the paper's Γk of the case (control-law.md)
-    out = []
-    for m in multipliers:
-        cc = {**c, **{f"Gamma_k[{i}]": gk * m for i in (1, 2, 3)}}
-        b = min_velocity_step_bound(robustness.LAW_NAMES[law], case, robustness.H_ROBUST,
-                                    t_end, every=10, controller=cc, plant=p)[0]
-        out.append((m, b))
-    return out
-
-
-def main(argv):
-    if argv[:1] == ["robust"]:
-        law, case = (argv[1], int(argv[2])) if len(argv) > 2 else ("22", 2)
-        for m, b in robust_gamma_k(law, case):
-            print(f"robust setting, law ({law}) case {case}, Γk x {m}: along-run bound over "
-                  f"the first 4 s at h = 1 ms: {b * 1e3:.2f} ms")
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] in (["-h"], ["--help"]):
+        print("usage: ajfmu step-modes [LAW CASE [H [T_END]]]\n\n"
+              + __doc__.splitlines()[0])
         return
     runs = [(law, case) for law in ("proposed", "41", "42") for case in (1, 2)]
     h, t_end = 1e-4, 0.1

@@ -1,6 +1,6 @@
 """The two studies of issue #3, and docs/reproduction.md.
 
-    PYTHONPATH=python .venv/bin/python -m ajfmu.studies [--out out] [--doc docs/reproduction.md]
+    ajfmu studies [--out out] [--doc docs/reproduction.md]
         [--driver sweep|fmpy] [--scheduler tcp://HOST:PORT] [--jobs N]
 
 1. Communication step: every law in both cases at h in {1e-3, 5e-4, 2e-4, 1e-4, 5e-5} s:

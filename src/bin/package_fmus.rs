@@ -1,6 +1,6 @@
 //! Packs the built shared libraries into `.fmu` archives.
 //!
-//! Usage: `package-fmus [--profile NAME] [--out DIR] [--platforms linux64,win64]
+//! Usage: `package-fmus [--profile NAME] [--out DIR] [--platforms linux64,win64] [--host]
 //! [--write-descriptions]`, or `package-fmus --interface-tables` (the Markdown tables of
 //! README.md) (run by `scripts/build-fmus` after the cross builds). `--write-descriptions`
 //! also regenerates `modelDescription/*.xml`, which a test compares with the variable tables.
@@ -9,6 +9,9 @@
 //! `target/x86_64-unknown-linux-gnu/<profile>/`) and `binaries/win64/<id>.dll` (from
 //! `target/win64/x86_64-win7-windows-gnu/<profile>/`), stripped; their debug info is kept
 //! beside the FMUs in `target/fmu-debug/<platform>/` (linked by `.gnu_debuglink`).
+//! `--host` takes the linux64 binaries from a host build without `--target`
+//! (`target/<profile>/`, e.g. the `fmu-dev` profile of `scripts/build-fmus --dev`): linked
+//! against this machine's glibc, for development and `scripts/reproduce`, not for shipping.
 //! `documentation/index.html` is generated from the variable table and
 //! `docs/fmu/<id>.html`; `documentation/licenses/` gets LICENSE-MIT, LICENSE-APACHE and
 //! THIRD-PARTY.txt (the crates linked into the binaries, from `cargo tree`).
@@ -63,6 +66,14 @@ const PLATFORMS: &[Platform] = &[
         objcopy: "x86_64-w64-mingw32-objcopy",
     },
 ];
+
+/// linux64 from a host build (`--host`): cargo without `--target` puts it in target/<profile>/.
+const HOST_LINUX64: Platform = Platform {
+    name: "linux64",
+    target_dir: "",
+    extension: "so",
+    objcopy: "objcopy",
+};
 
 /// The cdylib crates of the controller, plant and null FMUs.
 const CRATES: &[&str] = &[
@@ -326,6 +337,7 @@ fn main() {
         .join("ssp")
         .join(format!("{}.ssp", ssp::SYSTEM_NAME));
     let mut write_descriptions = false;
+    let mut host = false;
     let mut robot: Option<RobotRequest> = None;
     fn robot_request(robot: &mut Option<RobotRequest>) -> &mut RobotRequest {
         robot.get_or_insert_with(RobotRequest::default)
@@ -339,6 +351,7 @@ fn main() {
             "--ssp-out" => ssp_out = PathBuf::from(args.next().expect("--ssp-out needs a value")),
             "--check-ssp" => check_ssp(Path::new(&args.next().expect("--check-ssp needs a file"))),
             "--write-descriptions" => write_descriptions = true,
+            "--host" => host = true,
             "--robot" => {
                 robot_request(&mut robot).robot =
                     PathBuf::from(args.next().expect("--robot needs a URDF file"))
@@ -366,6 +379,7 @@ fn main() {
     let mut platforms = Vec::new();
     for name in platform_names.split(',') {
         match PLATFORMS.iter().find(|p| p.name == name) {
+            Some(p) if host && p.name == "linux64" => platforms.push(&HOST_LINUX64),
             Some(p) => platforms.push(p),
             None => {
                 eprintln!("package-fmus: unknown platform {name:?} (linux64, win64)");

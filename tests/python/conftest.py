@@ -15,6 +15,12 @@ sys.path.insert(0, str(REPO / "python"))
 from ajfmu import cosim  # noqa: E402
 
 
+def pytest_configure(config):
+    # The fast tier (scripts/test --fast) runs `pytest -m "not slow"`.
+    config.addinivalue_line(
+        "markers", "slow: takes more than about 10 s (left out by scripts/test --fast)")
+
+
 def _require(path):
     assert path.is_file(), f"{path} is missing: build the FMUs with scripts/build-fmus"
     return path

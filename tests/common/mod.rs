@@ -1,5 +1,6 @@
 //! Shared helpers of the conformance tests: they load the REAL packaged FMUs
-//! (`target/fmu/*.fmu`, built by `scripts/build-fmus`) and drive them through the C ABI
+//! (`target/fmu/*.fmu`, built on demand by [`fresh::ensure_fmus_built`] in tests, by
+//! `scripts/build-fmus` otherwise) and drive them through the C ABI
 //! only, as a master would. [`load_archive`] is the one FMU loader of the project's
 //! tests, benchmark and examples (benches/fmu_step/fmu.rs builds on it). Nothing here links the models' Rust code into the test: the
 //! library crate is used only for value-reference constants and the variable table
@@ -14,6 +15,9 @@ use std::ffi::{c_char, c_void, CStr, CString};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
+
+#[cfg(test)]
+pub mod fresh;
 
 pub use adaptive_jacobian_fmu::fmi2::abi::sys;
 use adaptive_jacobian_fmu::fmi2::variables::{BaseType, Causality, VarSpec};
@@ -186,9 +190,11 @@ pub struct Loaded {
 
 /// Unpacks and loads the FMU at `path` (panics with a message naming it if it cannot).
 pub fn load_archive(path: &Path) -> Loaded {
+    #[cfg(test)]
+    fresh::ensure_fmus_built();
     let file = std::fs::File::open(path).unwrap_or_else(|e| {
         panic!(
-            "{}: {e}; build the FMUs first with scripts/build-fmus",
+            "{}: {e}; build the FMUs with scripts/build-fmus (or scripts/build-fmus --dev)",
             path.display()
         )
     });

@@ -25,6 +25,8 @@ fmi2DoStep fmi2CancelStep fmi2GetStatus fmi2GetRealStatus fmi2GetIntegerStatus
 fmi2GetBooleanStatus fmi2GetStringStatus
 """.split()
 
+pytestmark = pytest.mark.shipped  # win64 DLLs, glibc 2.17: the shipped FMUs
+
 
 # The paper FMUs, and one robot FMU per binary (robot{2,3}_{controller,plant}, issue 12).
 MODELS = ["AdaptiveJacobianController", "PlanarArmPlant", "NullController",

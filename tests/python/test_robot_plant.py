@@ -249,6 +249,7 @@ def test_true_arms_are_the_nominal_ones_off_by_the_issues_margins(name):
         np.testing.assert_allclose(phi_d, 1.5 * phi_d_true, rtol=1e-13, atol=1e-15)
 
 
+@pytest.mark.shipped  # binaries/win64
 @pytest.mark.parametrize("name", sorted(ROBOTS))
 def test_plant_fmu_contents(name):
     robot = ROBOTS[name]

@@ -25,6 +25,8 @@ RUNNER = REPO / "target" / "release" / "ajfmu-run"
 SWEEP = REPO / "scripts" / "sweep"
 VENV_BIN = REPO / ".venv" / "bin"
 
+pytestmark = pytest.mark.serial  # Dask clusters on every core
+
 
 def spec_file(tmp_path, t_end, thetas1, thetas2):
     spec = {"controller": str(cosim.CONTROLLER_FMU), "plant": str(cosim.PLANT_FMU),

@@ -9,10 +9,15 @@ import os
 import pathlib
 import subprocess
 
+import pytest
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-EXE = (ROOT / "target" / "win64" / "x86_64-win7-windows-gnu" / "release" / "examples"
-       / "fmi_crate_case1.exe")
+# scripts/test-win64 builds it with the FMUs' profile (WIN64_TEST_PROFILE)
+EXE = (ROOT / "target" / "win64" / "x86_64-win7-windows-gnu"
+       / os.environ.get("WIN64_TEST_PROFILE", "fmu-release") / "examples" / "fmi_crate_case1.exe")
 STEPS = "200000"
+
+pytestmark = [pytest.mark.shipped, pytest.mark.serial, pytest.mark.slow]  # wine
 
 
 def test_case1_u_is_bit_identical_on_linux64_and_win64(tmp_path):

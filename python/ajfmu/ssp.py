@@ -11,7 +11,7 @@
 
 `python -m ajfmu.ssp` runs both cases in libcosim and ecos for 20 s and prints their RMSE (43)
 beside Table 1 (docs/results/table1.json) and the difference to our driver, and times
-fmpy's simulate_ssp (the numbers quoted in README.md, "The closed loop as an SSP").
+fmpy's simulate_ssp (the numbers quoted in docs/ssp.md).
 """
 
 import io

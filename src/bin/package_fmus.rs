@@ -2,7 +2,7 @@
 //!
 //! Usage: `package-fmus [--profile NAME] [--out DIR] [--platforms linux64,win64] [--host]
 //! [--write-descriptions]`, or `package-fmus --interface-tables` (the Markdown tables of
-//! README.md) (run by `scripts/build-fmus` after the cross builds). `--write-descriptions`
+//! docs/interface.md) (run by `scripts/build-fmus` after the cross builds). `--write-descriptions`
 //! also regenerates `modelDescription/*.xml`, which a test compares with the variable tables.
 //!
 //! Each FMU gets `binaries/linux64/<id>.so` (from the glibc-2.17 build in

@@ -211,7 +211,7 @@ pub fn model_description(info: &ModelInfo) -> String {
     x
 }
 
-/// The interface of model `M` as a Markdown table (README.md embeds it; a test checks
+/// The interface of model `M` as a Markdown table (docs/interface.md embeds it; a test checks
 /// that the copy there is current).
 pub fn interface_table(info: &ModelInfo) -> String {
     let mut x = String::new();

@@ -244,23 +244,26 @@ mod coupling {
 }
 
 #[cfg(test)]
-mod readme {
+mod interface_doc {
     use super::{controller::Controller, plant::Plant};
     use crate::fmi2::description::interface_table;
     use crate::fmi2::model::ModelInfo;
 
     fn check(info: &ModelInfo) {
-        let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
-            .expect("README.md");
+        let readme = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/docs/interface.md"
+        ))
+        .expect("docs/interface.md");
         let open = format!("<!-- interface:{} -->\n", info.identifier);
-        let start = readme.find(&open).expect("interface marker in README.md") + open.len();
+        let start = readme.find(&open).expect("interface marker in docs/interface.md") + open.len();
         let end = start
             + readme[start..]
                 .find("<!-- /interface -->")
                 .expect("end marker");
         assert!(
             readme[start..end] == interface_table(info),
-            "README.md's interface table of {} is out of date: paste the output of \
+            "docs/interface.md's interface table of {} is out of date: paste the output of \
              `cargo run --release --bin package-fmus -- --interface-tables`",
             info.identifier
         );

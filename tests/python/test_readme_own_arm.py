@@ -9,9 +9,9 @@ from conftest import REPO
 
 
 def test_readme_own_arm_example():
-    text = (REPO / "README.md").read_text()
+    text = (REPO / "docs" / "own-arm.md").read_text()
     match = re.search(r"<!-- own-arm-example -->\s*```bash\n(.*?)```", text, re.S)
-    assert match, "README.md lost its marked 'Your own arm' example"
+    assert match, "docs/own-arm.md lost its marked 'Your own arm' example"
     for fmu in ("MyArmController.fmu", "MyArmPlant.fmu"):
         (REPO / "target" / "my-arm" / fmu).unlink(missing_ok=True)
     out = subprocess.run(["bash", "-euo", "pipefail", "-c", match.group(1)], cwd=REPO,
@@ -25,3 +25,13 @@ def test_readme_own_arm_example():
     end, start = float(found.group(1)), float(found.group(2))
     assert start > 45.0  # it starts at the centre of the 5 cm circle
     assert end < 0.1 * start, (end, start)
+
+
+def test_readme_own_arm_command_is_the_tested_one():
+    """README.md's five-line "Your own arm" shows the packer command of the example above
+    (docs/own-arm.md), which that test runs."""
+    readme = (REPO / "README.md").read_text().split("## Your own arm", 1)[1]
+    command = re.search(r"```sh\n(.*?)```", readme, re.S).group(1)
+    example = re.search(r"<!-- own-arm-example -->\s*```bash\n(.*?)```",
+                        (REPO / "docs" / "own-arm.md").read_text(), re.S).group(1)
+    assert command.strip() and example.startswith(command), (command, example)

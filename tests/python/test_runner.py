@@ -227,15 +227,15 @@ def test_serve_answers_each_batch_as_runs_would(tmp_path):
 
 def test_example_specs_are_valid_and_the_readme_shows_one():
     """The example specs run on a fresh clone (paths relative to the checkout), and the
-    README's spec is examples/sweeps/initial-pose.json."""
+    spec of docs/sweeps.md is examples/sweeps/initial-pose.json."""
     specs = sorted((REPO / "examples" / "sweeps").glob("*.json"))
     assert specs
     for spec in specs:
         p = subprocess.run([str(RUNNER), str(spec), "--check"], capture_output=True,
                            text=True, cwd=REPO)
         assert p.returncode == 0, (spec, p.stderr)
-    readme = (REPO / "README.md").read_text()
-    section = readme.split("## Sweeps", 1)[1]
+    readme = (REPO / "docs" / "sweeps.md").read_text()
+    section = readme.split("# Sweeps", 1)[1]
     block = section.split("```json\n", 1)[1].split("```", 1)[0]
     example = REPO / "examples" / "sweeps" / "initial-pose.json"
     assert json.loads(block) == json.loads(example.read_text())

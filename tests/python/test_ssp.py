@@ -307,19 +307,19 @@ def test_check_ssp_refuses_bad_input_with_a_clear_message(ssp, tmp_path, member,
 
 
 # ---------------------------------------------------------------------------------------
-# README.md's libcosim example, run verbatim
+# docs/ssp.md's libcosim example, run verbatim
 # ---------------------------------------------------------------------------------------
 
 def test_readme_ssp_example_runs_case1_in_libcosim(ssp):
-    text = (REPO / "README.md").read_text()
+    text = (REPO / "docs" / "ssp.md").read_text()
     match = re.search(r"<!-- ssp-example -->\s*```python\n(.*?)```", text, re.S)
-    assert match, "README.md lost its marked libcosim example"
+    assert match, "docs/ssp.md lost its marked libcosim example"
     out = io.StringIO()
     cwd = os.getcwd()
     os.chdir(REPO)
     try:
         with contextlib.redirect_stdout(out):
-            exec(compile(match.group(1), "README.md SSP example", "exec"),
+            exec(compile(match.group(1), "docs/ssp.md SSP example", "exec"),
                  {"__name__": "__readme__"})
     finally:
         os.chdir(cwd)

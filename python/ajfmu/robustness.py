@@ -9,6 +9,7 @@ its CSV into tables and maps. Nothing here is tuned to the outcome: the robust s
 fixed by the rules in ROBUST_RULES below before the grid is run.
 """
 import argparse
+import collections
 import csv
 import functools
 import math
@@ -508,19 +509,68 @@ def misses_by_row(rows, name):
     return out
 
 
+# The side experiment of gamma_k_probe (`ajfmu gamma-k-probe`), run by main() after the
+# study: here, so that this module imports nothing that imports it.
+GAMMA_K_MULTIPLIERS = (1, 2, 4, 8)
+GAMMA_K_EVERY = 16
+
+
+def run_gamma_k_probe(fmu_dir=None):
+    """The robust setting with Γk x GAMMA_K_MULTIPLIERS on every GAMMA_K_EVERY-th pose of
+    the grid, through the native driver; returns its runs CSV."""
+    OUT.mkdir(parents=True, exist_ok=True)
+    rows = [r.split("\t") for r in plan_rows()]
+    sel = [r for r in rows
+           if r[0].startswith(("grid|robust|22|", "grid|robust|42|"))][::GAMMA_K_EVERY]
+    plan = []
+    for r in sel:
+        case = r[0].split("|")[3]
+        gk = 2.8 if case == "1" else 2.5  # the paper's Γk of the case (control-law.md)
+        for m in GAMMA_K_MULTIPLIERS:
+            c = [x for x in r[6].split(" ") if not x.startswith("Gamma_k")]
+            c += [f"Gamma_k[{i}]={gk * m}" for i in (1, 2, 3)]
+            plan.append("\t".join([f"{r[0]}|x{m}"] + r[1:6] + [" ".join(c)] + r[7:]))
+    path, out = OUT / "gamma_k_plan.tsv", OUT / "gamma_k_runs.csv"
+    path.write_text("\n".join(plan) + "\n")
+    extra = ["--fmu-dir", str(fmu_dir)] if fmu_dir else []
+    subprocess.run([study_binary(), "--jobs", "2", *extra, str(path), str(out)],
+                   cwd=ROOT, check=True)
+    return out
+
+
+def gamma_k_summary_table(out=None):
+    """The markdown table of a finished probe (out/robustness/gamma_k_runs.csv)."""
+    out = out or OUT / "gamma_k_runs.csv"
+    lines = []
+    by = collections.defaultdict(list)
+    for r in csv.DictReader(out.open()):
+        p = r["id"].split("|")
+        by[(p[2], p[3], p[-1])].append(r)
+    lines.append("| law | case | Γk | converged | diverged | \\|x - xd\\| at 20 s, median / max (mm) |")
+    lines.append("|---|---|---|---|---|---|")
+    for (law, case, m), rs in sorted(by.items(), key=lambda kv: (kv[0][0], kv[0][1],
+                                                                  int(kv[0][2][1:]))):
+        errs = sorted(float(r["err_final_m"]) * 1e3 for r in rs if r["err_final_m"])
+        conv = sum(r["outcome"] == "converged" for r in rs)
+        div = sum(r["outcome"] == "diverged" for r in rs)
+        lines.append(f"| ({law}) | {case} | {m[1:]} x paper | {conv}/{len(rs)} | {div} | "
+                     f"{errs[len(errs) // 2]:.2f} / {errs[-1]:.2f} |")
+    return "\n".join(lines)
+
+
+
 def gamma_k_section():
     """The side experiment of ajfmu.gamma_k_probe, if it has been run."""
-    from ajfmu import gamma_k_probe
     if not (OUT / "gamma_k_runs.csv").exists():
         return ("*Faster kinematic adaptation: run `PYTHONPATH=python .venv/bin/python -m "
                 "ajfmu.gamma_k_probe` and regenerate this report (`scripts/robustness "
                 "--report-only`) for the table.*")
     return f"""**Faster kinematic adaptation (side experiment).**
 `PYTHONPATH=python .venv/bin/python -m ajfmu.gamma_k_probe`: the robust setting with Γk
-multiplied by 1, 2, 4, 8, on every {gamma_k_probe.EVERY}th pose of the grid (25 poses per law and case),
+multiplied by 1, 2, 4, 8, on every {GAMMA_K_EVERY}th pose of the grid (25 poses per law and case),
 native driver, h = 1 ms, 20 A:
 
-{gamma_k_probe.summary_table()}
+{gamma_k_summary_table()}
 
 This probe was run before the rule existed, to see whether the kinematic adaptation is
 what leaves the error: it is (every pose below 3 mm from 2-8 times the paper's Γk in case 1
@@ -681,8 +731,7 @@ def main(argv=None):
         report(OUT / "runs.csv", float(t.read_text()) if t.exists() else math.nan)
     else:
         path, seconds = run(a.jobs, a.fmu_dir, a.reuse_paper_grid)
-        from ajfmu import gamma_k_probe  # the side experiment of the report's "Targets"
-        gamma_k_probe.main([], a.fmu_dir)
+        run_gamma_k_probe(a.fmu_dir)  # the side experiment of the report's "Targets"
         report(path, seconds)
 
 

@@ -250,13 +250,14 @@ mod interface_doc {
     use crate::fmi2::model::ModelInfo;
 
     fn check(info: &ModelInfo) {
-        let readme = std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/docs/interface.md"
-        ))
-        .expect("docs/interface.md");
+        let readme =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/interface.md"))
+                .expect("docs/interface.md");
         let open = format!("<!-- interface:{} -->\n", info.identifier);
-        let start = readme.find(&open).expect("interface marker in docs/interface.md") + open.len();
+        let start = readme
+            .find(&open)
+            .expect("interface marker in docs/interface.md")
+            + open.len();
         let end = start
             + readme[start..]
                 .find("<!-- /interface -->")

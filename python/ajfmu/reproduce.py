@@ -9,7 +9,8 @@ models (controller and arm) as a cross-check. Prints the RMSE table (43) beside 
 paper's Table 1 and writes out/table1.json, out/table1.md and out/figure1..4.png, and
 says whether the numbers are those of the committed docs/results/table1.json (bit for bit).
 `--update-docs` also copies them to docs/results/ (what README.md shows), without the wall
-times, so that a rerun of the same code leaves docs/results/ as it was.
+times, so that a rerun of the same code leaves docs/results/ as it was, and pastes the table
+into README.md (between <!-- results --> and <!-- /results -->).
 """
 
 import argparse
@@ -251,6 +252,14 @@ def update_docs(out, figures):
         shutil.copyfile(p, DOCS_RESULTS / p.name)
     print(f"copied table1.json (without wall times), table1.md and the figures to "
           f"{DOCS_RESULTS}")
+    readme = cosim.REPO / "README.md"
+    text = readme.read_text()
+    start, end = "<!-- results -->\n", "\n<!-- /results -->"
+    i, j = text.index(start) + len(start), text.index(end)
+    new = text[:i] + (out / "table1.md").read_text().strip() + text[j:]
+    if new != text:
+        readme.write_text(new)
+        print(f"updated the table of {readme}")
 
 
 def main(argv=None):

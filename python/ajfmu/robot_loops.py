@@ -219,8 +219,15 @@ def main(argv=None):
     argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args(argv)
     root = Path(__file__).resolve().parents[2]
     today = today_table1(root / "docs/results/table1.json")
-    paper = [paper_run(law, case) for law, case in PAPER_RUNS]
-    spatial = spatial_runs()
+    from tqdm import tqdm
+
+    with tqdm(total=len(PAPER_RUNS) + 1, desc="robot loops", unit="step") as bar:
+        paper = []
+        for law, case in PAPER_RUNS:
+            paper.append(paper_run(law, case))
+            bar.update()
+        spatial = spatial_runs()
+        bar.update()
     figure([paper[0]] + spatial, root / "docs/results/robot_loops.png")
     doc = root / "docs/robot-loops.md"
     text = doc.read_text()

@@ -10,6 +10,7 @@ from ajfmu import cases, cosim
 from fmu_helpers import fmu_matches_python_twin
 
 
+@pytest.mark.slow
 def test_case1_error_at_20s_below_3mm(case1_fmu_controller_python_arm):
     r = case1_fmu_controller_python_arm
     assert r["diverged_at"] is None
@@ -17,17 +18,20 @@ def test_case1_error_at_20s_below_3mm(case1_fmu_controller_python_arm):
     assert cosim.error_norm_at_end(r) < 3e-3
 
 
+@pytest.mark.slow
 def test_case1_error_decreases(case1_fmu_controller_python_arm):
     r = case1_fmu_controller_python_arm
     assert cosim.rmse_norm(r, 15, 20) < cosim.rmse_norm(r, 5, 10)
 
 
+@pytest.mark.slow
 def test_e_output_is_x_minus_paper_circle(case1_fmu_controller_python_arm):
     """The FMU's internal reference is the paper's circle: e = x - xd at every sample."""
     r = case1_fmu_controller_python_arm
     np.testing.assert_allclose(r["e"], r["x"] - r["xd"], rtol=0, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_fmu_and_python_controllers_give_same_20s_run(case1_fmu_controller_python_arm,
                                                       case1_python_models):
     """Same plant, controller FMU vs Python controller, 20 s: the trajectories coincide."""

@@ -38,6 +38,7 @@ def test_external_reference_is_used():
     assert np.max(np.abs(u_int - u_ext)) > 1e-3
 
 
+@pytest.mark.slow
 def test_velocity_from_filtered_position_converges():
     # For masters that have no task velocity: x is differentiated in the FMU.
     ts, _, es = closed_loop(20.0, {"velocity_source": 2, "velocity_filter_time_constant": 0.002})
@@ -48,6 +49,7 @@ def test_velocity_from_filtered_position_converges():
     assert np.sqrt(np.mean(late ** 2)) < np.sqrt(np.mean(early ** 2))
 
 
+@pytest.mark.slow
 def test_variable_step_sizes():
     # Alternating steps of 1e-4 and 5e-5 s: the loop still converges, as with fixed steps.
     ts, _, es = closed_loop(20.0, steps=lambda k: 1e-4 if k % 2 == 0 else 5e-5)

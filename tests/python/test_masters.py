@@ -31,6 +31,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.slow  # 20 s and 2 s closed loops in four masters (module fixtures)
+
 REPO = Path(__file__).resolve().parents[2]
 
 STEPS = 20_000  # 2 s

@@ -112,6 +112,7 @@ def sweep(tmp_path_factory):
     return run_driver(tmp_path_factory.mktemp("sweep"), rows)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("law, case", [(l, c) for l in ("22", "41", "42") for c in (1, 2)])
 def test_online_bound_predicts_the_measured_boundary_within_a_factor_2(sweep, law, case):
     runs = [(h, sweep[f"{law}|{case}|{h!r}"]) for h in STEPS]

@@ -108,6 +108,7 @@ def test_plant_fmu_conserves_kinetic_energy(plant_fmu):
     assert abs(y[1] - math.pi / 6) > 1.0  # the arm moved
 
 
+@pytest.mark.slow
 def test_closed_loop_plant_fmu_vs_python_arm(case1_fmu_controller_fmu_plant,
                                              case1_fmu_controller_python_arm):
     a, b = case1_fmu_controller_fmu_plant, case1_fmu_controller_python_arm
@@ -115,10 +116,12 @@ def test_closed_loop_plant_fmu_vs_python_arm(case1_fmu_controller_fmu_plant,
     np.testing.assert_allclose(cosim.rmse(a), cosim.rmse(b), rtol=1e-3)
 
 
+@pytest.mark.slow
 def test_proposed_case1_error_at_20s_plant_fmu(case1_fmu_controller_fmu_plant):
     assert cosim.error_norm_at_end(case1_fmu_controller_fmu_plant) < 3e-3
 
 
+@pytest.mark.slow
 def test_proposed_case2_error_at_20s_plant_fmu(controller_fmu, plant_fmu):
     r = cosim.run_case("proposed", 2, controller="fmu", plant="fmu",
                        controller_path=controller_fmu, plant_path=plant_fmu)

@@ -92,6 +92,7 @@ def test_kt_schedule_and_midpoint_rule():
     assert a.kt == (2.0, 1.2)
 
 
+@pytest.mark.slow
 def test_kinetic_energy_conserved_with_zero_input():
     plant = arm.PlanarArm({"theta_dot0[1]": 2.0, "theta_dot0[2]": -3.0})
     plant.initialize(0.0)
@@ -312,6 +313,7 @@ def test_design_rules_refused():
             AdaptiveJacobianController(bad)
 
 
+@pytest.mark.slow
 def test_python_closed_loop_case1_converges(case1_python_models):
     """Both Python models, case 1, proposed law: the reference run of the FMU tests."""
     r = case1_python_models

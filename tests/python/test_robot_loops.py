@@ -15,6 +15,8 @@ import pytest
 from ajfmu import robot_loops as loops
 from conftest import REPO
 
+pytestmark = pytest.mark.slow  # the closed loops of every robot (module fixtures, minutes)
+
 
 @pytest.fixture(scope="module")
 def today():

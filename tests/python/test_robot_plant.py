@@ -202,6 +202,7 @@ def test_paper_arm_general_plant_equals_paper_plant(plant_fmu, h):
         paper.close()
 
 
+@pytest.mark.slow
 def test_paper_case1_closed_loop_through_general_plant(controller_fmu,
                                                        case1_fmu_controller_fmu_plant):
     """The paper's case 1 (controller FMU, h = 1e-4 s, 20 s) with the general plant of the

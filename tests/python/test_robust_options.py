@@ -84,6 +84,7 @@ def test_saturation_is_never_exceeded_and_the_estimates_do_not_wind_up():
     assert np.abs(u_loop).max() == 20.0
 
 
+@pytest.mark.slow
 def test_projection_keeps_the_estimates_in_the_box_and_law_42_case_1_bounded(tmp_path):
     c1 = cases.start_values("42", 1)[0]
     rows = [("box", 1e-4, 20.0, {**c1, **BOX}, {}), ("nobox", 1e-4, 20.0, c1, {})]
@@ -207,6 +208,7 @@ def test_the_options_travel_with_the_serialized_fmu_state():
         fmu.freeInstance()
 
 
+@pytest.mark.slow
 def test_along_run_step_bound_predicts_the_fmu_boundary_of_law_42_case_2(tmp_path):
     """The sliding-loop bound at initialization says 5.1 ms for (42) case 2; the loop
     diverges from 0.6 ms on. The along-run bound of ajfmu.step_modes (finite-difference

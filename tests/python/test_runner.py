@@ -58,6 +58,7 @@ def rel(a, b):
     return abs(a - b) / max(abs(b), 1e-300)
 
 
+@pytest.mark.slow
 def test_case1_rmse_and_final_error_equal_fmpy(tmp_path, case1_fmu_controller_fmu_plant):
     spec = write_spec(tmp_path, T=20.0, coupling="gauss-seidel",
                       base=case_base("proposed", 1))

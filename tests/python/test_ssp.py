@@ -182,6 +182,7 @@ def test_libcosim_takes_the_step_from_the_ssd_annotation(ssp):
     assert t[-1] == pytest.approx(10 * H, abs=1e-15)
 
 
+@pytest.mark.slow
 def test_libcosim_case1_agrees_with_our_driver_under_its_jacobi_sequence(ssp, libcosim_case1):
     t, x, u = libcosim_case1
     ours = run_our_jacobi(ssp, 1)
@@ -194,6 +195,7 @@ def test_libcosim_case1_agrees_with_our_driver_under_its_jacobi_sequence(ssp, li
     assert max_relative_difference(u[1::every], ours["u"][:-1]) <= TOLERANCE
 
 
+@pytest.mark.slow
 def test_libcosim_case1_rmse_is_table1_within_2_percent(ssp, libcosim_case1):
     t, x, _ = libcosim_case1
     rmse = libcosim_rmse(t, x, parameter_set(ssp, 1))
@@ -201,6 +203,7 @@ def test_libcosim_case1_rmse_is_table1_within_2_percent(ssp, libcosim_case1):
     assert np.all(np.abs(rmse / reference - 1) <= 0.02), (rmse, reference)
 
 
+@pytest.mark.slow
 def test_libcosim_case2_from_case2_ssv_is_table1_within_2_percent(ssp):
     values = parameter_set(ssp, 2)
     t, x, _ = run_libcosim(ssp, parameters=values)
@@ -220,6 +223,7 @@ def test_libcosim_case2_from_case2_ssv_is_table1_within_2_percent(ssp):
 FMPY_STOP = 2.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", [1, 2])
 def test_fmpy_simulate_ssp_runs_the_ssp_with_the_ssv(ssp, case):
     got = ssp_run.run_fmpy(ssp, case, FMPY_STOP)
@@ -240,6 +244,7 @@ def test_fmpy_simulate_ssp_runs_the_ssp_with_the_ssv(ssp, case):
 # ecos (ecospy), a third engine
 # ---------------------------------------------------------------------------------------
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", [1, 2])
 def test_ecos_runs_both_cases_for_20_s_like_libcosim(ssp, case):
     """ecos applies case1.ssv when `init` names the bound set, and case2.ssv set value by

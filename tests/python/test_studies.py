@@ -67,6 +67,7 @@ def test_per_run_h_and_t_and_windows_equal_fmpy(tmp_path):
         assert float(row["max_abs_u_sampled"]) <= float(row["max_abs_u"])
 
 
+@pytest.mark.slow
 def test_summary_of_a_runner_row_equals_the_fmpy_summary(tmp_path, case1_fmu_controller_fmu_plant):
     """The 20 s canonical run of Table 1 through the studies' spec: summary_of_row (from
     the runner's CSV row) equals summary (from the fmpy run), field by field."""

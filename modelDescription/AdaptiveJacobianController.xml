@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AdaptiveJacobianController" guid="{421cfaa4-b0ce-6c31-8d29-75edd67d402e}" description="Adaptive inverse-Jacobian tracking controller for a 2-DOF arm with uncertain kinematics, dynamics and actuator gains (Zhou et al., Complexity 2020, 5070354): laws (22), (41), (42) with adaptation (24)-(26)" author="adaptive-jacobian-fmu" version="0.1.0" copyright="Copyright (c) 2026 The adaptive-jacobian-fmu developers" license="MIT OR Apache-2.0 (at your option); texts in documentation/licenses/" generationTool="adaptive-jacobian-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AdaptiveJacobianController" guid="{0bff00db-c671-7660-8aa2-51c3dc9f9fb9}" description="Adaptive inverse-Jacobian tracking controller for a 2-DOF arm with uncertain kinematics, dynamics and actuator gains (Zhou et al., Complexity 2020, 5070354): laws (22), (41), (42) with adaptation (24)-(26)" author="adaptive-jacobian-fmu" version="0.1.0" copyright="Copyright (c) 2026 The adaptive-jacobian-fmu developers" license="MIT OR Apache-2.0 (at your option); texts in documentation/licenses/" generationTool="adaptive-jacobian-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AdaptiveJacobianController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
@@ -161,21 +161,21 @@
     <!-- 64 -->
     <ScalarVariable name="singularity_threshold" valueReference="63" description="Below this |det J_hat| the damped inverse is used (with a warning); &gt;= 0" causality="parameter" variability="fixed" initial="exact"><Real unit="m2" start="1e-6"/></ScalarVariable>
     <!-- 65 -->
-    <ScalarVariable name="u_max[1]" valueReference="64" description="Current limit: |u_i| &lt;= u_max_i; while a channel is limited the adaptation (24)-(26) stops (anti-windup); &gt; 0, INF = no limit" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="INF"/></ScalarVariable>
+    <ScalarVariable name="u_max[1]" valueReference="64" description="Current limit: |u_i| &lt;= u_max_i; while a channel is limited the adaptation (24)-(26) stops (anti-windup); &gt; 0, or 0 (the default) = no limit" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.0"/></ScalarVariable>
     <!-- 66 -->
-    <ScalarVariable name="u_max[2]" valueReference="65" description="Current limit: |u_i| &lt;= u_max_i; while a channel is limited the adaptation (24)-(26) stops (anti-windup); &gt; 0, INF = no limit" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="INF"/></ScalarVariable>
+    <ScalarVariable name="u_max[2]" valueReference="65" description="Current limit: |u_i| &lt;= u_max_i; while a channel is limited the adaptation (24)-(26) stops (anti-windup); &gt; 0, or 0 (the default) = no limit" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.0"/></ScalarVariable>
     <!-- 67 -->
-    <ScalarVariable name="phi_k_min[1]" valueReference="66" description="Lower corner of the box that the projection keeps phi_k_hat in; &lt; phi_k_max, -INF = unbounded" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="-INF"/></ScalarVariable>
+    <ScalarVariable name="phi_k_min[1]" valueReference="66" description="Lower corner of the box that the projection keeps phi_k_hat in; &lt; phi_k_max; phi_k_min = phi_k_max (the default: both 0) = no bound on that component" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="0.0"/></ScalarVariable>
     <!-- 68 -->
-    <ScalarVariable name="phi_k_min[2]" valueReference="67" description="Lower corner of the box that the projection keeps phi_k_hat in; &lt; phi_k_max, -INF = unbounded" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="-INF"/></ScalarVariable>
+    <ScalarVariable name="phi_k_min[2]" valueReference="67" description="Lower corner of the box that the projection keeps phi_k_hat in; &lt; phi_k_max; phi_k_min = phi_k_max (the default: both 0) = no bound on that component" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="0.0"/></ScalarVariable>
     <!-- 69 -->
-    <ScalarVariable name="phi_k_min[3]" valueReference="68" description="Lower corner of the box that the projection keeps phi_k_hat in; &lt; phi_k_max, -INF = unbounded" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="-INF"/></ScalarVariable>
+    <ScalarVariable name="phi_k_min[3]" valueReference="68" description="Lower corner of the box that the projection keeps phi_k_hat in; &lt; phi_k_max; phi_k_min = phi_k_max (the default: both 0) = no bound on that component" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="0.0"/></ScalarVariable>
     <!-- 70 -->
-    <ScalarVariable name="phi_k_max[1]" valueReference="69" description="Upper corner of the box that the projection keeps phi_k_hat in; &gt; phi_k_min, INF = unbounded" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="INF"/></ScalarVariable>
+    <ScalarVariable name="phi_k_max[1]" valueReference="69" description="Upper corner of the box that the projection keeps phi_k_hat in; &gt; phi_k_min; phi_k_max = phi_k_min (the default: both 0) = no bound on that component" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="0.0"/></ScalarVariable>
     <!-- 71 -->
-    <ScalarVariable name="phi_k_max[2]" valueReference="70" description="Upper corner of the box that the projection keeps phi_k_hat in; &gt; phi_k_min, INF = unbounded" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="INF"/></ScalarVariable>
+    <ScalarVariable name="phi_k_max[2]" valueReference="70" description="Upper corner of the box that the projection keeps phi_k_hat in; &gt; phi_k_min; phi_k_max = phi_k_min (the default: both 0) = no bound on that component" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="0.0"/></ScalarVariable>
     <!-- 72 -->
-    <ScalarVariable name="phi_k_max[3]" valueReference="71" description="Upper corner of the box that the projection keeps phi_k_hat in; &gt; phi_k_min, INF = unbounded" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="INF"/></ScalarVariable>
+    <ScalarVariable name="phi_k_max[3]" valueReference="71" description="Upper corner of the box that the projection keeps phi_k_hat in; &gt; phi_k_min; phi_k_max = phi_k_min (the default: both 0) = no bound on that component" causality="parameter" variability="fixed" initial="exact"><Real unit="m" start="0.0"/></ScalarVariable>
     <!-- 73 -->
     <ScalarVariable name="blend_time" valueReference="72" description="Smooth start: the built-in circle is entered from x(t0) at rest by a quintic blend over this time; &gt;= 0, 0 = off" causality="parameter" variability="fixed" initial="exact"><Real unit="s" start="0.0"/></ScalarVariable>
     <!-- 74 -->
@@ -209,38 +209,38 @@
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="15"/>
-      <Unknown index="16"/>
-      <Unknown index="17"/>
-      <Unknown index="18"/>
-      <Unknown index="19"/>
-      <Unknown index="20"/>
-      <Unknown index="21"/>
-      <Unknown index="22"/>
-      <Unknown index="23"/>
-      <Unknown index="24"/>
-      <Unknown index="25"/>
-      <Unknown index="26"/>
-      <Unknown index="27"/>
-      <Unknown index="28"/>
-      <Unknown index="29"/>
+      <Unknown index="15" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14"/>
+      <Unknown index="16" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14"/>
+      <Unknown index="17" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14"/>
+      <Unknown index="18" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14"/>
+      <Unknown index="19" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14"/>
+      <Unknown index="20" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14"/>
+      <Unknown index="21" dependencies=""/>
+      <Unknown index="22" dependencies=""/>
+      <Unknown index="23" dependencies=""/>
+      <Unknown index="24" dependencies=""/>
+      <Unknown index="25" dependencies=""/>
+      <Unknown index="26" dependencies=""/>
+      <Unknown index="27" dependencies=""/>
+      <Unknown index="28" dependencies=""/>
+      <Unknown index="29" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="15"/>
-      <Unknown index="16"/>
-      <Unknown index="17"/>
-      <Unknown index="18"/>
-      <Unknown index="19"/>
-      <Unknown index="20"/>
-      <Unknown index="21"/>
-      <Unknown index="22"/>
-      <Unknown index="23"/>
-      <Unknown index="24"/>
-      <Unknown index="25"/>
-      <Unknown index="26"/>
-      <Unknown index="27"/>
-      <Unknown index="28"/>
-      <Unknown index="29"/>
+      <Unknown index="15" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 81 82 83 84 85 86 87"/>
+      <Unknown index="16" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 81 82 83 84 85 86 87"/>
+      <Unknown index="17" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 81 82 83 84 85 86 87"/>
+      <Unknown index="18" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 81 82 83 84 85 86 87"/>
+      <Unknown index="19" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 81 82 83 84 85 86 87"/>
+      <Unknown index="20" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 81 82 83 84 85 86 87"/>
+      <Unknown index="21" dependencies="30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 81 82 83 84 85 86 87"/>
+      <Unknown index="22" dependencies="30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 81 82 83 84 85 86 87"/>
+      <Unknown index="23" dependencies="30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 81 82 83 84 85 86 87"/>
+      <Unknown index="24" dependencies="30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 81 82 83 84 85 86 87"/>
+      <Unknown index="25" dependencies="30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 81 82 83 84 85 86 87"/>
+      <Unknown index="26" dependencies="30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 81 82 83 84 85 86 87"/>
+      <Unknown index="27" dependencies="30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 81 82 83 84 85 86 87"/>
+      <Unknown index="28" dependencies="30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 81 82 83 84 85 86 87"/>
+      <Unknown index="29" dependencies="30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 81 82 83 84 85 86 87"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

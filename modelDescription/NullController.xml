@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="NullController" guid="{9198566f-a0ed-e9c8-469e-b200aab66bc7}" description="Benchmark floor: the controller&apos;s 8 inputs and 2 outputs, and no computation" author="adaptive-jacobian-fmu" version="0.1.0" copyright="Copyright (c) 2026 The adaptive-jacobian-fmu developers" license="MIT OR Apache-2.0 (at your option); texts in documentation/licenses/" generationTool="adaptive-jacobian-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="NullController" guid="{f0f4463d-b8c2-22f6-548b-6fa17f17f584}" description="Benchmark floor: the controller&apos;s 8 inputs and 2 outputs, and no computation" author="adaptive-jacobian-fmu" version="0.1.0" copyright="Copyright (c) 2026 The adaptive-jacobian-fmu developers" license="MIT OR Apache-2.0 (at your option); texts in documentation/licenses/" generationTool="adaptive-jacobian-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="NullController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
@@ -42,12 +42,12 @@
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="9"/>
-      <Unknown index="10"/>
+      <Unknown index="9" dependencies=""/>
+      <Unknown index="10" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="9"/>
-      <Unknown index="10"/>
+      <Unknown index="9" dependencies=""/>
+      <Unknown index="10" dependencies=""/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

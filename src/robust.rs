@@ -64,7 +64,60 @@ impl Default for Robustness {
     }
 }
 
+/// The model description's text of `u_max` (both controllers).
+pub const U_MAX_DESCRIPTION: &str = "Current limit: |u_i| <= u_max_i; while a channel is \
+    limited the adaptation (24)-(26) stops (anti-windup); > 0, or 0 (the default) = no limit";
+/// The model description's text of `phi_k_min` (both controllers).
+pub const PHI_K_MIN_DESCRIPTION: &str = "Lower corner of the box that the projection keeps \
+    phi_k_hat in; < phi_k_max; phi_k_min = phi_k_max (the default: both 0) = no bound on that \
+    component";
+/// The model description's text of `phi_k_max` (both controllers).
+pub const PHI_K_MAX_DESCRIPTION: &str = "Upper corner of the box that the projection keeps \
+    phi_k_hat in; > phi_k_min; phi_k_max = phi_k_min (the default: both 0) = no bound on that \
+    component";
+
+/// The current limit an FMU's `u_max[i]` stands for: 0 (the default) is no limit, +∞;
+/// any other value is itself (a negative one is refused by the validation). The model
+/// description has no ±∞ start value (docs/design.md, "Model descriptions").
+#[inline]
+pub fn current_limit(value: f64) -> f64 {
+    if value == 0.0 {
+        f64::INFINITY
+    } else {
+        value
+    }
+}
+
+/// The interval an FMU's `phi_k_min[i]`, `phi_k_max[i]` stand for: equal bounds (the
+/// default 0, 0) are no bound, (-∞, +∞); any other pair is itself (lo > hi is refused by
+/// the validation).
+#[inline]
+pub fn box_side(lo: f64, hi: f64) -> (f64, f64) {
+    if lo == hi {
+        (f64::NEG_INFINITY, f64::INFINITY)
+    } else {
+        (lo, hi)
+    }
+}
+
 impl Robustness {
+    /// The options an FMU's parameter values stand for ([`current_limit`], [`box_side`]).
+    pub fn from_parameters(
+        u_max: Vector2<f64>,
+        phi_k_min: Vector3<f64>,
+        phi_k_max: Vector3<f64>,
+    ) -> Self {
+        let mut r = Robustness {
+            u_max: u_max.map(current_limit),
+            phi_k_min,
+            phi_k_max,
+        };
+        for i in 0..3 {
+            (r.phi_k_min[i], r.phi_k_max[i]) = box_side(phi_k_min[i], phi_k_max[i]);
+        }
+        r
+    }
+
     /// Every option off: no current limit, no box (the paper's controller).
     pub fn off() -> Self {
         Robustness {
@@ -82,7 +135,7 @@ impl Robustness {
                 return Err(DesignRuleViolation {
                     parameter: "u_max",
                     index: Some(i + 1),
-                    rule: "must be > 0 (+inf: no current limit)",
+                    rule: "must be > 0 (0 or +inf: no current limit)",
                     value: v,
                 });
             }
@@ -98,7 +151,7 @@ impl Robustness {
                 return Err(DesignRuleViolation {
                     parameter: "phi_k_min",
                     index: Some(i + 1),
-                    rule: "must be < phi_k_max (same index), neither NaN",
+                    rule: "must be < phi_k_max (same index; equal bounds: no bound), neither NaN",
                     value: lo,
                 });
             }
@@ -267,6 +320,47 @@ pub fn largest_stable_step(
 mod tests {
     use super::*;
     use crate::robot::{PAPER_PHI_D, PAPER_PHI_K};
+
+    #[test]
+    fn the_finite_off_values_stand_for_the_infinities_of_off() {
+        // the defaults of the model description (no start is INF, issue 18)
+        let r = Robustness::from_parameters(Vector2::zeros(), Vector3::zeros(), Vector3::zeros());
+        assert_eq!(r, Robustness::off());
+        // ±∞ set by the master mean the same; other values are themselves
+        let inf = Robustness::from_parameters(
+            Vector2::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+            Vector3::repeat(f64::INFINITY),
+        );
+        assert_eq!(inf, Robustness::off());
+        let some = Robustness::from_parameters(
+            Vector2::new(20.0, 0.0),
+            Vector3::new(0.2, 0.0, 0.0),
+            Vector3::new(0.5, 0.6, 0.0),
+        );
+        assert_eq!(some.u_max, Vector2::new(20.0, f64::INFINITY));
+        assert_eq!(some.phi_k_min, Vector3::new(0.2, 0.0, f64::NEG_INFINITY));
+        assert_eq!(some.phi_k_max, Vector3::new(0.5, 0.6, f64::INFINITY));
+        some.validate().unwrap();
+        // what stays refused: a negative limit, NaN, lo > hi (a one-sided box left at 0)
+        for (u, lo, hi, parameter) in [
+            (-1.0, 0.0, 0.0, "u_max"),
+            (f64::NAN, 0.0, 0.0, "u_max"),
+            (1.0, 0.3, 0.0, "phi_k_min"),
+            (1.0, f64::NAN, 0.0, "phi_k_min"),
+        ] {
+            let r = Robustness::from_parameters(
+                Vector2::repeat(u),
+                Vector3::new(lo, 0.0, 0.0),
+                Vector3::new(hi, 0.0, 0.0),
+            );
+            assert_eq!(
+                r.validate().unwrap_err().parameter,
+                parameter,
+                "{u} {lo} {hi}"
+            );
+        }
+    }
 
     fn paper_plant() -> NominalPlant {
         NominalPlant {

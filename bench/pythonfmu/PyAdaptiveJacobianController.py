@@ -48,9 +48,9 @@ class PyAdaptiveJacobianController(Fmi2Slave):
             getattr(self._ctrl, name)[:] = INPUT_STARTS.get(name, (0.0, 0.0))
         for name in CONTROLLER_DEFAULTS:
             if not math.isfinite(CONTROLLER_DEFAULTS[name]):
-                # pythonfmu would write start="inf", which is not an xs:double (INF): the
-                # options whose default is infinite (u_max, phi_k_min, phi_k_max) are not
-                # exposed here and stay off.
+                # pythonfmu would write start="inf", which is not an xs:double (INF); no
+                # default is infinite since issue 18 (u_max = 0 and equal box bounds mean
+                # "off"), the guard stays for any that would be.
                 continue
             kind = Integer if name in INTEGER_PARAMETERS else Real
             self.register_variable(kind(

@@ -28,9 +28,10 @@ One evaluation of the law at time t, with the estimates ϕ̂k, ϕ̂d, ϕ̂a:
 The robust options of issue 9 (docs/design.md, "Robust options"), off by default:
 
 * current limit ``u_max``: u is clipped to [-u_max, u_max]; while any channel is clipped
-  the rates (24)-(26) are 0 (conditional integration);
+  the rates (24)-(26) are 0 (conditional integration); 0 (the default) or +inf: no limit;
 * box ``phi_k_min`` < ϕ̂k < ``phi_k_max``: a component of (24) that points out of the box
   from its boundary is 0 (projection), and ϕ̂k is clipped to the box after the Euler step;
+  equal bounds on a component (the default 0, 0): no bound there;
 * ``blend_time`` T > 0: the internal circle c(t) is entered from x(t0) by
   xd = x0 + σ (c - x0), σ(τ) = 10τ³ - 15τ⁴ + 6τ⁵, τ = (t - t0)/T (derivatives by the
   product rule).
@@ -71,9 +72,10 @@ CONTROLLER_DEFAULTS = {
     "velocity_source": VELOCITY_MEASURED,
     "velocity_filter_time_constant": 0.002,
     "singularity_threshold": 1e-6,
-    "u_max[1]": math.inf, "u_max[2]": math.inf,
-    "phi_k_min[1]": -math.inf, "phi_k_min[2]": -math.inf, "phi_k_min[3]": -math.inf,
-    "phi_k_max[1]": math.inf, "phi_k_max[2]": math.inf, "phi_k_max[3]": math.inf,
+    # off: 0 is no current limit, equal bounds no box (the model description has no ±INF)
+    "u_max[1]": 0.0, "u_max[2]": 0.0,
+    "phi_k_min[1]": 0.0, "phi_k_min[2]": 0.0, "phi_k_min[3]": 0.0,
+    "phi_k_max[1]": 0.0, "phi_k_max[2]": 0.0, "phi_k_max[3]": 0.0,
     "blend_time": 0.0,
     # used by the FMU's step-size check only
     "step_check_KT[1]": 1.2, "step_check_KT[2]": 1.0,
@@ -189,8 +191,11 @@ class AdaptiveJacobianController:
         self.velocity_source = int(p["velocity_source"])
         self.tau_f = float(p["velocity_filter_time_constant"])
         self.threshold = float(p["singularity_threshold"])
-        self.u_max = vec("u_max", 2)
-        self.pk_min, self.pk_max = vec("phi_k_min", 3), vec("phi_k_max", 3)
+        self.u_max = tuple(math.inf if v == 0 else v for v in vec("u_max", 2))
+        boxes = [(-math.inf, math.inf) if lo == hi else (lo, hi)
+                 for lo, hi in zip(vec("phi_k_min", 3), vec("phi_k_max", 3))]
+        self.pk_min = tuple(lo for lo, _ in boxes)
+        self.pk_max = tuple(hi for _, hi in boxes)
         self.blend_time = float(p["blend_time"])
         self._blend_from = None  # (x0, t0) of the smooth start
         self.saturated = False
@@ -234,7 +239,7 @@ class AdaptiveJacobianController:
         if self.velocity_source == VELOCITY_FILTERED and not self.tau_f > 0:
             raise ValueError("velocity_filter_time_constant must be > 0")
         if not all(v > 0 for v in self.u_max):
-            raise ValueError("u_max must be > 0")
+            raise ValueError("u_max must be > 0 (0: no current limit)")
         if not all(lo < hi for lo, hi in zip(self.pk_min, self.pk_max)):
             raise ValueError("phi_k_min must be < phi_k_max")
         if not (math.isfinite(self.blend_time) and self.blend_time >= 0):

@@ -4,7 +4,9 @@ use std::fmt::Write;
 
 use super::guid;
 use super::model::{ModelInfo, LOG_CATEGORIES};
-use super::variables::{unit_def, Causality, EnumerationType, Initial, Kind, VarSpec, Variability};
+use super::variables::{
+    unit_def, Causality, Dependence, EnumerationType, Initial, Kind, VarSpec, Variability,
+};
 
 pub(crate) fn escape(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
@@ -187,27 +189,95 @@ pub fn model_description(info: &ModelInfo) -> String {
     }
     let _ = writeln!(x, "  </ModelVariables>");
 
-    // Outputs depend on every input and parameter: dependencies are left out (§2.2.8).
-    let outputs: Vec<usize> = all
-        .iter()
+    x.push_str(&model_structure(&info.variables));
+    let _ = writeln!(x, "</fmiModelDescription>");
+    x
+}
+
+/// One output's entry in `<ModelStructure>`: its index, the indices it depends on at a
+/// communication point (`<Outputs>`) and in initialization mode (`<InitialUnknowns>`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct OutputStructure {
+    pub index: usize,
+    pub outputs: Vec<usize>,
+    pub initial: Vec<usize>,
+}
+
+/// The dependencies of every output, from its [`Dependence`] (FMI 2.0.5 §2.2.8):
+/// - at a communication point the knowns are the inputs: an output computed from the
+///   inputs the step samples lists every input, a state output none;
+/// - in initialization mode the knowns are the inputs and every variable with
+///   `initial="exact"` (all parameters): every output lists every parameter (a superset:
+///   which parameters an output uses depends on the options) and, if it depends on the
+///   inputs, every input.
+///
+/// Indices ascending, as §2.2.8 asks.
+pub fn output_structure(variables: &[VarSpec]) -> Vec<OutputStructure> {
+    let all = scalars(variables);
+    let of = |c: Causality| -> Vec<usize> {
+        all.iter()
+            .filter(|(_, s, _)| s.causality == c)
+            .map(|(i, _, _)| *i)
+            .collect()
+    };
+    let inputs = of(Causality::Input);
+    let parameters = of(Causality::Parameter);
+    let mut inputs_and_parameters: Vec<usize> = inputs.iter().chain(&parameters).copied().collect();
+    inputs_and_parameters.sort_unstable();
+    all.iter()
         .filter(|(_, s, _)| s.causality == Causality::Output)
-        .map(|(i, _, _)| *i)
-        .collect();
+        .map(|&(index, spec, _)| match spec.dependence {
+            Dependence::Inputs => OutputStructure {
+                index,
+                outputs: inputs.clone(),
+                initial: inputs_and_parameters.clone(),
+            },
+            Dependence::State => OutputStructure {
+                index,
+                outputs: Vec::new(),
+                initial: parameters.clone(),
+            },
+        })
+        .collect()
+}
+
+fn index_list(indices: &[usize]) -> String {
+    indices
+        .iter()
+        .map(usize::to_string)
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// `<ModelStructure>`: every output (all are `initial="calculated"`, so every one is an
+/// InitialUnknown too) with its dependencies ([`output_structure`]).
+fn model_structure(variables: &[VarSpec]) -> String {
+    let structure = output_structure(variables);
+    let mut x = String::new();
     let _ = writeln!(x, "  <ModelStructure>");
-    if !outputs.is_empty() {
+    if !structure.is_empty() {
         let _ = writeln!(x, "    <Outputs>");
-        for i in &outputs {
-            let _ = writeln!(x, r#"      <Unknown index="{i}"/>"#);
+        for o in &structure {
+            let _ = writeln!(
+                x,
+                r#"      <Unknown index="{}" dependencies="{}"/>"#,
+                o.index,
+                index_list(&o.outputs)
+            );
         }
         let _ = writeln!(x, "    </Outputs>");
         let _ = writeln!(x, "    <InitialUnknowns>");
-        for i in &outputs {
-            let _ = writeln!(x, r#"      <Unknown index="{i}"/>"#);
+        for o in &structure {
+            let _ = writeln!(
+                x,
+                r#"      <Unknown index="{}" dependencies="{}"/>"#,
+                o.index,
+                index_list(&o.initial)
+            );
         }
         let _ = writeln!(x, "    </InitialUnknowns>");
     }
     let _ = writeln!(x, "  </ModelStructure>");
-    let _ = writeln!(x, "</fmiModelDescription>");
     x
 }
 
@@ -268,4 +338,77 @@ pub fn interface_table(info: &ModelInfo) -> String {
         );
     }
     x
+}
+
+/// Checks a model description's `<ModelStructure>` against its own `<ModelVariables>`,
+/// read independently of the code that wrote it: every output is listed once in
+/// `<Outputs>` and `<InitialUnknowns>` in index order; the outputs named in
+/// `state_outputs` (array names, e.g. "theta") depend on no input at a communication
+/// point and on exactly the parameters in initialization mode; every other output on
+/// exactly the inputs, and in initialization mode on the inputs and the parameters. No
+/// start value is an infinity or NaN.
+#[cfg(test)]
+pub(crate) fn check_model_structure(xml: &str, state_outputs: &[&str]) {
+    let doc = roxmltree::Document::parse(xml).expect("well-formed XML");
+    let variables: Vec<_> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("ScalarVariable"))
+        .collect();
+    let indices = |causality: &str| -> Vec<usize> {
+        (1..=variables.len())
+            .filter(|&i| variables[i - 1].attribute("causality") == Some(causality))
+            .collect()
+    };
+    let (inputs, outputs, parameters) = (indices("input"), indices("output"), indices("parameter"));
+    for v in &variables {
+        let typed = v.first_element_child().expect("a type element");
+        if let Some(start) = typed.attribute("start") {
+            let value: f64 = start.parse().unwrap_or(f64::NAN);
+            assert!(
+                value.is_finite() && !start.to_ascii_lowercase().contains("inf"),
+                "{}: start={start:?}",
+                v.attribute("name").unwrap_or("")
+            );
+        }
+    }
+    let base = |i: usize| {
+        let name = variables[i - 1].attribute("name").unwrap();
+        name.split('[').next().unwrap().to_string()
+    };
+    let list = |parent: &str| -> Vec<(usize, Vec<usize>)> {
+        let node = doc
+            .descendants()
+            .find(|n| n.has_tag_name(parent))
+            .unwrap_or_else(|| panic!("no <{parent}>"));
+        node.children()
+            .filter(|n| n.has_tag_name("Unknown"))
+            .map(|u| {
+                let index = u.attribute("index").unwrap().parse().unwrap();
+                let deps = u
+                    .attribute("dependencies")
+                    .unwrap_or_else(|| panic!("<{parent}> {index}: no dependencies"))
+                    .split_whitespace()
+                    .map(|d| d.parse().unwrap())
+                    .collect();
+                (index, deps)
+            })
+            .collect()
+    };
+    for (parent, initial) in [("Outputs", false), ("InitialUnknowns", true)] {
+        let listed = list(parent);
+        assert_eq!(
+            listed.iter().map(|(i, _)| *i).collect::<Vec<_>>(),
+            outputs,
+            "<{parent}> lists every output once, in index order"
+        );
+        for (index, deps) in listed {
+            let state = state_outputs.contains(&base(index).as_str());
+            let mut expected: Vec<usize> = if state { Vec::new() } else { inputs.clone() };
+            if initial {
+                expected.extend(&parameters);
+                expected.sort_unstable();
+            }
+            assert_eq!(deps, expected, "<{parent}> {index} ({})", base(index));
+        }
+    }
 }

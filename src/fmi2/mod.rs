@@ -20,7 +20,7 @@ pub mod resources;
 pub mod variables;
 
 use model::ModelInfo;
-use variables::{Kind, Start};
+use variables::{Causality, Kind, Start};
 
 /// The GUID of an interface: a hash of everything in its interface (identifier, every
 /// variable's name, value reference, type, unit, causality, variability and start).
@@ -61,6 +61,10 @@ pub fn guid(info: &ModelInfo) -> String {
             Start::Real(s) => s.iter().for_each(|x| feed(&x.to_bits().to_le_bytes())),
             Start::Integer(s) => s.iter().for_each(|x| feed(&x.to_le_bytes())),
             Start::Boolean(s) => s.iter().for_each(|x| feed(&[*x as u8])),
+        }
+        // What an output depends on is part of the description (`<ModelStructure>`).
+        if v.causality == Causality::Output {
+            feed(format!("{:?}", v.dependence).as_bytes());
         }
     }
     for e in info.enumerations.iter() {

@@ -36,6 +36,22 @@ pub enum Initial {
     Calculated,
 }
 
+/// What an output depends on at a communication point and in initialization mode, for
+/// `<ModelStructure>` (FMI 2.0.5 §2.2.8). Outputs change only in `fmi2DoStep` and, in
+/// initialization mode, on every set (`Model::initial_outputs`); a set of an input at a
+/// communication point changes no output before the next step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dependence {
+    /// Computed from the inputs the step samples (the controller's u = f(θ, x, ...) held
+    /// over the step, the plant's torque KT u): listed as depending on every input, the
+    /// order a master must keep (set the inputs, then step, then read).
+    Inputs,
+    /// A state, or a function of the state and parameters only (the plant's θ, x, the
+    /// estimates ϕ̂): depends on no input (`dependencies=""`), so that connecting it to
+    /// an input of another FMU whose output feeds back makes no algebraic loop.
+    State,
+}
+
 /// The base type of a variable and what goes with it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kind {
@@ -89,6 +105,8 @@ pub struct VarSpec {
     pub variability: Variability,
     pub start: Start,
     pub description: Cow<'static, str>,
+    /// For an output: what it depends on (`<ModelStructure>`); ignored otherwise.
+    pub dependence: Dependence,
 }
 
 impl VarSpec {
@@ -110,6 +128,7 @@ impl VarSpec {
             variability: Variability::Fixed,
             start: Start::Real(Cow::Borrowed(start)),
             description: Cow::Borrowed(description),
+            dependence: Dependence::Inputs,
         }
     }
 
@@ -135,6 +154,7 @@ impl VarSpec {
                 _ => &[0],
             })),
             description: Cow::Borrowed(description),
+            dependence: Dependence::Inputs,
         }
     }
 
@@ -156,6 +176,7 @@ impl VarSpec {
             variability: Variability::Continuous,
             start: Start::Real(Cow::Borrowed(start)),
             description: Cow::Borrowed(description),
+            dependence: Dependence::Inputs,
         }
     }
 
@@ -176,6 +197,7 @@ impl VarSpec {
             variability: Variability::Continuous,
             start: Start::None,
             description: Cow::Borrowed(description),
+            dependence: Dependence::Inputs,
         }
     }
 
@@ -374,9 +396,16 @@ pub fn check_table(variables: &[VarSpec], enumerations: &[EnumerationType]) -> R
                     return Err(format!("{}: unit {unit:?} is not in UNITS", v.name));
                 }
                 if let Start::Real(s) = start {
-                    // ±∞ is a valid xs:double (INF, -INF), e.g. "no current limit".
-                    if s.iter().any(|x| x.is_nan()) {
-                        return Err(format!("{}: start values must not be NaN", v.name));
+                    // ±∞ is a valid xs:double (INF, -INF), but importers built on a C
+                    // library that reads numbers with the old msvcrt sscanf (FMI Library
+                    // under mingw) refuse it, and OMSimulator logs an error for each: an
+                    // option that is off by default says so with a finite value.
+                    if s.iter().any(|x| !x.is_finite()) {
+                        return Err(format!(
+                            "{}: start values must be finite (an option that is off by \
+                             default says so with a finite value, e.g. 0)",
+                            v.name
+                        ));
                     }
                 } else if *start != Start::None {
                     return Err(format!("{}: a Real needs Real start values", v.name));
@@ -531,6 +560,7 @@ impl TableBuilder {
             },
             start,
             description: description.into(),
+            dependence: Dependence::Inputs,
         });
         Reals { vr, len }
     }
@@ -548,7 +578,8 @@ impl TableBuilder {
         self.push_real(name, len, unit, Causality::Input, start, description)
     }
 
-    /// A continuous Real output (`initial="calculated"`).
+    /// A continuous Real output (`initial="calculated"`) computed from the inputs the step
+    /// samples ([`Dependence::Inputs`]).
     pub fn output(
         &mut self,
         name: impl Into<Cow<'static, str>>,
@@ -557,6 +588,20 @@ impl TableBuilder {
         description: impl Into<Cow<'static, str>>,
     ) -> Reals {
         self.push_real(name, len, unit, Causality::Output, Start::None, description)
+    }
+
+    /// A continuous Real output that is a state or a function of the state and the
+    /// parameters, and so depends on no input ([`Dependence::State`]).
+    pub fn state_output(
+        &mut self,
+        name: impl Into<Cow<'static, str>>,
+        len: usize,
+        unit: &'static str,
+        description: impl Into<Cow<'static, str>>,
+    ) -> Reals {
+        let vars = self.output(name, len, unit, description);
+        self.variables.last_mut().expect("just pushed").dependence = Dependence::State;
+        vars
     }
 
     /// A fixed Real parameter with start values (one, or one per element).
@@ -617,6 +662,7 @@ impl TableBuilder {
             variability: Variability::Fixed,
             start: Start::Integer(Cow::Owned(vec![start])),
             description: description.into(),
+            dependence: Dependence::Inputs,
         });
         Integer { vr }
     }

@@ -16,7 +16,9 @@ use crate::fmi2::variables::{Choice, EnumerationItem, OptionEnum, Reals, TableBu
 use crate::online_step;
 use crate::paper::{self, CASE1};
 use crate::robot::PAPER_PHI_K;
-use crate::robust::{self, NominalPlant, Robustness};
+use crate::robust::{
+    self, NominalPlant, Robustness, PHI_K_MAX_DESCRIPTION, PHI_K_MIN_DESCRIPTION, U_MAX_DESCRIPTION,
+};
 use crate::trajectory::{Circle, DesiredState, SmoothStart};
 
 /// The start values of the inputs θ and x: one consistent state of the paper's arm,
@@ -154,11 +156,11 @@ impl Config {
         let vars = vars();
         let blend_time = store.real(vars.blend_time.vr);
         Config {
-            robust: Robustness {
-                u_max: store.vector(vars.u_max.vr),
-                phi_k_min: store.vector(vars.phi_k_min.vr),
-                phi_k_max: store.vector(vars.phi_k_max.vr),
-            },
+            robust: Robustness::from_parameters(
+                store.vector(vars.u_max.vr),
+                store.vector(vars.phi_k_min.vr),
+                store.vector(vars.phi_k_max.vr),
+            ),
             smooth_start: (blend_time > 0.0).then(|| SmoothStart {
                 start: store.vector(vars.x.vr),
                 start_time: time,
@@ -509,9 +511,9 @@ fn declare() -> (Vars, ModelInfo) {
         u: t.output("u", 2, "A", "Motor currents u, (22) / (41) / (42), computed from the inputs sampled at the start of the step"),
         e: t.output("e", 2, "m", "Tracking error e = x - xd, (6)"),
         s: t.output("s", 2, "rad/s", "Sliding vector s = theta_dot - theta_dot_r, (9)"),
-        phi_k_hat: t.output("phi_k_hat", 3, "m", "Kinematic parameter estimate, (24)"),
-        phi_d_hat: t.output("phi_d_hat", 4, "kg.m2", "Dynamic parameter estimate, (25)"),
-        phi_a_hat: t.output("phi_a_hat", 2, "1", "Actuator parameter estimate, (26)"),
+        phi_k_hat: t.state_output("phi_k_hat", 3, "m", "Kinematic parameter estimate, (24)"),
+        phi_d_hat: t.state_output("phi_d_hat", 4, "kg.m2", "Dynamic parameter estimate, (25)"),
+        phi_a_hat: t.state_output("phi_a_hat", 2, "1", "Actuator parameter estimate, (26)"),
         alpha: t.parameter("alpha", 1, "1/s", vec![case.alpha], "Task-space error gain alpha of (7); alpha > 0"),
         phi: t.parameter("phi", 1, "s", s(&[paper::PHI]), "Weight phi of the velocity error in (24); phi >= 0, alpha*phi <= 1"),
         kr: t.parameter("Kr", 2, "N.m.s/rad", s(&[paper::KR]), "Diagonal of the sliding gain Kr of (22), (23); > 0"),
@@ -532,9 +534,9 @@ fn declare() -> (Vars, ModelInfo) {
         circle_phase: t.parameter("circle_phase", 1, "rad", s(&[paper::CIRCLE_PHASE]), "Phase of the built-in desired circle at t = 0"),
         velocity_filter_time_constant: t.parameter("velocity_filter_time_constant", 1, "s", s(&[0.002]), "Time constant of the filter that differentiates x (velocity_source = filtered_position); > 0"),
         singularity_threshold: t.parameter("singularity_threshold", 1, "m2", s(&[control::DEFAULT_SINGULARITY_THRESHOLD]), "Below this |det J_hat| the damped inverse is used (with a warning); >= 0"),
-        u_max: t.parameter("u_max", 2, "A", s(&[f64::INFINITY]), "Current limit: |u_i| <= u_max_i; while a channel is limited the adaptation (24)-(26) stops (anti-windup); > 0, INF = no limit"),
-        phi_k_min: t.parameter("phi_k_min", 3, "m", s(&[f64::NEG_INFINITY]), "Lower corner of the box that the projection keeps phi_k_hat in; < phi_k_max, -INF = unbounded"),
-        phi_k_max: t.parameter("phi_k_max", 3, "m", s(&[f64::INFINITY]), "Upper corner of the box that the projection keeps phi_k_hat in; > phi_k_min, INF = unbounded"),
+        u_max: t.parameter("u_max", 2, "A", s(&[0.0]), U_MAX_DESCRIPTION),
+        phi_k_min: t.parameter("phi_k_min", 3, "m", s(&[0.0]), PHI_K_MIN_DESCRIPTION),
+        phi_k_max: t.parameter("phi_k_max", 3, "m", s(&[0.0]), PHI_K_MAX_DESCRIPTION),
         blend_time: t.parameter("blend_time", 1, "s", s(&[0.0]), "Smooth start: the built-in circle is entered from x(t0) at rest by a quintic blend over this time; >= 0, 0 = off"),
         // Tunable: the online check uses the KT in effect if the master knows it.
         step_check_kt: t.tunable_parameter("step_check_KT", 2, "N.m/A", s(&paper::KT0), "Motor gain KT the step-size check assumes (not used by the law): at exit-init the largest expected (init check); tunable, the online check uses its current value, so a master that knows KT(t) may set it; finite, > 0"),
@@ -656,18 +658,17 @@ impl Model for Controller {
                 "singularity_threshold = {threshold} must be finite and >= 0"
             ));
         }
-        Robustness {
-            u_max: store.vector(vars().u_max.vr),
-            phi_k_min: store.vector(vars().phi_k_min.vr),
-            phi_k_max: store.vector(vars().phi_k_max.vr),
-        }
-        .validate()
-        .map_err(|v| v.to_string())?;
+        let robust = Robustness::from_parameters(
+            store.vector(vars().u_max.vr),
+            store.vector(vars().phi_k_min.vr),
+            store.vector(vars().phi_k_max.vr),
+        );
+        robust.validate().map_err(|v| v.to_string())?;
         for i in 0..3 {
             let (v, lo, hi) = (
                 store.real(vars().phi_k_hat0.vr + i),
-                store.real(vars().phi_k_min.vr + i),
-                store.real(vars().phi_k_max.vr + i),
+                robust.phi_k_min[i as usize],
+                robust.phi_k_max[i as usize],
             );
             if !(v >= lo && v <= hi) {
                 return Err(format!(

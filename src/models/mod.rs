@@ -97,6 +97,74 @@ mod tests {
         checks(NullController::interface());
     }
 
+    /// `<ModelStructure>` says what the code does (docs/design.md, "Model descriptions"):
+    /// the plant's measurements and the estimates are states (no input at the same
+    /// instant), the null controller's u is constant, the controller's u, e, s and the
+    /// plant's torque are computed from the inputs the step samples.
+    #[test]
+    fn the_model_structures_declare_the_dependencies() {
+        use crate::fmi2::description::check_model_structure;
+        let xml = |info| model_description(info);
+        check_model_structure(
+            &xml(Controller::interface()),
+            &["phi_k_hat", "phi_d_hat", "phi_a_hat"],
+        );
+        check_model_structure(
+            &xml(Plant::interface()),
+            &["theta", "theta_dot", "x", "x_dot"],
+        );
+        check_model_structure(&xml(NullController::interface()), &["u"]);
+    }
+
+    /// The same for the FMUs generated from every robot description in robots/.
+    #[test]
+    fn the_generated_model_structures_declare_the_dependencies() {
+        use crate::chain::Task;
+        use crate::fmi2::description::check_model_structure;
+        use crate::models::robot_resources::RobotResources;
+        for (urdf, tip, task, n) in [
+            ("planar_2r_paper.urdf", "tool", Task::Xy, 2),
+            ("puma560_3dof.urdf", "wrist", Task::Xyz, 3),
+            ("scara_3dof.urdf", "tool", Task::Xyz, 3),
+        ] {
+            let text =
+                std::fs::read_to_string(format!("{}/robots/{urdf}", env!("CARGO_MANIFEST_DIR")))
+                    .unwrap();
+            let resources = |identifier: &str| RobotResources {
+                identifier: identifier.into(),
+                tip: tip.into(),
+                task,
+                urdf: text.clone(),
+            };
+            let (c, p) = match n {
+                2 => (
+                    super::robot_controller::model_info::<2>(&resources("RC")).unwrap(),
+                    super::robot_plant::model_info::<2>(&resources("RP")).unwrap(),
+                ),
+                _ => (
+                    super::robot_controller::model_info::<3>(&resources("RC")).unwrap(),
+                    super::robot_plant::model_info::<3>(&resources("RP")).unwrap(),
+                ),
+            };
+            let estimates: Vec<&str> = c
+                .variables
+                .iter()
+                .filter(|v| {
+                    v.name.starts_with("phi_") && v.name.ends_with("hat")
+                        || v.name.starts_with("phi_d_hat")
+                })
+                .map(|v| &*v.name)
+                .collect();
+            assert!(estimates.len() >= 3, "{urdf}: {estimates:?}");
+            check_model_structure(&model_description(&c), &estimates);
+            // joint-space outputs of mixed joints are scalars theta[1], theta[2], ...
+            check_model_structure(
+                &model_description(&p),
+                &["theta", "theta_dot", "x", "x_dot"],
+            );
+        }
+    }
+
     #[test]
     fn every_guid_differs() {
         let g = [

@@ -24,7 +24,7 @@ fn declare() -> ModelInfo {
     t.input("theta_dot", 2, "rad/s", zero(), "Joint rates (ignored)");
     t.input("x", 2, "m", zero(), "End-effector position (ignored)");
     t.input("x_dot", 2, "m/s", zero(), "End-effector velocity (ignored)");
-    t.output("u", 2, "A", "Always 0");
+    t.state_output("u", 2, "A", "Always 0");
     ModelInfo {
         identifier: Cow::Borrowed(NullController::MODEL_IDENTIFIER),
         description: Cow::Borrowed(

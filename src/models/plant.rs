@@ -166,15 +166,15 @@ fn declare() -> (Vars, ModelInfo) {
             s(&paper::KT0),
             "Actuator gain KT (used when kt_source = input)",
         ),
-        theta: t.output("theta", 2, "rad", "Joint angles theta"),
-        theta_dot: t.output("theta_dot", 2, "rad/s", "Joint rates theta_dot"),
-        x: t.output(
+        theta: t.state_output("theta", 2, "rad", "Joint angles theta"),
+        theta_dot: t.state_output("theta_dot", 2, "rad/s", "Joint rates theta_dot"),
+        x: t.state_output(
             "x",
             2,
             "m",
             "End-effector position x = f(theta), (40), true kinematics",
         ),
-        x_dot: t.output(
+        x_dot: t.state_output(
             "x_dot",
             2,
             "m/s",

@@ -31,6 +31,7 @@ use crate::chain::{Chain, ChainData, JointKind, INERTIAL_PARAMETER_NAMES};
 use crate::control::{Law, DEFAULT_SINGULARITY_THRESHOLD};
 use crate::fmi2::model::{DefaultExperiment, Log, Model, ModelInfo, StepOutcome, Store};
 use crate::fmi2::variables::{Choice, OptionEnum, Reals, TableBuilder};
+use crate::robust;
 
 /// The controller for a robot of N moving joints.
 pub type RobotController2 = RobotController<2>;
@@ -336,7 +337,7 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
         &[],
         "Sliding vector s = theta_dot - theta_dot_r, (9)".into(),
     );
-    let phi_k_hat = t.output(
+    let phi_k_hat = t.state_output(
         "phi_k_hat",
         p,
         "m",
@@ -345,7 +346,7 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
     let mut phi_d_hat = [None; 3];
     for (kind, (name, unit, _, what)) in KINDS.iter().enumerate() {
         if !d_index[kind].is_empty() {
-            phi_d_hat[kind] = Some(t.output(
+            phi_d_hat[kind] = Some(t.state_output(
                 format!("phi_d_hat_{name}"),
                 d_index[kind].len(),
                 unit,
@@ -357,7 +358,7 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
             ));
         }
     }
-    let phi_a_hat = t.output("phi_a_hat", n, "1", "Actuator parameter estimate, (26)");
+    let phi_a_hat = t.state_output("phi_a_hat", n, "1", "Actuator parameter estimate, (26)");
     let alpha = t.parameter(
         "alpha",
         1,
@@ -515,9 +516,21 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
         vec![DEFAULT_SINGULARITY_THRESHOLD],
         "Below this |det J_hat| the damped inverse is used (with a warning); >= 0",
     );
-    let u_max = t.parameter("u_max", n, "A", vec![f64::INFINITY], "Current limit: |u_i| <= u_max_i; while a channel is limited the adaptation (24)-(26) stops (anti-windup); > 0, INF = no limit");
-    let phi_k_min = t.parameter("phi_k_min", p, "m", vec![f64::NEG_INFINITY], "Lower corner of the box that the projection keeps phi_k_hat in; < phi_k_max, -INF = unbounded");
-    let phi_k_max = t.parameter("phi_k_max", p, "m", vec![f64::INFINITY], "Upper corner of the box that the projection keeps phi_k_hat in; > phi_k_min, INF = unbounded");
+    let u_max = t.parameter("u_max", n, "A", vec![0.0], robust::U_MAX_DESCRIPTION);
+    let phi_k_min = t.parameter(
+        "phi_k_min",
+        p,
+        "m",
+        vec![0.0],
+        robust::PHI_K_MIN_DESCRIPTION,
+    );
+    let phi_k_max = t.parameter(
+        "phi_k_max",
+        p,
+        "m",
+        vec![0.0],
+        robust::PHI_K_MAX_DESCRIPTION,
+    );
     let blend_time = t.parameter("blend_time", 1, "s", vec![0.0], "Smooth start: the built-in reference is entered from x(t0) at rest by a quintic blend over this time; >= 0, 0 = off");
     // The options are the paper controller's enumerations (the same Rust enums).
     let law_var = t.option(
@@ -721,6 +734,23 @@ impl<const N: usize> RobotController<N> {
         m
     }
 
+    /// The robust options the parameters stand for ([`robust::current_limit`],
+    /// [`robust::box_side`]); inactive entries of the box are unbounded.
+    fn robustness(robot: &Robot<N>, store: &Store) -> RobotRobustness<N> {
+        let v = &robot.vars;
+        let mut r = RobotRobustness {
+            u_max: vector::<N>(store, v.u_max).map(robust::current_limit),
+            ..RobotRobustness::off()
+        };
+        for (i, &(row, col)) in robot.k_index.iter().enumerate() {
+            let (lo, hi) =
+                robust::box_side(store.real(v.phi_k_min.at(i)), store.real(v.phi_k_max.at(i)));
+            r.phi_k_min[(row, col)] = lo;
+            r.phi_k_max[(row, col)] = hi;
+        }
+        r
+    }
+
     fn config(robot: &Robot<N>, store: &Store, time: f64) -> Config<N> {
         let v = &robot.vars;
         let mut gamma_d = Inertials::<N>::zeros();
@@ -745,11 +775,7 @@ impl<const N: usize> RobotController<N> {
                 gamma_d,
                 gamma_a: vector(store, v.gamma_a),
             },
-            robust: RobotRobustness {
-                u_max: vector(store, v.u_max),
-                phi_k_min: Self::offsets_from(robot, store, v.phi_k_min, f64::NEG_INFINITY),
-                phi_k_max: Self::offsets_from(robot, store, v.phi_k_max, f64::INFINITY),
-            },
+            robust: Self::robustness(robot, store),
             circle: (store.option(v.reference) == Reference::InternalCircle).then(|| TaskCircle {
                 center: vector(store, v.circle_center),
                 radius: store.real(v.circle_radius.vr),
@@ -917,19 +943,17 @@ impl<const N: usize> RobotController<N> {
         }
         for i in 0..N {
             let u = store.real(v.u_max.at(i));
-            if u.is_nan() || u <= 0.0 {
+            if u.is_nan() || u < 0.0 {
                 return Err(format!(
-                    "u_max[{}] = {u} must be > 0 (+inf: no current limit)",
+                    "u_max[{}] = {u} must be > 0 (0 or +inf: no current limit)",
                     i + 1
                 ));
             }
         }
         for i in 0..v.phi_k_hat0.len {
-            let (x0, lo, hi) = (
-                store.real(v.phi_k_hat0.at(i)),
-                store.real(v.phi_k_min.at(i)),
-                store.real(v.phi_k_max.at(i)),
-            );
+            let (lo, hi) =
+                robust::box_side(store.real(v.phi_k_min.at(i)), store.real(v.phi_k_max.at(i)));
+            let x0 = store.real(v.phi_k_hat0.at(i));
             if lo.is_nan()
                 || hi.is_nan()
                 || lo >= hi
@@ -937,7 +961,8 @@ impl<const N: usize> RobotController<N> {
                 || hi == f64::NEG_INFINITY
             {
                 return Err(format!(
-                    "phi_k_min[{0}] = {lo} must be < phi_k_max[{0}] = {hi}, neither NaN",
+                    "phi_k_min[{0}] = {lo} must be < phi_k_max[{0}] = {hi} (equal bounds: no \
+                     bound), neither NaN",
                     i + 1
                 ));
             }

@@ -366,8 +366,14 @@ fn bad_parameters_are_refused_at_exit_initialization() {
         ("alpha", 0, f64::NAN, "alpha"),
         ("phi", 0, 1.0, "alpha*phi"),
         ("circle_radius", 0, -0.1, "circle_radius"),
-        ("u_max", 1, 0.0, "u_max[2]"),
-        ("phi_k_min", 0, 10.0, "phi_k_hat0[1]"),
+        ("u_max", 1, -1.0, "u_max[2]"),
+        // phi_k_max[1] stays at its default 0: a one-sided box is refused
+        (
+            "phi_k_min",
+            0,
+            10.0,
+            "phi_k_min[1] = 10 must be < phi_k_max[1] = 0",
+        ),
         ("gravity", 2, f64::INFINITY, "gravity[3]"),
         (
             "velocity_filter_time_constant",
@@ -385,6 +391,14 @@ fn bad_parameters_are_refused_at_exit_initialization() {
             .unwrap_err();
         assert!(e.contains(expected), "{name}[{}] = {value}: {e}", i + 1);
     }
+    let mut store = start.clone();
+    store.reals[var(&info, "phi_k_min").vr as usize] = 10.0;
+    store.reals[var(&info, "phi_k_max").vr as usize] = 20.0;
+    let e = c
+        .clone()
+        .exit_initialization(&mut store, 0.0, &mut log)
+        .unwrap_err();
+    assert!(e.contains("phi_k_hat0[1]"), "{e}");
     let mut store = start.clone();
     store.reals[var(&info, "Gamma_d_inertia").vr as usize + 1] = 0.0;
     let e = c

@@ -220,6 +220,9 @@ pub fn table<const N: usize>(chain: &Chain<N>) -> (Vec<VarSpec>, PlantVariables)
     let output = |n: String, len, unit, _: Option<Vec<f64>>, d: String| {
         b.borrow_mut().output(n, len, unit, d)
     };
+    let state_output = |n: String, len, unit, _: Option<Vec<f64>>, d: String| {
+        b.borrow_mut().state_output(n, len, unit, d)
+    };
     let parameter = |n: String, len, unit, start: Option<Vec<f64>>, d: String| {
         b.borrow_mut()
             .parameter(n, len, unit, start.unwrap_or_default(), d)
@@ -247,10 +250,10 @@ pub fn table<const N: usize>(chain: &Chain<N>) -> (Vec<VarSpec>, PlantVariables)
         "theta",
         None,
         &format!("Joint coordinates theta (joints {joints})"),
-        &output,
+        &state_output,
     );
-    let theta_dot = joint_array(chain, RATE, "theta_dot", None, "Joint rates", &output);
-    let x = b.borrow_mut().output(
+    let theta_dot = joint_array(chain, RATE, "theta_dot", None, "Joint rates", &state_output);
+    let x = b.borrow_mut().state_output(
         "x",
         N,
         "m",
@@ -260,7 +263,7 @@ pub fn table<const N: usize>(chain: &Chain<N>) -> (Vec<VarSpec>, PlantVariables)
             chain.task, chain.tip_link, chain.root_link
         ),
     );
-    let x_dot = b.borrow_mut().output(
+    let x_dot = b.borrow_mut().state_output(
         "x_dot",
         N,
         "m/s",

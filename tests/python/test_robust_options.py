@@ -21,6 +21,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 # from the "estimate collapsed" singularities where (42) fails.
 BOX = {"phi_k_min[1]": 0.2, "phi_k_min[2]": 0.05, "phi_k_min[3]": 0.0,
        "phi_k_max[1]": 0.5, "phi_k_max[2]": 0.6, "phi_k_max[3]": 0.2}
+# The options off as the law sees them: the defaults (u_max = 0, equal box bounds, issue 18:
+# no start value is INF) must run exactly as the infinities set explicitly.
 OFF = {"u_max[1]": math.inf, "u_max[2]": math.inf, "blend_time": 0.0,
        **{f"phi_k_min[{i}]": -math.inf for i in (1, 2, 3)},
        **{f"phi_k_max[{i}]": math.inf for i in (1, 2, 3)}}
@@ -145,11 +147,14 @@ def test_step_size_warning_at_1ms_with_the_paper_gains_and_not_at_1e_4():
 
 
 @pytest.mark.parametrize("start, words", [
-    ({"u_max[1]": 0.0}, ["u_max[1]", "> 0"]),
+    ({"u_max[1]": -0.5}, ["u_max[1]", "> 0"]),
     ({"u_max[2]": -5.0}, ["u_max[2]", "> 0"]),
     ({"u_max[1]": float("nan")}, ["u_max[1]"]),
     ({"phi_k_min[2]": 0.5, "phi_k_max[2]": 0.4}, ["phi_k_min[2]", "phi_k_max"]),
-    ({"phi_k_min[1]": 0.3}, ["phi_k_hat0[1]", "phi_k_min"]),  # ϕ̂k(0) = 0.26 outside
+    ({"phi_k_min[1]": 0.3, "phi_k_max[1]": 0.5},
+     ["phi_k_hat0[1]", "phi_k_min"]),  # ϕ̂k(0) = 0.26 outside
+    # one bound set, the other left at its default 0 (equal bounds = no box): refused
+    ({"phi_k_min[1]": 0.3}, ["phi_k_min[1]", "phi_k_max", "equal bounds"]),
     ({"blend_time": -1.0}, ["blend_time", ">= 0"]),
     ({"blend_time": float("inf")}, ["blend_time", "finite"]),
     ({"step_check_KT[2]": 0.0}, ["step_check_KT[2]", "> 0"]),

@@ -26,7 +26,8 @@
 //! `package-fmus --check-ssp FILE.ssp` checks an SSP archive's SSD and parameter sets
 //! against its FMUs (exit status 1 and one line per problem if any). After the FMUs the
 //! packer writes the closed loop as an SSP (default `target/ssp/PlanarArmTracking.ssp`,
-//! `--ssp-out FILE`) from the FMUs just written, and checks it.
+//! `--ssp-out FILE`) from the FMUs just written, and checks it; with `--robot ... --ssp`
+//! the generated pair's `<NAME>Tracking.ssp` (default `target/ssp/`, `--ssp-out FILE`).
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -286,10 +287,14 @@ fn pack_robot(
     Ok(written)
 }
 
-/// Writes the SSP from the FMUs in `fmu_dir`, then checks the archive as written; a bad
-/// archive is removed.
-fn write_ssp(fmu_dir: &Path, ssp: &Path) -> Result<(), Vec<String>> {
-    let spec = ssp::planar_arm_tracking().map_err(|e| vec![e])?;
+/// Writes the SSP of `spec` from the FMUs in `fmu_dir`, then checks the archive as
+/// written; a bad archive is removed.
+fn write_ssp(
+    spec: Result<ssp::SystemSpec, String>,
+    fmu_dir: &Path,
+    ssp: &Path,
+) -> Result<(), Vec<String>> {
+    let spec = spec.map_err(|e| vec![e])?;
     ssp::write::write_ssp(&spec, fmu_dir, ssp).map_err(|e| vec![e])?;
     ssp::check::check_archive(ssp).inspect_err(|_| {
         let _ = std::fs::remove_file(ssp);
@@ -321,10 +326,9 @@ fn main() {
     let mut profile = "fmu-release".to_string();
     let mut out = root.join("target").join("fmu");
     let mut platform_names = "linux64,win64".to_string();
-    let mut ssp_out = root
-        .join("target")
-        .join("ssp")
-        .join(format!("{}.ssp", ssp::SYSTEM_NAME));
+    let ssp_dir = root.join("target").join("ssp");
+    let mut ssp_out: Option<PathBuf> = None;
+    let mut robot_ssp = false;
     let mut write_descriptions = false;
     let mut robot: Option<RobotRequest> = None;
     fn robot_request(robot: &mut Option<RobotRequest>) -> &mut RobotRequest {
@@ -336,7 +340,10 @@ fn main() {
             "--profile" => profile = args.next().expect("--profile needs a value"),
             "--out" => out = PathBuf::from(args.next().expect("--out needs a value")),
             "--platforms" => platform_names = args.next().expect("--platforms needs a value"),
-            "--ssp-out" => ssp_out = PathBuf::from(args.next().expect("--ssp-out needs a value")),
+            "--ssp-out" => {
+                ssp_out = Some(PathBuf::from(args.next().expect("--ssp-out needs a value")))
+            }
+            "--ssp" => robot_ssp = true,
             "--check-ssp" => check_ssp(Path::new(&args.next().expect("--check-ssp needs a file"))),
             "--write-descriptions" => write_descriptions = true,
             "--robot" => {
@@ -376,7 +383,9 @@ fn main() {
     // --robot: read and check the descriptions before anything is written.
     let robot_plans = robot.map(|request| {
         if request.robot.as_os_str().is_empty() {
-            eprintln!("package-fmus: --plant-robot, --tip, --task and --name go with --robot");
+            eprintln!(
+                "package-fmus: --plant-robot, --tip, --task, --name and --ssp go with --robot"
+            );
             std::process::exit(2);
         }
         robot_package::plan(&request).unwrap_or_else(|e| {
@@ -417,7 +426,21 @@ fn main() {
                 std::process::exit(1);
             }
         }
+        if robot_ssp {
+            let [controller, plant] = &plans[..] else {
+                unreachable!("a robot is a controller and a plant")
+            };
+            let spec = ssp::generated_tracking(&controller.info, &plant.info);
+            let path = ssp_out.unwrap_or_else(|| {
+                ssp_dir.join(spec.as_ref().map_or(String::new(), |s| s.file_name()))
+            });
+            finish_ssp(spec, &out, &path);
+        }
         return;
+    }
+    if robot_ssp {
+        eprintln!("package-fmus: --ssp goes with --robot (the paper's SSP is always written)");
+        std::process::exit(2);
     }
     let [controller, plant, null] = CRATES else {
         unreachable!()
@@ -470,8 +493,14 @@ fn main() {
     if failed {
         std::process::exit(1);
     }
-    match write_ssp(&out, &ssp_out) {
-        Ok(()) => println!("wrote {}", ssp_out.display()),
+    let path = ssp_out.unwrap_or_else(|| ssp_dir.join(format!("{}.ssp", ssp::SYSTEM_NAME)));
+    finish_ssp(ssp::planar_arm_tracking(), &out, &path);
+}
+
+/// Writes and checks the SSP, or exits with status 1 and the problems.
+fn finish_ssp(spec: Result<ssp::SystemSpec, String>, fmu_dir: &Path, path: &Path) {
+    match write_ssp(spec, fmu_dir, path) {
+        Ok(()) => println!("wrote {}", path.display()),
         Err(errors) => {
             for e in errors {
                 eprintln!("package-fmus: {e}");

@@ -225,10 +225,11 @@ mod tests {
         let case1 = parameter_set(&CASES[0]);
         let defaults = start_values(Controller::interface());
         let mut checked = 0;
-        for (name, value) in &case1.parameters {
-            let Some((_, default)) = defaults.iter().find(|(n, _)| n == name) else {
-                continue; // a plant parameter
-            };
+        for (component, name, value) in &case1.parameters {
+            if *component != crate::ssp::CONTROLLER {
+                continue;
+            }
+            let (_, default) = defaults.iter().find(|(n, _)| n == name).unwrap();
             checked += 1;
             match (name.as_str(), value, default) {
                 ("Kp[1]" | "Kp[2]", Value::Real(case), Value::Real(d)) => {
@@ -257,10 +258,11 @@ mod tests {
         let case1 = parameter_set(&CASES[0]);
         let defaults = start_values(Plant::interface());
         let mut checked = 0;
-        for (name, value) in &case1.parameters {
-            let Some((_, default)) = defaults.iter().find(|(n, _)| n == name) else {
+        for (component, name, value) in &case1.parameters {
+            if *component != crate::ssp::PLANT {
                 continue;
-            };
+            }
+            let (_, default) = defaults.iter().find(|(n, _)| n == name).unwrap();
             checked += 1;
             match (name.as_str(), value, default) {
                 ("theta0[2]", Value::Real(case), Value::Real(d)) => {

@@ -6,7 +6,7 @@
 
 use std::f64::consts::PI;
 
-use super::{ParameterSet, Value};
+use super::{ParameterSet, Value, CONTROLLER, PLANT};
 use crate::paper::{self, KV};
 pub use crate::paper::{Case, CASES, KT_SWITCH_TIMES};
 
@@ -14,29 +14,33 @@ pub use crate::paper::{Case, CASES, KT_SWITCH_TIMES};
 /// (h = 1e-4 s), as in `python/ajfmu/cases.py` and Table 1 of README.md.
 pub const PLANT_MAX_SUBSTEP: f64 = 1e-4;
 
-struct Builder(Vec<(String, Value)>);
+/// The parameters of one component.
+struct Builder(&'static str, Vec<(&'static str, String, Value)>);
 
 impl Builder {
     fn real(&mut self, name: &str, values: &[f64]) -> &mut Self {
         if values.len() == 1 {
-            self.0.push((name.to_string(), Value::Real(values[0])));
+            self.1
+                .push((self.0, name.to_string(), Value::Real(values[0])));
         } else {
             for (i, v) in values.iter().enumerate() {
-                self.0.push((format!("{name}[{}]", i + 1), Value::Real(*v)));
+                self.1
+                    .push((self.0, format!("{name}[{}]", i + 1), Value::Real(*v)));
             }
         }
         self
     }
 
     fn integer(&mut self, name: &str, value: i32) -> &mut Self {
-        self.0.push((name.to_string(), Value::Integer(value)));
+        self.1
+            .push((self.0, name.to_string(), Value::Integer(value)));
         self
     }
 }
 
 /// The parameter set `case<N>` of both components.
 pub fn parameter_set(case: &Case) -> ParameterSet {
-    let mut p = Builder(Vec::new());
+    let mut p = Builder(CONTROLLER, Vec::new());
     // Controller: law (22) with the paper's gains and initial estimates (Sec. 4).
     p.integer("law", 1)
         .integer("reference", 1)
@@ -58,6 +62,7 @@ pub fn parameter_set(case: &Case) -> ParameterSet {
         .real("circle_rate", &[paper::CIRCLE_RATE])
         .real("circle_phase", &[paper::CIRCLE_PHASE]);
     // Plant: the arm of Sec. 4 and its KT schedule.
+    p.0 = PLANT;
     p.real("l1", &[paper::L1])
         .real("l2", &[paper::L2])
         .real("lo", &[paper::LO])
@@ -81,7 +86,7 @@ pub fn parameter_set(case: &Case) -> ParameterSet {
              Gamma_k = {} I3, KT schedule {:?} on [0, 5), [5, 13), [13, 20] s; proposed law (22)",
             case.number, case.alpha, case.gamma_k, case.kt
         ),
-        parameters: p.0,
+        parameters: p.1,
     }
 }
 
@@ -93,15 +98,15 @@ mod tests {
     fn the_cases_differ_only_where_control_law_md_says() {
         let a = parameter_set(&CASES[0]);
         let b = parameter_set(&CASES[1]);
-        let names_a: Vec<_> = a.parameters.iter().map(|p| &p.0).collect();
-        let names_b: Vec<_> = b.parameters.iter().map(|p| &p.0).collect();
+        let names_a: Vec<_> = a.parameters.iter().map(|p| (p.0, &p.1)).collect();
+        let names_b: Vec<_> = b.parameters.iter().map(|p| (p.0, &p.1)).collect();
         assert_eq!(names_a, names_b);
         let differing: Vec<&str> = a
             .parameters
             .iter()
             .zip(&b.parameters)
-            .filter(|(x, y)| x.1 != y.1)
-            .map(|(x, _)| x.0.as_str())
+            .filter(|(x, y)| x.2 != y.2)
+            .map(|(x, _)| x.1.as_str())
             .collect();
         // α, Γk (and Kp = α Kv, which follows α) and the KT segments after 5 s
         assert_eq!(

@@ -10,8 +10,10 @@
 //!   unit differs from the variable's causality, type or unit;
 //! - a connection naming an unknown element or connector, not from an output to an input,
 //!   feeding an input twice, or joining different types or units;
-//! - a parameter in any parameter set that is not a parameter of exactly one component,
-//!   or whose type or unit differs from the FMU's;
+//! - a parameter in a parameter set bound to a component that is not a parameter of that
+//!   component (OMSimulator logs an error for each such name), a parameter set bound to no
+//!   component whose names are not all variables of one component, or a parameter whose
+//!   causality, type or unit differs from the FMU's;
 //! - a unit used by a connector or parameter that its file does not declare.
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -121,6 +123,8 @@ pub fn check(
 
     // component name -> (FMU variables, connectors)
     let mut components: Components = BTreeMap::new();
+    // parameter set -> the components that bind it
+    let mut bound_by: BTreeMap<String, Vec<String>> = BTreeMap::new();
     let elements = ssd_child(system, "Elements");
     for comp in elements.iter().flat_map(|e| ssd_children(*e, "Component")) {
         let name = comp.attribute("name").unwrap_or("").to_string();
@@ -194,6 +198,10 @@ pub fn check(
             .flat_map(|b| ssd_children(*b, "ParameterBinding"))
         {
             if let Some(src) = binding.attribute("source") {
+                bound_by
+                    .entry(src.to_string())
+                    .or_default()
+                    .push(name.clone());
                 if !parameter_sets.contains_key(src) {
                     errors.push(format!(
                         "{SSD_FILE}: component {name}: the bound parameter set {src:?} is not in the archive"
@@ -259,14 +267,22 @@ pub fn check(
     }
 
     for (path, text) in parameter_sets {
-        errors.extend(check_parameter_set(path, text, &components));
+        let binders = bound_by.get(path).cloned().unwrap_or_default();
+        errors.extend(check_parameter_set(path, text, &components, &binders));
     }
     errors
 }
 
 type Components = BTreeMap<String, (BTreeMap<String, Variable>, BTreeMap<String, Connector>)>;
 
-fn check_parameter_set(path: &str, text: &str, components: &Components) -> Vec<String> {
+/// Checks one `.ssv`: against each component that binds it, or, if none does, against
+/// the one component that has all of its names.
+fn check_parameter_set(
+    path: &str,
+    text: &str,
+    components: &Components,
+    binders: &[String],
+) -> Vec<String> {
     let mut errors = Vec::new();
     let doc = match Document::parse(text) {
         Ok(d) => d,
@@ -277,82 +293,106 @@ fn check_parameter_set(path: &str, text: &str, components: &Components) -> Vec<S
         return vec![format!("{path}: the root element is not ssv:ParameterSet")];
     }
     let units = declared_units(root, NS_SSV);
-    let mut seen = BTreeSet::new();
-    for p in root
+    let parameters: Vec<Node> = root
         .children()
         .filter(|n| n.has_tag_name((NS_SSV, "Parameters")))
         .flat_map(|n| {
             n.children()
                 .filter(|n| n.has_tag_name((NS_SSV, "Parameter")))
         })
-    {
-        let name = p.attribute("name").unwrap_or("");
+        .collect();
+    let names: Vec<&str> = parameters
+        .iter()
+        .map(|p| p.attribute("name").unwrap_or(""))
+        .collect();
+    let targets: Vec<String> = if binders.is_empty() {
+        // an unbound set (a case to select): the component that has every name
+        let owner = components
+            .iter()
+            .find(|(_, (vars, _))| names.iter().all(|n| vars.contains_key(*n)));
+        match owner {
+            Some((c, _)) => vec![c.clone()],
+            None => {
+                for name in &names {
+                    if !components
+                        .values()
+                        .any(|(vars, _)| vars.contains_key(*name))
+                    {
+                        errors.push(format!(
+                            "{path}: parameter {name:?}: unknown parameter, not a variable of {}",
+                            components.keys().cloned().collect::<Vec<_>>().join(" or ")
+                        ));
+                    }
+                }
+                if errors.is_empty() {
+                    errors.push(format!(
+                        "{path}: bound to no component, and no component has all of its \
+                         names (one parameter set per component: OMSimulator applies every \
+                         name of a bound set to the component)"
+                    ));
+                }
+                return errors;
+            }
+        }
+    } else {
+        binders.to_vec()
+    };
+    let mut seen = BTreeSet::new();
+    for (name, p) in names.iter().zip(&parameters) {
         let what = format!("{path}: parameter {name:?}");
-        if !seen.insert(name) {
+        if !seen.insert(*name) {
             errors.push(format!("{what} is set twice"));
         }
-        let owners: Vec<(&String, &Variable)> = components
-            .iter()
-            .filter_map(|(c, (vars, _))| vars.get(name).map(|v| (c, v)))
-            .collect();
-        let (component, v) = match owners.as_slice() {
-            [one] => *one,
-            [] => {
+        for component in &targets {
+            let Some((vars, _)) = components.get(component) else {
+                continue;
+            };
+            let Some(v) = vars.get(*name) else {
                 errors.push(format!(
-                    "{what}: unknown parameter, not a variable of {}",
-                    components.keys().cloned().collect::<Vec<_>>().join(" or ")
+                    "{what}: unknown parameter, not a variable of {component}, which binds \
+                     the set"
                 ));
                 continue;
-            }
-            many => {
+            };
+            if v.causality != "parameter" {
                 errors.push(format!(
-                    "{what}: a variable of {}, so the set would apply to each",
-                    many.iter()
-                        .map(|(c, _)| c.as_str())
-                        .collect::<Vec<_>>()
-                        .join(" and ")
+                    "{what}: {component}.{name} has causality {:?}, not parameter",
+                    v.causality
                 ));
+            }
+            let Some(typed) = typed_child(*p, NS_SSV) else {
+                errors.push(format!("{what}: no value"));
                 continue;
-            }
-        };
-        if v.causality != "parameter" {
-            errors.push(format!(
-                "{what}: {component}.{name} has causality {:?}, not parameter",
-                v.causality
-            ));
-        }
-        let Some(typed) = typed_child(p, NS_SSV) else {
-            errors.push(format!("{what}: no value"));
-            continue;
-        };
-        let type_name = typed.tag_name().name();
-        if !type_matches(type_name, &v.type_name) {
-            errors.push(format!(
-                "{what}: a {type_name} value, but {component}.{name} is a {}",
-                v.type_name
-            ));
-        }
-        let value = typed.attribute("value").unwrap_or("");
-        let parses = match type_name {
-            "Real" => value.parse::<f64>().is_ok_and(f64::is_finite),
-            "Integer" => value.parse::<i32>().is_ok(),
-            "Boolean" => matches!(value, "true" | "false" | "0" | "1"),
-            _ => true,
-        };
-        if !parses {
-            errors.push(format!("{what}: {value:?} is not a finite {type_name}"));
-        }
-        if let Some(unit) = typed.attribute("unit") {
-            if Some(unit) != v.unit.as_deref() {
+            };
+            let type_name = typed.tag_name().name();
+            if !type_matches(type_name, &v.type_name) {
                 errors.push(format!(
-                    "{what}: unit {unit}, but {component}.{name} has unit {}",
-                    v.unit.as_deref().unwrap_or("(none)")
+                    "{what}: a {type_name} value, but {component}.{name} is a {}",
+                    v.type_name
                 ));
             }
-            if !units.contains(unit) {
-                errors.push(format!(
-                    "{what}: unit {unit:?} is not declared in ssv:Units"
-                ));
+            let value = typed.attribute("value").unwrap_or("");
+            let parses = match type_name {
+                "Real" => value.parse::<f64>().is_ok_and(f64::is_finite),
+                "Integer" => value.parse::<i32>().is_ok(),
+                "Boolean" => matches!(value, "true" | "false" | "0" | "1"),
+                _ => true,
+            };
+            if !parses {
+                errors.push(format!("{what}: {value:?} is not a finite {type_name}"));
+            }
+            if let Some(unit) = typed.attribute("unit") {
+                if Some(unit) != v.unit.as_deref() {
+                    errors.push(format!(
+                        "{what}: unit {unit}, but {component}.{name} has unit {}",
+                        v.unit.as_deref().unwrap_or("(none)")
+                    ));
+                }
+                if !units.contains(unit) {
+                    errors.push(format!(
+                        "{what}: unit {unit:?} is not declared in ssv:Units"
+                    ));
+                }
             }
         }
     }
@@ -446,7 +486,7 @@ mod tests {
     #[test]
     fn the_generated_system_passes() {
         let (ssd, sets, mds) = generated();
-        assert_eq!(sets.len(), 2);
+        assert_eq!(sets.len(), 4);
         assert_eq!(check(&ssd, &sets, &mds), Vec::<String>::new());
     }
 
@@ -511,21 +551,56 @@ mod tests {
     #[test]
     fn a_parameter_set_naming_an_unknown_parameter_is_refused() {
         let (ssd, mut sets, mds) = generated();
-        let case2 = sets.get_mut("resources/case2.ssv").unwrap();
+        let case2 = sets.get_mut("resources/case2_controller.ssv").unwrap();
         *case2 = replace_once(case2, r#"name="alpha""#, r#"name="alfa""#);
         let errors = check(&ssd, &sets, &mds);
         assert_eq!(
             errors,
             [
-                r#"resources/case2.ssv: parameter "alfa": unknown parameter, not a variable of controller or plant"#
+                r#"resources/case2_controller.ssv: parameter "alfa": unknown parameter, not a variable of controller or plant"#
             ]
+        );
+    }
+
+    #[test]
+    fn a_bound_set_naming_another_components_parameter_is_refused() {
+        // what made OMSimulator log an error per name with one set shared by both
+        let (ssd, mut sets, mds) = generated();
+        let plant = sets.get_mut("resources/case1_plant.ssv").unwrap();
+        *plant = replace_once(
+            plant,
+            "  </ssv:Parameters>",
+            r#"    <ssv:Parameter name="alpha"><ssv:Real value="3.2" unit="1/s"/></ssv:Parameter>
+  </ssv:Parameters>"#,
+        );
+        let errors = check(&ssd, &sets, &mds);
+        assert_eq!(
+            errors,
+            [
+                r#"resources/case1_plant.ssv: parameter "alpha": unknown parameter, not a variable of plant, which binds the set"#
+            ]
+        );
+        // an unbound set mixing both components' names is refused too
+        let (ssd, mut sets, mds) = generated();
+        let case2 = sets.get_mut("resources/case2_plant.ssv").unwrap();
+        *case2 = replace_once(
+            case2,
+            "  </ssv:Parameters>",
+            r#"    <ssv:Parameter name="alpha"><ssv:Real value="3.2" unit="1/s"/></ssv:Parameter>
+  </ssv:Parameters>"#,
+        );
+        let errors = check(&ssd, &sets, &mds);
+        assert_eq!(errors.len(), 1, "{errors:#?}");
+        assert!(
+            errors[0].starts_with("resources/case2_plant.ssv: bound to no component, and no component has all of its names"),
+            "{errors:#?}"
         );
     }
 
     #[test]
     fn a_parameter_of_the_wrong_type_unit_or_causality_is_refused() {
         let (ssd, mut sets, mds) = generated();
-        let case1 = sets.get_mut("resources/case1.ssv").unwrap();
+        let case1 = sets.get_mut("resources/case1_controller.ssv").unwrap();
         *case1 = replace_once(
             case1,
             r#"<ssv:Integer value="1"/></ssv:Parameter>
@@ -533,19 +608,20 @@ mod tests {
             r#"<ssv:Real value="1.0"/></ssv:Parameter>
     <ssv:Parameter name="reference">"#,
         );
-        *case1 = replace_once(
-            case1,
+        *case1 = replace_once(case1, r#"name="circle_radius""#, r#"name="e[1]""#);
+        let plant1 = sets.get_mut("resources/case1_plant.ssv").unwrap();
+        *plant1 = replace_once(
+            plant1,
             r#"name="t_KT1"><ssv:Real value="5.0" unit="s"/>"#,
             r#"name="t_KT1"><ssv:Real value="5.0" unit="m"/>"#,
         );
-        *case1 = replace_once(case1, r#"name="circle_radius""#, r#"name="e[1]""#);
         let errors = check(&ssd, &sets, &mds);
         assert_eq!(
             errors,
             [
-                r#"resources/case1.ssv: parameter "law": a Real value, but controller.law is a Integer"#,
-                r#"resources/case1.ssv: parameter "e[1]": controller.e[1] has causality "output", not parameter"#,
-                r#"resources/case1.ssv: parameter "t_KT1": unit m, but plant.t_KT1 has unit s"#,
+                r#"resources/case1_controller.ssv: parameter "law": a Real value, but controller.law is a Integer"#,
+                r#"resources/case1_controller.ssv: parameter "e[1]": controller.e[1] has causality "output", not parameter"#,
+                r#"resources/case1_plant.ssv: parameter "t_KT1": unit m, but plant.t_KT1 has unit s"#,
             ]
         );
     }
@@ -553,7 +629,7 @@ mod tests {
     #[test]
     fn a_missing_fmu_or_parameter_set_is_refused() {
         let (ssd, mut sets, mut mds) = generated();
-        sets.remove("resources/case1.ssv");
+        sets.remove("resources/case1_controller.ssv");
         mds.remove("resources/PlanarArmPlant.fmu");
         let errors = check(&ssd, &sets, &mds);
         assert!(
@@ -562,6 +638,6 @@ mod tests {
             )),
             "{errors:#?}"
         );
-        assert!(errors.iter().any(|e| e.contains(r#"component controller: the bound parameter set "resources/case1.ssv" is not in the archive"#)), "{errors:#?}");
+        assert!(errors.iter().any(|e| e.contains(r#"component controller: the bound parameter set "resources/case1_controller.ssv" is not in the archive"#)), "{errors:#?}");
     }
 }

@@ -23,6 +23,28 @@ pub const NS_SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterV
 /// `ssd:DefaultExperiment` (its `ssp_parser.cpp` matches the prefix `osp:` literally).
 pub const OSP_ANNOTATION_TYPE: &str = "com.opensimulationplatform";
 pub const NS_OSP: &str = "http://opensimulationplatform.com/SSP/OSPAnnotations";
+/// OMSimulator (3.0) reads `<ssc:Annotation type="org.openmodelica">` with an
+/// `oms:Annotations/oms:SimulationInformation` child: on the system a named solver with
+/// its method and fixed step, on each component the name of the solver that runs it
+/// (OMSimulatorPython `utils.parseSimulationInformation`, `System.processElements`).
+/// Without it OMSimulator runs at its default 1e-3 s (docs/compatibility.md).
+pub const OMS_ANNOTATION_TYPE: &str = "org.openmodelica";
+pub const NS_OMS: &str =
+    "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd";
+/// The name of OMSimulator's solver in the SSD, and its fixed-step master for
+/// co-simulation FMUs (the Jacobi-type master "ma").
+pub const OMS_SOLVER_NAME: &str = "wc";
+pub const OMS_SOLVER_METHOD: &str = "oms_ma";
+
+/// `<ssd:Annotations>` with OMSimulator's `oms:SimulationInformation` of `attributes`.
+fn oms_annotation(x: &mut String, indent: &str, attributes: &str) {
+    let _ = writeln!(x, "{indent}<ssd:Annotations>");
+    let _ = writeln!(
+        x,
+        r#"{indent}  <ssc:Annotation type="{OMS_ANNOTATION_TYPE}"><oms:Annotations><oms:SimulationInformation {attributes}/></oms:Annotations></ssc:Annotation>"#
+    );
+    let _ = writeln!(x, "{indent}</ssd:Annotations>");
+}
 
 fn unit_xml(x: &mut String, indent: &str, prefix: &str, u: &UnitDef) {
     let mut base = String::new();
@@ -126,15 +148,15 @@ pub fn ssd(spec: &SystemSpec) -> Result<String, String> {
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         x,
-        r#"<ssd:SystemStructureDescription xmlns:ssc="{NS_SSC}" xmlns:ssd="{NS_SSD}" xmlns:ssv="{NS_SSV}" xmlns:osp="{NS_OSP}" version="1.0" name="{}" generationTool="adaptive-jacobian-fmu {}">"#,
-        escape(spec.name),
+        r#"<ssd:SystemStructureDescription xmlns:ssc="{NS_SSC}" xmlns:ssd="{NS_SSD}" xmlns:ssv="{NS_SSV}" xmlns:osp="{NS_OSP}" xmlns:oms="{NS_OMS}" version="1.0" name="{}" generationTool="adaptive-jacobian-fmu {}">"#,
+        escape(&spec.name),
         env!("CARGO_PKG_VERSION")
     );
     let _ = writeln!(
         x,
         r#"  <ssd:System name="{}" description="{}">"#,
-        escape(spec.name),
-        escape(spec.description)
+        escape(&spec.name),
+        escape(&spec.description)
     );
     let _ = writeln!(x, "    <ssd:Elements>");
     for (component, connectors) in spec.components.iter().zip(&connectors) {
@@ -157,15 +179,15 @@ pub fn ssd(spec: &SystemSpec) -> Result<String, String> {
             }
             let _ = writeln!(x, "        </ssd:Connectors>");
         }
-        // The default set is bound to every component; SSP 1.0 ignores the names a
-        // component does not have (ParameterBinding in SystemStructureDescription.xsd).
+        // The default case's set of this component is bound to it.
         let _ = writeln!(x, "        <ssd:ParameterBindings>");
         let _ = writeln!(
             x,
             r#"          <ssd:ParameterBinding type="application/x-ssp-parameter-set" source="{}"/>"#,
-            escape(&default_set.resource())
+            escape(&default_set.resource(component.name))
         );
         let _ = writeln!(x, "        </ssd:ParameterBindings>");
+        oms_annotation(&mut x, "        ", &format!(r#"name="{OMS_SOLVER_NAME}""#));
         let _ = writeln!(x, "      </ssd:Component>");
     }
     let _ = writeln!(x, "    </ssd:Elements>");
@@ -181,6 +203,14 @@ pub fn ssd(spec: &SystemSpec) -> Result<String, String> {
         );
     }
     let _ = writeln!(x, "    </ssd:Connections>");
+    oms_annotation(
+        &mut x,
+        "    ",
+        &format!(
+            r#"name="{OMS_SOLVER_NAME}" method="{OMS_SOLVER_METHOD}" fixedStepSize="{}""#,
+            real(spec.step_size)
+        ),
+    );
     let _ = writeln!(x, "  </ssd:System>");
     units_xml(&mut x, "  ", "ssd:Units", &units);
     let _ = writeln!(
@@ -201,39 +231,37 @@ pub fn ssd(spec: &SystemSpec) -> Result<String, String> {
     Ok(x)
 }
 
-/// The text of a parameter set's `.ssv`. Each name must be a parameter of exactly one
-/// component, with a value of its type.
-pub fn ssv(set: &ParameterSet, components: &[ComponentSpec]) -> Result<String, String> {
+/// The text of the `.ssv` of `component` in the parameter set `set`: the set's parameters
+/// of that component, each a parameter of its FMU with a value of its type. Every
+/// parameter of the set must belong to one of `components`.
+pub fn ssv(
+    set: &ParameterSet,
+    component: &ComponentSpec,
+    components: &[ComponentSpec],
+) -> Result<String, String> {
     let mut units = BTreeSet::new();
     let mut body = String::new();
     let mut seen = BTreeSet::new();
-    for (name, value) in &set.parameters {
-        if !seen.insert(name.as_str()) {
-            return Err(format!("parameter set {}: {name} is set twice", set.name));
+    for (owner, _, _) in &set.parameters {
+        if !components.iter().any(|c| c.name == *owner) {
+            return Err(format!(
+                "parameter set {}: no component {owner:?} in the system",
+                set.name
+            ));
         }
-        let owners: Vec<_> = components
-            .iter()
-            .filter_map(|c| c.scalar(name).map(|(v, _)| (c, v)))
-            .collect();
-        let (component, v) = match owners.as_slice() {
-            [one] => *one,
-            [] => {
-                return Err(format!(
-                    "parameter set {}: unknown parameter {name:?} (not a variable of {})",
-                    set.name,
-                    components
-                        .iter()
-                        .map(|c| format!("{} ({})", c.name, c.model_identifier))
-                        .collect::<Vec<_>>()
-                        .join(" or ")
-                ))
-            }
-            _ => {
-                return Err(format!(
-                    "parameter set {}: {name:?} is a variable of more than one component",
-                    set.name
-                ))
-            }
+    }
+    for (_, name, value) in set.parameters.iter().filter(|p| p.0 == component.name) {
+        if !seen.insert(name.as_str()) {
+            return Err(format!(
+                "parameter set {}: {}.{name} is set twice",
+                set.name, component.name
+            ));
+        }
+        let Some((v, _)) = component.scalar(name) else {
+            return Err(format!(
+                "parameter set {}: unknown parameter {name:?} (not a variable of {} ({}))",
+                set.name, component.name, component.model_identifier
+            ));
         };
         if v.causality != Causality::Parameter {
             return Err(format!(
@@ -243,6 +271,12 @@ pub fn ssv(set: &ParameterSet, components: &[ComponentSpec]) -> Result<String, S
         }
         let _ = write!(body, r#"    <ssv:Parameter name="{}">"#, escape(name));
         match (value, v.kind.base_type()) {
+            (Value::Real(r), BaseType::Real) if !r.is_finite() => {
+                return Err(format!(
+                    "parameter set {}: {}.{name} = {r} is not finite",
+                    set.name, component.name
+                ))
+            }
             (Value::Real(r), BaseType::Real) => {
                 let unit = unit_of(v).expect("a Real has a unit");
                 units.insert(unit);
@@ -271,7 +305,10 @@ pub fn ssv(set: &ParameterSet, components: &[ComponentSpec]) -> Result<String, S
         x,
         r#"<ssv:ParameterSet xmlns:ssc="{NS_SSC}" xmlns:ssv="{NS_SSV}" version="1.0" name="{}" description="{}" generationTool="adaptive-jacobian-fmu {}">"#,
         escape(&set.name),
-        escape(&set.description),
+        escape(&format!(
+            "{} (the parameters of {}, {})",
+            set.description, component.name, component.model_identifier
+        )),
         env!("CARGO_PKG_VERSION")
     );
     let _ = writeln!(x, "  <ssv:Parameters>");
@@ -286,7 +323,12 @@ pub fn ssv(set: &ParameterSet, components: &[ComponentSpec]) -> Result<String, S
 pub fn texts(spec: &SystemSpec) -> Result<Vec<(String, String)>, String> {
     let mut files = vec![(SSD_FILE.to_string(), ssd(spec)?)];
     for set in &spec.parameter_sets {
-        files.push((set.resource(), ssv(set, &spec.components)?));
+        for component in &spec.components {
+            files.push((
+                set.resource(component.name),
+                ssv(set, component, &spec.components)?,
+            ));
+        }
     }
     Ok(files)
 }
@@ -353,8 +395,111 @@ mod tests {
         assert_eq!(text.matches("<ssd:Connection ").count(), 10);
         assert_eq!(text.matches("<ssd:Connector ").count(), 20); // 10 per side
         assert!(text.contains(r#"<osp:FixedStepAlgorithm baseStepSize="0.0001"/>"#));
-        assert!(text.contains(r#"source="resources/case1.ssv""#));
-        assert!(!text.contains("case2.ssv"), "only the default set is bound");
+        assert!(text.contains(
+            r#"<oms:SimulationInformation name="wc" method="oms_ma" fixedStepSize="0.0001"/>"#
+        ));
+        assert_eq!(
+            text.matches(r#"<oms:SimulationInformation name="wc"/>"#)
+                .count(),
+            2,
+            "every component names the solver"
+        );
+        assert!(text.contains(r#"source="resources/case1_controller.ssv""#));
+        assert!(text.contains(r#"source="resources/case1_plant.ssv""#));
+        assert!(!text.contains("case2_"), "only the default set is bound");
+    }
+
+    #[test]
+    fn each_component_gets_its_own_parameter_set_per_case() {
+        let spec = planar_arm_tracking().unwrap();
+        let files = texts(&spec).unwrap();
+        let names: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "SystemStructure.ssd",
+                "resources/case1_controller.ssv",
+                "resources/case1_plant.ssv",
+                "resources/case2_controller.ssv",
+                "resources/case2_plant.ssv"
+            ]
+        );
+        // a set names only its component's parameters
+        let (_, controller) = &files[1];
+        assert!(controller.contains(r#"name="alpha""#) && !controller.contains(r#"name="l1""#));
+        let (_, plant) = &files[2];
+        assert!(plant.contains(r#"name="l1""#) && !plant.contains(r#"name="alpha""#));
+    }
+
+    /// The SSP of a pair generated from a robot description: connections by name, one
+    /// case `default` with every parameter of each FMU in its own set (names shared by the
+    /// two, like `gravity`, in both), the controller's default experiment and step; the
+    /// archive's check passes on it.
+    #[test]
+    fn a_generated_pair_gets_its_tracking_system() {
+        use crate::chain::Task;
+        use crate::fmi2::description::model_description;
+        use crate::models::{robot_controller, robot_plant, robot_resources::RobotResources};
+        use crate::ssp::{check, generated_tracking};
+        let urdf = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/robots/puma560_3dof.urdf"
+        ))
+        .unwrap();
+        let resources = |identifier: &str| RobotResources {
+            identifier: identifier.into(),
+            tip: "wrist".into(),
+            task: Task::Xyz,
+            urdf: urdf.clone(),
+        };
+        let c = robot_controller::model_info::<3>(&resources("Puma3Controller")).unwrap();
+        let p = robot_plant::model_info::<3>(&resources("Puma3Plant")).unwrap();
+        let spec = generated_tracking(&c, &p).unwrap();
+        assert_eq!(spec.file_name(), "Puma3Tracking.ssp");
+        // θ, θ̇, x, ẋ (3 each) from the plant, u (3) back
+        assert_eq!(spec.connections.len(), 15);
+        assert!(spec
+            .connections
+            .iter()
+            .all(|c| c.start_connector == c.end_connector));
+        let e = c.default_experiment;
+        assert_eq!(
+            (spec.start_time, spec.stop_time, spec.step_size),
+            (e.start_time, e.stop_time, e.step_size)
+        );
+        let files = texts(&spec).unwrap();
+        let names: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "SystemStructure.ssd",
+                "resources/default_controller.ssv",
+                "resources/default_plant.ssv"
+            ]
+        );
+        for (_, text) in &files[1..] {
+            assert!(text.contains(r#"name="gravity[3]""#), "both have gravity");
+        }
+        let ssd = &files[0].1;
+        assert!(ssd.contains(&format!(
+            r#"<osp:FixedStepAlgorithm baseStepSize="{}"/>"#,
+            real(e.step_size)
+        )));
+        assert!(ssd.contains(&format!(r#"fixedStepSize="{}""#, real(e.step_size))));
+        let sets = files[1..].iter().cloned().collect();
+        let mds = [
+            (
+                "resources/Puma3Controller.fmu".to_string(),
+                model_description(&c),
+            ),
+            (
+                "resources/Puma3Plant.fmu".to_string(),
+                model_description(&p),
+            ),
+        ]
+        .into_iter()
+        .collect();
+        assert_eq!(check::check(ssd, &sets, &mds), Vec::<String>::new());
     }
 
     fn with_connection(start: &str, end: &str) -> Result<String, String> {
@@ -405,24 +550,40 @@ mod tests {
     #[test]
     fn a_parameter_no_component_has_is_an_error() {
         let spec = planar_arm_tracking().unwrap();
+        let [controller, plant] = [&spec.components[0], &spec.components[1]];
         let mut set = spec.parameter_sets[1].clone();
-        set.parameters.push(("alpha_typo".into(), Value::Real(1.0)));
-        let e = ssv(&set, &spec.components).unwrap_err();
+        set.parameters
+            .push(("controller", "alpha_typo".into(), Value::Real(1.0)));
+        let e = ssv(&set, controller, &spec.components).unwrap_err();
         assert!(
             e.contains(r#"parameter set case2: unknown parameter "alpha_typo""#),
             "{e}"
         );
+        // the plant's part is not concerned
+        ssv(&set, plant, &spec.components).unwrap();
         let mut set = spec.parameter_sets[0].clone();
-        set.parameters.push(("theta[1]".into(), Value::Real(1.0)));
-        let e = ssv(&set, &spec.components).unwrap_err();
-        assert!(e.contains("more than one component"), "{e}");
+        set.parameters
+            .push(("plant", "alpha".into(), Value::Real(1.0)));
+        let e = ssv(&set, plant, &spec.components).unwrap_err();
+        assert!(e.contains(r#"unknown parameter "alpha""#), "{e}");
         let mut set = spec.parameter_sets[0].clone();
-        set.parameters.push(("e[1]".into(), Value::Real(1.0)));
-        let e = ssv(&set, &spec.components).unwrap_err();
+        set.parameters
+            .push(("observer", "alpha".into(), Value::Real(1.0)));
+        let e = ssv(&set, plant, &spec.components).unwrap_err();
+        assert!(e.contains(r#"no component "observer""#), "{e}");
+        let mut set = spec.parameter_sets[0].clone();
+        set.parameters
+            .push(("controller", "e[1]".into(), Value::Real(1.0)));
+        let e = ssv(&set, controller, &spec.components).unwrap_err();
         assert!(e.contains("controller.e[1] is not a parameter"), "{e}");
         let mut set = spec.parameter_sets[0].clone();
-        set.parameters[0].1 = Value::Real(1.0); // law is an Integer
-        let e = ssv(&set, &spec.components).unwrap_err();
+        set.parameters[0].2 = Value::Real(1.0); // law is an Integer
+        let e = ssv(&set, controller, &spec.components).unwrap_err();
         assert!(e.contains("controller.law is a Integer"), "{e}");
+        let mut set = spec.parameter_sets[0].clone();
+        set.parameters
+            .push(("controller", "u_max[1]".into(), Value::Real(f64::INFINITY)));
+        let e = ssv(&set, controller, &spec.components).unwrap_err();
+        assert!(e.contains("controller.u_max[1] = inf is not finite"), "{e}");
     }
 }

@@ -1,6 +1,15 @@
-"""The closed loop as an SSP (target/ssp/PlanarArmTracking.ssp) in engines that are not ours.
+"""The closed loop as an SSP (target/ssp/PlanarArmTracking.ssp, and <Name>Tracking.ssp of
+a generated pair) in engines that are not ours.
 
-- `parameter_set(ssp, case)`: the values of resources/case<N>.ssv;
+- `system(ssp)`: what the SSD says (components, bound parameter sets, connections, the
+  default experiment, the step of libcosim's and of OMSimulator's annotation);
+- `parameter_set(ssp, case)`: the values of resources/case<N>_<component>.ssv (one set per
+  component per case);
+- `fmpy_options(ssp)`: the arguments that make fmpy's simulate_ssp run the archive as the
+  SSD says (fmpy 0.3.32 reads neither the default experiment, nor a step annotation, nor the
+  parameter bindings: its defaults are stop 1 s and a step of stop / 100);
+- `jacobi(ssp, steps)`: our own Jacobi master over fmpy's FMU2Slave for any pair, from the
+  SSD's connections and bound sets (the reference libcosim and fmpy are compared with);
 - `run_libcosim(ssp, ...)`: the archive in libcosim (libcosimpy), x and u at every step;
 - `run_our_jacobi(ssp, case)`: our driver (cosim.simulate) under libcosim's Jacobi sequence
   with the same parameter set;
@@ -14,6 +23,7 @@ beside Table 1 (docs/results/table1.json) and the difference to our driver, and 
 fmpy's simulate_ssp (the numbers quoted in README.md, "The closed loop as an SSP").
 """
 
+import argparse
 import io
 import json
 import time
@@ -32,7 +42,9 @@ H_NS = 100_000
 STEPS = 200_000  # 20 s
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
-      "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
+      "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+      "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+      "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"}
 COMPONENTS = {"controller": "resources/AdaptiveJacobianController.fmu",
               "plant": "resources/PlanarArmPlant.fmu"}
 
@@ -49,11 +61,12 @@ def read_member(ssp_path, name):
         return z.read(name)
 
 
-def parameter_set(ssp_path, case):
-    """{name: value} of resources/case<N>.ssv, Integers as int, Reals as float."""
+def read_ssv(ssp_path, member):
+    """{name: value} of the parameter set `member` of the archive, Integers as int, Reals
+    as float."""
     from lxml import etree
 
-    root = etree.fromstring(read_member(ssp_path, f"resources/case{case}.ssv"))
+    root = etree.fromstring(read_member(ssp_path, member))
     out = {}
     for p in root.iterfind("ssv:Parameters/ssv:Parameter", NS):
         (typed,) = list(p)
@@ -63,13 +76,62 @@ def parameter_set(ssp_path, case):
     return out
 
 
+def case_sets(ssp_path, case):
+    """{component: {name: value}} of the case `case` (a number, or a name like "default"):
+    resources/<case>_<component>.ssv of each component."""
+    name = f"case{case}" if isinstance(case, int) else case
+    return {c: read_ssv(ssp_path, f"resources/{name}_{c}.ssv")
+            for c in system(ssp_path)["components"]}
+
+
+def parameter_set(ssp_path, case):
+    """{name: value} of both components' sets of case <N> (the paper's names are disjoint)."""
+    out = {}
+    for values in case_sets(ssp_path, case).values():
+        assert not set(values) & set(out), "a name in both components' sets"
+        out.update(values)
+    return out
+
+
+def system(ssp_path):
+    """What SystemStructure.ssd says: components {name: FMU source}, bindings {name: [.ssv
+    sources]}, connections [(start element, connector, end element, connector)], start,
+    stop, the step of libcosim's osp:FixedStepAlgorithm and of OMSimulator's
+    oms:SimulationInformation (None where absent) and OMSimulator's solver per component."""
+    from lxml import etree
+
+    root = etree.fromstring(read_member(ssp_path, "SystemStructure.ssd"))
+    sys_ = root.find("ssd:System", NS)
+    components, bindings, oms_solver = {}, {}, {}
+    for c in sys_.iterfind("ssd:Elements/ssd:Component", NS):
+        components[c.get("name")] = c.get("source")
+        bindings[c.get("name")] = [b.get("source") for b in
+                                   c.iterfind("ssd:ParameterBindings/ssd:ParameterBinding", NS)]
+        info = c.find("ssd:Annotations/ssc:Annotation[@type='org.openmodelica']"
+                      "/oms:Annotations/oms:SimulationInformation", NS)
+        oms_solver[c.get("name")] = None if info is None else info.get("name")
+    connections = [(c.get("startElement"), c.get("startConnector"), c.get("endElement"),
+                    c.get("endConnector")) for c in sys_.iterfind("ssd:Connections/ssd:Connection", NS)]
+    experiment = root.find("ssd:DefaultExperiment", NS)
+    osp = experiment.find(".//osp:FixedStepAlgorithm", NS)
+    solvers = {s.get("name"): s for s in sys_.iterfind(
+        "ssd:Annotations/ssc:Annotation[@type='org.openmodelica']/oms:Annotations/"
+        "oms:SimulationInformation", NS)}
+    return {"components": components, "bindings": bindings, "connections": connections,
+            "start": float(experiment.get("startTime")), "stop": float(experiment.get("stopTime")),
+            "osp_step": None if osp is None else float(osp.get("baseStepSize")),
+            "oms_solvers": {n: (s.get("method"), float(s.get("fixedStepSize")))
+                            for n, s in solvers.items()},
+            "oms_solver": oms_solver}
+
+
 def fmu_variables(ssp_path):
     """{component: set of variable names} from the model descriptions inside the archive."""
     from fmpy import read_model_description
 
     return {component: {v.name for v in read_model_description(
                 io.BytesIO(read_member(ssp_path, source))).modelVariables}
-            for component, source in COMPONENTS.items()}
+            for component, source in system(ssp_path)["components"].items()}
 
 
 def split_by_component(values, variables):
@@ -84,11 +146,12 @@ def split_by_component(values, variables):
 
 
 def run_libcosim(ssp_path=SSP, steps=STEPS, step_size=H_NS, parameters=None):
-    """libcosim's run of the archive: (t (n+1,), x (n+1, 2), u (n+1, 2)) at steps 0..n.
+    """libcosim's run of the archive: (t (n+1,), x (n+1, 2), u (n+1, 2)) at steps 0..n
+    (x[1], x[2] of the plant, u[1], u[2] of the controller).
 
     `parameters` ({name: value}) are applied as initial values after loading: how a
     parameter set other than the SSD's default is selected (libcosimpy 0.0.6 has no
-    argument for it). `step_size` None: the SSD's osp:FixedStepAlgorithm step."""
+    argument for it). `step_size` (ns) None: the SSD's osp:FixedStepAlgorithm step."""
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -98,6 +161,7 @@ def run_libcosim(ssp_path=SSP, steps=STEPS, step_size=H_NS, parameters=None):
     # component does not have (SSP 1.0 says such names are ignored).
     log_output_level(CosimLogLevel.ERROR)
     kwargs = {} if step_size is None else {"step_size": step_size}
+    h_ns = step_size if step_size is not None else round(system(ssp_path)["osp_step"] * 1e9)
     execution = CosimExecution.from_ssp_file(str(ssp_path), **kwargs)
     index = {s.name.decode(): s.index for s in execution.slave_infos()}
     variables = {c: {v.name.decode(): v.reference for v in execution.slave_variables(i)}
@@ -120,7 +184,7 @@ def run_libcosim(ssp_path=SSP, steps=STEPS, step_size=H_NS, parameters=None):
         observer.start_time_series(index[c], variables[c][n], CosimVariableType.REAL)
     if not execution.step(steps):
         raise RuntimeError("libcosim: step failed")
-    if execution.status().current_time != steps * H_NS:
+    if execution.status().current_time != steps * h_ns:
         raise RuntimeError(f"libcosim stopped at {execution.status().current_time} ns")
     columns = []
     for c, n in series:
@@ -138,6 +202,129 @@ def run_libcosim(ssp_path=SSP, steps=STEPS, step_size=H_NS, parameters=None):
         columns.append(values)
     data = np.array(columns).T
     return np.asarray(times, dtype=float) / 1e9, data[:, 0:2], data[:, 2:4]
+
+
+def _slave(ssp_path, component, source, t0, values, tmp):
+    """An fmpy FMU2Slave of `component` (instantiated, experiment set up, `values` set, in
+    initialization mode) and {name: (vr, type)} of its variables."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    path = Path(tmp) / Path(source).name
+    path.write_bytes(read_member(ssp_path, source))
+    md = read_model_description(str(path))
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path), unzipdir=str(Path(tmp) / component)),
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName=component)
+    slave.instantiate()
+    slave.setupExperiment(startTime=t0)
+    variables = {v.name: (v.valueReference, v.type) for v in md.modelVariables}
+    for name, value in values.items():
+        vr, kind = variables[name]
+        if kind == "Real":
+            slave.setReal([vr], [float(value)])
+        else:
+            slave.setInteger([vr], [int(value)])
+    slave.enterInitializationMode()
+    return slave, variables
+
+
+def jacobi(ssp_path, steps, step_size=None, case=None, zero_start=False):
+    """Our own fixed-step Jacobi master for the archive's pair (any pair), over fmpy's
+    FMU2Slave, from the SSD alone: its components, connections and bound parameter sets
+    (or case `case`'s), its declared step (`step_size` None).
+
+    - `zero_start` False: libcosim's sequence. In initialization mode every connection is
+      transferred twice (outputs follow the sets there, and the longest chain of declared
+      dependencies in a controller-plant loop is two), then every component exits it;
+      each step k every component steps from t_k = k h (integer nanoseconds, as libcosim),
+      then every connection is transferred.
+    - `zero_start` True: fmpy 0.3.32's simulate_ssp: no transfer at initialization, the
+      connector values start at 0, each component in turn sets its inputs from them and
+      steps, then every connection is transferred, and t advances by repeated addition
+      while t < stop.
+
+    Returns {"time": (n+1,) or (n,), "<component>.<connector>": ...}: the values after
+    initialization and after every step (zero_start: after every step, as simulate_ssp).
+    A refused step raises cosim.SimulationDiverged naming the component and the time."""
+    import tempfile
+
+    s = system(ssp_path)
+    h = step_size or s["osp_step"]
+    t0 = s["start"]
+    if case is None:
+        sets = {c: {} for c in s["components"]}
+        for c, sources in s["bindings"].items():
+            for source in sources:
+                sets[c].update(read_ssv(ssp_path, source))
+    else:
+        sets = case_sets(ssp_path, case)
+    with tempfile.TemporaryDirectory() as tmp:
+        slaves = {c: _slave(ssp_path, c, source, t0, sets[c], tmp)
+                  for c, source in s["components"].items()}
+        try:
+            def get(c, name):
+                slave, variables = slaves[c]
+                return slave.getReal([variables[name][0]])[0]
+
+            def put(c, name, value):
+                slave, variables = slaves[c]
+                slave.setReal([variables[name][0]], [value])
+
+            def step(c, t, h):
+                from fmpy.fmi1 import FMICallException
+                try:
+                    slaves[c][0].doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                except FMICallException as e:
+                    raise cosim.SimulationDiverged(f"{c}: fmi2DoStep({t}, {h}): {e}", t) from e
+
+            conns = s["connections"]
+            outputs = sorted({(a, b) for a, b, _, _ in conns})
+            rows = []
+
+            def record(t):
+                rows.append((t, *[get(c, n) for c, n in outputs]))
+
+            if not zero_start:
+                for _ in range(2):
+                    for a, b, c, d in conns:
+                        put(c, d, get(a, b))
+                for slave, _ in slaves.values():
+                    slave.exitInitializationMode()
+                h_ns, t0_ns = round(h * 1e9), round(t0 * 1e9)
+                record(t0)
+                for k in range(steps):
+                    t = (t0_ns + k * h_ns) / 1e9
+                    h_k = (t0_ns + (k + 1) * h_ns) / 1e9 - t
+                    for c in slaves:
+                        step(c, t, h_k)
+                    for a, b, c, d in conns:
+                        put(c, d, get(a, b))
+                    record((t0_ns + (k + 1) * h_ns) / 1e9)
+            else:
+                for slave, _ in slaves.values():
+                    slave.exitInitializationMode()
+                # the values the inputs get: updated only after every component stepped
+                held = {(a, b): 0.0 for a, b, _, _ in conns}
+                stop = t0 + steps * h
+                t = t0
+                while t < stop:
+                    for c in s["components"]:
+                        for a, b, cc, d in conns:
+                            if cc == c:
+                                put(c, d, held[(a, b)])
+                        step(c, t, h)
+                    held = {key: get(*key) for key in held}
+                    record(t)
+                    t += h
+        finally:
+            for slave, _ in slaves.values():
+                slave.terminate()
+                slave.freeInstance()
+    a = np.array(rows)
+    out = {"time": a[:, 0]}
+    for i, (c, n) in enumerate(outputs):
+        out[f"{c}.{n}"] = a[:, i + 1]
+    return out
 
 
 def _components(ssp_path, case):
@@ -179,17 +366,38 @@ def table1(name):
     return np.array(row["rmse"])
 
 
-def fmpy_parameter_set(ssp_path, case):
-    """resources/case<N>.ssv as fmpy's simulate_ssp wants it: system-level names
-    ("controller.alpha"), since fmpy 0.3.32 does not apply the SSD's bindings."""
-    from fmpy.ssp.ssd import read_ssv
+def fmpy_parameter_set(ssp_path, case=None):
+    """The components' sets of case <N> (None: the sets the SSD binds) as fmpy's
+    simulate_ssp wants them: one set of system-level names ("controller.alpha"), since
+    fmpy 0.3.32 does not apply the SSD's bindings."""
+    from fmpy.ssp.ssd import read_ssv as fmpy_read_ssv
 
-    variables = fmu_variables(ssp_path)
-    ps = read_ssv(str(ssp_path), resource=f"resources/case{case}.ssv")
-    for p in ps.parameters:
-        (component,) = [c for c, names in variables.items() if p.name in names]
-        p.name = f"{component}.{p.name}"
-    return ps
+    s = system(ssp_path)
+    merged = None
+    for component in s["components"]:
+        if case is None:
+            sources = s["bindings"][component]
+        else:
+            name = f"case{case}" if isinstance(case, int) else case
+            sources = [f"resources/{name}_{component}.ssv"]
+        for source in sources:
+            ps = fmpy_read_ssv(str(ssp_path), resource=source)
+            for p in ps.parameters:
+                p.name = f"{component}.{p.name}"
+            if merged is None:
+                merged = ps
+            else:
+                merged.parameters.extend(ps.parameters)
+    return merged
+
+
+def fmpy_options(ssp_path):
+    """Keyword arguments of fmpy's simulate_ssp that run the archive as its SSD says: the
+    default experiment, the declared step (libcosim's annotation, which OMSimulator's
+    equals) and the bound parameter sets."""
+    s = system(ssp_path)
+    return {"start_time": s["start"], "stop_time": s["stop"], "step_size": s["osp_step"],
+            "parameter_set": fmpy_parameter_set(ssp_path)}
 
 
 def run_fmpy(ssp_path=SSP, case=1, stop_time=2.0):
@@ -268,7 +476,12 @@ def run_ecos(ssp_path=SSP, case=1, t_end=cases.T_END, every=10):
     return a[:, 0], a[:, 1:3]
 
 
-def main():
+def main(argv=None):
+    argparse.ArgumentParser(
+        prog="python -m ajfmu.ssp",
+        description="Runs target/ssp/PlanarArmTracking.ssp in libcosim (both cases, 20 s), "
+                    "ecos and fmpy and prints the RMSE beside Table 1 (the numbers of "
+                    "README.md, 'The closed loop as an SSP').").parse_args(argv)
     print(f"{SSP.relative_to(REPO)} in libcosim, 20 s, h = {H} s, and in fmpy")
     for case in (1, 2):
         values = parameter_set(SSP, case)

@@ -1,8 +1,9 @@
 """The closed loop as an SSP (target/ssp/PlanarArmTracking.ssp, written by
 scripts/build-fmus): valid against the SSP 1.0 schemas (lxml with the schemas fmpy ships,
-and pyssp-standard), its parameter sets equal to the
+and pyssp-standard), one parameter set per component per case equal to the
 canonical cases of python/ajfmu/cases.py, its FMUs the ones built and clean under
-`fmpy validate`, and it runs unchanged in two engines that are not ours:
+`fmpy validate`, the step declared for libcosim and OMSimulator, and it runs unchanged in
+two engines that are not ours:
 
 - libcosim (libcosimpy 0.0.6, `CosimExecution.from_ssp_file`): case 1 for the full 20 s
   at the SSD's step agrees with our own driver (python/ajfmu/cosim.py) run under the same
@@ -20,6 +21,12 @@ canonical cases of python/ajfmu/cases.py, its FMUs the ones built and clean unde
 A third engine, ecos (ecospy), runs both cases for 20 s as well. Finally
 `package-fmus --check-ssp` refuses archives with a connection to an unknown
 connector, a unit mismatch across a connection, or an unknown parameter.
+
+The SSPs of the pairs generated from robots/robots.txt (target/ssp/<Name>Tracking.ssp,
+`package-fmus --robot ... --ssp` in scripts/build-fmus) pass the same checks, and short
+runs in libcosim (at the SSD's step, its own default) and in fmpy's simulate_ssp (with the
+SSD's step, experiment and bound sets, `ajfmu.ssp.fmpy_options`) agree to 1e-12 with our
+own Jacobi master over fmpy's FMU2Slave (`ajfmu.ssp.jacobi`) under each engine's sequence.
 """
 
 import contextlib
@@ -63,11 +70,14 @@ def schema(name):
 # the archive
 # ---------------------------------------------------------------------------------------
 
+SETS = [f"resources/case{n}_{c}.ssv" for n in (1, 2) for c in ("controller", "plant")]
+
+
 def test_the_archive_holds_the_ssd_the_fmus_as_built_and_both_parameter_sets(ssp):
     with zipfile.ZipFile(ssp) as z:
         names = set(z.namelist())
-        assert {"SystemStructure.ssd", "resources/case1.ssv", "resources/case2.ssv",
-                *COMPONENTS.values()} <= names
+        assert {"SystemStructure.ssd", *SETS, *COMPONENTS.values()} <= names
+        assert not any(n.endswith(".ssv") for n in names - set(SETS))
         for source in COMPONENTS.values():
             built = REPO / "target" / "fmu" / Path(source).name
             assert z.read(source) == built.read_bytes(), f"{source} is not the built FMU"
@@ -75,8 +85,7 @@ def test_the_archive_holds_the_ssd_the_fmus_as_built_and_both_parameter_sets(ssp
 
 @pytest.mark.parametrize("member, xsd", [
     ("SystemStructure.ssd", "SystemStructureDescription.xsd"),
-    ("resources/case1.ssv", "SystemStructureParameterValues.xsd"),
-    ("resources/case2.ssv", "SystemStructureParameterValues.xsd"),
+    *[(s, "SystemStructureParameterValues.xsd") for s in SETS],
 ])
 def test_valid_against_the_ssp_1_0_schemas(ssp, member, xsd):
     s = schema(xsd)
@@ -96,16 +105,17 @@ def test_pyssp_standard_validates_the_archive(ssp):
         warnings.simplefilter("ignore", DeprecationWarning)
         with PysspArchive(str(ssp), mode="r") as archive:
             assert sorted(archive.resources) == sorted(
-                ["AdaptiveJacobianController.fmu", "PlanarArmPlant.fmu", "case1.ssv",
-                 "case2.ssv"])
+                ["AdaptiveJacobianController.fmu", "PlanarArmPlant.fmu",
+                 *[Path(s).name for s in SETS]])
             with archive.system_structure as ssd:
                 ssd.__check_compliance__()  # raises on a schema violation
                 assert ssd.system.check_connections(connector_not_in_system=True) == []
             sets = archive.ssv
-            assert len(sets) == 2
+            assert len(sets) == 4
             for ssv in sets:
                 ssv.__check_compliance__()
-                assert len(ssv.parameters) == len(parameter_set(ssp, 1))
+                assert len(ssv.parameters) == len(ssp_run.read_ssv(
+                    ssp, f"resources/{Path(ssv.file_path).name}"))
 
 
 def test_a_broken_ssd_fails_the_schema(ssp):
@@ -137,7 +147,37 @@ def test_the_ssd_wires_the_loop_with_units_and_the_step(ssp):
     algorithm = experiment.find(".//{*}FixedStepAlgorithm")
     assert float(algorithm.get("baseStepSize")) == H
     bindings = [b.get("source") for b in root.iterfind(".//ssd:ParameterBinding", SSD_NS)]
-    assert bindings == ["resources/case1.ssv"] * 2  # the default, on both components
+    # case 1, the default: each component its own set
+    assert bindings == ["resources/case1_controller.ssv", "resources/case1_plant.ssv"]
+
+
+def test_each_parameter_set_names_only_parameters_of_its_component(ssp):
+    """One set per component per case: OMSimulator applies every name of a bound set to
+    the component and logs an error for each it lacks (docs/compatibility.md). Checked
+    against the model descriptions inside the archive, read by fmpy."""
+    from fmpy import read_model_description
+
+    for component, source in COMPONENTS.items():
+        md = read_model_description(io.BytesIO(read_member(ssp, source)))
+        parameters = {v.name for v in md.modelVariables if v.causality == "parameter"}
+        for case in (1, 2):
+            names = set(ssp_run.read_ssv(ssp, f"resources/case{case}_{component}.ssv"))
+            assert names and names <= parameters, (component, case, names - parameters)
+
+
+def check_oms_and_osp_step(ssp, h):
+    """libcosim's osp:FixedStepAlgorithm and OMSimulator's oms:SimulationInformation
+    declare the same step `h`; OMSimulator's solver is its fixed-step master oms_ma and
+    every component names it (as OMSimulatorPython's SSD reader wants it)."""
+    s = ssp_run.system(ssp)
+    assert s["osp_step"] == h
+    (name,) = s["oms_solvers"]
+    assert s["oms_solvers"][name] == ("oms_ma", h)
+    assert set(s["oms_solver"].values()) == {name}
+
+
+def test_the_step_is_declared_for_libcosim_and_omsimulator(ssp):
+    check_oms_and_osp_step(ssp, H)
 
 
 @pytest.mark.parametrize("case", [1, 2])
@@ -295,8 +335,11 @@ def test_check_ssp_accepts_the_built_archive(ssp):
      'startConnector="theta[2]" endElement="controller"',
      'startConnector="x[2]" endElement="controller"',
      "connection plant.x[2] -> controller.theta[2]: unit mismatch, m -> rad"),
-    ("resources/case2.ssv", 'name="Gamma_k[2]"', 'name="Gamma_K[2]"',
-     'resources/case2.ssv: parameter "Gamma_K[2]": unknown parameter'),
+    ("resources/case2_controller.ssv", 'name="Gamma_k[2]"', 'name="Gamma_K[2]"',
+     'resources/case2_controller.ssv: parameter "Gamma_K[2]": unknown parameter'),
+    ("resources/case1_plant.ssv", 'name="l1"', 'name="alpha"',
+     'resources/case1_plant.ssv: parameter "alpha": unknown parameter, not a variable of '
+     'plant, which binds the set'),
 ])
 def test_check_ssp_refuses_bad_input_with_a_clear_message(ssp, tmp_path, member, old, new,
                                                           message):
@@ -331,3 +374,111 @@ def test_readme_ssp_example_runs_case1_in_libcosim(ssp):
     # must end as close (the arm starts 0.67 m away)
     e1, e2 = float(found.group(1)), float(found.group(2))
     assert (e1 * e1 + e2 * e2) ** 0.5 < 3.0
+
+
+# ---------------------------------------------------------------------------------------
+# the SSPs of the generated pairs (robots/robots.txt, package-fmus --robot ... --ssp)
+# ---------------------------------------------------------------------------------------
+
+def robot_names():
+    lines = (REPO / "robots" / "robots.txt").read_text().splitlines()
+    return [line.split()[0] for line in lines if line.strip() and not line.startswith("#")]
+
+
+GENERATED_STEPS = 200  # a short run at the SSD's step
+
+
+@pytest.fixture(scope="module", params=robot_names())
+def generated_ssp(request):
+    path = REPO / "target" / "ssp" / f"{request.param}Tracking.ssp"
+    assert path.is_file(), f"{path} is missing: scripts/build-fmus writes it"
+    return request.param, path
+
+
+def test_a_generated_ssp_is_valid_and_wires_the_pair_by_name(generated_ssp):
+    name, ssp = generated_ssp
+    assert check_ssp(ssp).returncode == 0
+    with zipfile.ZipFile(ssp) as z:
+        members = set(z.namelist())
+    assert {f"resources/{name}Controller.fmu", f"resources/{name}Plant.fmu",
+            "resources/default_controller.ssv", "resources/default_plant.ssv"} <= members
+    s = schema("SystemStructureDescription.xsd")
+    assert s.validate(etree.parse(io.BytesIO(read_member(ssp, "SystemStructure.ssd"))))
+    for member in ("resources/default_controller.ssv", "resources/default_plant.ssv"):
+        v = schema("SystemStructureParameterValues.xsd")
+        assert v.validate(etree.parse(io.BytesIO(read_member(ssp, member)))), member
+    system = ssp_run.system(ssp)
+    from fmpy import read_model_description
+    md = {c: read_model_description(io.BytesIO(read_member(ssp, src)))
+          for c, src in system["components"].items()}
+    variables = {c: {v.name: v for v in m.modelVariables} for c, m in md.items()}
+    # every plant output that the controller has as an input, and u back, nothing else
+    expected = {("plant", n, "controller", n) for n, v in variables["plant"].items()
+                if v.causality == "output" and getattr(variables["controller"].get(n),
+                                                       "causality", None) == "input"}
+    expected |= {("controller", n, "plant", n) for n, v in variables["controller"].items()
+                 if v.causality == "output" and getattr(variables["plant"].get(n),
+                                                        "causality", None) == "input"}
+    assert set(system["connections"]) == expected
+    n = sum(1 for v in variables["plant"] if v.startswith("u["))
+    assert sum(1 for c in system["connections"] if c[1].startswith("u[")) == n >= 2
+    # the controller's default experiment and step, declared for both engines
+    experiment = md["controller"].defaultExperiment
+    assert (system["start"], system["stop"]) == (float(experiment.startTime),
+                                                 float(experiment.stopTime))
+    check_oms_and_osp_step(ssp, float(experiment.stepSize))
+    # one set per component: each names only (and every one of) its parameters, at the
+    # start values of its FMU
+    for c in ("controller", "plant"):
+        values = ssp_run.read_ssv(ssp, f"resources/default_{c}.ssv")
+        parameters = {k: v for k, v in variables[c].items() if v.causality == "parameter"}
+        assert set(values) == set(parameters), c
+        for k, value in values.items():
+            assert value == type(value)(parameters[k].start), (c, k)
+
+
+def test_libcosim_runs_a_generated_ssp_with_its_defaults_like_our_jacobi_master(generated_ssp):
+    _, ssp = generated_ssp
+    t, x, u = run_libcosim(ssp, steps=GENERATED_STEPS, step_size=None)
+    ours = ssp_run.jacobi(ssp, GENERATED_STEPS)
+    assert np.array_equal(t, ours["time"])
+    assert max_relative_difference(x, np.column_stack(
+        [ours["plant.x[1]"], ours["plant.x[2]"]])) <= TOLERANCE
+    assert max_relative_difference(u, np.column_stack(
+        [ours["controller.u[1]"], ours["controller.u[2]"]])) <= TOLERANCE
+    assert np.all(np.isfinite(u)) and np.ptp(x[:, 0]) > 0  # the arm moves
+
+
+def test_fmpy_runs_a_generated_ssp_with_the_ssds_settings_like_our_jacobi_master(generated_ssp):
+    """fmpy's simulate_ssp with the SSD's step, experiment and bound sets equals our model
+    of its master sequence. That sequence starts every connector at 0, so each FMU's first
+    step sees zero inputs (the controller an arm at θ = 0, x = 0, far from the circle), and
+    Planar2R's plant refuses its third step (fmi2Discard), in fmpy and in our model of fmpy
+    alike: a property of fmpy 0.3.32's master that no SSP content changes (docs/ssp.md)."""
+    from fmpy.fmi1 import FMICallException
+    from fmpy.ssp.simulation import simulate_ssp
+
+    from ajfmu.cosim import SimulationDiverged
+
+    name, ssp = generated_ssp
+    options = ssp_run.fmpy_options(ssp)
+    h = options["step_size"]
+    options["stop_time"] = options["start_time"] + GENERATED_STEPS * h
+    try:
+        got = simulate_ssp(str(ssp), **options)
+    except FMICallException as e:
+        assert e.status == 2  # fmi2Discard
+        with pytest.raises(SimulationDiverged, match=r"^plant: fmi2DoStep\(") as ours:
+            ssp_run.jacobi(ssp, GENERATED_STEPS, zero_start=True)
+        assert name == "Planar2R" and ours.value.t == pytest.approx(3 * h), ours.value
+        return
+    ours = ssp_run.jacobi(ssp, GENERATED_STEPS, zero_start=True)
+    assert len(got) == len(ours["time"])
+    assert max_relative_difference(got["time"], ours["time"]) <= TOLERANCE
+    for key in ("plant.x[1]", "plant.x[2]", "controller.u[1]", "controller.u[2]"):
+        assert max_relative_difference(got[key], ours[key]) <= TOLERANCE, key
+    # the sets hold the start values (written and read back bit for bit), so the FMUs'
+    # own defaults give the same run
+    default = simulate_ssp(str(ssp), start_time=options["start_time"],
+                           stop_time=options["stop_time"], step_size=h)
+    assert max_relative_difference(default["controller.u[1]"], got["controller.u[1]"]) == 0.0

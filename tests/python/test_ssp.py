@@ -482,3 +482,28 @@ def test_fmpy_runs_a_generated_ssp_with_the_ssds_settings_like_our_jacobi_master
     default = simulate_ssp(str(ssp), start_time=options["start_time"],
                            stop_time=options["stop_time"], step_size=h)
     assert max_relative_difference(default["controller.u[1]"], got["controller.u[1]"]) == 0.0
+
+
+LIBCOSIM_WARNINGS = """
+import sys
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+log_output_level(CosimLogLevel.WARNING)
+execution = CosimExecution.from_ssp_file(sys.argv[1])
+assert execution.step(10)
+"""
+
+
+@pytest.mark.parametrize("name", ["PlanarArm", *robot_names()])
+def test_libcosim_logs_no_warning_on_an_ssp(name):
+    """libcosim at its WARNING level, loading the archive with its defaults and stepping:
+    nothing logged (with the former set shared by both components it warned once per
+    name the other component has: 116 times for the PlanarArmTracking.ssp of 551de15)."""
+    import sys
+    path = REPO / "target" / "ssp" / f"{name}Tracking.ssp"
+    proc = subprocess.run([sys.executable, "-c", LIBCOSIM_WARNINGS, str(path)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    logged = [line for line in (proc.stdout + proc.stderr).splitlines()
+              if "[warning]" in line or "[error]" in line]
+    assert logged == [], logged[:5]

@@ -297,6 +297,28 @@ def test_ecos_runs_both_cases_for_20_s_like_libcosim(ssp, case):
     assert max_relative_difference(x, ours["x"]) <= 1e-9
 
 
+def test_ecos_applies_both_components_sets_of_the_named_case(ssp):
+    """The two sets of case 1 are both named case1: ecos's init(parameter_set="case1")
+    applies each to its component (the plant's RK4 sub-step 1e-4 s of the case, not its
+    default 2.5e-5 s; the controller's Kp = alpha Kv as the case computes it, one ulp
+    above its default 11.2), init() without a name neither."""
+    from ecospy import EcosLib, EcosSimulation
+
+    EcosLib.set_log_level("err")
+    got = {}
+    for name in ("case1", None):
+        sim = EcosSimulation(step_size=H, ssp_path=str(ssp))
+        try:
+            assert sim.init(parameter_set=name) if name else sim.init()
+            got[name] = (sim.get_real("plant::max_substep"), sim.get_real("controller::Kp[1]"))
+            sim.terminate()
+        finally:
+            sim.free()
+    values = parameter_set(ssp, 1)
+    assert got["case1"] == (values["max_substep"], values["Kp[1]"]) == (1e-4, 3.2 * 3.5)
+    assert got[None] == (2.5e-5, 11.2) and 3.2 * 3.5 != 11.2
+
+
 # ---------------------------------------------------------------------------------------
 # bad input: package-fmus --check-ssp
 # ---------------------------------------------------------------------------------------

@@ -46,6 +46,7 @@ fn robot(file: &str, tip: &str) -> RobotResources {
                 .join(file),
         )
         .unwrap(),
+        phi_k_uncertainty: adaptive_jacobian_fmu::chain::defaults::DEFAULT_PHI_K_UNCERTAINTY,
     }
 }
 

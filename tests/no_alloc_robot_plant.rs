@@ -48,6 +48,7 @@ fn steps_allocate_nothing(urdf: &str, tip: &str) {
                 .join(urdf),
         )
         .unwrap(),
+        phi_k_uncertainty: adaptive_jacobian_fmu::chain::defaults::DEFAULT_PHI_K_UNCERTAINTY,
     };
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir(dir.path().join("resources")).unwrap();

@@ -1,41 +1,41 @@
-"""The closed-loop cases of the robots in robots/robots.txt (issue 12): each robot's
+"""The closed-loop cases of the robots in robots/robots.txt (issues 12, 22): each robot's
 generated controller and plant FMUs (target/fmu/<name>{Controller,Plant}.fmu) in closed
 loop through fmpy, a table like the paper's Table 1 and a figure, written by
 scripts/robot-loops into docs/robot-loops.md and docs/results/robot_loops.png.
 
 - Planar2R: the paper's case 1 and 2 (the paper's gains, initial estimates, circle and KT
   schedule, h = 1e-4 s) through the general controller and plant, against today's Table 1
-  of the paper FMUs (docs/results/table1.json).
-- Puma3: the PUMA 560's first three joints (true arm robots/true/puma560_3dof.urdf, so the
-  nominal description the controller starts from is 20 % off in phi_k and 50 % off in
-  phi_d), gravity on, the default gains, a circle of radius 0.1 m in a plane tilted 30 deg
-  about the x axis, and KT changing from 1 to 1.6 at 5 s and to 2.5 at 13 s (above
-  the controller's K = 1, the lower bound the law assumes, as in the paper's case 2).
-- Scara3: the SCARA (true arm robots/true/scara_3dof.urdf), gravity on the quill, friction,
-  the default gains, the default circle (radius 0.05 x reach, 2 rad/s, horizontal) around
-  the start position with the elbow near 90 deg, the same KT change.
-
-The circles are centred on the true arm's start position: the nominal description's home
-tip can lie outside the true arm's reach (its links are 1/1.2 of the nominal ones).
+  of the paper FMUs (docs/results/table1.json), with the generated FMUs' safe defaults
+  (current limit, projection, smooth start, circle centred at the start, the plant's hard
+  stops and rate bound) switched off: the paper's case sets every parameter.
+- Every robot with every parameter at its default (issue 22): the controller from the
+  nominal description, the plant from the true arm (robots/true/ for the PUMA and the
+  SCARA: offsets 20 % off, masses and inertias 50 % off; for the paper's arm a copy
+  perturbed the same way, written and packed by `default_pair`), the plant's actuator gain
+  changing from 1 to 1.6 N.m/A at 5 s and to 2.5 N.m/A at 13 s (the only start values set),
+  run over the default experiment of the FMUs' model descriptions.
 """
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 
 from . import cases
-from .robots import ROBOTS, RobotControllerFMU, RobotPlantFMU
+from .robots import REPO, ROBOTS, RobotControllerFMU, RobotPlantFMU, simulate, vector_names
 
 T_END = 20.0
 # Table 1's runs through the general code: (law, case).
 PAPER_RUNS = [("proposed", 1), ("proposed", 2), ("41", 2), ("42", 2)]
-# The actuator gain change of the PUMA and SCARA cases: KT0 before 5 s, KT1 to 13 s, KT2.
+# The actuator gain change of the default runs: KT0 before 5 s, KT1 to 13 s, KT2 after
+# (the plant's default switching times t_KT1 = 5 s, t_KT2 = 13 s).
 KT_CHANGE = (1.0, 1.6, 2.5)
 
 
 def _vec(name, values):
     return {f"{name}[{i + 1}]": float(v) for i, v in enumerate(values)}
+
 
 
 def paper_start_values(law, case):
@@ -61,20 +61,26 @@ def paper_start_values(law, case):
     csv.update(_vec("gravity", [0.0, 0.0, 0.0]))
     csv.update(_vec("circle_axis_a", [1.0, 0.0]))
     csv.update(_vec("circle_axis_b", [0.0, 1.0]))
+    csv.update(PAPER_CONTROLLER_OFF)
     psv = {k: v for k, v in psv.items() if not k.startswith(("phi_d[", "l1", "l2", "lo", "theta_o"))}
+    psv.update(PAPER_PLANT_OFF)
     return csv, psv
 
 
-def tilted_circle_axes(tilt_deg=30.0):
-    """The plane of the PUMA's circle: x and the y axis turned by `tilt` about x."""
-    t = math.radians(tilt_deg)
-    return (1.0, 0.0, 0.0), (0.0, math.cos(t), math.sin(t))
+# The generated FMUs' safe defaults (issue 22) switched off, for the paper's cases: no
+# current limit, no projection, no smooth start, the circle's centre from circle_center,
+# no hard stops, the plant's rate bound only catching divergence.
+PAPER_CONTROLLER_OFF = {**_vec("u_max", [math.inf] * 2), **_vec("phi_k_min", [-math.inf] * 3),
+                        **_vec("phi_k_max", [math.inf] * 3), "blend_time": 0.0,
+                        "circle_center_source": 2}
+PAPER_PLANT_OFF = {**_vec("theta_min", [-math.inf] * 2), **_vec("theta_max", [math.inf] * 2),
+                   **_vec("max_joint_rate", [1e4] * 2)}
 
 
-def _kt_schedule(n):
-    kt0, kt1, kt2 = KT_CHANGE
-    return {**_vec("KT0", [kt0] * n), **_vec("KT1", [kt1] * n), **_vec("KT2", [kt2] * n),
-            "t_KT1": 5.0, "t_KT2": 13.0, "kt_source": 1}
+def kt_change(n):
+    """The plant start values of the default runs: the KT change, nothing else."""
+    _, kt1, kt2 = KT_CHANGE
+    return {**_vec("KT1", [kt1] * n), **_vec("KT2", [kt2] * n)}
 
 
 def rmse(result, t0=0.0, t1=T_END):
@@ -83,46 +89,27 @@ def rmse(result, t0=0.0, t1=T_END):
     return np.sqrt(np.mean(e[sel] ** 2, axis=0))
 
 
-def start_position(name, plant_sv):
-    """The true arm's tip x(0) (the plant FMU's output after initialization)."""
-    robot = ROBOTS[name]
-    plant = RobotPlantFMU(robot.plant_fmu, robot.n, plant_sv)
-    try:
-        plant.initialize(0.0)
-        return plant.outputs()[2 * robot.n:3 * robot.n]
-    finally:
-        plant.close()
-
-
-def run(name, controller_sv, plant_sv, h, t_end=T_END, center_at_start=False):
-    """One closed loop of robot `name`'s FMUs; the result of robots.simulate with the
-    controller's circle as xd. `center_at_start`: the circle's centre is the true arm's
-    start position (the nominal description's home tip can lie outside the true arm's
-    reach when the nominal lengths are too long)."""
-    from . import robots
-
+def run(name, controller_sv, plant_sv, h, t_end=T_END, fmus=None):
+    """One closed loop of robot `name`'s FMUs (or of `fmus` = (controller, plant) paths);
+    the result of robots.simulate with the controller's e (the reference is the
+    controller's built-in circle, xd = x - e)."""
     robot = ROBOTS[name]
     n = robot.n
-    if center_at_start:
-        controller_sv = {**controller_sv,
-                         **_vec("circle_center", start_position(name, plant_sv))}
-    ctrl = RobotControllerFMU(robot.controller_fmu, n, controller_sv)
+    controller_fmu, plant_fmu = fmus or (robot.controller_fmu, robot.plant_fmu)
+    ctrl = RobotControllerFMU(controller_fmu, n, controller_sv)
     try:
-        plant = RobotPlantFMU(robot.plant_fmu, n, plant_sv)
+        plant = RobotPlantFMU(plant_fmu, n, plant_sv)
         try:
-            get = ctrl.real_getter
-            names = ["circle_radius", "circle_rate", "circle_phase"]
-            radius, rate, phase = get(names)()
-            center = get(robots.vector_names("circle_center", n))()
-            a = get(robots.vector_names("circle_axis_a", n))()
-            b = get(robots.vector_names("circle_axis_b", n))()
-            reference = robots.circle(center, radius, rate, phase, a, b)
-            result = robots.simulate(ctrl, plant, reference, h=h, t_end=t_end)
+            result = simulate(ctrl, plant, None, h=h, t_end=t_end)
+            result["circle_radius"] = ctrl.real_getter(["circle_radius"])()[0]
+            result["step_bound"] = ctrl.real_getter(["step_bound"])()[0]
+            result["u_max"] = np.array(ctrl.real_getter(vector_names("u_max", n))())
         finally:
             plant.close()
     finally:
         ctrl.close()
     result.update(name=name, h=h)
+    result["xd"] = result["x"] - result["e"]
     return result
 
 
@@ -133,36 +120,55 @@ def paper_run(law, case):
     return r
 
 
-def puma_start_values():
-    a, b = tilted_circle_axes()
-    csv = {**_vec("circle_axis_a", a), **_vec("circle_axis_b", b), "circle_radius": 0.05}
-    return csv, _kt_schedule(3)
-
-
-def scara_start_values():
-    """The SCARA starts at θ = (-0.5 rad, -1.5 rad, -0.1 m), the elbow near 90 deg. (From
-    the plant's default start, the nominal arm's home pose, this loop with the shorter true
-    arm diverges within 1.5 s (the plant discards a step: joint rate bound); measured, not
-    analysed further.)"""
-    return {}, {**_kt_schedule(3), **_vec("theta0", [-0.5, -1.5, -0.1])}
-
-
-def default_step(name):
-    """The controller's default communication step (its DefaultExperiment)."""
+def default_experiment(path):
+    """(start, stop, step) of an FMU's DefaultExperiment."""
     from .cosim import load_fmu
 
-    return load_fmu(ROBOTS[name].controller_fmu)[1].defaultExperiment.stepSize
+    d = load_fmu(path)[1].defaultExperiment
+    return float(d.startTime), float(d.stopTime), float(d.stepSize)
 
 
-def spatial_runs():
+def perturbed_copy(text):
+    """The paper's URDF perturbed as scripts/true-arms perturbs the PUMA and the SCARA
+    (every joint offset but the first / 1.2, every mass and inertia / 1.5)."""
+    from importlib.machinery import SourceFileLoader
+
+    true_arms = SourceFileLoader("true_arms", str(REPO / "scripts" / "true-arms")).load_module()
+    return true_arms.true_arm(text, "perturbed copy")
+
+
+def default_pair(name, out_dir):
+    """(controller, plant) FMU paths of the default run of robot `name`: the FMUs of
+    scripts/build-fmus, except for an arm that is its own true arm (Planar2R), whose pair is
+    packed into `out_dir` with the plant from a perturbed copy (perturbed_copy)."""
+    import subprocess
+
+    robot = ROBOTS[name]
+    if robot.plant_urdf != robot.urdf:
+        return robot.controller_fmu, robot.plant_fmu
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    true_urdf = out_dir / f"{name}_true.urdf"
+    true_urdf.write_text(perturbed_copy(robot.urdf.read_text()))
+    subprocess.run([str(REPO / "target" / "release" / "package-fmus"), "--robot", str(robot.urdf),
+                    "--tip", robot.tip, "--task", robot.task, "--name", f"{name}Default",
+                    "--plant-robot", str(true_urdf), "--out", str(out_dir),
+                    "--platforms", "linux64"], check=True, capture_output=True, cwd=REPO)
+    return out_dir / f"{name}DefaultController.fmu", out_dir / f"{name}DefaultPlant.fmu"
+
+
+def default_runs(out_dir):
+    """Every robot with every parameter at its default but the plant's KT change, over the
+    controller's default experiment."""
     out = []
-    for name, (csv, psv), what in [
-            ("Puma3", puma_start_values(),
-             "circle r = 0.05 m in a plane tilted 30 deg, gravity, KT 1 -> 1.6 -> 2.5"),
-            ("Scara3", scara_start_values(),
-             "default circle, start (-0.5, -1.5, -0.1), gravity, friction, KT 1 -> 1.6 -> 2.5")]:
-        r = run(name, csv, psv, h=float(default_step(name)), center_at_start=True)
-        r.update(label=f"{name}: {what}")
+    for name, robot in ROBOTS.items():
+        fmus = default_pair(name, out_dir)
+        t0, t1, h = default_experiment(fmus[0])
+        assert t0 == 0.0
+        r = run(name, {}, kt_change(robot.n), h=h, t_end=t1, fmus=fmus)
+        r.update(label=f"{name}: every default, true arm 20 % / 50 % off, KT 1 -> 1.6 -> 2.5",
+                 experiment=(t0, t1, h),
+                 plant_experiment=default_experiment(fmus[1]))
         out.append(r)
     return out
 
@@ -176,13 +182,16 @@ def table(paper_results, spatial_results, today):
         d = np.abs(rmse(r) / np.asarray(ref) - 1).max()
         lines.append(f"| {r['run']} | {rmse(r)[0]:.4f} | {rmse(r)[1]:.4f} | {ref[0]:.4f} | "
                      f"{ref[1]:.4f} | {100 * d:.2f} % |")
-    lines += ["", "| robot, case | h (s) | RMSE 0-20 s (mm) | RMSE 5-10 s (mm) | "
-                  "RMSE 15-20 s (mm) | error at 20 s (mm) |", "|---|---|---|---|---|---|"]
+    lines += ["", "| robot, case | h (s) | radius (mm) | RMSE 0-20 s (mm) | RMSE 5-10 s (mm) | "
+                  "RMSE 15-20 s (mm) | error at 20 s (mm) | max \\|u\\| / u_max |",
+              "|---|---|---|---|---|---|---|---|"]
     for r in spatial_results:
         def mm(v):
             return ", ".join(f"{1000 * x:.2f}" for x in v)
-        lines.append(f"| {r['label']} | {r['h']:g} | {mm(rmse(r))} | {mm(rmse(r, 5, 10))} | "
-                     f"{mm(rmse(r, 15, 20))} | {1000 * np.linalg.norm(r['e'][-1]):.2f} |")
+        usage = (np.abs(r["u"]) / r["u_max"]).max()
+        lines.append(f"| {r['label']} | {r['h']:g} | {1000 * r['circle_radius']:.2f} | "
+                     f"{mm(rmse(r))} | {mm(rmse(r, 5, 10))} | {mm(rmse(r, 15, 20))} | "
+                     f"{1000 * np.linalg.norm(r['e'][-1]):.3f} | {usage:.2f} |")
     return "\n".join(lines) + "\n"
 
 

@@ -14,7 +14,7 @@
 //! THIRD-PARTY.txt (the crates linked into the binaries, from `cargo tree`).
 //!
 //! `package-fmus --robot ROBOT.urdf --tip LINK --task xy|xyz --name NAME
-//! [--plant-robot TRUE.urdf]` writes instead the two FMUs of one robot (issue 12),
+//! [--plant-robot TRUE.urdf] [--phi-k-uncertainty U]` writes instead the two FMUs of one robot (issue 12),
 //! `<NAME>Controller.fmu` (from ROBOT.urdf, the nominal arm) and `<NAME>Plant.fmu` (from
 //! TRUE.urdf, default ROBOT.urdf), each with the per-N binary (`robot<N>_controller`,
 //! `robot<N>_plant`) renamed to its modelIdentifier, `resources/robot.urdf` and
@@ -351,6 +351,21 @@ fn main() {
             "--tip" => robot_request(&mut robot).tip = args.next().expect("--tip needs a link"),
             "--task" => robot_request(&mut robot).task = args.next().expect("--task needs xy|xyz"),
             "--name" => robot_request(&mut robot).name = args.next().expect("--name needs a name"),
+            "--phi-k-uncertainty" => {
+                let value = args.next().expect("--phi-k-uncertainty needs a number");
+                match value.parse::<f64>() {
+                    Ok(u) if u.is_finite() && (0.0..1.0).contains(&u) => {
+                        robot_request(&mut robot).phi_k_uncertainty = u
+                    }
+                    _ => {
+                        eprintln!(
+                            "package-fmus: --phi-k-uncertainty {value:?}: need a number in \
+                             [0, 1) (the relative uncertainty of the joint offsets, e.g. 0.3)"
+                        );
+                        std::process::exit(2);
+                    }
+                }
+            }
             "--interface-tables" => {
                 use adaptive_jacobian_fmu::fmi2::description::interface_table;
                 println!("{}", interface_table(Controller::interface()));
@@ -379,10 +394,18 @@ fn main() {
             eprintln!("package-fmus: --plant-robot, --tip, --task and --name go with --robot");
             std::process::exit(2);
         }
-        robot_package::plan(&request).unwrap_or_else(|e| {
+        let plans = robot_package::plan(&request).unwrap_or_else(|e| {
             eprintln!("package-fmus: {e}; no FMU written");
             std::process::exit(1);
-        })
+        });
+        match robot_package::default_notes(&request) {
+            Ok(notes) => notes.iter().for_each(|n| println!("default: {n}")),
+            Err(e) => {
+                eprintln!("package-fmus: {e}; no FMU written");
+                std::process::exit(1);
+            }
+        }
+        plans
     });
     let target =
         std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), PathBuf::from);

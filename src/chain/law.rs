@@ -243,10 +243,12 @@ pub fn reach<const N: usize>(chain: &Chain<N>) -> f64 {
     (1..=N).map(|k| chain.offset(k).norm()).sum()
 }
 
-/// The default built-in reference of a robot: a circle of radius 0.1 L (L the reach) at
-/// 2 rad/s in the plane of the first two task axes (xy), through the tip of the
+/// A circle of radius 0.05 L (L the reach) at 2 rad/s in the plane of the first two task
+/// axes (xy), through the tip of the
 /// [`home_configuration`] at t = 0 (xd(0) = x(home): the arm starts on the reference, so
-/// the kinematic adaptation (24) does not start by explaining an initial offset).
+/// the kinematic adaptation (24) does not start by explaining an initial offset): the law's
+/// tests and benches use it; the generated controller's default reference is
+/// [`super::defaults::default_circle`].
 pub fn default_circle<const N: usize>(chain: &Chain<N>) -> TaskCircle<N> {
     circle_through_home(
         chain,
@@ -276,20 +278,11 @@ pub fn circle_through_home<const N: usize>(
     }
 }
 
-/// The configuration of the grid (see `configuration_grid`) where the task Jacobian is best
-/// conditioned (largest |det J| / reach^m; the first one on ties): a default start pose
-/// whose neighbourhood the default circle stays in.
+/// The home pose of [`super::defaults::home_configuration`]: the best-conditioned pose of
+/// the grid inside the joint limits (one definition for the law, the controller and the
+/// plant).
 pub fn home_configuration<const N: usize>(chain: &Chain<N>) -> SVector<f64, N> {
-    let mut data = ChainData::<N>::default();
-    let mut best = (SVector::<f64, N>::zeros(), -1.0);
-    for q in configuration_grid(chain) {
-        forward_kinematics(chain, &mut data, &q);
-        let det = determinant(&jacobian(&data)).abs();
-        if det > best.1 + 1e-12 {
-            best = (q, det);
-        }
-    }
-    best.0
+    super::defaults::home_configuration(chain)
 }
 
 impl<const N: usize> RobotGains<N> {

@@ -12,6 +12,7 @@
 //! expressed in the root link's frame; the model is generic over the number of moving joints
 //! N with fixed-size nalgebra types, so nothing on the evaluation path allocates.
 
+pub mod defaults;
 pub mod dynamics;
 mod error;
 pub mod kinematics;

@@ -21,16 +21,17 @@ use serde::{Deserialize, Serialize};
 
 use super::controller::{Reference, VelocitySource};
 use super::robot_resources::RobotResources;
+use crate::chain::defaults::{self, DEFAULT_BLEND_TIME};
 use crate::chain::kinematics::{forward_kinematics, task_position};
 use crate::chain::law::{
-    advance_estimates, default_circle, dynamic_structure, home_configuration, nominal_inertials,
-    GainRule, Inertials, Offsets, RobotEstimates, RobotGains, RobotLaw, RobotMeasurement,
-    RobotOutput, RobotRobustness, TaskCircle, TaskDesired, TaskSmoothStart,
+    advance_estimates, dynamic_structure, home_configuration, nominal_inertials, Inertials,
+    Offsets, RobotEstimates, RobotGains, RobotLaw, RobotMeasurement, RobotOutput, RobotRobustness,
+    TaskCircle, TaskDesired, TaskSmoothStart,
 };
 use crate::chain::{Chain, ChainData, JointKind, INERTIAL_PARAMETER_NAMES};
 use crate::control::{Law, DEFAULT_SINGULARITY_THRESHOLD};
-use crate::fmi2::model::{DefaultExperiment, Log, Model, ModelInfo, StepOutcome, Store};
-use crate::fmi2::variables::{Choice, OptionEnum, Reals, TableBuilder};
+use crate::fmi2::model::{Category, DefaultExperiment, Log, Model, ModelInfo, StepOutcome, Store};
+use crate::fmi2::variables::{Choice, EnumerationItem, OptionEnum, Reals, TableBuilder};
 
 /// The controller for a robot of N moving joints.
 pub type RobotController2 = RobotController<2>;
@@ -38,7 +39,55 @@ pub type RobotController2 = RobotController<2>;
 pub type RobotController3 = RobotController<3>;
 
 /// The default communication step: the default gains (κ = 10 1/s) keep h λ ≈ 0.01.
-const DEFAULT_STEP: f64 = 1e-3;
+pub const DEFAULT_STEP: f64 = 1e-3;
+/// The default experiment's stop time (s).
+pub const DEFAULT_STOP_TIME: f64 = 60.0;
+
+/// Where the built-in circle's centre comes from (option `circle_center_source`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CircleCenterSource {
+    /// The task position x measured at the first step: the arm starts at the centre.
+    Start,
+    /// The parameter `circle_center`.
+    Parameter,
+}
+
+impl OptionEnum for CircleCenterSource {
+    const TYPE_NAME: &'static str = "CircleCenterSource";
+    const VARIANTS: &'static [Self] = &[CircleCenterSource::Start, CircleCenterSource::Parameter];
+    const ITEMS: &'static [EnumerationItem] = &[
+        EnumerationItem {
+            name: "start",
+            description: "The measured task position x at the first step",
+        },
+        EnumerationItem {
+            name: "parameter",
+            description: "The parameter circle_center",
+        },
+    ];
+}
+
+/// Whether the init-time step-size check runs (option `step_check`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RobotStepCheck {
+    Off,
+    Initial,
+}
+
+impl OptionEnum for RobotStepCheck {
+    const TYPE_NAME: &'static str = "RobotStepCheck";
+    const VARIANTS: &'static [Self] = &[RobotStepCheck::Off, RobotStepCheck::Initial];
+    const ITEMS: &'static [EnumerationItem] = &[
+        EnumerationItem {
+            name: "off",
+            description: "No step-size check",
+        },
+        EnumerationItem {
+            name: "initial",
+            description: "At exit-init and whenever the communication step changes, from the gains, the initial estimates, the nominal arm and step_check_KT",
+        },
+    ];
+}
 
 /// The three kinds of inertial parameter, each one FMI array (one unit per array).
 const KINDS: [(&str, &str, &str, &str); 3] = [
@@ -102,9 +151,13 @@ struct Vars {
     phi_k_min: Reals,
     phi_k_max: Reals,
     blend_time: Reals,
+    step_check_kt: Reals,
+    step_bound: Reals,
     law: Choice<Law>,
     reference: Choice<Reference>,
     velocity_source: Choice<VelocitySource>,
+    circle_center_source: Choice<CircleCenterSource>,
+    step_check: Choice<RobotStepCheck>,
 }
 
 /// What is built once from the robot description and shared by every copy of the model
@@ -209,11 +262,12 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
     }
     let law = RobotLaw::new(&chain);
     let structure = dynamic_structure(&chain, 24);
-    let circle = default_circle(&chain);
+    let uncertainty = robot.phi_k_uncertainty;
+    let circle = defaults::default_circle(&chain, uncertainty);
     let gains = RobotGains::for_chain(
         &chain,
         &structure,
-        &GainRule::DEFAULT,
+        &defaults::GAIN_RULE,
         circle.radius * circle.rate,
     );
     let nominal = RobotEstimates::nominal(&chain);
@@ -274,7 +328,7 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
         home.as_slice(),
         format!(
             "Joint positions theta of {joint_names} (start: the home configuration, where \
-             the default circle is)"
+             the default circle is centred)"
         ),
     );
     let theta_dot = joint_reals(
@@ -411,7 +465,7 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
         p,
         "1/rad",
         pick_k(&gains.gamma_k),
-        "Diagonal of the kinematic adaptation gain of (24), entries as phi_k_hat; > 0 (default: 0.03/s alpha (reach / speed of the default circle)^2, docs/robot-controller.md)",
+        "Diagonal of the kinematic adaptation gain of (24), entries as phi_k_hat; > 0 (default: 0.3/s alpha (reach / speed of the default circle)^2, docs/robot-controller.md)",
     );
     let mut gamma_d = [None; 3];
     for (kind, (name, _, gunit, _)) in KINDS.iter().enumerate() {
@@ -470,14 +524,14 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
         m,
         "m",
         circle.center.as_slice().to_vec(),
-        "Centre c of the built-in reference xd = c + r (sin(phase + rate t) a + cos(phase + rate t) b) (default: the circle through the tip at the home configuration, xd(0) = x(home))",
+        "Centre c of the built-in reference xd = c + r (sin(phase + rate t) a + cos(phase + rate t) b) when circle_center_source = parameter (default: the nominal tip at the home configuration)",
     );
     let circle_radius = t.parameter(
         "circle_radius",
         1,
         "m",
         vec![circle.radius],
-        "Radius r of the built-in reference (default: 0.05 x the reach); >= 0",
+        "Radius r of the built-in reference (default: 0.05 x the reach, halved until arms with offsets 1 -/+ the packer's phi_k uncertainty follow it inside the joint limits; docs/robot-loops.md); >= 0",
     );
     let circle_rate = t.parameter(
         "circle_rate",
@@ -498,7 +552,7 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
         m,
         "1",
         circle.axis_a.as_slice().to_vec(),
-        "First axis a of the built-in reference's plane (orthonormal a, b give a circle of radius r; any other pair an ellipse); a, b linearly independent",
+        "First axis a of the built-in reference's plane (orthonormal a, b give a circle of radius r; any other pair an ellipse); a, b linearly independent (default: the two task directions of largest manipulability at the home configuration)",
     );
     let circle_axis_b = t.parameter(
         "circle_axis_b",
@@ -515,10 +569,22 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
         vec![DEFAULT_SINGULARITY_THRESHOLD],
         "Below this |det J_hat| the damped inverse is used (with a warning); >= 0",
     );
-    let u_max = t.parameter("u_max", n, "A", vec![f64::INFINITY], "Current limit: |u_i| <= u_max_i; while a channel is limited the adaptation (24)-(26) stops (anti-windup); > 0, INF = no limit");
-    let phi_k_min = t.parameter("phi_k_min", p, "m", vec![f64::NEG_INFINITY], "Lower corner of the box that the projection keeps phi_k_hat in; < phi_k_max, -INF = unbounded");
-    let phi_k_max = t.parameter("phi_k_max", p, "m", vec![f64::INFINITY], "Upper corner of the box that the projection keeps phi_k_hat in; > phi_k_min, INF = unbounded");
-    let blend_time = t.parameter("blend_time", 1, "s", vec![0.0], "Smooth start: the built-in reference is entered from x(t0) at rest by a quintic blend over this time; >= 0, 0 = off");
+    let u_max_default = current_limits(&chain, &gains);
+    let u_max = t.parameter("u_max", n, "A", u_max_default.as_slice().to_vec(), "Current limit: |u_i| <= u_max_i; while a channel is limited the adaptation (24)-(26) stops (anti-windup); > 0, INF = no limit (default: the URDF's <limit effort> over K_i, INF where the URDF gives none)");
+    let phi_k0 = pick_k(&nominal.phi_k);
+    let phi_k_min = t.parameter("phi_k_min", p, "m", phi_k_box(&phi_k0, -uncertainty), format!("Lower corner of the box that the projection keeps phi_k_hat in; < phi_k_max, -INF = unbounded (default: the nominal value - {} |nominal value|)", uncertainty));
+    let phi_k_max = t.parameter("phi_k_max", p, "m", phi_k_box(&phi_k0, uncertainty), format!("Upper corner of the box that the projection keeps phi_k_hat in; > phi_k_min, INF = unbounded (default: the nominal value + {} |nominal value|)", uncertainty));
+    let blend_time = t.parameter("blend_time", 1, "s", vec![DEFAULT_BLEND_TIME], "Smooth start: the built-in reference is entered from x at the first step at rest by a quintic blend over this time; >= 0, 0 = off");
+    let step_check_kt = joint_reals(
+        &mut t,
+        &chain,
+        Causal::Parameter,
+        "step_check_KT",
+        ("N.m/A", "N/A"),
+        gains.k.as_slice(),
+        "Step-size check: the largest actuator gain KT of the plant expected (default K); the law never reads it; > 0".into(),
+    );
+    let step_bound = t.local("step_bound", 1, "s", "Step-size check: the largest stable communication step estimated at exit-init from the gains, the initial estimates, the nominal arm's M over the home grid and step_check_KT (INF: no fast mode, or step_check = off); docs/robot-controller.md");
     // The options are the paper controller's enumerations (the same Rust enums).
     let law_var = t.option(
         "law",
@@ -535,6 +601,16 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
         VelocitySource::Measured,
         "Task velocity: the x_dot input, or x differentiated by a filter",
     );
+    let circle_center_source = t.option(
+        "circle_center_source",
+        CircleCenterSource::Start,
+        "Centre of the built-in circle: the task position x measured at the first step (start), or circle_center (parameter)",
+    );
+    let step_check = t.option(
+        "step_check",
+        RobotStepCheck::Initial,
+        "Step-size check at exit-init and on a change of h (initial, logStepSize warning when h > step_bound), or none (off)",
+    );
     let variables = t.finish();
 
     let info = ModelInfo {
@@ -550,11 +626,13 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
             Law::enumeration(),
             Reference::enumeration(),
             VelocitySource::enumeration(),
+            CircleCenterSource::enumeration(),
+            RobotStepCheck::enumeration(),
         ]
         .into(),
         default_experiment: DefaultExperiment {
             start_time: 0.0,
-            stop_time: 20.0,
+            stop_time: DEFAULT_STOP_TIME,
             step_size: DEFAULT_STEP,
         },
     };
@@ -599,15 +677,33 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
             phi_k_min,
             phi_k_max,
             blend_time,
+            step_check_kt,
+            step_bound,
             law: law_var,
             reference,
             velocity_source,
+            circle_center_source,
+            step_check,
         },
         nominal_phi_d: nominal_inertials(&chain),
         law,
         k_index,
         d_index,
     })
+}
+
+/// The default current limit: effort_i / K_i where the URDF gives `<limit effort>`, +∞
+/// elsewhere.
+pub fn current_limits<const N: usize>(chain: &Chain<N>, gains: &RobotGains<N>) -> SVector<f64, N> {
+    SVector::from_fn(|i, _| match chain.joints[i].limits.effort {
+        Some(effort) => effort / gains.k[i],
+        None => f64::INFINITY,
+    })
+}
+
+/// The default box of the projection: ϕk + `share` |ϕk| per entry.
+fn phi_k_box(phi_k0: &[f64], share: f64) -> Vec<f64> {
+    phi_k0.iter().map(|v| v + share * v.abs()).collect()
 }
 
 /// The interface of the controller FMU for a robot description: what the packer writes to
@@ -629,6 +725,13 @@ struct Config<const N: usize> {
     /// `Some(τ)`: ẋ estimated by the filter of time constant τ.
     filter_time_constant: Option<f64>,
     singularity_threshold: f64,
+    /// The built-in circle's first step is still to come: it checks the circle against the
+    /// joint limits and, with `circle_center_source = start`, sets the centre (and the
+    /// smooth start's start) to the measured x.
+    first_step_pending: bool,
+    center_from_start: bool,
+    step_check: RobotStepCheck,
+    step_check_kt: SVector<f64, N>,
 }
 
 /// The controller model of a robot of N joints. The robot (interface, law) is behind an
@@ -642,6 +745,15 @@ pub struct RobotController<const N: usize> {
     filter_state: SVector<f64, N>,
     /// The near-singularity warning was logged and Ĵ has not recovered since.
     singular_warned: bool,
+    /// The communication step last compared with the step-size bound.
+    checked_step: Option<f64>,
+    /// The step-size warning was logged (once per initialization).
+    step_warned: bool,
+    /// The init-time step-size bound, as f64 bits (it may be +∞).
+    step_bound_bits: u64,
+    /// The note that θ reached a joint limit of the description was logged (once per
+    /// initialization).
+    limit_noted: bool,
 }
 
 fn vector<const N: usize>(store: &Store, r: Reals) -> SVector<f64, N> {
@@ -666,6 +778,10 @@ impl<const N: usize> RobotController<N> {
             config: None,
             filter_state: SVector::zeros(),
             singular_warned: false,
+            checked_step: None,
+            step_warned: false,
+            step_bound_bits: f64::INFINITY.to_bits(),
+            limit_noted: false,
         })
     }
 
@@ -732,6 +848,12 @@ impl<const N: usize> RobotController<N> {
             }
         }
         let blend_time = store.real(v.blend_time.vr);
+        let from_start = store.option(v.circle_center_source) == CircleCenterSource::Start;
+        let center = if from_start {
+            vector(store, v.x)
+        } else {
+            vector(store, v.circle_center)
+        };
         Config {
             law: store.option(v.law),
             gains: RobotGains {
@@ -751,7 +873,7 @@ impl<const N: usize> RobotController<N> {
                 phi_k_max: Self::offsets_from(robot, store, v.phi_k_max, f64::INFINITY),
             },
             circle: (store.option(v.reference) == Reference::InternalCircle).then(|| TaskCircle {
-                center: vector(store, v.circle_center),
+                center,
                 radius: store.real(v.circle_radius.vr),
                 rate: store.real(v.circle_rate.vr),
                 phase: store.real(v.circle_phase.vr),
@@ -767,6 +889,10 @@ impl<const N: usize> RobotController<N> {
                 == VelocitySource::FilteredPosition)
                 .then(|| store.real(v.velocity_filter_time_constant.vr)),
             singularity_threshold: store.real(v.singularity_threshold.vr),
+            first_step_pending: store.option(v.reference) == Reference::InternalCircle,
+            center_from_start: from_start,
+            step_check: store.option(v.step_check),
+            step_check_kt: vector(store, v.step_check_kt),
         }
     }
 
@@ -846,6 +972,124 @@ impl<const N: usize> RobotController<N> {
         let out = self.evaluate(&config, &est, store, time);
         Self::write_outputs(self.robot(), store, &out);
         out.jacobian_damped
+    }
+
+    /// The init-time step-size bound for the configuration and the initial estimates.
+    fn step_bound(robot: &Robot<N>, config: &Config<N>, store: &Store) -> f64 {
+        if config.step_check == RobotStepCheck::Off {
+            return f64::INFINITY;
+        }
+        let est0 = Self::estimates(robot, store);
+        defaults::step_bound(
+            &robot.law.nominal,
+            config.law,
+            &config.gains,
+            &est0.phi_k,
+            &est0.phi_a,
+            &config.step_check_kt,
+        )
+    }
+
+    /// Compares a new communication step with the bound; logs the warning (category
+    /// logStepSize) the first time h exceeds it. Returns whether it warned.
+    fn check_step(&mut self, step: f64, log: &mut dyn Log) -> bool {
+        if self.checked_step == Some(step) {
+            return false;
+        }
+        self.checked_step = Some(step);
+        let bound = f64::from_bits(self.step_bound_bits);
+        if self.step_warned || step <= bound {
+            return false;
+        }
+        self.step_warned = true;
+        if log.enabled(Category::StepSize) {
+            log.log(
+                Category::StepSize,
+                &format!(
+                    "communication step h = {step} s exceeds the estimated stability bound                      {bound:.3e} s of the sampled loop (2 Re(lambda)/|lambda|^2 over the                      eigenvalues lambda of M^-1 KT K^-1 G for the nominal arm and                      step_check_KT; docs/robot-controller.md); the closed loop is likely to                      diverge: use a smaller step or smaller gains"
+                ),
+            );
+        }
+        true
+    }
+
+    /// At the first step with `circle_center_source = start`: the centre (and the smooth
+    /// start's start) become the measured x (no allocation, no log).
+    fn start_reference(config: &mut Config<N>, x: SVector<f64, N>, time: f64) {
+        config.first_step_pending = false;
+        if config.center_from_start {
+            if let Some(circle) = config.circle.as_mut() {
+                circle.center = x;
+            }
+            if let Some(blend) = config.smooth_start.as_mut() {
+                blend.start = x;
+                blend.start_time = time;
+            }
+        }
+    }
+
+    /// At exit-init, for the built-in circle: whether the nominal arm (offsets ϕ̂k(0))
+    /// follows it from the current θ, x inside the joint limits of the description; a log
+    /// line (a warning, not an error) if not.
+    fn check_reference_limits(&self, store: &Store, time: f64, log: &mut dyn Log) {
+        let Some(config) = self.config else {
+            return;
+        };
+        let Some(circle) = config.circle else {
+            return;
+        };
+        if !log.enabled(Category::Warning) {
+            return;
+        }
+        let robot = self.robot();
+        let v = &robot.vars;
+        let x: SVector<f64, N> = vector(store, v.x);
+        let est = Self::estimates(robot, store);
+        let arm = robot.law.nominal.with_phi_k(
+            &robot
+                .k_index
+                .iter()
+                .map(|&(r, c)| est.phi_k[(r, c)])
+                .collect::<Vec<_>>(),
+        );
+        let theta: SVector<f64, N> = vector(store, v.theta);
+        if !defaults::reference_is_followed(&arm, &theta, &x, &circle, 0.0) {
+            log.warning(&format!(
+                "t = {time}: the built-in circle (centre {:?} m, radius {} m) leaves the \
+                 joint limits of the description (or passes a singular pose) for the nominal \
+                 arm starting at theta = {:?}; the plant stops at its limits: choose a smaller \
+                 circle_radius or other circle axes",
+                circle.center.as_slice(),
+                circle.radius,
+                theta.as_slice()
+            ));
+        }
+    }
+
+    /// Logs once per initialization that the measured θ is at or beyond a position limit
+    /// of the description.
+    fn note_limits(&mut self, store: &Store, time: f64, log: &mut dyn Log) {
+        if self.limit_noted {
+            return;
+        }
+        let robot = self.robot.clone().expect("robot set at instantiation");
+        let theta: SVector<f64, N> = vector(store, robot.vars.theta);
+        for (i, joint) in robot.law.nominal.joints.iter().enumerate() {
+            if let Some((lo, hi)) = joint.limits.position {
+                if theta[i] <= lo || theta[i] >= hi {
+                    self.limit_noted = true;
+                    if log.enabled(Category::Warning) {
+                        log.warning(&format!(
+                            "t = {time}: theta[{}] = {} of joint '{}' is at or beyond its                              limit [{lo}, {hi}] of the description (logged once per                              initialization)",
+                            i + 1,
+                            theta[i],
+                            joint.name
+                        ));
+                    }
+                    return;
+                }
+            }
+        }
     }
 
     /// The range checks of `fmi2ExitInitializationMode`.
@@ -952,6 +1196,15 @@ impl<const N: usize> RobotController<N> {
         if !(blend_time.is_finite() && blend_time >= 0.0) {
             return Err(format!("blend_time = {blend_time} must be finite and >= 0"));
         }
+        for i in 0..N {
+            let kt = store.real(v.step_check_kt.at(i));
+            if !(kt.is_finite() && kt > 0.0) {
+                return Err(format!(
+                    "step_check_KT[{}] = {kt} must be finite and > 0",
+                    i + 1
+                ));
+            }
+        }
         if blend_time > 0.0 {
             check_finite(store, "x (the start of the smooth start)", v.x)?;
         }
@@ -997,6 +1250,25 @@ impl<const N: usize> Model for RobotController<N> {
             return Err("the initial motor current u is not finite".into());
         }
         self.singular_warned = false;
+        self.checked_step = None;
+        self.step_warned = false;
+        self.limit_noted = false;
+        let robot = self.robot.clone().expect("robot set at instantiation");
+        if let Some(config) = self.config {
+            let bound = Self::step_bound(&robot, &config, store);
+            self.step_bound_bits = bound.to_bits();
+            store.reals[robot.vars.step_bound.vr as usize] = bound;
+            if config.step_check == RobotStepCheck::Initial && log.enabled(Category::Events) {
+                log.log(
+                    Category::Events,
+                    &format!(
+                        "step-size check: the sampled loop is estimated stable for                          communication steps h < {bound:.3e} s (step_check_KT = {:?})",
+                        config.step_check_kt.as_slice()
+                    ),
+                );
+            }
+        }
+        self.check_reference_limits(store, time, log);
         super::note_singularity(&mut self.singular_warned, damped, time, log);
         Ok(())
     }
@@ -1008,12 +1280,18 @@ impl<const N: usize> Model for RobotController<N> {
         step: f64,
         log: &mut dyn Log,
     ) -> StepOutcome {
-        let Some(config) = self.config else {
+        let Some(mut config) = self.config else {
             return StepOutcome::Discard {
                 message: "the controller is not initialized".into(),
                 terminate: true,
             };
         };
+        if config.first_step_pending {
+            Self::start_reference(&mut config, vector(store, self.robot().vars.x), time);
+            self.config = Some(config);
+        }
+        let step_warned = self.check_step(step, log);
+        self.note_limits(store, time, log);
         let robot = self.robot.clone().expect("robot set at instantiation");
         let mut next = Self::estimates(&robot, store);
         let out = self.evaluate(&config, &next, store, time);
@@ -1041,7 +1319,7 @@ impl<const N: usize> Model for RobotController<N> {
             let x: SVector<f64, N> = vector(store, robot.vars.x);
             self.filter_state = x + (self.filter_state - x) * decay;
         }
-        if warned {
+        if warned || step_warned {
             StepOutcome::Warning
         } else {
             StepOutcome::Ok

@@ -33,6 +33,7 @@ fn resources(file: &str, tip: &str, task: Task, identifier: &str) -> RobotResour
                 .join(file),
         )
         .unwrap(),
+        phi_k_uncertainty: crate::chain::defaults::DEFAULT_PHI_K_UNCERTAINTY,
     }
 }
 

@@ -16,7 +16,7 @@ use crate::fmi2::package::ArchiveFile;
 use crate::fmi2::variables::check_table;
 
 /// What `package-fmus --robot` is asked for.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct RobotRequest {
     /// `--name`: the FMUs are `<name>Controller` and `<name>Plant`.
     pub name: String,
@@ -28,6 +28,21 @@ pub struct RobotRequest {
     pub tip: String,
     /// `--task`: `xy` or `xyz`.
     pub task: String,
+    /// `--phi-k-uncertainty`: the relative uncertainty of the offsets (default 0.3).
+    pub phi_k_uncertainty: f64,
+}
+
+impl Default for RobotRequest {
+    fn default() -> Self {
+        Self {
+            name: String::new(),
+            robot: PathBuf::new(),
+            plant_robot: None,
+            tip: String::new(),
+            task: String::new(),
+            phi_k_uncertainty: crate::chain::defaults::DEFAULT_PHI_K_UNCERTAINTY,
+        }
+    }
 }
 
 /// One FMU to write: its interface, the cdylib crate whose binary it ships (renamed to the
@@ -74,12 +89,14 @@ pub fn plan(request: &RobotRequest) -> Result<Vec<PlannedFmu>, String> {
         tip: request.tip.clone(),
         task,
         urdf: true_text,
+        phi_k_uncertainty: request.phi_k_uncertainty,
     };
     let controller = RobotResources {
         identifier: format!("{}Controller", request.name),
         tip: request.tip.clone(),
         task,
         urdf: nominal_text,
+        phi_k_uncertainty: request.phi_k_uncertainty,
     };
     let (controller_info, plant_info) = match n {
         2 => (
@@ -116,6 +133,127 @@ pub fn plan(request: &RobotRequest) -> Result<Vec<PlannedFmu>, String> {
             prose: "RobotPlant",
         },
     ])
+}
+
+/// What the packer tells the user about the defaults it chose from the descriptions (after
+/// [`plan`] accepted them): the limits taken from the URDFs and, where a URDF gives none,
+/// which default it used; the built-in circle and the step-size bound.
+pub fn default_notes(request: &RobotRequest) -> Result<Vec<String>, String> {
+    let task: Task = request.task.parse().map_err(|e| format!("--task: {e}"))?;
+    let read = |path: &Path, identifier: String| -> Result<RobotResources, String> {
+        Ok(RobotResources {
+            identifier,
+            tip: request.tip.clone(),
+            task,
+            urdf: std::fs::read_to_string(path)
+                .map_err(|e| format!("cannot read {}: {e}", path.display()))?,
+            phi_k_uncertainty: request.phi_k_uncertainty,
+        })
+    };
+    let controller = read(&request.robot, format!("{}Controller", request.name))?;
+    let plant = read(
+        request.plant_robot.as_deref().unwrap_or(&request.robot),
+        format!("{}Plant", request.name),
+    )?;
+    match task.dimension() {
+        2 => notes::<2>(&controller, &plant, request.phi_k_uncertainty),
+        _ => notes::<3>(&controller, &plant, request.phi_k_uncertainty),
+    }
+}
+
+fn notes<const N: usize>(
+    controller: &RobotResources,
+    plant: &RobotResources,
+    uncertainty: f64,
+) -> Result<Vec<String>, String> {
+    use crate::chain::defaults;
+    use crate::chain::law::{dynamic_structure, nominal_offsets, RobotGains};
+    let nominal = controller.chain::<N>()?;
+    let truth = plant.chain::<N>()?;
+    let circle = defaults::default_circle(&nominal, uncertainty);
+    let gains = RobotGains::for_chain(
+        &nominal,
+        &dynamic_structure(&nominal, 24),
+        &defaults::GAIN_RULE,
+        circle.radius * circle.rate,
+    );
+    let u_max = robot_controller::current_limits(&nominal, &gains);
+    let mut out = Vec::new();
+    let c = &controller.identifier;
+    for (i, j) in nominal.joints.iter().enumerate() {
+        match j.limits.effort {
+            Some(e) => out.push(format!(
+                "{c}: u_max[{}] = {} A (joint '{}': <limit effort> {e} over K = {})",
+                i + 1,
+                u_max[i],
+                j.name,
+                gains.k[i]
+            )),
+            None => out.push(format!(
+                "{c}: joint '{}' has no <limit effort>: u_max[{}] = INF (no current limit); \
+                 set u_max to the actuator's limit",
+                j.name,
+                i + 1
+            )),
+        }
+    }
+    out.push(format!(
+        "{c}: phi_k_hat projected onto the nominal offsets +/- {} % (--phi-k-uncertainty \
+         {uncertainty}); smooth start over blend_time = {} s; the circle centred on the tip \
+         measured at the first step (circle_center_source = start), radius {:.4} m, axes a = \
+         {:.4?}, b = {:.4?}, {} rad/s",
+        100.0 * uncertainty,
+        defaults::DEFAULT_BLEND_TIME,
+        circle.radius,
+        circle.axis_a.as_slice(),
+        circle.axis_b.as_slice(),
+        circle.rate
+    ));
+    let est = nominal_offsets(&nominal);
+    let bound = defaults::step_bound(
+        &nominal,
+        crate::control::Law::Proposed,
+        &gains,
+        &est,
+        &nalgebra::SVector::zeros(),
+        &gains.k,
+    );
+    out.push(format!(
+        "{c}: step-size check (step_check = initial): h < {bound:.3e} s for KT = K; the \
+         default experiment's step is {} s",
+        robot_controller::DEFAULT_STEP
+    ));
+    let p = &plant.identifier;
+    for (i, j) in truth.joints.iter().enumerate() {
+        match j.limits.position {
+            Some((lo, hi)) => out.push(format!(
+                "{p}: joint '{}': hard stops theta_min[{1}] = {lo}, theta_max[{1}] = {hi}",
+                j.name,
+                i + 1
+            )),
+            None => out.push(format!(
+                "{p}: joint '{}' has no position limits: theta_min[{1}] = -INF, \
+                 theta_max[{1}] = INF (no hard stop)",
+                j.name,
+                i + 1
+            )),
+        }
+        match j.limits.velocity {
+            Some(v) => out.push(format!(
+                "{p}: joint '{}': max_joint_rate[{}] = {v} (<limit velocity>)",
+                j.name,
+                i + 1
+            )),
+            None => out.push(format!(
+                "{p}: joint '{}' has no <limit velocity>: max_joint_rate[{}] = {} (divergence \
+                 only)",
+                j.name,
+                i + 1,
+                robot_plant::DEFAULT_MAX_JOINT_RATE
+            )),
+        }
+    }
+    Ok(out)
 }
 
 const AXES: [&str; 3] = ["x", "y", "z"];

@@ -23,7 +23,7 @@ use super::robot_resources::RobotResources;
 use crate::chain::dynamics::forward_dynamics;
 use crate::chain::kinematics::{forward_kinematics, jacobian, task_position};
 use crate::chain::{BodyInertia, Chain, ChainData, Joint, JointKind, Task};
-use crate::fmi2::model::{DefaultExperiment, Log, Model, ModelInfo, StepOutcome, Store};
+use crate::fmi2::model::{Category, DefaultExperiment, Log, Model, ModelInfo, StepOutcome, Store};
 use crate::fmi2::variables::{Choice, OptionEnum, Reals, TableBuilder, VarSpec};
 
 /// θ̈ = M⁻¹ (τ - C θ̇ - g - D θ̇) of `chain` at (q, qd); `None` where M is not positive
@@ -70,8 +70,46 @@ pub fn substeps(step: f64, max_substep: f64) -> f64 {
     (step / max_substep * (1.0 - 1e-12)).ceil().max(1.0)
 }
 
-/// Integrates (θ, θ̇) over `substeps` RK4 steps of `h`; `false` (state undefined) if the
-/// arm diverges: M singular, a value not finite, or a joint rate beyond `max_rate`.
+/// Joint position limits: θ_i stays in [lower_i, upper_i] (±∞: none).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HardStops<const N: usize> {
+    pub lower: SVector<f64, N>,
+    pub upper: SVector<f64, N>,
+}
+
+impl<const N: usize> HardStops<N> {
+    /// No limits.
+    pub fn none() -> Self {
+        Self {
+            lower: SVector::repeat(f64::NEG_INFINITY),
+            upper: SVector::repeat(f64::INFINITY),
+        }
+    }
+
+    /// The hard stop after a sub-step: a joint beyond a limit is put back on it and its
+    /// rate into the stop is set to 0 (an inelastic stop of that joint alone; the other
+    /// joints keep their state). Returns whether a joint was stopped.
+    #[inline]
+    pub fn apply(&self, theta: &mut SVector<f64, N>, theta_dot: &mut SVector<f64, N>) -> bool {
+        let mut stopped = false;
+        for i in 0..N {
+            if theta[i] < self.lower[i] {
+                theta[i] = self.lower[i];
+                theta_dot[i] = theta_dot[i].max(0.0);
+                stopped = true;
+            } else if theta[i] > self.upper[i] {
+                theta[i] = self.upper[i];
+                theta_dot[i] = theta_dot[i].min(0.0);
+                stopped = true;
+            }
+        }
+        stopped
+    }
+}
+
+/// Integrates (θ, θ̇) over `substeps` RK4 steps of `h`, with the hard stops of `stops`
+/// after each; `None` (state undefined) if the arm diverges: M singular, a value not
+/// finite, or a joint rate beyond its `max_rate`; else whether a hard stop acted.
 #[allow(clippy::too_many_arguments)]
 pub fn integrate<const N: usize>(
     chain: &Chain<N>,
@@ -81,17 +119,20 @@ pub fn integrate<const N: usize>(
     torque: &SVector<f64, N>,
     h: f64,
     substeps: u64,
-    max_rate: f64,
-) -> bool {
+    max_rate: &SVector<f64, N>,
+    stops: &HardStops<N>,
+) -> Option<bool> {
+    let mut stopped = false;
     for _ in 0..substeps {
-        let ok = rk4(chain, data, theta, theta_dot, torque, h).is_some()
-            && theta.iter().chain(theta_dot.iter()).all(|v| v.is_finite())
-            && theta_dot.amax() <= max_rate;
+        rk4(chain, data, theta, theta_dot, torque, h)?;
+        stopped |= stops.apply(theta, theta_dot);
+        let ok = theta.iter().chain(theta_dot.iter()).all(|v| v.is_finite())
+            && (0..N).all(|i| theta_dot[i].abs() <= max_rate[i]);
         if !ok {
-            return false;
+            return None;
         }
     }
-    true
+    Some(stopped)
 }
 
 /// The plant's outputs x (task position of the tip, true kinematics) and ẋ = J(θ) θ̇ at
@@ -152,8 +193,14 @@ pub struct PlantVariables {
     pub damping: Reals,
     pub max_substep: Reals,
     pub max_joint_rate: Reals,
+    pub theta_min: Reals,
+    pub theta_max: Reals,
     pub kt_source: Choice<KtSource>,
 }
+
+/// The joint rate bound where the URDF gives no `<limit velocity>` (rad/s or m/s): only
+/// divergence is caught.
+pub const DEFAULT_MAX_JOINT_RATE: f64 = 1e4;
 
 /// Units of a joint-space quantity per joint kind: (revolute, prismatic).
 type JointUnits = (&'static str, &'static str);
@@ -358,13 +405,49 @@ pub fn table<const N: usize>(chain: &Chain<N>) -> (Vec<VarSpec>, PlantVariables)
         &[2.5e-5][..],
         "Largest RK4 sub-step inside a communication step; > 0",
     );
-    let max_joint_rate = b.borrow_mut().parameter(
+    let max_joint_rate = joint_array(
+        chain,
+        RATE,
         "max_joint_rate",
-        1,
-        "rad/s",
-        &[1e4][..],
-        "A joint rate beyond this (rad/s, or m/s for a prismatic joint) counts as \
-         divergence: the step is discarded",
+        Some(std::array::from_fn(|i| {
+            chain.joints[i]
+                .limits
+                .velocity
+                .unwrap_or(DEFAULT_MAX_JOINT_RATE)
+        })),
+        "A joint rate beyond this bound discards the step (the arm is out of its \
+         specification or diverging); > 0 (default: the URDF's <limit velocity>, 1e4 where \
+         it gives none)",
+        &parameter,
+    );
+    let theta_min = joint_array(
+        chain,
+        ANGLE,
+        "theta_min",
+        Some(std::array::from_fn(|i| {
+            chain.joints[i]
+                .limits
+                .position
+                .map_or(f64::NEG_INFINITY, |l| l.0)
+        })),
+        "Lower position limit: a hard stop (theta held at the limit, its rate into the stop \
+         set to 0, a log line once per initialization) (default: the URDF's <limit lower>, \
+         -INF where it gives none); < theta_max",
+        &parameter,
+    );
+    let theta_max = joint_array(
+        chain,
+        ANGLE,
+        "theta_max",
+        Some(std::array::from_fn(|i| {
+            chain.joints[i]
+                .limits
+                .position
+                .map_or(f64::INFINITY, |l| l.1)
+        })),
+        "Upper position limit: a hard stop as theta_min (default: the URDF's <limit upper>, \
+         INF where it gives none); > theta_min",
+        &parameter,
     );
     // The paper plant's option enum, so both plants read the same start values.
     let kt_source = b.borrow_mut().option(
@@ -391,6 +474,8 @@ pub fn table<const N: usize>(chain: &Chain<N>) -> (Vec<VarSpec>, PlantVariables)
         damping,
         max_substep,
         max_joint_rate,
+        theta_min,
+        theta_max,
         kt_source,
     };
     (b.into_inner().finish(), vars)
@@ -418,8 +503,8 @@ fn info_for<const N: usize>(identifier: &str, chain: &Chain<N>) -> (ModelInfo, P
         enumerations: vec![KtSource::enumeration()].into(),
         default_experiment: DefaultExperiment {
             start_time: 0.0,
-            stop_time: 20.0,
-            step_size: 1e-4,
+            stop_time: super::robot_controller::DEFAULT_STOP_TIME,
+            step_size: super::robot_controller::DEFAULT_STEP,
         },
     };
     (info, vars)
@@ -480,6 +565,8 @@ impl<const N: usize> Default for Robot<N> {
                 damping: none,
                 max_substep: none,
                 max_joint_rate: none,
+                theta_min: none,
+                theta_max: none,
                 kt_source: Choice::at(0),
             },
         }
@@ -514,6 +601,9 @@ fn placeholder_chain<const N: usize>() -> Chain<N> {
 pub struct RobotPlant<const N: usize> {
     #[serde(skip)]
     robot: Robot<N>,
+    /// A hard stop acted and was logged (once per initialization).
+    #[serde(default)]
+    stop_noted: bool,
 }
 
 /// The plant of a 2-joint arm (task xy), one FMU binary.
@@ -533,6 +623,7 @@ impl<const N: usize> RobotPlant<N> {
                 info: Arc::new(info),
                 vars,
             },
+            stop_noted: false,
         })
     }
 
@@ -636,10 +727,29 @@ impl<const N: usize> Model for RobotPlant<N> {
         if !(substep.is_finite() && substep > 0.0) {
             return Err(format!("max_substep = {substep} must be finite and > 0"));
         }
-        let bound = store.real(v.max_joint_rate.vr);
-        if bound.is_nan() || bound <= 0.0 {
-            return Err(format!("max_joint_rate = {bound} must be > 0"));
+        for i in 0..N {
+            let bound = store.real(v.max_joint_rate.at(i));
+            if bound.is_nan() || bound <= 0.0 {
+                return Err(format!("max_joint_rate[{}] = {bound} must be > 0", i + 1));
+            }
+            let (lo, hi) = (store.real(v.theta_min.at(i)), store.real(v.theta_max.at(i)));
+            if lo.is_nan() || hi.is_nan() || lo >= hi {
+                return Err(format!(
+                    "theta_min[{0}] = {lo} must be < theta_max[{0}] = {hi}, neither NaN",
+                    i + 1
+                ));
+            }
+            let q0 = store.real(v.theta0.at(i));
+            if q0 < lo || q0 > hi {
+                return Err(format!(
+                    "theta0[{0}] = {q0} lies outside the position limits [theta_min[{0}], \
+                     theta_max[{0}]] = [{lo}, {hi}] of joint '{1}'",
+                    i + 1,
+                    self.robot.chain.joints[i].name
+                ));
+            }
         }
+        self.stop_noted = false;
         self.initial_outputs(store, time);
         Ok(())
     }
@@ -649,7 +759,7 @@ impl<const N: usize> Model for RobotPlant<N> {
         store: &mut Store,
         time: f64,
         step: f64,
-        _log: &mut dyn Log,
+        log: &mut dyn Log,
     ) -> StepOutcome {
         let v = self.robot.vars;
         // KT held over the step at its value at the midpoint (as in the paper plant): a
@@ -670,9 +780,13 @@ impl<const N: usize> Model for RobotPlant<N> {
         self.apply_parameters(store);
         let mut theta: SVector<f64, N> = store.vector(v.theta.vr);
         let mut theta_dot: SVector<f64, N> = store.vector(v.theta_dot.vr);
-        let bound = store.real(v.max_joint_rate.vr);
+        let bound: SVector<f64, N> = store.vector(v.max_joint_rate.vr);
+        let stops = HardStops {
+            lower: store.vector(v.theta_min.vr),
+            upper: store.vector(v.theta_max.vr),
+        };
         let robot = &mut self.robot;
-        if !integrate(
+        let Some(stopped) = integrate(
             &robot.chain,
             &mut robot.data,
             &mut theta,
@@ -680,17 +794,30 @@ impl<const N: usize> Model for RobotPlant<N> {
             &torque,
             step / n,
             n as u64,
-            bound,
-        ) {
+            &bound,
+            &stops,
+        ) else {
             return StepOutcome::Discard {
                 message: format!(
-                    "the arm diverges (|theta_dot| > max_joint_rate = {bound} or not finite) \
-                     within [{time}, {}] with u = {:?} A; state kept at t = {time}",
+                    "the arm diverges (a joint rate beyond max_joint_rate = {:?}, or not \
+                     finite) within [{time}, {}] with u = {:?} A; state kept at t = {time}",
+                    bound.as_slice(),
                     time + step,
                     u.as_slice()
                 ),
                 terminate: true,
             };
+        };
+        if stopped && !self.stop_noted {
+            self.stop_noted = true;
+            if log.enabled(Category::Warning) {
+                log.warning(&format!(
+                    "t = {time}: a joint reached its position limit [theta_min, theta_max] \
+                     (theta = {:?}): hard stop, the joint held at the limit and its rate into \
+                     it set to 0 (logged once per initialization)",
+                    theta.as_slice()
+                ));
+            }
         }
         store.set_vector(v.theta.vr, &theta);
         store.set_vector(v.theta_dot.vr, &theta_dot);
@@ -757,8 +884,17 @@ mod tests {
             let (q0, qd0) = (q, qd);
             for _ in 0..200 {
                 assert!(integrate(
-                    &chain, &mut data, &mut q, &mut qd, &zero, 1e-4, 100, 1e4
-                ));
+                    &chain,
+                    &mut data,
+                    &mut q,
+                    &mut qd,
+                    &zero,
+                    1e-4,
+                    100,
+                    &SVector::repeat(1e4),
+                    &HardStops::none(),
+                )
+                .is_some());
                 let e = energy(&chain, &mut data, &q, &qd);
                 drift = drift.max((e - e0).abs() / e0.abs().max(1.0));
             }
@@ -779,6 +915,7 @@ mod tests {
             tip: tip.into(),
             task,
             urdf: std::fs::read_to_string(path).unwrap(),
+            phi_k_uncertainty: crate::chain::defaults::DEFAULT_PHI_K_UNCERTAINTY,
         }
     }
 

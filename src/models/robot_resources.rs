@@ -30,6 +30,11 @@ pub struct RobotResources {
     pub task: Task,
     /// The URDF text.
     pub urdf: String,
+    /// The relative uncertainty of the joint offsets the controller is built for
+    /// (`package-fmus --phi-k-uncertainty`, default
+    /// [`crate::chain::defaults::DEFAULT_PHI_K_UNCERTAINTY`]): the default box of the ϕ̂k
+    /// projection and the arms the default circle is checked on.
+    pub phi_k_uncertainty: f64,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -40,6 +45,13 @@ struct RobotJson {
     urdf: String,
     tip: String,
     task: String,
+    /// Absent in files written before issue 22: the default.
+    #[serde(default = "default_uncertainty")]
+    phi_k_uncertainty: f64,
+}
+
+fn default_uncertainty() -> f64 {
+    crate::chain::defaults::DEFAULT_PHI_K_UNCERTAINTY
 }
 
 impl RobotResources {
@@ -73,11 +85,19 @@ impl RobotResources {
             .task
             .parse::<Task>()
             .map_err(|e| format!("{}: {e}", json_path.display()))?;
+        let u = json.phi_k_uncertainty;
+        if !(u.is_finite() && (0.0..1.0).contains(&u)) {
+            return Err(format!(
+                "{}: phi_k_uncertainty = {u} must be finite, >= 0 and < 1",
+                json_path.display()
+            ));
+        }
         Ok(RobotResources {
             identifier: json.identifier,
             tip: json.tip,
             task,
             urdf,
+            phi_k_uncertainty: u,
         })
     }
 
@@ -90,6 +110,7 @@ impl RobotResources {
             urdf: ROBOT_URDF.into(),
             tip: self.tip.clone(),
             task: self.task.to_string(),
+            phi_k_uncertainty: self.phi_k_uncertainty,
         };
         let mut text = serde_json::to_string_pretty(&json).expect("plain data");
         text.push('\n');
@@ -125,6 +146,7 @@ mod tests {
                 "/robots/planar_2r_paper.urdf"
             ))
             .unwrap(),
+            phi_k_uncertainty: 0.3,
         }
     }
 

@@ -4,10 +4,13 @@ writes their table and figure into docs/robot-loops.md):
 
 - the paper's planar 2R through the general controller and plant: the paper's cases, RMSE
   against today's Table 1 of the paper FMUs (docs/results/table1.json);
-- the PUMA 560's first three joints, nominal description 20 % off in phi_k and 50 % off in
-  phi_d, gravity, a circle in a tilted plane, an actuator gain change: converges;
-- the SCARA, the same margins, friction and gravity on the quill: converges.
+- every robot with every parameter at its default (issue 22): the controller from the
+  nominal description, the plant from a true arm 20 % off in phi_k and 50 % off in phi_d,
+  the actuator gain changing 1 -> 1.6 -> 2.5, over the default experiment: converges to
+  1 % of the circle's radius with |u| inside the URDF's limits.
 """
+
+import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
@@ -22,8 +25,8 @@ def today():
 
 
 @pytest.fixture(scope="module")
-def spatial():
-    return {r["name"]: r for r in loops.spatial_runs()}
+def spatial(tmp_path_factory):
+    return {r["name"]: r for r in loops.default_runs(tmp_path_factory.mktemp("robot-defaults"))}
 
 
 @pytest.fixture(scope="module")
@@ -48,29 +51,50 @@ def test_paper_arm_through_the_general_code_is_close_to_table1(today, paper, law
     np.testing.assert_allclose(loops.rmse(r), ref, rtol=bound)
 
 
-@pytest.mark.parametrize("name", ["Puma3", "Scara3"])
-def test_spatial_arms_converge(spatial, name):
-    """From |e(0)| = the circle's radius (the arm starts at the centre) the error falls: the
-    RMSE over the last 5 s is below a tenth of |e(0)| and below the RMSE over 5-10 s (the
-    loop has absorbed the KT change at 5 s and keeps absorbing the one at 13 s)."""
+def urdf_limits(path):
+    """(effort, lower, upper) per moving joint of a URDF, read here with ElementTree (not
+    through the project's reader)."""
+    out = []
+    for joint in ET.parse(path).getroot().iter("joint"):
+        if joint.get("type") in ("revolute", "prismatic", "continuous"):
+            limit = joint.find("limit")
+            out.append((float(limit.get("effort")), float(limit.get("lower")),
+                        float(limit.get("upper"))))
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(loops.ROBOTS))
+def test_default_pair_converges_within_its_limits(spatial, name):
+    """Issue 22, item 5: every parameter at its default (the plant's KT change aside), the
+    true arm 20 % off in phi_k and 50 % off in phi_d: at the end of the default experiment
+    the tracking error is below 1 % of the circle's radius; |u| stays inside u_max, which is
+    the URDF's effort over K = 1; the joints stay inside the URDF's limits; the reference
+    is a circle of that radius centred on the true arm's start position; both FMUs have the
+    same default experiment and its step passes the step-size check."""
     r = spatial[name]
-    e0 = np.linalg.norm(r["e"][0])
-    assert e0 > 0.03  # it starts off the circle (at its centre)
-    late = np.linalg.norm(loops.rmse(r, 15, 20))
-    assert late < 0.1 * e0, (late, e0)
-    assert late < np.linalg.norm(loops.rmse(r, 5, 10))
-    assert np.linalg.norm(r["e"][-1]) < 0.1 * e0
-
-
-def test_puma_circle_is_in_a_tilted_plane(spatial):
-    """The PUMA's reference spans z: the plane is tilted (30 deg about x)."""
-    xd = spatial["Puma3"]["xd"]
-    assert np.ptp(xd[:, 2]) > 0.04 and np.ptp(xd[:, 1]) > 0.08
+    robot = loops.ROBOTS[name]
+    radius = r["circle_radius"]
+    assert radius > 0.0
+    assert np.linalg.norm(r["e"][-1]) < 0.01 * radius, (np.linalg.norm(r["e"][-1]), radius)
+    assert r["t"][-1] == pytest.approx(r["experiment"][1])
+    assert r["plant_experiment"] == r["experiment"]
+    assert r["h"] <= r["step_bound"]
+    limits = urdf_limits(robot.urdf)
+    np.testing.assert_array_equal(r["u_max"], [effort for effort, _, _ in limits])
+    assert (np.abs(r["u"]) <= r["u_max"]).all()
+    lower = np.array([lo for _, lo, _ in urdf_limits(robot.plant_urdf)])
+    upper = np.array([hi for _, _, hi in urdf_limits(robot.plant_urdf)])
+    assert (r["theta"] > lower).all() and (r["theta"] < upper).all()
+    # xd = x - e is on the circle of that radius about x(0), once the smooth start is over.
+    late = r["t"] > 1.0 + 1e-9
+    distance = np.linalg.norm(r["xd"][late] - r["x"][0], axis=1)
+    np.testing.assert_allclose(distance, radius, rtol=1e-9)
 
 
 def test_docs_table_is_current(today, paper, spatial):
     """docs/robot-loops.md holds the table that scripts/robot-loops writes from these runs,
     to its printed digits (the runs are deterministic)."""
     text = (REPO / "docs" / "robot-loops.md").read_text()
-    table = loops.table(list(paper.values()), [spatial["Puma3"], spatial["Scara3"]], today)
+    table = loops.table(list(paper.values()), list(spatial.values()), today)
     assert table in text, "docs/robot-loops.md is out of date: run scripts/robot-loops"

@@ -67,6 +67,11 @@ fn steps_allocate_nothing(urdf: &str, tip: &str) {
     let u_vr = vrs(&info, &["u"]);
     let outputs = vrs(&info, &["theta", "theta_dot", "x", "x_dot", "tau"]);
     assert_eq!(plant.setup_experiment(None, 0.0, None), Status::Ok);
+    // Open loop with sinusoidal currents: the URDF's rate limits (the default
+    // max_joint_rate, e.g. the SCARA quill's 1 m/s) would discard steps; the hard stops
+    // (the URDF's position limits) stay on and are exercised.
+    let rate_vr = vrs(&info, &["max_joint_rate"]);
+    assert_eq!(plant.set_real(&rate_vr, &[1e4; 3]), Status::Ok);
     assert_eq!(plant.enter_initialization_mode(), Status::Ok);
     assert_eq!(plant.exit_initialization_mode(), Status::Ok);
     let mut y = [0.0; 15];

@@ -182,15 +182,20 @@ def table(paper_results, spatial_results, today):
         d = np.abs(rmse(r) / np.asarray(ref) - 1).max()
         lines.append(f"| {r['run']} | {rmse(r)[0]:.4f} | {rmse(r)[1]:.4f} | {ref[0]:.4f} | "
                      f"{ref[1]:.4f} | {100 * d:.2f} % |")
-    lines += ["", "| robot, case | h (s) | radius (mm) | RMSE 0-20 s (mm) | RMSE 5-10 s (mm) | "
-                  "RMSE 15-20 s (mm) | error at 20 s (mm) | max \\|u\\| / u_max |",
+    lines += ["", "| robot, case | experiment (s) | radius (mm) | RMSE 0-20 s (mm) | "
+                  "RMSE last 10 s (mm) | max \\|e\\| last 10 s (mm) | \\|e\\| at the end (mm) | "
+                  "max \\|u\\| / u_max |",
               "|---|---|---|---|---|---|---|---|"]
     for r in spatial_results:
         def mm(v):
             return ", ".join(f"{1000 * x:.2f}" for x in v)
+        t0, t1, h = r["experiment"]
         usage = (np.abs(r["u"]) / r["u_max"]).max()
-        lines.append(f"| {r['label']} | {r['h']:g} | {1000 * r['circle_radius']:.2f} | "
-                     f"{mm(rmse(r))} | {mm(rmse(r, 5, 10))} | {mm(rmse(r, 15, 20))} | "
+        last = r["t"] >= t1 - 10 - 1e-9
+        lines.append(f"| {r['label']} | {t0:g} to {t1:g}, h = {h:g} | "
+                     f"{1000 * r['circle_radius']:.2f} | {mm(rmse(r, 0, 20))} | "
+                     f"{mm(rmse(r, t1 - 10, t1))} | "
+                     f"{1000 * np.linalg.norm(r['e'][last], axis=1).max():.3f} | "
                      f"{1000 * np.linalg.norm(r['e'][-1]):.3f} | {usage:.2f} |")
     return "\n".join(lines) + "\n"
 

@@ -247,6 +247,12 @@ fn paper_arm_follows_the_paper_controller_step_by_step() {
     set(&mut gs, &info, "phi_d_hat0_inertia", &[0.0, 0.0]);
     set(&mut gs, &info, "phi_a_hat0", &[-19.0, -16.0]);
     set(&mut gs, &info, "gravity", &[0.0, 0.0, 0.0]);
+    // The generated controller's safe defaults off: the paper controller's defaults.
+    set(&mut gs, &info, "u_max", &[f64::INFINITY; 2]);
+    set(&mut gs, &info, "phi_k_min", &[f64::NEG_INFINITY; 3]);
+    set(&mut gs, &info, "phi_k_max", &[f64::INFINITY; 3]);
+    set(&mut gs, &info, "blend_time", &[0.0]);
+    gs.integers[var(&info, "circle_center_source").vr as usize] = 2;
     // The circle through the start position (the paper's start is 0.65 m off its circle,
     // and the violent first 10 ms amplify rounding differences beyond any tolerance).
     let x0 = robot::forward_kinematics(
@@ -361,14 +367,16 @@ fn bad_parameters_are_refused_at_exit_initialization() {
     let mut ok = c.clone();
     ok.exit_initialization(&mut start.clone(), 0.0, &mut log)
         .unwrap();
-    let cases: [(&str, usize, f64, &str); 9] = [
+    let cases: [(&str, usize, f64, &str); 11] = [
         ("Gamma_k", 2, -1.0, "Gamma_k[3]"),
         ("Kr", 0, 0.0, "Kr[1]"),
         ("alpha", 0, f64::NAN, "alpha"),
         ("phi", 0, 1.0, "alpha*phi"),
         ("circle_radius", 0, -0.1, "circle_radius"),
         ("u_max", 1, 0.0, "u_max[2]"),
-        ("phi_k_min", 0, 10.0, "phi_k_hat0[1]"),
+        ("phi_k_min", 0, 10.0, "phi_k_max[1]"),
+        ("phi_k_min", 0, 0.5, "phi_k_hat0[1]"),
+        ("step_check_KT", 2, 0.0, "step_check_KT[3]"),
         ("gravity", 2, f64::INFINITY, "gravity[3]"),
         (
             "velocity_filter_time_constant",
@@ -394,7 +402,13 @@ fn bad_parameters_are_refused_at_exit_initialization() {
         .unwrap_err();
     assert!(e.starts_with("Gamma_d_inertia[2] = 0"), "{e}");
     let mut store = start.clone();
-    set(&mut store, &info, "circle_axis_b", &[2.0, 0.0, 0.0]);
+    let a = get(&start, &info, "circle_axis_a");
+    set(
+        &mut store,
+        &info,
+        "circle_axis_b",
+        &[2.0 * a[0], 2.0 * a[1], 2.0 * a[2]],
+    );
     let e = c
         .clone()
         .exit_initialization(&mut store, 0.0, &mut log)
@@ -430,5 +444,89 @@ fn serialized_state_restores_the_run() {
                 &info,
                 "phi_k_hat0"
             )
+    );
+}
+
+/// Issue 22: the generated controller's defaults are the safe ones. u_max is the URDF's
+/// effort over K (read here from the URDF text, not through the chain), the box is the
+/// nominal offsets -/+ 30 %, the smooth start and the circle centred at the start are on,
+/// the step-size check gives a finite bound above the default step at exit-init and warns
+/// (once) at a step above it; the centre is the x measured at the first step.
+#[test]
+fn generated_defaults_are_the_safe_ones() {
+    let r = puma();
+    let c = RobotController3::from_resources(&r).unwrap();
+    let info = c.info();
+    let start = Store::from_start_values(&info.variables);
+    let efforts: Vec<f64> = r
+        .urdf
+        .split("effort=\"")
+        .skip(1)
+        .map(|s| s.split('"').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(efforts.len(), 3);
+    let v = var(&info, "u_max");
+    assert_eq!(&start.reals[v.vr as usize..v.vr as usize + 3], &efforts[..]);
+    let k0 = var(&info, "phi_k_hat0");
+    let lo = var(&info, "phi_k_min");
+    let hi = var(&info, "phi_k_max");
+    for i in 0..k0.len {
+        let x = start.reals[k0.vr as usize + i];
+        assert!((start.reals[lo.vr as usize + i] - (x - 0.3 * x.abs())).abs() < 1e-15);
+        assert!((start.reals[hi.vr as usize + i] - (x + 0.3 * x.abs())).abs() < 1e-15);
+    }
+    assert_eq!(start.reals[var(&info, "blend_time").vr as usize], 1.0);
+    assert_eq!(
+        start.integers[var(&info, "circle_center_source").vr as usize],
+        1
+    );
+    assert_eq!(start.integers[var(&info, "step_check").vr as usize], 2);
+    assert_eq!(info.default_experiment.step_size, DEFAULT_STEP);
+    let mut log = NoLog(Vec::new());
+    let mut store = start.clone();
+    // The arm measured elsewhere than the start values say: the centre follows it.
+    let x_vr = var(&info, "x").vr as usize;
+    let measured = [0.3, 0.2, 0.4];
+    store.reals[x_vr..x_vr + 3].copy_from_slice(&measured);
+    let mut ctrl = c.clone();
+    ctrl.exit_initialization(&mut store, 0.0, &mut log).unwrap();
+    let bound = store.reals[var(&info, "step_bound").vr as usize];
+    assert!(bound.is_finite() && bound > DEFAULT_STEP, "{bound}");
+    assert_eq!(
+        ctrl.do_step(&mut store, 0.0, DEFAULT_STEP, &mut log),
+        StepOutcome::Ok
+    );
+    let circle = ctrl.config.unwrap().circle.unwrap();
+    assert_eq!(circle.center.as_slice(), &measured);
+    assert_eq!(
+        ctrl.config.unwrap().smooth_start.unwrap().start.as_slice(),
+        &measured
+    );
+    // A step above the bound: one warning in logStepSize, then no more.
+    let long = 2.0 * bound;
+    assert_eq!(
+        ctrl.do_step(&mut store, DEFAULT_STEP, long, &mut log),
+        StepOutcome::Warning
+    );
+    assert!(log
+        .0
+        .iter()
+        .any(|m| m.contains("exceeds the estimated stability bound")));
+    assert_eq!(
+        ctrl.do_step(&mut store, DEFAULT_STEP + long, 3.0 * bound, &mut log),
+        StepOutcome::Ok
+    );
+    // step_check = off: no bound, no warning.
+    let mut store = start.clone();
+    store.integers[var(&info, "step_check").vr as usize] = 1;
+    let mut ctrl = c.clone();
+    ctrl.exit_initialization(&mut store, 0.0, &mut log).unwrap();
+    assert_eq!(
+        store.reals[var(&info, "step_bound").vr as usize],
+        f64::INFINITY
+    );
+    assert_eq!(
+        ctrl.do_step(&mut store, 0.0, 1.0, &mut log),
+        StepOutcome::Ok
     );
 }

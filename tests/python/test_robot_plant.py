@@ -21,6 +21,7 @@ import pinocchio as pin
 import pytest
 
 from ajfmu import cases, cosim
+from ajfmu.robot_loops import PAPER_PLANT_OFF
 from ajfmu.robots import ROBOTS, RobotPlantFMU
 from conftest import REPO
 
@@ -52,7 +53,11 @@ def _start(robot, q0, v0, kt, extra=None):
     kt0, kt1, kt2, t1, t2 = kt
     sv = {**_vec("theta0", q0), **_vec("theta_dot0", v0), **_vec("KT0", kt0),
           **_vec("KT1", kt1), **_vec("KT2", kt2), "t_KT1": t1, "t_KT2": t2,
-          "max_substep": 1e-4}
+          "max_substep": 1e-4,
+          # Open loop against Pinocchio's unconstrained ODE: the URDF's hard stops and rate
+          # bounds (the plant's defaults, issue 22) off; test_hard_stop_... covers them.
+          **_vec("theta_min", [-math.inf] * len(q0)), **_vec("theta_max", [math.inf] * len(q0)),
+          **_vec("max_joint_rate", [1e4] * len(q0))}
     sv.update(extra or {})
     return sv
 
@@ -184,7 +189,9 @@ def test_paper_arm_general_plant_equals_paper_plant(plant_fmu, h):
     CRBA/RNEA agree with the closed forms to ~1e-15): measured 5e-15 (h = 1e-3) and 9e-15
     (h = 1e-4) over 2 s. The bound is 100 x that; a relative change of 1e-9 in one of the
     paper's parameters already moves θ by more."""
-    general = RobotPlantFMU(robot_plant_fmu(ROBOTS["Planar2R"]), 2, PAPER_SV)
+    # The paper plant has no joint limits: the URDF's hard stops and rate bounds (the
+    # general plant's defaults, issue 22) off.
+    general = RobotPlantFMU(robot_plant_fmu(ROBOTS["Planar2R"]), 2, {**PAPER_SV, **PAPER_PLANT_OFF})
     paper = cosim.FMUPlant(plant_fmu, PAPER_SV)
     try:
         for p in (general, paper):
@@ -212,6 +219,7 @@ def test_paper_case1_closed_loop_through_general_plant(controller_fmu,
     test_robot_loops.py's."""
     csv, psv = cases.start_values("proposed", 1)
     psv = {k: v for k, v in psv.items() if not k.startswith(("phi_d", "l1", "l2", "lo", "theta_o"))}
+    psv.update(PAPER_PLANT_OFF)
     ctrl = cosim.FMUController(controller_fmu, csv)
     plant = RobotPlantFMU(robot_plant_fmu(ROBOTS["Planar2R"]), 2, psv)
     try:
@@ -305,3 +313,38 @@ def test_packer_refuses_a_structural_mismatch(tmp_path):
     assert "joint 'elbow' is revolute in the nominal description and prismatic" in r.stderr, \
         r.stderr
     assert not out.exists() or not list(out.iterdir())
+
+
+def test_hard_stop_holds_the_joint_at_its_urdf_limit():
+    """Issue 22: the plant's default position limits are the URDF's <limit lower upper>
+    (read here with ElementTree), enforced as a hard stop: a PUMA shoulder driven down by a
+    constant current reaches its lower limit, stays exactly there with a rate >= 0 (no
+    motion into the stop), while the other joints move freely; theta0 outside the limits is
+    refused at exit-init."""
+    import xml.etree.ElementTree as ET
+
+    robot = ROBOTS["Puma3"]
+    limits = [(float(j.find("limit").get("lower")), float(j.find("limit").get("upper")))
+              for j in ET.parse(robot.plant_urdf).getroot().iter("joint")
+              if j.get("type") == "revolute"]
+    fmu = RobotPlantFMU(robot_plant_fmu(robot), 3, {**_vec("theta0", [0.3, -1.8, 0.5])})
+    at_stop = 0
+    try:
+        fmu.initialize(0.0)
+        for k in range(1000):
+            fmu.set_u([0.0, -20.0, 0.0])
+            fmu.do_step(k * 1e-3, 1e-3)
+            y = fmu.outputs()
+            assert y[1] >= limits[1][0]
+            if y[1] == limits[1][0]:
+                at_stop += 1
+                assert y[4] >= 0.0
+    finally:
+        fmu.close()
+    assert at_stop > 100, at_stop  # it reached the stop and stayed
+    with pytest.raises(Exception, match="ExitInitializationMode"):
+        bad = RobotPlantFMU(robot_plant_fmu(robot), 3, _vec("theta0", [0.0, -2.0, 0.0]))
+        try:
+            bad.initialize(0.0)
+        finally:
+            bad.close()

@@ -1,6 +1,7 @@
 """README.md's "Your own arm" example, run verbatim: package-fmus --robot builds the two
 FMUs of the PUMA 560's first three joints (nominal and true arm), and the closed loop in
-fmpy tracks the tilted circle from 50 mm off to a few mm in 10 s."""
+fmpy, every parameter at its default (issue 22: the circle centred on the measured start,
+entered by the smooth start), tracks the default circle to a few mm in 10 s."""
 
 import re
 import subprocess
@@ -19,9 +20,9 @@ def test_readme_own_arm_example():
     assert out.returncode == 0, out.stderr
     assert "wrote target/my-arm/MyArmController.fmu" in out.stdout, out.stdout
     assert "wrote target/my-arm/MyArmPlant.fmu" in out.stdout, out.stdout
-    found = re.search(r"tracking error at t = 10 s: ([0-9.]+) mm \(at t = 0: ([0-9.]+) mm\)",
+    found = re.search(r"tracking error at t = 10 s: ([0-9.]+) mm \(circle radius: ([0-9.]+) mm\)",
                       out.stdout)
     assert found, out.stdout
-    end, start = float(found.group(1)), float(found.group(2))
-    assert start > 45.0  # it starts at the centre of the 5 cm circle
-    assert end < 0.1 * start, (end, start)
+    end, radius = float(found.group(1)), float(found.group(2))
+    assert radius > 45.0  # the default circle: 0.1 x the reach (0.89 m), 89 mm
+    assert end < 0.05 * radius, (end, radius)

@@ -92,6 +92,7 @@ def test_default_pair_converges_within_its_limits(spatial, name):
     np.testing.assert_allclose(distance, radius, rtol=1e-9)
 
 
+@pytest.mark.slow
 def test_docs_table_is_current(today, paper, spatial):
     """docs/robot-loops.md holds the table that scripts/robot-loops writes from these runs,
     to its printed digits (the runs are deterministic)."""

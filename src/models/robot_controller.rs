@@ -1006,7 +1006,11 @@ impl<const N: usize> RobotController<N> {
             log.log(
                 Category::StepSize,
                 &format!(
-                    "communication step h = {step} s exceeds the estimated stability bound                      {bound:.3e} s of the sampled loop (2 Re(lambda)/|lambda|^2 over the                      eigenvalues lambda of M^-1 KT K^-1 G for the nominal arm and                      step_check_KT; docs/robot-controller.md); the closed loop is likely to                      diverge: use a smaller step or smaller gains"
+                    "communication step h = {step} s exceeds the estimated stability bound \
+                     {bound:.3e} s of the sampled loop (2 Re(lambda)/|lambda|^2 over the \
+                     eigenvalues lambda of M^-1 KT K^-1 G for the nominal arm and \
+                     step_check_KT; docs/robot-controller.md); the closed loop is likely to \
+                     diverge: use a smaller step or smaller gains"
                 ),
             );
         }
@@ -1080,7 +1084,9 @@ impl<const N: usize> RobotController<N> {
                     self.limit_noted = true;
                     if log.enabled(Category::Warning) {
                         log.warning(&format!(
-                            "t = {time}: theta[{}] = {} of joint '{}' is at or beyond its                              limit [{lo}, {hi}] of the description (logged once per                              initialization)",
+                            "t = {time}: theta[{}] = {} of joint '{}' is at or beyond its \
+                             limit [{lo}, {hi}] of the description (logged once per \
+                             initialization)",
                             i + 1,
                             theta[i],
                             joint.name
@@ -1262,7 +1268,8 @@ impl<const N: usize> Model for RobotController<N> {
                 log.log(
                     Category::Events,
                     &format!(
-                        "step-size check: the sampled loop is estimated stable for                          communication steps h < {bound:.3e} s (step_check_KT = {:?})",
+                        "step-size check: the sampled loop is estimated stable for \
+                         communication steps h < {bound:.3e} s (step_check_KT = {:?})",
                         config.step_check_kt.as_slice()
                     ),
                 );

@@ -530,3 +530,40 @@ fn generated_defaults_are_the_safe_ones() {
         StepOutcome::Ok
     );
 }
+
+/// Issue 22 (issue 19 item 4): the controller reports, as a log line and not an error,
+/// when its built-in circle leaves the description's joint limits (a circle three times
+/// the reach cannot be followed), and once when a measured joint is beyond a limit.
+#[test]
+fn reference_outside_the_joint_limits_is_reported_not_refused() {
+    let c = RobotController3::from_resources(&puma()).unwrap();
+    let info = c.info();
+    let start = Store::from_start_values(&info.variables);
+    let mut log = NoLog(Vec::new());
+    c.clone()
+        .exit_initialization(&mut start.clone(), 0.0, &mut log)
+        .unwrap();
+    assert!(
+        !log.0.iter().any(|m| m.contains("leaves the joint limits")),
+        "the default circle is inside: {:?}",
+        log.0
+    );
+    let mut store = start.clone();
+    set(&mut store, &info, "circle_radius", &[3.0]);
+    let mut ctrl = c.clone();
+    ctrl.exit_initialization(&mut store, 0.0, &mut log).unwrap();
+    assert!(log.0.iter().any(|m| m.contains("leaves the joint limits")));
+    // theta[2] beyond the shoulder's lower limit (-1.9199 rad): one line, then no more.
+    let theta = var(&info, "theta").vr as usize;
+    store.reals[theta + 1] = -2.0;
+    log.0.clear();
+    for k in 0..3 {
+        ctrl.do_step(&mut store, k as f64 * 1e-3, 1e-3, &mut log);
+    }
+    let notes = log
+        .0
+        .iter()
+        .filter(|m| m.contains("at or beyond its limit"))
+        .count();
+    assert_eq!(notes, 1, "{:?}", log.0);
+}

@@ -448,6 +448,41 @@ mod tests {
         }
     }
 
+    /// The packer says which default it used where the URDF gives no limit (issue 22).
+    #[test]
+    fn notes_name_the_defaults_used_for_missing_limits() {
+        let dir = tempfile::tempdir().unwrap();
+        let bare = dir.path().join("bare.urdf");
+        std::fs::write(
+            &bare,
+            // urdf-rs reads an absent attribute as 0; 0 (or lower >= upper) is "not given".
+            puma()
+                .replace("effort=\"97.6\"", "effort=\"0\"")
+                .replace("lower=\"-1.9199\" upper=\"1.9199\"", "")
+                .replacen("velocity=\"8\"", "velocity=\"0\"", 1),
+        )
+        .unwrap();
+        let request = RobotRequest {
+            name: "Bare".into(),
+            robot: bare,
+            tip: "wrist".into(),
+            task: "xyz".into(),
+            ..RobotRequest::default()
+        };
+        plan(&request).unwrap();
+        let notes = default_notes(&request).unwrap().join("\n");
+        for needle in [
+            "joint 'waist' has no <limit effort>: u_max[1] = INF",
+            "u_max[2] = 186.4 A",
+            "joint 'shoulder' has no position limits: theta_min[2] = -INF",
+            "joint 'waist' has no <limit velocity>: max_joint_rate[1] = 10000",
+            "+/- 30 %",
+            "step-size check",
+        ] {
+            assert!(notes.contains(needle), "{needle}\n{notes}");
+        }
+    }
+
     #[test]
     fn names() {
         check_name("Puma3").unwrap();

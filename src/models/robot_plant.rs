@@ -7,6 +7,10 @@
 //! paper plant; M by the composite-rigid-body algorithm and a Cholesky solve, C θ̇ + g by
 //! recursive Newton-Euler ([`crate::chain::dynamics::forward_dynamics`]).
 //!
+//! Position limits (`theta_min`, `theta_max`, default the URDF's `<limit lower upper>`) are
+//! hard stops after every RK4 sub-step ([`HardStops`]); a joint rate beyond its
+//! `max_joint_rate` (default the URDF's `<limit velocity>`) discards the step.
+//!
 //! The arm is the one in the FMU's `resources/robot.urdf` (with its tip link and task in
 //! `resources/robot.json`), read at `fmi2Instantiate`; its size N is fixed per binary
 //! ([`RobotPlant2`], [`RobotPlant3`]).

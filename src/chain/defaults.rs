@@ -421,10 +421,10 @@ mod tests {
         check(robot::<3>("scara_3dof.urdf", "tool", Task::Xyz));
     }
 
-    /// A single joint with inertia I and law (42): A = Kr KT / (K I), h* = 2 K I / (Kr KT):
-    /// checked on the paper's arm with joint 2 locked in effect by comparing the bound with
-    /// the largest eigenvalue of M⁻¹ Kr over the grid, computed here by the symmetric
-    /// eigen-decomposition of Kr^½ M⁻¹ Kr^½ (real, positive), an independent route.
+    /// For (42) and (22) with ϕ̂a(0) = 0, A = M⁻¹ diag(KT/K) Kr has real positive
+    /// eigenvalues (similar to the symmetric S M⁻¹ S, S = (diag(KT/K) Kr)^½), so the bound is
+    /// 2 / λmax over the home grid: computed here by the symmetric eigen-decomposition, an
+    /// independent route from the general complex eigenvalues of `step_bound`.
     #[test]
     fn step_bound_is_two_over_the_largest_eigenvalue() {
         let chain = robot::<2>("planar_2r_paper.urdf", "tool", Task::Xy);

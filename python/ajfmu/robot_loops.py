@@ -128,13 +128,18 @@ def default_experiment(path):
     return float(d.startTime), float(d.stopTime), float(d.stepSize)
 
 
-def perturbed_copy(text):
+def perturbed_copy(text, stem):
     """The paper's URDF perturbed as scripts/true-arms perturbs the PUMA and the SCARA
     (every joint offset but the first / 1.2, every mass and inertia / 1.5)."""
+    import importlib.util
     from importlib.machinery import SourceFileLoader
 
-    true_arms = SourceFileLoader("true_arms", str(REPO / "scripts" / "true-arms")).load_module()
-    return true_arms.true_arm(text, "perturbed copy")
+    path = str(REPO / "scripts" / "true-arms")
+    loader = SourceFileLoader("true_arms", path)
+    spec = importlib.util.spec_from_loader("true_arms", loader)
+    true_arms = importlib.util.module_from_spec(spec)
+    loader.exec_module(true_arms)
+    return true_arms.true_arm(text, stem)
 
 
 def default_pair(name, out_dir):
@@ -149,7 +154,7 @@ def default_pair(name, out_dir):
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     true_urdf = out_dir / f"{name}_true.urdf"
-    true_urdf.write_text(perturbed_copy(robot.urdf.read_text()))
+    true_urdf.write_text(perturbed_copy(robot.urdf.read_text(), robot.urdf.stem))
     subprocess.run([str(REPO / "target" / "release" / "package-fmus"), "--robot", str(robot.urdf),
                     "--tip", robot.tip, "--task", robot.task, "--name", f"{name}Default",
                     "--plant-robot", str(true_urdf), "--out", str(out_dir),

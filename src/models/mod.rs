@@ -135,6 +135,7 @@ mod tests {
                 tip: tip.into(),
                 task,
                 urdf: text.clone(),
+                phi_k_uncertainty: crate::chain::defaults::DEFAULT_PHI_K_UNCERTAINTY,
             };
             let (c, p) = match n {
                 2 => (

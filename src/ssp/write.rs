@@ -451,6 +451,7 @@ mod tests {
             tip: "wrist".into(),
             task: Task::Xyz,
             urdf: urdf.clone(),
+            phi_k_uncertainty: crate::chain::defaults::DEFAULT_PHI_K_UNCERTAINTY,
         };
         let c = robot_controller::model_info::<3>(&resources("Puma3Controller")).unwrap();
         let p = robot_plant::model_info::<3>(&resources("Puma3Plant")).unwrap();

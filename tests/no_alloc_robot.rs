@@ -46,6 +46,7 @@ fn robot(file: &str, tip: &str) -> RobotResources {
                 .join(file),
         )
         .unwrap(),
+        sub_chain: Default::default(),
     }
 }
 

@@ -48,6 +48,7 @@ fn steps_allocate_nothing(urdf: &str, tip: &str) {
                 .join(urdf),
         )
         .unwrap(),
+        sub_chain: Default::default(),
     };
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir(dir.path().join("resources")).unwrap();

@@ -13,8 +13,10 @@
 //! `docs/fmu/<id>.html`; `documentation/licenses/` gets LICENSE-MIT, LICENSE-APACHE and
 //! THIRD-PARTY.txt (the crates linked into the binaries, from `cargo tree`).
 //!
-//! `package-fmus --robot ROBOT.urdf --tip LINK --task xy|xyz --name NAME
-//! [--plant-robot TRUE.urdf]` writes instead the two FMUs of one robot (issue 12),
+//! `package-fmus --robot ROBOT.urdf --tip LINK [--task xy|xz|yz|xyz] --name NAME
+//! [--plant-robot TRUE.urdf] [--base LINK] [--joints A,B,C] [--lock NAME=VALUE,..]
+//! [--tip-offset x,y,z]` writes instead the two FMUs of one robot (issues 12, 19; the
+//! sub-chain options: docs/robots-from-urdf.md),
 //! `<NAME>Controller.fmu` (from ROBOT.urdf, the nominal arm) and `<NAME>Plant.fmu` (from
 //! TRUE.urdf, default ROBOT.urdf), each with the per-N binary (`robot<N>_controller`,
 //! `robot<N>_plant`) renamed to its modelIdentifier, `resources/robot.urdf` and
@@ -252,8 +254,9 @@ fn pack_robot(
             .join("docs")
             .join("fmu")
             .join(format!("{}.html", plan.prose));
-        let prose = std::fs::read_to_string(&prose_path)
+        let mut prose = std::fs::read_to_string(&prose_path)
             .map_err(|e| io_error(format!("{}: {e}", prose_path.display())))?;
+        prose.push_str(&plan.chain_html);
         let mut files = Vec::new();
         for p in platforms {
             files.push(ArchiveFile {
@@ -349,7 +352,26 @@ fn main() {
                 ))
             }
             "--tip" => robot_request(&mut robot).tip = args.next().expect("--tip needs a link"),
-            "--task" => robot_request(&mut robot).task = args.next().expect("--task needs xy|xyz"),
+            "--task" => {
+                robot_request(&mut robot).task = args.next().expect("--task needs xy|xz|yz|xyz")
+            }
+            "--base" => {
+                robot_request(&mut robot).sub_chain.base =
+                    Some(args.next().expect("--base needs a link"))
+            }
+            "--joints" | "--lock" | "--tip-offset" => {
+                let value = args.next().unwrap_or_else(|| panic!("{arg} needs a value"));
+                let r = robot_request(&mut robot);
+                let parsed = match arg.as_str() {
+                    "--joints" => r.set_joints(&value),
+                    "--lock" => r.add_locks(&value),
+                    _ => r.set_tip_offset(&value),
+                };
+                if let Err(e) = parsed {
+                    eprintln!("package-fmus: {e}");
+                    std::process::exit(2);
+                }
+            }
             "--name" => robot_request(&mut robot).name = args.next().expect("--name needs a name"),
             "--interface-tables" => {
                 use adaptive_jacobian_fmu::fmi2::description::interface_table;
@@ -379,10 +401,15 @@ fn main() {
             eprintln!("package-fmus: --plant-robot, --tip, --task and --name go with --robot");
             std::process::exit(2);
         }
-        robot_package::plan(&request).unwrap_or_else(|e| {
+        let (plans, notes) = robot_package::plan(&request).unwrap_or_else(|e| {
+            let e = e.trim_end_matches("; no FMU written");
             eprintln!("package-fmus: {e}; no FMU written");
             std::process::exit(1);
-        })
+        });
+        for note in notes {
+            println!("package-fmus: {note}");
+        }
+        plans
     });
     let target =
         std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), PathBuf::from);

@@ -27,14 +27,46 @@ pub enum ChainError {
     MissingTip { link: String },
     /// A moving joint lies beyond the tip link: it would not move the tip.
     JointBeyondTip { joint: String, tip: String },
-    /// The number of moving joints n differs from the task dimension m (the law inverts Ĵ).
-    DofMismatch { task: Task, joints: Vec<String> },
+    /// The number of moving joints n differs from the task dimension m (the law inverts Ĵ);
+    /// `task: None`: no task given and n is neither 2 nor 3.
+    DofMismatch {
+        task: Option<Task>,
+        joints: Vec<String>,
+    },
     /// The chain was loaded into a `Chain<N>` of another size.
     SizeMismatch { expected: usize, found: usize },
     /// A moving link (with the links fixed to it) has no positive mass.
     ZeroMass { link: String },
-    /// A link's inertia about its centre of mass is not positive definite.
-    InertiaNotPositiveDefinite { link: String },
+    /// A link's inertia about its centre of mass is not positive definite (`detail`: which
+    /// element, or the principal moments).
+    InertiaNotPositiveDefinite { link: String, detail: String },
+    /// The description is xacro, not URDF.
+    Xacro,
+    /// `--base` names no link of the description.
+    MissingBase { link: String },
+    /// The tip link does not hang below the base link.
+    TipNotBelowBase { tip: String, base: String },
+    /// `--joints` or `--lock` names a joint that is not a moving joint of the path (or, for
+    /// `--lock`, one that is controlled); `path`: the joints it could name.
+    NotOnPath {
+        joint: String,
+        role: &'static str,
+        path: Vec<String>,
+    },
+    /// `--joints` lists the joints in another order than the path's (base to tip).
+    JointsOutOfOrder {
+        joints: Vec<String>,
+        path: Vec<String>,
+    },
+    /// A mimic joint on the path is, or follows, a controlled joint.
+    Mimic { joint: String, leader: String },
+    /// A locked joint's value lies outside its position limits.
+    LockOutsideLimits {
+        joint: String,
+        value: f64,
+        lower: f64,
+        upper: f64,
+    },
     /// A number in the description is not finite.
     NotFinite { element: String },
     /// A task name other than `xy` or `xyz`.
@@ -80,11 +112,23 @@ impl fmt::Display for ChainError {
                 f,
                 "moving joint '{joint}' lies beyond the tip link '{tip}' and would not move it"
             ),
-            Self::DofMismatch { task, joints } => write!(
+            Self::DofMismatch {
+                task: Some(task),
+                joints,
+            } => write!(
                 f,
                 "task '{task}' has m = {} coordinates but the chain has n = {} moving joints \
-                 ({}); the controller inverts Ĵ, so n must equal m",
+                 ({}); the controller inverts Ĵ, so n must equal m: name the controlled joints \
+                 with --joints (the others are locked), or choose another --tip",
                 task.dimension(),
+                joints.len(),
+                quoted(joints)
+            ),
+            Self::DofMismatch { task: None, joints } => write!(
+                f,
+                "the chain has n = {} moving joints ({}); the controller needs 2 (task xy, xz \
+                 or yz) or 3 (task xyz): name them with --joints (the others are locked), or \
+                 choose another --tip",
                 joints.len(),
                 quoted(joints)
             ),
@@ -96,14 +140,62 @@ impl fmt::Display for ChainError {
                 f,
                 "moving link '{link}' (with the links fixed to it) has no positive mass"
             ),
-            Self::InertiaNotPositiveDefinite { link } => write!(
+            Self::InertiaNotPositiveDefinite { link, detail } => write!(
                 f,
                 "link '{link}' has an inertia about its centre of mass that is not positive \
-                 definite"
+                 definite: {detail}"
+            ),
+            Self::Xacro => write!(
+                f,
+                "this is a xacro file, not a URDF: expand it first (`xacro robot.urdf.xacro > \
+                 robot.urdf`, ROS' xacro) and pack the URDF it writes"
+            ),
+            Self::MissingBase { link } => {
+                write!(f, "base link '{link}' (--base) is not in the description")
+            }
+            Self::TipNotBelowBase { tip, base } => write!(
+                f,
+                "tip link '{tip}' does not hang below the base link '{base}': choose a --base \
+                 on the path from the root to the tip"
+            ),
+            Self::NotOnPath { joint, role, path } => write!(
+                f,
+                "{role} names joint '{joint}', which is not one of the moving joints it can name \
+                 on the path from the base to the tip ({})",
+                if path.is_empty() {
+                    "none".to_string()
+                } else {
+                    quoted(path)
+                }
+            ),
+            Self::JointsOutOfOrder { joints, path } => write!(
+                f,
+                "--joints {} : list them from the base to the tip ({})",
+                quoted(joints),
+                quoted(path)
+            ),
+            Self::Mimic { joint, leader } => write!(
+                f,
+                "joint '{joint}' mimics joint '{leader}' and one of them is controlled; the \
+                 controller drives every joint independently: lock both (leave them out of \
+                 --joints, --lock them consistently), or choose another --tip"
+            ),
+            Self::LockOutsideLimits {
+                joint,
+                value,
+                lower,
+                upper,
+            } => write!(
+                f,
+                "joint '{joint}' locked at {value}, outside its limits [{lower}, {upper}]: give \
+                 --lock {joint}=VALUE inside them"
             ),
             Self::NotFinite { element } => write!(f, "{element} holds a non-finite number"),
             Self::UnknownTask { task } => {
-                write!(f, "unknown task '{task}'; expected 'xy' or 'xyz'")
+                write!(
+                    f,
+                    "unknown task '{task}'; expected 'xy', 'xz', 'yz' or 'xyz'"
+                )
             }
         }
     }

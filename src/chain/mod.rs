@@ -20,6 +20,8 @@ mod spatial;
 pub mod urdf;
 
 #[cfg(test)]
+mod sub_chain_tests;
+#[cfg(test)]
 mod tests;
 
 use std::fmt;
@@ -28,22 +30,56 @@ use nalgebra::{Matrix3, Matrix6, SVector, Vector3, Vector6};
 
 pub use error::ChainError;
 
-/// The task coordinates: the position of the tip link's origin in the root frame, its x, y
-/// components (planar arms) or all three.
+/// The task coordinates: components of the position of the task point (the tip link's
+/// origin, or a point of the tip link) in the base link's frame: two of them (planar arms)
+/// or all three.
+///
+/// The chain computes in the *task frame*: the base frame turned so that its first m axes
+/// are the task's ([`Task::frame_rotation`]; the identity for `xy` and `xyz`), so that the
+/// task coordinates are always the first m components of the tip position and the rows of
+/// the Jacobian. For `xz` the task frame's axes are (x, z, -y) of the base frame, for `yz`
+/// (y, z, x); the chain's gravity is expressed in it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Task {
     /// x = [px, py], m = 2.
     Xy,
+    /// x = [px, pz], m = 2 (an arm moving in a vertical plane).
+    Xz,
+    /// x = [py, pz], m = 2.
+    Yz,
     /// x = [px, py, pz], m = 3.
     Xyz,
 }
 
 impl Task {
+    /// Every task, in the order the packer suggests planes.
+    pub const ALL: [Task; 4] = [Task::Xy, Task::Xz, Task::Yz, Task::Xyz];
+
     /// The number m of task coordinates.
     pub fn dimension(self) -> usize {
         match self {
-            Task::Xy => 2,
+            Task::Xy | Task::Xz | Task::Yz => 2,
             Task::Xyz => 3,
+        }
+    }
+
+    /// The base-frame components of the task coordinates (0 = x, 1 = y, 2 = z).
+    pub fn components(self) -> &'static [usize] {
+        match self {
+            Task::Xy => &[0, 1],
+            Task::Xz => &[0, 2],
+            Task::Yz => &[1, 2],
+            Task::Xyz => &[0, 1, 2],
+        }
+    }
+
+    /// R with (task frame) = R (base frame): its rows are the base-frame unit vectors of
+    /// the task frame's axes, the task's axes first (a proper rotation).
+    pub fn frame_rotation(self) -> Matrix3<f64> {
+        match self {
+            Task::Xy | Task::Xyz => Matrix3::identity(),
+            Task::Xz => Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0),
+            Task::Yz => Matrix3::new(0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0),
         }
     }
 }
@@ -52,6 +88,8 @@ impl fmt::Display for Task {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
             Task::Xy => "xy",
+            Task::Xz => "xz",
+            Task::Yz => "yz",
             Task::Xyz => "xyz",
         })
     }
@@ -62,6 +100,8 @@ impl std::str::FromStr for Task {
     fn from_str(s: &str) -> Result<Self, ChainError> {
         match s {
             "xy" => Ok(Task::Xy),
+            "xz" => Ok(Task::Xz),
+            "yz" => Ok(Task::Yz),
             "xyz" => Ok(Task::Xyz),
             _ => Err(ChainError::UnknownTask { task: s.into() }),
         }

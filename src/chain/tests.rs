@@ -333,14 +333,13 @@ fn error_of(file: &str, tip: &str, task: Task) -> ChainError {
 
 #[test]
 fn bad_descriptions_name_the_element() {
-    let cases: [(&str, &str, Task, &str); 8] = [
+    let cases: [(&str, &str, Task, &str); 7] = [
         (
             "tests/urdf/malformed.urdf",
             "l1",
             Task::Xy,
             "malformed URDF",
         ),
-        ("tests/urdf/branch.urdf", "link2", Task::Xy, "'link1'"),
         ("tests/urdf/loop.urdf", "link2", Task::Xy, "'link2'"),
         ("tests/urdf/spherical.urdf", "link2", Task::Xy, "'elbow'"),
         (
@@ -364,10 +363,6 @@ fn bad_descriptions_name_the_element() {
         assert!(text.contains(needle), "{file}: {text:?} lacks {needle}");
     }
     assert!(matches!(
-        error_of("tests/urdf/branch.urdf", "link2", Task::Xy),
-        ChainError::Branch { link, joints } if link == "link1" && joints == ["elbow", "gripper_arm"]
-    ));
-    assert!(matches!(
         error_of("tests/urdf/loop.urdf", "link2", Task::Xy),
         ChainError::Loop { link } if link == "link2"
     ));
@@ -377,7 +372,7 @@ fn bad_descriptions_name_the_element() {
     ));
     assert!(matches!(
         error_of("tests/urdf/redundant_3r_planar.urdf", "tip", Task::Xy),
-        ChainError::DofMismatch { task: Task::Xy, joints } if joints.len() == 3
+        ChainError::DofMismatch { task: Some(Task::Xy), joints } if joints.len() == 3
     ));
     assert!(matches!(
         error_of("tests/urdf/zero_mass.urdf", "tip", Task::Xy),
@@ -385,7 +380,8 @@ fn bad_descriptions_name_the_element() {
     ));
     assert!(matches!(
         error_of("tests/urdf/bad_inertia.urdf", "tip", Task::Xy),
-        ChainError::InertiaNotPositiveDefinite { link } if link == "link2"
+        ChainError::InertiaNotPositiveDefinite { link, detail }
+            if link == "link2" && detail.contains("izz = -0.01")
     ));
     assert!(matches!(
         error_of("robots/planar_2r_paper.urdf", "gripper", Task::Xy),
@@ -395,10 +391,11 @@ fn bad_descriptions_name_the_element() {
         error_of("tests/urdf/malformed.urdf", "l1", Task::Xy),
         ChainError::MalformedXml { .. }
     ));
-    // A moving joint beyond the tip, the wrong task, the wrong size, a missing file.
+    // A moving joint beyond the tip (off the path: one joint left), the wrong task, the
+    // wrong size, a missing file.
     assert!(matches!(
         error_of("robots/planar_2r_paper.urdf", "link1", Task::Xy),
-        ChainError::JointBeyondTip { joint, .. } if joint == "joint2"
+        ChainError::DofMismatch { joints, .. } if joints == ["joint1"]
     ));
     assert!(matches!(
         error_of("robots/puma560_3dof.urdf", "wrist", Task::Xy),
@@ -416,7 +413,7 @@ fn bad_descriptions_name_the_element() {
         ChainError::Io { .. }
     ));
     assert!(matches!(
-        "xz".parse::<Task>(),
+        "xw".parse::<Task>(),
         Err(ChainError::UnknownTask { .. })
     ));
 }

@@ -3,20 +3,75 @@
 //! their child links' inertias merged into the moving link before them (parallel-axis
 //! theorem about the merged centre of mass), the same as Pinocchio's URDF parser does.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
+use serde::{Deserialize, Serialize};
 
 use super::{
     BodyInertia, Chain, ChainError, Joint, JointKind, JointLimits, KinematicParameter, Task,
 };
+
+/// Which part of a description becomes the chain (`package-fmus --base/--joints/--lock/
+/// --tip-offset`): the path from `base` to the tip link, the moving joints on it that are
+/// controlled, and the values at which the others are locked. `Default`: the whole path from
+/// the root, every moving joint on it controlled, the tip at the tip link's origin.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SubChain {
+    /// The link the chain starts from (its frame is the root frame); `None`: the root link.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<String>,
+    /// The controlled joints, base to tip; `None`: every moving joint on the path.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joints: Option<Vec<String>>,
+    /// Values (rad or m) of moving joints on the path that are not controlled; a joint not
+    /// named here is locked at its default (0, or the middle of its position limits where 0
+    /// lies outside them).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub lock: BTreeMap<String, f64>,
+    /// The task point in the tip link's frame, m.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub tip_offset: [f64; 3],
+}
+
+fn is_zero(v: &[f64; 3]) -> bool {
+    v.iter().all(|&x| x == 0.0)
+}
+
+/// Everything [`read_description_with`] needs: the tip link, the task (`None`: chosen from
+/// the number of controlled joints, 2 → xy, 3 → xyz) and the sub-chain.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChainOptions {
+    /// The link whose origin (plus `sub.tip_offset`) is the task point.
+    pub tip: String,
+    /// The task coordinates.
+    pub task: Option<Task>,
+    /// Base, controlled joints, locks, tip offset.
+    pub sub: SubChain,
+}
+
+impl ChainOptions {
+    /// The whole path from the root to `tip`, every moving joint controlled.
+    pub fn new(tip: &str, task: Task) -> Self {
+        Self {
+            tip: tip.into(),
+            task: Some(task),
+            sub: SubChain::default(),
+        }
+    }
+}
+
+/// Offset components below this fraction of the arm's size (Σ |d_k|) are read as 0: they
+/// are rounding (xacro writes rpy 1.570796325, which turns a 0.1 m offset into a 7.8e-10 m
+/// component), not geometry to adapt.
+pub const OFFSET_TOLERANCE: f64 = 1e-6;
 
 /// A chain of any length, before it is fixed into a `Chain<N>`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ChainDescription {
     /// URDF robot name.
     pub name: String,
-    /// Root link.
+    /// Root link (the base of the sub-chain).
     pub root_link: String,
     /// Moving joints, root to tip.
     pub joints: Vec<Joint>,
@@ -28,6 +83,25 @@ pub struct ChainDescription {
     pub tip_offset: Vector3<f64>,
     /// Task.
     pub task: Task,
+    /// The moving joints on the path that are locked, with their values (rad or m), base to
+    /// tip.
+    pub locked: Vec<(String, f64)>,
+    /// The moving joints off the path (grippers, fingers, the arm beyond the tip), whose
+    /// links are merged into the body they hang from at the joints' default values.
+    pub off_path: Vec<String>,
+}
+
+impl ChainDescription {
+    /// The sub-chain that reproduces this description from the same URDF: `sub` with every
+    /// locked joint's value written out.
+    pub fn resolved(&self, sub: &SubChain) -> SubChain {
+        SubChain {
+            base: sub.base.clone(),
+            joints: sub.joints.clone(),
+            lock: self.locked.iter().cloned().collect(),
+            tip_offset: sub.tip_offset,
+        }
+    }
 }
 
 const AXIS_NAMES: [&str; 3] = ["x", "y", "z"];
@@ -38,30 +112,143 @@ pub fn read_description_file(
     tip_link: &str,
     task: Task,
 ) -> Result<ChainDescription, ChainError> {
+    read_description_file_with(path, &ChainOptions::new(tip_link, task))
+}
+
+/// Reads the URDF at `path`; see [`read_description_with`].
+pub fn read_description_file_with(
+    path: &std::path::Path,
+    options: &ChainOptions,
+) -> Result<ChainDescription, ChainError> {
     let text = std::fs::read_to_string(path).map_err(|e| ChainError::Io {
         path: path.display().to_string(),
         message: e.to_string(),
     })?;
-    read_description(&text, tip_link, task)
+    read_description_with(&text, options)
 }
 
-/// Reads a URDF text into a chain description with tip `tip_link` and task `task`;
-/// checks the structure (serial, supported joints, tip present and beyond every moving
-/// joint, n = m) and the inertias (every moving link with mass, every massive link with a
-/// positive definite inertia about its centre of mass).
+/// Reads a URDF text into a chain description with tip `tip_link` and task `task`: the
+/// whole path from the root; see [`read_description_with`].
 pub fn read_description(
     xml: &str,
     tip_link: &str,
     task: Task,
 ) -> Result<ChainDescription, ChainError> {
+    read_description_with(xml, &ChainOptions::new(tip_link, task))
+}
+
+/// The default value of a locked joint: 0, or the middle of its position limits where 0
+/// lies outside them.
+pub fn default_lock(limits: &JointLimits) -> f64 {
+    match limits.position {
+        Some((lo, hi)) if !(lo..=hi).contains(&0.0) => 0.5 * (lo + hi),
+        _ => 0.0,
+    }
+}
+
+/// A xacro file (macros, properties, `${..}` expressions) rather than its expansion: an
+/// expanded URDF may keep the `xmlns:xacro` declaration and commented-out xacro, so only
+/// what lies outside comments counts.
+fn is_xacro(xml: &str) -> bool {
+    let mut rest = xml;
+    let mut text = String::with_capacity(xml.len());
+    while let Some(start) = rest.find("<!--") {
+        text.push_str(&rest[..start]);
+        rest = rest[start..]
+            .find("-->")
+            .map_or("", |end| &rest[start + end + 3..]);
+    }
+    text.push_str(rest);
+    text.contains("<xacro:") || text.contains("${") || text.contains("$(")
+}
+
+fn is_moving(joint: &urdf_rs::Joint) -> bool {
+    matches!(
+        joint.joint_type,
+        urdf_rs::JointType::Revolute
+            | urdf_rs::JointType::Continuous
+            | urdf_rs::JointType::Prismatic
+    )
+}
+
+/// The transform of a joint at value `q` (its origin, then its motion), in its parent
+/// link's frame; other joint types than the moving ones count as rigid.
+fn joint_transform(
+    joint: &urdf_rs::Joint,
+    q: f64,
+) -> Result<(Matrix3<f64>, Vector3<f64>), ChainError> {
+    let (r, p) = pose(&joint.origin, &format!("origin of joint '{}'", joint.name))?;
+    if q == 0.0 || !is_moving(joint) {
+        return Ok((r, p));
+    }
+    let axis = joint_axis(joint)?;
+    Ok(if joint.joint_type == urdf_rs::JointType::Prismatic {
+        (r, p + r * axis * q)
+    } else {
+        (
+            r * Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(axis), q).into_inner(),
+            p,
+        )
+    })
+}
+
+fn joint_axis(joint: &urdf_rs::Joint) -> Result<Vector3<f64>, ChainError> {
+    let axis = vector(
+        &joint.axis.xyz.0,
+        &format!("axis of joint '{}'", joint.name),
+    )?;
+    if axis.norm() == 0.0 {
+        return Err(ChainError::ZeroAxis {
+            joint: joint.name.clone(),
+        });
+    }
+    Ok(axis.normalize())
+}
+
+/// Reads a URDF text into a chain description: the path from `options.sub.base` (default:
+/// the root link) to the tip link. Fixed joints on the path, and moving ones that are not
+/// controlled (locked at their values), are composed into the next controlled joint's origin
+/// (or the tip offset); every link off the path (grippers, fingers, sensor frames, the arm
+/// beyond the tip) is merged into the body it hangs from, its moving joints at their default
+/// values (parallel-axis theorem about the merged centre of mass, as Pinocchio's URDF parser
+/// and `buildReducedModel` do); links above the base are the ground. Checks the structure
+/// (one parent per link, supported joints on the path, tip below the base, no mimic joint
+/// driven by or driving a controlled joint, n = m) and the inertias (every controlled body
+/// with mass, every massive link on the path and every body with a positive definite
+/// inertia about its centre of mass); offset components below [`OFFSET_TOLERANCE`] of the
+/// arm's size are read as 0.
+pub fn read_description_with(
+    xml: &str,
+    options: &ChainOptions,
+) -> Result<ChainDescription, ChainError> {
+    read(xml, options, true)
+}
+
+/// The description of the whole path from the root to `tip`, of any length (no n = m
+/// check; the task is xyz): for tests that compare a sub-chain with the whole chain.
+#[cfg(test)]
+pub(crate) fn read_description_unchecked(
+    xml: &str,
+    tip: &str,
+) -> Result<ChainDescription, ChainError> {
+    read(xml, &ChainOptions::new(tip, Task::Xyz), false)
+}
+
+fn read(
+    xml: &str,
+    options: &ChainOptions,
+    check_dof: bool,
+) -> Result<ChainDescription, ChainError> {
+    if is_xacro(xml) {
+        return Err(ChainError::Xacro);
+    }
     let robot = urdf_rs::read_from_string(xml).map_err(|e| ChainError::MalformedXml {
         message: e.to_string(),
     })?;
+    let tip_link = options.tip.as_str();
+    let sub = &options.sub;
     let links: HashMap<&str, &urdf_rs::Link> =
         robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
-    for link in &robot.links {
-        check_link(link)?;
-    }
 
     let mut parent_joint: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
     let mut child_joints: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
@@ -84,168 +271,296 @@ pub fn read_description(
             .or_default()
             .push(joint);
     }
-    for link in &robot.links {
-        if let Some(js) = child_joints.get(link.name.as_str()) {
-            if js.len() > 1 {
-                return Err(ChainError::Branch {
-                    link: link.name.clone(),
-                    joints: js.iter().map(|j| j.name.clone()).collect(),
-                });
-            }
-        }
-    }
-    let roots: Vec<&str> = robot
-        .links
-        .iter()
-        .map(|l| l.name.as_str())
-        .filter(|l| !parent_joint.contains_key(l))
-        .collect();
-    let root = match roots.as_slice() {
-        [root] => *root,
-        [] => {
-            return Err(ChainError::Loop {
-                link: robot
-                    .links
-                    .first()
-                    .map(|l| l.name.clone())
-                    .unwrap_or_default(),
-            })
-        }
-        _ => {
-            return Err(ChainError::MultipleRoots {
-                links: roots.iter().map(|s| s.to_string()).collect(),
-            })
-        }
-    };
     if !links.contains_key(tip_link) {
         return Err(ChainError::MissingTip {
             link: tip_link.into(),
         });
     }
-
-    // Walk root to leaf; with one root, one parent per link and no branch, the walk visits
-    // every link unless some links form a cycle apart from it.
-    let mut walk = Vec::new();
-    let mut link = root;
-    while let Some(js) = child_joints.get(link) {
-        let joint = js[0];
-        walk.push(joint);
-        link = &joint.child.link;
-        if walk.len() > robot.joints.len() {
-            return Err(ChainError::Loop { link: link.into() });
+    if let Some(base) = &sub.base {
+        if !links.contains_key(base.as_str()) {
+            return Err(ChainError::MissingBase { link: base.clone() });
         }
     }
-    if walk.len() + 1 != robot.links.len() {
-        let visited: Vec<&str> = std::iter::once(root)
-            .chain(walk.iter().map(|j| j.child.link.as_str()))
-            .collect();
-        let stray = robot
-            .links
-            .iter()
-            .find(|l| !visited.contains(&l.name.as_str()))
-            .map(|l| l.name.clone())
-            .unwrap_or_default();
-        return Err(ChainError::Loop { link: stray });
+
+    // The path, found from the tip up to the base (or the root).
+    let mut path: Vec<&urdf_rs::Joint> = Vec::new();
+    let mut link = tip_link;
+    let root = loop {
+        if sub.base.as_deref() == Some(link) {
+            break link;
+        }
+        match parent_joint.get(link) {
+            Some(j) => {
+                path.push(j);
+                link = &j.parent.link;
+                if path.len() > robot.joints.len() {
+                    return Err(ChainError::Loop { link: link.into() });
+                }
+            }
+            None => match &sub.base {
+                Some(base) => {
+                    return Err(ChainError::TipNotBelowBase {
+                        tip: tip_link.into(),
+                        base: base.clone(),
+                    })
+                }
+                None => break link,
+            },
+        }
+    };
+    path.reverse();
+    let on_path: Vec<&str> = path.iter().map(|j| j.name.as_str()).collect();
+    for joint in &path {
+        if !is_moving(joint) && joint.joint_type != urdf_rs::JointType::Fixed {
+            return Err(ChainError::UnsupportedJoint {
+                joint: joint.name.clone(),
+                kind: format!("{:?}", joint.joint_type).to_lowercase(),
+            });
+        }
+    }
+    let path_moving: Vec<String> = path
+        .iter()
+        .filter(|j| is_moving(j))
+        .map(|j| j.name.clone())
+        .collect();
+
+    // The controlled joints (in path order) and the locked ones.
+    let controlled: Vec<String> = match &sub.joints {
+        None => path_moving.clone(),
+        Some(names) => {
+            for name in names {
+                if !path_moving.contains(name) {
+                    return Err(ChainError::NotOnPath {
+                        joint: name.clone(),
+                        role: "--joints",
+                        path: path_moving.clone(),
+                    });
+                }
+            }
+            let in_order: Vec<String> = path_moving
+                .iter()
+                .filter(|j| names.contains(j))
+                .cloned()
+                .collect();
+            if &in_order != names {
+                return Err(ChainError::JointsOutOfOrder {
+                    joints: names.clone(),
+                    path: in_order,
+                });
+            }
+            in_order
+        }
+    };
+    for (name, value) in &sub.lock {
+        if !path_moving.contains(name) || controlled.contains(name) {
+            return Err(ChainError::NotOnPath {
+                joint: name.clone(),
+                role: "--lock",
+                path: path_moving
+                    .iter()
+                    .filter(|j| !controlled.contains(j))
+                    .cloned()
+                    .collect(),
+            });
+        }
+        if !value.is_finite() {
+            return Err(ChainError::NotFinite {
+                element: format!("--lock {name}"),
+            });
+        }
+    }
+    // Mimic joints: never ignored where they touch a controlled joint.
+    for joint in &path {
+        if let Some(m) = &joint.mimic {
+            let leader_controlled = controlled.contains(&m.joint);
+            if controlled.contains(&joint.name) || leader_controlled {
+                return Err(ChainError::Mimic {
+                    joint: joint.name.clone(),
+                    leader: m.joint.clone(),
+                });
+            }
+        }
     }
 
+    let mut locked: Vec<(String, f64)> = Vec::new();
+    let mut off_path: Vec<String> = Vec::new();
     // Fixed transform from the current body frame (or the root frame) to the current link.
     let mut acc_rotation = Matrix3::identity();
     let mut acc_translation = Vector3::zeros();
     let mut joints: Vec<Joint> = Vec::new();
     let mut bodies: Vec<BodyInertia> = Vec::new();
-    let mut tip_offset = (root == tip_link).then(Vector3::zeros);
-    for joint in walk {
-        let (r, p) = pose(&joint.origin, &format!("origin of joint '{}'", joint.name))?;
+    // The links off the path hanging from `link` (placed at `rotation`, `translation` in the
+    // current body's frame), merged into the current body (none: the ground).
+    let merge_off_path = |link: &str,
+                          rotation: Matrix3<f64>,
+                          translation: Vector3<f64>,
+                          body: Option<&mut BodyInertia>,
+                          off_path: &mut Vec<String>|
+     -> Result<(), ChainError> {
+        let mut stack = vec![(link, rotation, translation)];
+        let mut total = BodyInertia::zero();
+        while let Some((l, r, t)) = stack.pop() {
+            for j in child_joints.get(l).into_iter().flatten() {
+                if on_path.contains(&j.name.as_str()) {
+                    continue;
+                }
+                let q = if is_moving(j) {
+                    off_path.push(j.name.clone());
+                    default_lock(&joint_limits(j)?)
+                } else {
+                    0.0
+                };
+                let (jr, jp) = joint_transform(j, q)?;
+                let (cr, ct) = (r * jr, t + r * jp);
+                let child = links[j.child.link.as_str()];
+                let inertia = link_inertia(child)?;
+                if inertia.mass < 0.0 {
+                    return Err(ChainError::ZeroMass {
+                        link: child.name.clone(),
+                    });
+                }
+                total = total.merged(&inertia.transformed(&cr, &ct));
+                stack.push((j.child.link.as_str(), cr, ct));
+            }
+        }
+        if let Some(body) = body {
+            *body = body.merged(&total);
+        }
+        Ok(())
+    };
+    merge_off_path(root, acc_rotation, acc_translation, None, &mut off_path)?;
+    for joint in &path {
         let child = links[joint.child.link.as_str()];
-        match joint.joint_type {
-            urdf_rs::JointType::Fixed => {
-                acc_translation += acc_rotation * p;
-                acc_rotation *= r;
-                if let Some(body) = bodies.last_mut() {
-                    let inertia = link_inertia(child)?;
-                    *body = body.merged(&inertia.transformed(&acc_rotation, &acc_translation));
-                }
-            }
-            urdf_rs::JointType::Revolute
-            | urdf_rs::JointType::Continuous
-            | urdf_rs::JointType::Prismatic => {
-                if tip_offset.is_some() {
-                    return Err(ChainError::JointBeyondTip {
-                        joint: joint.name.clone(),
-                        tip: tip_link.into(),
-                    });
-                }
-                let axis = vector(
-                    &joint.axis.xyz.0,
-                    &format!("axis of joint '{}'", joint.name),
-                )?;
-                if axis.norm() == 0.0 {
-                    return Err(ChainError::ZeroAxis {
-                        joint: joint.name.clone(),
-                    });
-                }
-                let damping = joint.dynamics.as_ref().map_or(0.0, |d| d.damping);
-                if !damping.is_finite() {
-                    return Err(ChainError::NotFinite {
-                        element: format!("dynamics of joint '{}'", joint.name),
-                    });
-                }
-                let limits = joint_limits(joint)?;
-                joints.push(Joint {
-                    name: joint.name.clone(),
-                    child_link: child.name.clone(),
-                    kind: if joint.joint_type == urdf_rs::JointType::Prismatic {
-                        JointKind::Prismatic
-                    } else {
-                        JointKind::Revolute
-                    },
-                    axis: axis.normalize(),
-                    origin_rotation: acc_rotation * r,
-                    origin_translation: acc_translation + acc_rotation * p,
-                    damping,
-                    limits,
+        check_link(child)?;
+        if is_moving(joint) && controlled.contains(&joint.name) {
+            let (r, p) = pose(&joint.origin, &format!("origin of joint '{}'", joint.name))?;
+            let axis = joint_axis(joint)?;
+            let damping = joint.dynamics.as_ref().map_or(0.0, |d| d.damping);
+            if !damping.is_finite() {
+                return Err(ChainError::NotFinite {
+                    element: format!("dynamics of joint '{}'", joint.name),
                 });
-                bodies.push(link_inertia(child)?);
-                acc_rotation = Matrix3::identity();
-                acc_translation = Vector3::zeros();
             }
-            ref other => {
-                return Err(ChainError::UnsupportedJoint {
-                    joint: joint.name.clone(),
-                    kind: format!("{other:?}").to_lowercase(),
-                })
+            let limits = joint_limits(joint)?;
+            joints.push(Joint {
+                name: joint.name.clone(),
+                child_link: child.name.clone(),
+                kind: if joint.joint_type == urdf_rs::JointType::Prismatic {
+                    JointKind::Prismatic
+                } else {
+                    JointKind::Revolute
+                },
+                axis,
+                origin_rotation: acc_rotation * r,
+                origin_translation: acc_translation + acc_rotation * p,
+                damping,
+                limits,
+            });
+            bodies.push(link_inertia(child)?);
+            acc_rotation = Matrix3::identity();
+            acc_translation = Vector3::zeros();
+        } else {
+            let q = if is_moving(joint) {
+                let limits = joint_limits(joint)?;
+                let q = sub
+                    .lock
+                    .get(&joint.name)
+                    .copied()
+                    .unwrap_or_else(|| default_lock(&limits));
+                if let Some((lo, hi)) = limits.position {
+                    if !(lo..=hi).contains(&q) {
+                        return Err(ChainError::LockOutsideLimits {
+                            joint: joint.name.clone(),
+                            value: q,
+                            lower: lo,
+                            upper: hi,
+                        });
+                    }
+                }
+                locked.push((joint.name.clone(), q));
+                q
+            } else {
+                0.0
+            };
+            let (r, p) = joint_transform(joint, q)?;
+            acc_translation += acc_rotation * p;
+            acc_rotation *= r;
+            if let Some(body) = bodies.last_mut() {
+                let inertia = link_inertia(child)?;
+                *body = body.merged(&inertia.transformed(&acc_rotation, &acc_translation));
             }
         }
-        if child.name == tip_link {
-            tip_offset = Some(acc_translation);
-        }
+        merge_off_path(
+            &child.name,
+            acc_rotation,
+            acc_translation,
+            bodies.last_mut(),
+            &mut off_path,
+        )?;
     }
+    let tip_point = vector(&sub.tip_offset, "--tip-offset")?;
+    let mut tip_offset = acc_translation + acc_rotation * tip_point;
     for (joint, body) in joints.iter().zip(&bodies) {
         if body.mass.is_nan() || body.mass <= 0.0 {
             return Err(ChainError::ZeroMass {
                 link: joint.child_link.clone(),
             });
         }
-        if body.inertia_com().cholesky().is_none() {
+        if let Some(detail) = not_positive_definite(&body.inertia_com()) {
             return Err(ChainError::InertiaNotPositiveDefinite {
                 link: joint.child_link.clone(),
+                detail: format!("{detail} (with the links merged into it)"),
             });
         }
     }
-    if joints.len() != task.dimension() {
+    let task = match options.task {
+        Some(task) => task,
+        None if !check_dof => Task::Xyz,
+        None => match joints.len() {
+            2 => Task::Xy,
+            3 => Task::Xyz,
+            _ => {
+                return Err(ChainError::DofMismatch {
+                    task: None,
+                    joints: joints.iter().map(|j| j.name.clone()).collect(),
+                })
+            }
+        },
+    };
+    if check_dof && joints.len() != task.dimension() {
         return Err(ChainError::DofMismatch {
-            task,
+            task: Some(task),
             joints: joints.iter().map(|j| j.name.clone()).collect(),
         });
     }
+    // Rounding is not geometry: components far below the arm's size are 0.
+    let size: f64 = joints
+        .iter()
+        .skip(1)
+        .map(|j| j.origin_translation.norm())
+        .sum::<f64>()
+        + tip_offset.norm();
+    let round = |v: &mut Vector3<f64>| {
+        for c in v.iter_mut() {
+            if c.abs() < OFFSET_TOLERANCE * size {
+                *c = 0.0;
+            }
+        }
+    };
+    for j in joints.iter_mut().skip(1) {
+        round(&mut j.origin_translation);
+    }
+    round(&mut tip_offset);
     Ok(ChainDescription {
         name: robot.name.clone(),
         root_link: root.into(),
         joints,
         bodies,
         tip_link: tip_link.into(),
-        tip_offset: tip_offset.expect("the walk reaches every link, so the tip"),
+        tip_offset,
         task,
+        locked,
+        off_path,
     })
 }
 
@@ -280,20 +595,34 @@ impl<const N: usize> TryFrom<ChainDescription> for Chain<N> {
                 }
             }
         }
+        // The task frame: the root frame turned so that its first axes are the task's.
+        let turn = d.task.frame_rotation();
         let mut joints = d.joints.into_iter();
         let mut bodies = d.bodies.into_iter();
+        let mut joints: [Joint; N] =
+            std::array::from_fn(|_| joints.next().expect("length checked"));
+        joints[0].origin_rotation = turn * joints[0].origin_rotation;
+        joints[0].origin_translation = turn * joints[0].origin_translation;
         Ok(Chain {
             name: d.name,
             root_link: d.root_link,
-            joints: std::array::from_fn(|_| joints.next().expect("length checked")),
+            joints,
             bodies: std::array::from_fn(|_| bodies.next().expect("length checked")),
             tip_link: d.tip_link,
             tip_offset: d.tip_offset,
             task: d.task,
-            gravity: Vector3::new(0.0, 0.0, -9.81),
+            gravity: turn * Vector3::new(0.0, 0.0, -9.81),
             kinematic_parameters,
         })
     }
+}
+
+/// Reads a URDF text into a `Chain<N>` with a sub-chain.
+pub fn chain_from_str_with<const N: usize>(
+    xml: &str,
+    options: &ChainOptions,
+) -> Result<Chain<N>, ChainError> {
+    read_description_with(xml, options)?.try_into()
 }
 
 /// Reads a URDF text into a `Chain<N>`.
@@ -339,12 +668,42 @@ fn check_link(link: &urdf_rs::Link) -> Result<(), ChainError> {
             link: link.name.clone(),
         });
     }
-    if inertia.mass > 0.0 && inertia.inertia_com().cholesky().is_none() {
-        return Err(ChainError::InertiaNotPositiveDefinite {
-            link: link.name.clone(),
-        });
+    if inertia.mass > 0.0 {
+        let i = &link.inertial.inertia;
+        for (name, v) in [("ixx", i.ixx), ("iyy", i.iyy), ("izz", i.izz)] {
+            if v <= 0.0 {
+                return Err(ChainError::InertiaNotPositiveDefinite {
+                    link: link.name.clone(),
+                    detail: format!(
+                        "{name} = {v} with mass {}: a link with mass needs positive moments \
+                         of inertia (a massless frame may have mass 0 and inertia 0)",
+                        inertia.mass
+                    ),
+                });
+            }
+        }
+        if let Some(detail) = not_positive_definite(&inertia.inertia_com()) {
+            return Err(ChainError::InertiaNotPositiveDefinite {
+                link: link.name.clone(),
+                detail,
+            });
+        }
     }
     Ok(())
+}
+
+/// Why a 3 x 3 inertia about a centre of mass is not positive definite (its principal
+/// moments), or `None` if it is.
+fn not_positive_definite(i: &Matrix3<f64>) -> Option<String> {
+    if i.cholesky().is_some() {
+        return None;
+    }
+    let mut e: Vec<f64> = i.symmetric_eigenvalues().iter().copied().collect();
+    e.sort_by(f64::total_cmp);
+    Some(format!(
+        "principal moments {:.6e}, {:.6e}, {:.6e}: all must be positive",
+        e[0], e[1], e[2]
+    ))
 }
 
 /// The link's inertia in its own frame (a link without `<inertial>` has none).

@@ -33,6 +33,7 @@ fn resources(file: &str, tip: &str, task: Task, identifier: &str) -> RobotResour
                 .join(file),
         )
         .unwrap(),
+        sub_chain: Default::default(),
     }
 }
 

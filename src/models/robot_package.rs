@@ -7,10 +7,14 @@
 
 use std::path::{Path, PathBuf};
 
+use nalgebra::SMatrix;
+
 use super::robot_resources::RobotResources;
 use super::{robot_controller, robot_plant};
-use crate::chain::urdf::{read_description, ChainDescription};
-use crate::chain::{JointKind, Task};
+use crate::chain::kinematics::{forward_kinematics, jacobian, task_position, tip_jacobian};
+use crate::chain::law::{default_circle, home_configuration, reach};
+use crate::chain::urdf::{read_description_with, ChainDescription, ChainOptions, SubChain};
+use crate::chain::{Chain, ChainData, JointKind, Task};
 use crate::fmi2::model::ModelInfo;
 use crate::fmi2::package::ArchiveFile;
 use crate::fmi2::variables::check_table;
@@ -24,38 +28,308 @@ pub struct RobotRequest {
     pub robot: PathBuf,
     /// `--plant-robot`: the true arm (the plant's); `None`: the nominal one.
     pub plant_robot: Option<PathBuf>,
-    /// `--tip`: the link whose origin is the task point.
+    /// `--tip`: the link whose origin (plus `--tip-offset`) is the task point.
     pub tip: String,
-    /// `--task`: `xy` or `xyz`.
+    /// `--task`: `xy`, `xz`, `yz` or `xyz`; empty: suggested from the chain's motion.
     pub task: String,
+    /// `--base`, `--joints`, `--lock`, `--tip-offset`.
+    pub sub_chain: SubChain,
+}
+
+impl RobotRequest {
+    /// Parses `--joints A,B,C`.
+    pub fn set_joints(&mut self, list: &str) -> Result<(), String> {
+        let names: Vec<String> = list
+            .split(',')
+            .map(|s| s.trim().to_string())
+            .filter(|s| !s.is_empty())
+            .collect();
+        if names.is_empty() {
+            return Err(format!("--joints {list:?}: give the joint names, A,B,C"));
+        }
+        self.sub_chain.joints = Some(names);
+        Ok(())
+    }
+
+    /// Parses `--lock NAME=VALUE[,NAME=VALUE..]` (repeatable).
+    pub fn add_locks(&mut self, list: &str) -> Result<(), String> {
+        for item in list.split(',').filter(|s| !s.trim().is_empty()) {
+            let (name, value) = item
+                .split_once('=')
+                .ok_or_else(|| format!("--lock {item:?}: expected NAME=VALUE"))?;
+            let value: f64 = value
+                .trim()
+                .parse()
+                .ok()
+                .filter(|v: &f64| v.is_finite())
+                .ok_or_else(|| format!("--lock {item:?}: VALUE must be a finite number"))?;
+            self.sub_chain.lock.insert(name.trim().to_string(), value);
+        }
+        Ok(())
+    }
+
+    /// Parses `--tip-offset x,y,z` (m, in the tip link's frame).
+    pub fn set_tip_offset(&mut self, text: &str) -> Result<(), String> {
+        let v: Vec<f64> = text
+            .split(',')
+            .map(|s| s.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| format!("--tip-offset {text:?}: expected x,y,z (m)"))?;
+        match v.as_slice() {
+            [x, y, z] if v.iter().all(|c| c.is_finite()) => {
+                self.sub_chain.tip_offset = [*x, *y, *z];
+                Ok(())
+            }
+            _ => Err(format!("--tip-offset {text:?}: expected x,y,z (m)")),
+        }
+    }
 }
 
 /// One FMU to write: its interface, the cdylib crate whose binary it ships (renamed to the
-/// identifier), its `resources/` files and the name of its prose in docs/fmu/.
+/// identifier), its `resources/` files, the name of its prose in docs/fmu/, and a paragraph
+/// of HTML saying which chain of the URDF it is (appended to the prose).
 pub struct PlannedFmu {
     pub info: ModelInfo,
     pub crate_name: String,
     pub resources: Vec<ArchiveFile>,
     pub prose: &'static str,
+    pub chain_html: String,
 }
 
-fn read_robot(path: &Path, tip: &str, task: Task) -> Result<(String, ChainDescription), String> {
+fn read_robot(path: &Path, options: &ChainOptions) -> Result<(String, ChainDescription), String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let description =
-        read_description(&text, tip, task).map_err(|e| format!("{}: {e}", path.display()))?;
+        read_description_with(&text, options).map_err(|e| format!("{}: {e}", path.display()))?;
     Ok((text, description))
 }
 
-/// Reads and checks everything `request` names and returns the FMUs to write; nothing is
-/// written, so a bad description writes no FMU. The errors name the file and the element.
-pub fn plan(request: &RobotRequest) -> Result<Vec<PlannedFmu>, String> {
+/// The smallest singular value of the task Jacobian relative to its largest, below which
+/// the packer refuses a chain (at the home pose or along the default circle).
+pub const RANK_MARGIN: f64 = 1e-3;
+
+fn condition<const N: usize>(j: &SMatrix<f64, N, N>) -> f64 {
+    // Pack time, not the step path: a dynamic matrix for the SVD of any N.
+    let s = nalgebra::DMatrix::from_iterator(N, N, j.iter().copied()).singular_values();
+    let max = s.max();
+    if max > 0.0 {
+        s.min() / max
+    } else {
+        0.0
+    }
+}
+
+/// sigma_min / sigma_max of the task Jacobian at the home pose of `description` read with
+/// `task` (2 or 3 joints).
+fn home_condition(description: &ChainDescription, task: Task) -> Option<f64> {
+    fn at<const N: usize>(d: &ChainDescription) -> Option<f64> {
+        let chain: Chain<N> = d.clone().try_into().ok()?;
+        let mut data = ChainData::<N>::default();
+        forward_kinematics(&chain, &mut data, &home_configuration(&chain));
+        Some(condition(&jacobian(&data)))
+    }
+    let mut d = description.clone();
+    d.task = task;
+    match d.joints.len() {
+        2 => at::<2>(&d),
+        3 => at::<3>(&d),
+        _ => None,
+    }
+}
+
+/// The plane (xy, xz or yz) in which a 2-joint chain moves its tip best (the largest
+/// sigma_min / sigma_max at its home pose), with that ratio.
+pub fn best_plane(description: &ChainDescription) -> (Task, f64) {
+    [Task::Xy, Task::Xz, Task::Yz]
+        .into_iter()
+        .map(|t| (t, home_condition(description, t).unwrap_or(0.0)))
+        .fold(
+            (Task::Xy, -1.0),
+            |best, c| if c.1 > best.1 { c } else { best },
+        )
+}
+
+/// The pack-time check of a chain's task Jacobian: full rank with [`RANK_MARGIN`] at the
+/// home pose and along one period of the default circle (followed by Newton steps on the
+/// nominal kinematics from the home pose). The error says why and what to do.
+pub fn check_rank<const N: usize>(
+    chain: &Chain<N>,
+    plane: Option<(Task, f64)>,
+) -> Result<(), String> {
+    let mut data = ChainData::<N>::default();
+    let mut q = home_configuration(chain);
+    forward_kinematics(chain, &mut data, &q);
+    let c = condition(&jacobian(&data));
+    if c < RANK_MARGIN {
+        let l = reach(chain).max(1e-9);
+        let full = tip_jacobian(&data);
+        for (i, j) in chain.joints.iter().enumerate() {
+            if full.column(i).norm() < 1e-9 * l {
+                return Err(format!(
+                    "the task Jacobian is singular at the home pose (sigma_min/sigma_max = \
+                     {c:.1e}): joint '{}' does not move the tip link '{}' (the tip lies on its \
+                     axis); choose a tip beyond it (--tip LINK or --tip-offset x,y,z) or leave \
+                     the joint out of --joints",
+                    j.name, chain.tip_link
+                ));
+            }
+        }
+        if let Some((best, bc)) = plane {
+            if best != chain.task && bc >= RANK_MARGIN {
+                return Err(format!(
+                    "the task Jacobian of task '{}' is singular at the home pose \
+                     (sigma_min/sigma_max = {c:.1e}): the chain moves the tip in the {} plane; \
+                     use --task {best}",
+                    chain.task,
+                    plane_name(best)
+                ));
+            }
+        }
+        return Err(format!(
+            "the task Jacobian is singular at the home pose (sigma_min/sigma_max = {c:.1e}, \
+             margin {RANK_MARGIN}): the joints {} cannot move the tip in the task's {} \
+             coordinates independently; choose other --joints, another --tip or --task",
+            chain
+                .joints
+                .iter()
+                .map(|j| format!("'{}'", j.name))
+                .collect::<Vec<_>>()
+                .join(", "),
+            chain.task
+        ));
+    }
+    let circle = default_circle(chain);
+    let period = std::f64::consts::TAU / circle.rate.abs().max(1e-9);
+    const SAMPLES: usize = 64;
+    for k in 1..=SAMPLES {
+        let t = period * k as f64 / SAMPLES as f64;
+        let xd = circle.sample(t).x;
+        for _ in 0..4 {
+            forward_kinematics(chain, &mut data, &q);
+            let j = jacobian(&data);
+            let Some(inv) = j.try_inverse() else { break };
+            q += inv * (xd - task_position(&data));
+        }
+        forward_kinematics(chain, &mut data, &q);
+        let c = condition(&jacobian(&data));
+        if !c.is_finite() || c < RANK_MARGIN {
+            return Err(format!(
+                "the task Jacobian becomes singular on the default circle (radius {:.3} m \
+                 through the home pose's tip; sigma_min/sigma_max = {c:.1e} at t = {t:.2} s): \
+                 the chain loses a direction of motion there; choose other --joints, --lock \
+                 values or another --tip",
+                circle.radius
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// "x-z" for `xz`.
+fn plane_name(task: Task) -> String {
+    let names: Vec<String> = task.to_string().chars().map(String::from).collect();
+    names.join("-")
+}
+
+/// An HTML paragraph saying which chain of the URDF an FMU is.
+fn chain_html(path: &Path, d: &ChainDescription, tip_point: &[f64; 3]) -> String {
+    let esc = |s: &str| {
+        s.replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;")
+    };
+    let list = |v: &mut dyn Iterator<Item = String>| {
+        let v: Vec<String> = v.collect();
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.join(", ")
+        }
+    };
+    format!(
+        "<h2>The chain</h2>\n<p>From <code>{}</code> (robot <code>{}</code>, copied to \
+         resources/robot.urdf; the choices below are in resources/robot.json): base link \
+         <code>{}</code>, tip link <code>{}</code> with the task point at {:?} m in its frame \
+         (offset {:?} m in the last body's frame), task <code>{}</code>. Controlled joints: \
+         {}. Locked joints (rad or m): {}. Moving joints off the path, merged into the body \
+         they hang from at their default values: {}.</p>\n",
+        esc(&path
+            .file_name()
+            .map_or_else(String::new, |f| f.to_string_lossy().into_owned())),
+        esc(&d.name),
+        esc(&d.root_link),
+        esc(&d.tip_link),
+        tip_point,
+        d.tip_offset.as_slice(),
+        d.task,
+        list(
+            &mut d
+                .joints
+                .iter()
+                .map(|j| format!("<code>{}</code>", esc(&j.name)))
+        ),
+        list(
+            &mut d
+                .locked
+                .iter()
+                .map(|(n, v)| format!("<code>{}</code> = {v}", esc(n)))
+        ),
+        list(
+            &mut d
+                .off_path
+                .iter()
+                .map(|n| format!("<code>{}</code>", esc(n)))
+        ),
+    )
+}
+
+/// Reads and checks everything `request` names and returns the FMUs to write, and notes
+/// for the user (the choices the packer made); nothing is written, so a bad description
+/// writes no FMU. The errors name the file and the element, and what to do.
+pub fn plan(request: &RobotRequest) -> Result<(Vec<PlannedFmu>, Vec<String>), String> {
     check_name(&request.name)?;
-    let task: Task = request.task.parse().map_err(|e| format!("--task: {e}"))?;
-    let (nominal_text, nominal) = read_robot(&request.robot, &request.tip, task)?;
+    let mut notes = Vec::new();
+    let task: Option<Task> = if request.task.is_empty() {
+        None
+    } else {
+        Some(request.task.parse().map_err(|e| format!("--task: {e}"))?)
+    };
+    let mut options = ChainOptions {
+        tip: request.tip.clone(),
+        task,
+        sub: request.sub_chain.clone(),
+    };
+    let (nominal_text, mut nominal) = read_robot(&request.robot, &options)?;
+    let plane = (nominal.joints.len() == 2).then(|| best_plane(&nominal));
+    if task.is_none() {
+        let chosen = match plane {
+            Some((best, _)) => best,
+            None => nominal.task,
+        };
+        nominal.task = chosen;
+        notes.push(format!(
+            "--task not given: {chosen} (the coordinates the chain's {} joints move the tip in)",
+            nominal.joints.len()
+        ));
+    }
+    let task = nominal.task;
+    // The FMUs rebuild exactly this chain: the locked values written out.
+    options.task = Some(task);
+    options.sub = nominal.resolved(&request.sub_chain);
+    if !nominal.locked.is_empty() {
+        notes.push(format!(
+            "locked: {}",
+            nominal
+                .locked
+                .iter()
+                .map(|(n, v)| format!("{n}={v}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
     let (true_text, truth) = match &request.plant_robot {
         Some(path) => {
-            let (text, truth) = read_robot(path, &request.tip, task)?;
+            let (text, truth) = read_robot(path, &options)?;
             check_same_structure(&nominal, &truth).map_err(|e| {
                 format!(
                     "--plant-robot {} does not have the structure of --robot {}: {e}",
@@ -74,26 +348,35 @@ pub fn plan(request: &RobotRequest) -> Result<Vec<PlannedFmu>, String> {
         tip: request.tip.clone(),
         task,
         urdf: true_text,
+        sub_chain: options.sub.clone(),
     };
     let controller = RobotResources {
         identifier: format!("{}Controller", request.name),
         tip: request.tip.clone(),
         task,
         urdf: nominal_text,
+        sub_chain: options.sub.clone(),
     };
+    let checked = |e: String| format!("{}: {e}; no FMU written", request.robot.display());
     let (controller_info, plant_info) = match n {
-        2 => (
-            robot_controller::model_info::<2>(&controller)?,
-            robot_plant::model_info::<2>(&plant)?,
-        ),
-        3 => (
-            robot_controller::model_info::<3>(&controller)?,
-            robot_plant::model_info::<3>(&plant)?,
-        ),
+        2 => {
+            check_rank(&controller.chain::<2>()?, plane).map_err(checked)?;
+            (
+                robot_controller::model_info::<2>(&controller)?,
+                robot_plant::model_info::<2>(&plant)?,
+            )
+        }
+        3 => {
+            check_rank(&controller.chain::<3>()?, None).map_err(checked)?;
+            (
+                robot_controller::model_info::<3>(&controller)?,
+                robot_plant::model_info::<3>(&plant)?,
+            )
+        }
         _ => {
             return Err(format!(
-                "{}: {n} moving joints; the FMU binaries are built for arms of 2 (task xy) \
-                 and 3 (task xyz) joints",
+                "{}: {n} moving joints; the FMU binaries are built for arms of 2 (task xy, xz, \
+                 yz) and 3 (task xyz) joints: name them with --joints",
                 request.robot.display()
             ))
         }
@@ -102,20 +385,26 @@ pub fn plan(request: &RobotRequest) -> Result<Vec<PlannedFmu>, String> {
         check_table(&info.variables, &info.enumerations)
             .map_err(|e| format!("{}: the variable table: {e}", resources.identifier))?;
     }
-    Ok(vec![
-        PlannedFmu {
-            info: controller_info,
-            crate_name: format!("robot{n}_controller"),
-            resources: controller.files(),
-            prose: "RobotController",
-        },
-        PlannedFmu {
-            info: plant_info,
-            crate_name: format!("robot{n}_plant"),
-            resources: plant.files(),
-            prose: "RobotPlant",
-        },
-    ])
+    let plant_path = request.plant_robot.as_deref().unwrap_or(&request.robot);
+    Ok((
+        vec![
+            PlannedFmu {
+                info: controller_info,
+                crate_name: format!("robot{n}_controller"),
+                resources: controller.files(),
+                prose: "RobotController",
+                chain_html: chain_html(&request.robot, &nominal, &options.sub.tip_offset),
+            },
+            PlannedFmu {
+                info: plant_info,
+                crate_name: format!("robot{n}_plant"),
+                resources: plant.files(),
+                prose: "RobotPlant",
+                chain_html: chain_html(plant_path, &truth, &options.sub.tip_offset),
+            },
+        ],
+        notes,
+    ))
 }
 
 const AXES: [&str; 3] = ["x", "y", "z"];

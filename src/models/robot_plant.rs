@@ -779,6 +779,7 @@ mod tests {
             tip: tip.into(),
             task,
             urdf: std::fs::read_to_string(path).unwrap(),
+            sub_chain: Default::default(),
         }
     }
 

@@ -8,13 +8,16 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::chain::{urdf, Chain, Task};
+use crate::chain::urdf::{self, ChainOptions, SubChain};
+use crate::chain::{Chain, Task};
 use crate::fmi2::package::ArchiveFile;
 
 /// `format` of `robot.json`.
 pub const ROBOT_FORMAT: &str = "adaptive-jacobian-fmu/robot";
-/// Bumped when `robot.json` changes incompatibly; other versions are refused.
-pub const ROBOT_FORMAT_VERSION: u32 = 1;
+/// Bumped when `robot.json` changes incompatibly; other versions are refused. Version 2
+/// added the sub-chain (`base`, `joints`, `lock`, `tip_offset`); a version-1 file (without
+/// them: the whole path from the root) is still read.
+pub const ROBOT_FORMAT_VERSION: u32 = 2;
 /// The file names inside `resources/`.
 pub const ROBOT_JSON: &str = "robot.json";
 pub const ROBOT_URDF: &str = "robot.urdf";
@@ -30,6 +33,9 @@ pub struct RobotResources {
     pub task: Task,
     /// The URDF text.
     pub urdf: String,
+    /// The part of the URDF that is the chain, every locked joint's value written out (the
+    /// packer's resolved choice, so that the FMU rebuilds exactly the chain it checked).
+    pub sub_chain: SubChain,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -40,6 +46,8 @@ struct RobotJson {
     urdf: String,
     tip: String,
     task: String,
+    #[serde(flatten)]
+    sub_chain: SubChain,
 }
 
 impl RobotResources {
@@ -50,9 +58,9 @@ impl RobotResources {
             .map_err(|e| format!("cannot read {}: {e}", json_path.display()))?;
         let json: RobotJson = serde_json::from_str(&text)
             .map_err(|e| format!("{}: not a robot description: {e}", json_path.display()))?;
-        if json.format != ROBOT_FORMAT || json.version != ROBOT_FORMAT_VERSION {
+        if json.format != ROBOT_FORMAT || !(1..=ROBOT_FORMAT_VERSION).contains(&json.version) {
             return Err(format!(
-                "{}: format {:?} version {}, expected {ROBOT_FORMAT:?} version \
+                "{}: format {:?} version {}, expected {ROBOT_FORMAT:?} version 1 to \
                  {ROBOT_FORMAT_VERSION}",
                 json_path.display(),
                 json.format,
@@ -78,6 +86,7 @@ impl RobotResources {
             tip: json.tip,
             task,
             urdf,
+            sub_chain: json.sub_chain,
         })
     }
 
@@ -90,6 +99,7 @@ impl RobotResources {
             urdf: ROBOT_URDF.into(),
             tip: self.tip.clone(),
             task: self.task.to_string(),
+            sub_chain: self.sub_chain.clone(),
         };
         let mut text = serde_json::to_string_pretty(&json).expect("plain data");
         text.push('\n');
@@ -105,9 +115,18 @@ impl RobotResources {
         ]
     }
 
+    /// How the chain is read from the URDF.
+    pub fn options(&self) -> ChainOptions {
+        ChainOptions {
+            tip: self.tip.clone(),
+            task: Some(self.task),
+            sub: self.sub_chain.clone(),
+        }
+    }
+
     /// The chain of N moving joints the URDF describes (errors name the element).
     pub fn chain<const N: usize>(&self) -> Result<Chain<N>, String> {
-        urdf::chain_from_str::<N>(&self.urdf, &self.tip, self.task).map_err(|e| e.to_string())
+        urdf::chain_from_str_with::<N>(&self.urdf, &self.options()).map_err(|e| e.to_string())
     }
 }
 
@@ -125,6 +144,7 @@ mod tests {
                 "/robots/planar_2r_paper.urdf"
             ))
             .unwrap(),
+            sub_chain: SubChain::default(),
         }
     }
 

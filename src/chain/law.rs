@@ -325,6 +325,29 @@ impl<const N: usize> RobotGains<N> {
                 }
             }
         }
+        // A kind whose every nominal entry is 0 (ROS-Industrial descriptions put each
+        // link's mass at its origin: every first moment 0) gets the scale of a uniform
+        // rod of the body's mass along its link, m_b l_b / 2 (first moments) and
+        // m_b l_b^2 / 12 (inertias), l_b = |d_(b+1)| (the reach / N where that is 0): the
+        // size the estimates must be able to reach, from the URDF alone.
+        let fallback = |k: usize| -> f64 {
+            (0..N)
+                .map(|b| {
+                    let l = chain.offset(b + 1).norm();
+                    let l = if l > 0.0 { l } else { reach / N as f64 };
+                    let m = chain.bodies[b].mass.max(0.0);
+                    match k {
+                        1 => m * l / 2.0,
+                        _ => m * l * l / 12.0,
+                    }
+                })
+                .fold(0.0, f64::max)
+        };
+        for k in 1..3 {
+            if kind_max[k] == 0.0 {
+                kind_max[k] = fallback(k);
+            }
+        }
         let gamma_d = Inertials::<N>::from_fn(|c, b| {
             if !structure.active[(c, b)] {
                 return 0.0;

@@ -1,4 +1,5 @@
-//! `chain-eval --urdf FILE --tip LINK --task xy|xyz [--gravity GX GY GZ]`: reads a JSON list of
+//! `chain-eval --urdf FILE --tip LINK --task xy|xz|yz|xyz [--gravity GX GY GZ] [--base LINK]
+//! [--joints A,B] [--lock NAME=VALUE,..] [--tip-offset x,y,z]` (the packer's sub-chain): reads a JSON list of
 //! states `[{"q": [..], "qd": [..], "qdd": [..], "tau": [..]}, ..]` on stdin and prints, as
 //! JSON with every f64 in full precision, the chain's parameters and for each state the
 //! quantities of `adaptive_jacobian_fmu::chain` (tip position, J, dJ/dt, M, C, g, RNEA,
@@ -16,7 +17,7 @@ use adaptive_jacobian_fmu::chain::kinematics::{
     forward_kinematics, jacobian, jacobian_constant_part, kinematic_regressor, task_position,
     tip_jacobian, tip_jacobian_time_derivative,
 };
-use adaptive_jacobian_fmu::chain::urdf::read_description_file;
+use adaptive_jacobian_fmu::chain::urdf::{read_description_file_with, ChainOptions, SubChain};
 use adaptive_jacobian_fmu::chain::{Chain, ChainData, Task};
 use nalgebra::{SMatrix, SVector, Vector3};
 use serde::Deserialize;
@@ -115,6 +116,7 @@ fn run() -> Result<Value, String> {
     let mut tip = None;
     let mut task = None;
     let mut gravity = None;
+    let mut sub = SubChain::default();
     let mut i = 0;
     while i < args.len() {
         let value = |k: usize| {
@@ -126,6 +128,22 @@ fn run() -> Result<Value, String> {
             "--urdf" => urdf = Some(value(1)?),
             "--tip" => tip = Some(value(1)?),
             "--task" => task = Some(value(1)?.parse::<Task>().map_err(|e| e.to_string())?),
+            "--base" => sub.base = Some(value(1)?),
+            "--joints" => sub.joints = Some(value(1)?.split(',').map(String::from).collect()),
+            "--lock" => {
+                for item in value(1)?.split(',') {
+                    let (name, v) = item.split_once('=').ok_or("--lock NAME=VALUE")?;
+                    let v = v.parse::<f64>().map_err(|e| format!("--lock {item}: {e}"))?;
+                    sub.lock.insert(name.to_string(), v);
+                }
+            }
+            "--tip-offset" => {
+                let v: Vec<f64> = value(1)?
+                    .split(',')
+                    .map(|c| c.parse::<f64>().map_err(|e| format!("--tip-offset: {e}")))
+                    .collect::<Result<_, _>>()?;
+                sub.tip_offset = v.try_into().map_err(|_| "--tip-offset x,y,z")?;
+            }
             "--gravity" => {
                 let g: Result<Vec<f64>, _> = (1..=3)
                     .map(|k| value(k)?.parse::<f64>().map_err(|e| e.to_string()))
@@ -146,7 +164,12 @@ fn run() -> Result<Value, String> {
         .read_to_string(&mut input)
         .map_err(|e| e.to_string())?;
     let states: Vec<State> = serde_json::from_str(&input).map_err(|e| format!("states: {e}"))?;
-    let description = read_description_file(std::path::Path::new(&urdf), &tip, task)
+    let options = ChainOptions {
+        tip,
+        task: Some(task),
+        sub,
+    };
+    let description = read_description_file_with(std::path::Path::new(&urdf), &options)
         .map_err(|e| e.to_string())?;
     macro_rules! with_n {
         ($($n:literal)*) => {

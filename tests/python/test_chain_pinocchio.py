@@ -101,7 +101,7 @@ def test_chain_matches_pinocchio(name):
 
 
 @pytest.mark.parametrize("urdf, tip, task, needle", [
-    ("tests/urdf/branch.urdf", "link2", "xy", "link 'link1' branches"),
+    ("tests/urdf/branch.urdf", "link1", "xy", "n = 1 moving joints"),
     ("tests/urdf/redundant_3r_planar.urdf", "tip", "xy", "n = 3 moving joints"),
     ("robots/puma560_3dof.urdf", "hand", "xyz", "tip link 'hand' is not in the description"),
 ])
@@ -110,3 +110,72 @@ def test_chain_eval_reports_bad_descriptions(urdf, tip, task, needle):
                          input="[]", capture_output=True, text=True)
     assert out.returncode == 1 and out.stdout == ""
     assert needle in out.stderr, out.stderr
+
+
+def _sub_chain_cases():
+    """Sub-chains of real descriptions (issue 19): (id, urdf, tip, task, joints, lock)."""
+    import sysconfig
+    from pathlib import Path
+
+    erd = Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix" / "share" / \
+        "example-robot-data" / "robots"
+    return [
+        ("ur5", erd / "ur_description/urdf/ur5_robot.urdf", "wrist_1_link", "xyz",
+         ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint"], {"wrist_1_joint": 0.4}),
+        ("panda", erd / "panda_description/urdf/panda.urdf", "panda_link5", "xyz",
+         ["panda_joint1", "panda_joint2", "panda_joint4"], {"panda_joint3": -0.3}),
+        ("pendulum-yz", erd / "double_pendulum_description/urdf/double_pendulum.urdf", "link2",
+         "yz", ["joint1", "joint2"], {}),
+        ("branch", REPO / "tests/urdf/branch.urdf", "link2", "xy", ["shoulder", "elbow"], {}),
+    ]
+
+
+@pytest.mark.parametrize("case", _sub_chain_cases(), ids=lambda c: c[0])
+def test_sub_chain_matches_pinocchios_reduced_model(case):
+    """A sub-chain (joints off the path and locked ones merged) against Pinocchio's
+    buildReducedModel of the whole URDF with the same joints locked at the same values (the
+    default rule off the path: 0, or the middle of the limits where 0 lies outside them):
+    the 10 parameters per body, tip, Jacobian rows of the task, M, g."""
+    _, urdf, tip, task, joints, lock = case
+    assert urdf.is_file(), f"{urdf}: pip install -r requirements.txt (example-robot-data)"
+    model = pin.buildModelFromUrdf(str(urdf))
+    q_ref = pin.neutral(model)
+    locked = []
+    for jid in range(1, model.njoints):
+        name = model.names[jid]
+        if name in joints:
+            continue
+        locked.append(jid)
+        i = model.joints[jid].idx_q
+        lo, hi = model.lowerPositionLimit[i], model.upperPositionLimit[i]
+        default = 0.5 * (lo + hi) if np.isfinite(lo + hi) and not lo <= 0 <= hi else 0.0
+        if model.joints[jid].nq == 1:
+            q_ref[i] = lock.get(name, default)
+    red = pin.buildReducedModel(model, locked, q_ref)
+    data = red.createData()
+    args = ["--joints", ",".join(joints)]
+    if lock:
+        args += ["--lock", ",".join(f"{k}={v}" for k, v in lock.items())]
+    rng = np.random.default_rng(19)
+    n = len(joints)
+    states = [{"q": rng.uniform(-1.5, 1.5, n).tolist(), "qd": rng.uniform(-2, 2, n).tolist(),
+               "qdd": [0.0] * n, "tau": [0.0] * n} for _ in range(10)]
+    out = subprocess.run([CHAIN_EVAL, "--urdf", urdf, "--tip", tip, "--task", task, *args],
+                         input=json.dumps(states), capture_output=True, text=True, check=True)
+    result = json.loads(out.stdout)
+    assert result["joints"] == joints
+    assert_close(np.asarray(result["phi_d"]),
+                 np.concatenate([red.inertias[i].toDynamicParameters()
+                                 for i in range(1, red.njoints)]), "phi_d")
+    rows = {"xy": [0, 1], "xz": [0, 2], "yz": [1, 2], "xyz": [0, 1, 2]}[task]
+    frame = red.getFrameId(tip)
+    for state, ours in zip(states, result["states"]):
+        q = np.asarray(state["q"])
+        pin.forwardKinematics(red, data, q)
+        pin.updateFramePlacements(red, data)
+        assert_close(ours["x"], data.oMf[frame].translation[rows], "task position")
+        j = pin.computeFrameJacobian(red, data, q, frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+        assert_close(ours["J"], j[rows], "task Jacobian")
+        mass = pin.crba(red, data, q)
+        assert_close(ours["M"], np.triu(mass) + np.triu(mass, 1).T, "M")
+        assert_close(ours["g"], pin.computeGeneralizedGravity(red, data, q), "g")

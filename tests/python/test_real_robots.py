@@ -211,18 +211,21 @@ def _closed_loop(fmu_dir, name, urdf, t_end=4.0):
 @pytest.mark.parametrize("name", list(PACKS))
 def test_real_arm_converges_against_a_perturbed_pinocchio_plant(packed, name):
     """The nominal home pose of the true (longer, heavier, loaded) arm puts its tip off the
-    controller's circle: |e(0)| is a few per cent of the reach. The law makes the task error
-    decay like exp(-alpha t) (alpha = 3 1/s) once s ~ 0; the bound asks for a tenth of
-    |e(0)| over the last second of 4 s (e^-9 would be 1e-4), and the error never above
-    twice |e(0)| plus the circle's radius (no divergence on the way)."""
+    controller's default circle (radius r = 0.05 of the reach): |e(0)| > 0. Converged: over
+    the last second of 4 s the RMS error is below a quarter of |e(0)| and below 5 % of r
+    (the adaptation is slow on purpose, Γk, Γd of docs/robot-controller.md, so a residual
+    of the model error remains; 5 % of r is 1-2 mm here), and it never exceeds
+    1.5 |e(0)| + r on the way (no divergence)."""
     urdf, _ = PACKS[name]
     e, h = _closed_loop(packed, name, urdf)
+    md = read_model_description(str(packed / f"{name}Controller.fmu"))
+    (radius,) = [float(v.start) for v in md.modelVariables if v.name == "circle_radius"]
     norm = np.linalg.norm(e, axis=1)
     e0 = norm[0]
     assert e0 > 1e-4, f"{name}: the perturbed arm starts on the circle (|e(0)| = {e0})"
     late = np.sqrt(np.mean(norm[-round(1.0 / h):] ** 2))
-    assert late < 0.1 * e0, (name, late, e0)
-    assert norm.max() < 2 * e0 + 0.1, (name, norm.max(), e0)
+    assert late < 0.25 * e0 and late < 0.05 * radius, (name, late, e0, radius)
+    assert norm.max() < 1.5 * e0 + radius, (name, norm.max(), e0, radius)
 
 
 def test_robot_json_records_the_chain(packed):

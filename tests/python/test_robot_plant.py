@@ -268,7 +268,7 @@ def test_plant_fmu_contents(name):
 
 BAD = [
     ("tests/urdf/loop.urdf", "link2", "xy", "link 'link2' closes a loop"),
-    ("tests/urdf/branch.urdf", "link2", "xy", "link 'link1' branches"),
+    ("tests/urdf/branch.urdf", "link1", "xy", "n = 1 moving joints"),
     ("tests/urdf/spherical.urdf", "link2", "xy", "joint 'elbow' has type 'spherical'"),
     ("tests/urdf/redundant_3r_planar.urdf", "tip", "xy", "n = 3 moving joints"),
     ("tests/urdf/zero_mass.urdf", "tip", "xy", "link2"),

@@ -1,5 +1,6 @@
 <?xml version="1.0"?>
-<!-- link1 has two child joints (elbow and gripper_arm): a tree, not a chain -->
+<!-- link1 has two child joints (elbow and gripper_arm): a tree; with tip link2 the
+     link link2b (behind gripper_arm, off the path) is merged into link1 at gripper_arm = 0 -->
 <robot name="branch">
   <link name="base_link"/>
   <link name="link1"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>

@@ -133,7 +133,9 @@ fn run() -> Result<Value, String> {
             "--lock" => {
                 for item in value(1)?.split(',') {
                     let (name, v) = item.split_once('=').ok_or("--lock NAME=VALUE")?;
-                    let v = v.parse::<f64>().map_err(|e| format!("--lock {item}: {e}"))?;
+                    let v = v
+                        .parse::<f64>()
+                        .map_err(|e| format!("--lock {item}: {e}"))?;
                     sub.lock.insert(name.to_string(), v);
                 }
             }

@@ -200,11 +200,13 @@ pub fn check_rank<const N: usize>(
     }
     let circle = default_circle(chain);
     let period = std::f64::consts::TAU / circle.rate.abs().max(1e-9);
-    const SAMPLES: usize = 64;
+    let l = reach(chain).max(1e-9);
+    const SAMPLES: usize = 128;
     for k in 1..=SAMPLES {
         let t = period * k as f64 / SAMPLES as f64;
         let xd = circle.sample(t).x;
-        for _ in 0..4 {
+        let before = q;
+        for _ in 0..8 {
             forward_kinematics(chain, &mut data, &q);
             let j = jacobian(&data);
             let Some(inv) = j.try_inverse() else { break };
@@ -212,6 +214,21 @@ pub fn check_rank<const N: usize>(
         }
         forward_kinematics(chain, &mut data, &q);
         let c = condition(&jacobian(&data));
+        let residual = (xd - task_position(&data)).norm();
+        // The circle moves the tip by 2 pi r / 128 between samples, about 0.0025 L: a joint
+        // step of 0.2 rad (or 0.2 L) means the path went through a singularity (a branch
+        // flip) or out of reach.
+        let jump = (q - before).amax();
+        if !residual.is_finite() || residual > 1e-6 * l || jump > 0.2 * l.max(1.0) {
+            return Err(format!(
+                "the default circle (radius {:.3} m through the home pose's tip, centre {:?}) \
+                 leaves the chain's reach or passes its boundary singularity at t = {t:.2} s \
+                 (the joints cannot follow it continuously): the FMUs' defaults would not \
+                 track; choose other --joints or --lock values, or another --tip",
+                circle.radius,
+                circle.center.as_slice()
+            ));
+        }
         if !c.is_finite() || c < RANK_MARGIN {
             return Err(format!(
                 "the task Jacobian becomes singular on the default circle (radius {:.3} m \

@@ -123,10 +123,11 @@ def _default_lock(model, jid):
     return 0.5 * (lo + hi) if np.isfinite(lo) and np.isfinite(hi) and not lo <= 0 <= hi else 0.0
 
 
-def _reduced_true_arm(urdf, robot):
+def _reduced_true_arm(urdf, robot, perturb=True):
     """Pinocchio's reduction of the URDF to the controlled joints (every other joint locked
-    at robot.json's value, or the default rule off the path), perturbed, with a task-point
-    frame; returns (model, frame id, controlled joint names)."""
+    at robot.json's value, or the default rule off the path), perturbed (unless not
+    `perturb`), with a task-point frame; returns (model, frame id, controlled joint
+    names)."""
     model = pin.buildModelFromUrdf(str(urdf))
     tip = model.getFrameId(robot["tip"])
     path = [model.names[j] for j in model.supports[model.frames[tip].parentJoint]][1:]
@@ -142,8 +143,8 @@ def _reduced_true_arm(urdf, robot):
         q_ref[model.joints[jid].idx_q] = lock.get(name, _default_lock(model, jid))
     red = pin.buildReducedModel(model, locked, q_ref)
     assert [red.names[j] for j in range(1, red.njoints)] == controlled
-    mass = sum(red.inertias[j].mass for j in range(1, red.njoints))
-    for j in range(1, red.njoints):
+    mass = sum(red.inertias[j].mass for j in range(1, red.njoints)) if perturb else 0.0
+    for j in range(1, red.njoints if perturb else 1):
         i = red.inertias[j]
         red.inertias[j] = pin.Inertia(1.2 * i.mass, i.lever, 1.2 * i.inertia)
         if j > 1:
@@ -152,18 +153,26 @@ def _reduced_true_arm(urdf, robot):
             red.jointPlacements[j] = p
     f = red.frames[red.getFrameId(robot["tip"])]
     point = f.placement * pin.SE3(np.eye(3), np.array(robot.get("tip_offset", [0, 0, 0]), float))
-    red.appendBodyToJoint(f.parentJoint, pin.Inertia.FromSphere(0.1 * mass, 0.03), point)
+    if perturb:
+        red.appendBodyToJoint(f.parentJoint, pin.Inertia.FromSphere(0.1 * mass, 0.03), point)
     fid = red.addFrame(pin.Frame("task_point", f.parentJoint, point, pin.FrameType.OP_FRAME))
     return red, fid, controlled
+
+
+class Diverged(RuntimeError):
+    def __init__(self, message, t):
+        super().__init__(message)
+        self.t = t
 
 
 ROWS = {"xy": [0, 1], "xz": [0, 2], "yz": [1, 2], "xyz": [0, 1, 2]}
 
 
-def _closed_loop(fmu_dir, name, urdf, t_end=4.0):
+def _closed_loop(fmu_dir, name, urdf, t_end=4.0, perturb=True, start_values=None):
+    """The controller FMU `name` against the Pinocchio plant; the errors e(t_k), the step."""
     ctrl_path = fmu_dir / f"{name}Controller.fmu"
     robot = json.loads(zipfile.ZipFile(ctrl_path).read("resources/robot.json"))
-    model, fid, controlled = _reduced_true_arm(urdf, robot)
+    model, fid, controlled = _reduced_true_arm(urdf, robot, perturb)
     data = model.createData()
     n = len(controlled)
     rows = ROWS[robot["task"]]
@@ -184,7 +193,7 @@ def _closed_loop(fmu_dir, name, urdf, t_end=4.0):
         j = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[:3][rows]
         return np.concatenate([q, v, x, j @ v])
 
-    ctrl = RobotControllerFMU(ctrl_path, n, {})
+    ctrl = RobotControllerFMU(ctrl_path, n, start_values or {})
     try:
         ctrl.set_plant_outputs(outputs(q, v))
         ctrl.initialize(0.0)
@@ -201,7 +210,8 @@ def _closed_loop(fmu_dir, name, urdf, t_end=4.0):
                 k4v = acc(q + dt * (v + 0.5 * dt * k2v), v + dt * k3v, tau)
                 q, v = (q + dt * (v + dt / 6 * (k1v + k2v + k3v)),
                         v + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v))
-            assert np.all(np.isfinite(q)), f"{name}: the plant diverged at t = {k * h}"
+            if not (np.all(np.isfinite(q)) and np.all(np.abs(v) < 1e3)):
+                raise Diverged(f"{name}: the plant diverged at t = {k * h:.3f} s", k * h)
     finally:
         ctrl.close()
     return np.array(errors), h

@@ -1,8 +1,10 @@
 """The robots of robots/robots.txt (the FMUs scripts/build-fmus builds from robots/), and a
 plant-side driver for their generated plant FMUs.
 
-`ROBOTS[name]` = Robot(name, urdf, tip, task, plant_urdf, n); the FMUs are
-target/fmu/<name>Controller.fmu and target/fmu/<name>Plant.fmu.
+`ROBOTS[name]` = Robot(name, urdf, tip, task, plant_urdf, options, n); the FMUs are
+target/fmu/<name>Controller.fmu and target/fmu/<name>Plant.fmu; `options` are the packer's
+sub-chain options (--joints, --lock, --base, --tip-offset) and `pinocchio_model(robot)` is
+Pinocchio's model of that chain.
 """
 
 import math
@@ -22,6 +24,7 @@ class Robot:
     tip: str
     task: str
     plant_urdf: Path  # the true arm (the plant's)
+    options: tuple = ()  # more packer options: the sub-chain (docs/robots-from-urdf.md)
 
     @property
     def n(self):
@@ -42,13 +45,49 @@ def read_manifest(path=ROBOTS_DIR / "robots.txt"):
         line = line.split("#", 1)[0].strip()
         if not line:
             continue
-        name, urdf, tip, task, plant = line.split()
+        name, urdf, tip, task, plant, *options = line.split()
         urdf = ROBOTS_DIR / urdf
-        robots[name] = Robot(name, urdf, tip, task, urdf if plant == "-" else ROBOTS_DIR / plant)
+        robots[name] = Robot(name, urdf, tip, task, urdf if plant == "-" else ROBOTS_DIR / plant,
+                             tuple(options))
     return robots
 
 
 ROBOTS = read_manifest()
+
+
+def option(robot, flag):
+    """The value of packer option `flag` (e.g. "--joints") of `robot`, or None."""
+    opts = list(robot.options)
+    return opts[opts.index(flag) + 1] if flag in opts else None
+
+
+def pinocchio_model(robot, urdf=None):
+    """Pinocchio's model of the robot's chain, from `urdf` (default: the plant's): the whole
+    URDF, or with --joints Pinocchio's buildReducedModel, every other joint locked at its
+    --lock value or, by the packer's rule, at 0 or the middle of its limits where 0 lies
+    outside them. Returns (model, data, id of the tip frame)."""
+    import numpy as np
+    import pinocchio as pin
+
+    model = pin.buildModelFromUrdf(str(urdf or robot.plant_urdf))
+    joints = option(robot, "--joints")
+    if joints:
+        joints = joints.split(",")
+        lock = dict((k, float(v)) for k, v in (item.split("=") for item in
+                    (option(robot, "--lock") or "").split(",") if item))
+        q_ref = pin.neutral(model)
+        locked = []
+        for jid in range(1, model.njoints):
+            if model.names[jid] in joints:
+                continue
+            locked.append(jid)
+            i = model.joints[jid].idx_q
+            lo, hi = model.lowerPositionLimit[i], model.upperPositionLimit[i]
+            default = 0.5 * (lo + hi) if np.isfinite(lo + hi) and not lo <= 0 <= hi else 0.0
+            if model.joints[jid].nq == 1:
+                q_ref[i] = lock.get(model.names[jid], default)
+        model = pin.buildReducedModel(model, locked, q_ref)
+    return model, model.createData(), model.getFrameId(robot.tip)
 
 
 def vector_names(name, n):

@@ -9,22 +9,28 @@ friction taken off the torque), Yk ϕk against J ζ. Agreement to 1e-10 relative
 
 import json
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
+from ajfmu.robots import Robot, pinocchio_model
 from conftest import REPO
 
 CHAIN_EVAL = REPO / "target" / "release" / "chain-eval"
 TOL = 1e-10
 STATES = 60
 
-# Every robot shipped in robots/, with its tip link and task.
+# Every robot shipped in robots/, with its tip link, task and controlled joints (None: every
+# moving joint on the path; else Pinocchio's buildReducedModel locks the others).
 ROBOTS = {
-    "planar_2r_paper.urdf": ("tool", "xy"),
-    "puma560_3dof.urdf": ("wrist", "xyz"),
-    "scara_3dof.urdf": ("tool", "xyz"),
+    "planar_2r_paper.urdf": ("tool", "xy", None),
+    "puma560_3dof.urdf": ("wrist", "xyz", None),
+    "scara_3dof.urdf": ("tool", "xyz", None),
+    "ur5_robot.urdf": ("wrist_1_link", "xyz",
+                       "shoulder_pan_joint,shoulder_lift_joint,elbow_joint"),
+    "panda.urdf": ("panda_link5", "xyz", "panda_joint1,panda_joint2,panda_joint4"),
 }
 
 
@@ -32,10 +38,10 @@ def test_every_robot_is_checked():
     assert sorted(p.name for p in (REPO / "robots").glob("*.urdf")) == sorted(ROBOTS)
 
 
-def chain_eval(urdf, tip, task, states):
+def chain_eval(urdf, tip, task, states, extra=()):
     assert CHAIN_EVAL.is_file(), f"{CHAIN_EVAL} is missing: build with scripts/build-fmus"
     out = subprocess.run(
-        [CHAIN_EVAL, "--urdf", urdf, "--tip", tip, "--task", task],
+        [CHAIN_EVAL, "--urdf", urdf, "--tip", tip, "--task", task, *extra],
         input=json.dumps(states), capture_output=True, text=True, check=True)
     return json.loads(out.stdout)
 
@@ -50,10 +56,11 @@ def assert_close(ours, reference, what):
 
 @pytest.mark.parametrize("name", sorted(ROBOTS))
 def test_chain_matches_pinocchio(name):
-    tip, task = ROBOTS[name]
+    tip, task, joints = ROBOTS[name]
     urdf = str(REPO / "robots" / name)
-    model = pin.buildModelFromUrdf(urdf)
-    data = model.createData()
+    extra = ("--joints", joints) if joints else ()
+    robot = Robot(name, Path(urdf), tip, task, Path(urdf), extra)
+    model, data, _ = pinocchio_model(robot)
     n = model.nv
     rng = np.random.default_rng(20260512)
     states = [
@@ -63,7 +70,7 @@ def test_chain_matches_pinocchio(name):
          "qdd": rng.uniform(-10, 10, n).tolist(),
          "tau": rng.uniform(-20, 20, n).tolist()}
         for _ in range(STATES)]
-    result = chain_eval(urdf, tip, task, states)
+    result = chain_eval(urdf, tip, task, states, extra)
     assert result["n"] == n
     assert result["joints"] == [model.names[i] for i in range(1, model.njoints)]
     frame = model.getFrameId(tip)

@@ -255,3 +255,50 @@ def test_robot_json_records_the_chain(packed):
     with zipfile.ZipFile(packed / "PendulumController.fmu") as z:
         robot = json.loads(z.read("resources/robot.json"))
     assert robot["task"] == "yz" and robot["tip_offset"] == [0.0, 0.0, 0.2]
+
+
+def _link(name, mass, inertia):
+    return (f'<link name="{name}"><inertial><origin xyz="0 0 0"/><mass value="{mass}"/>'
+            f'<inertia ixx="{inertia}" ixy="0" ixz="0" iyy="{inertia}" iyz="0" '
+            f'izz="{inertia}"/></inertial></link>')
+
+
+# A PUMA-like arm written the ROS-Industrial way: every link's mass at its origin (every
+# nominal first moment 0), a light wrist.
+ROSI = f"""<robot name="rosi"><link name="base_link"/>{_link("l1", 10, 0.3)}{_link("l2", 8, 0.2)}
+{_link("l3", 1.0, 0.005)}<link name="tool0"/>
+<joint name="j1" type="revolute"><parent link="base_link"/><child link="l1"/>
+  <origin xyz="0 0 0.6"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="100" velocity="2"/></joint>
+<joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+  <origin xyz="0 0.2 0"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="100" velocity="2"/></joint>
+<joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/>
+  <origin xyz="0.43 0 0"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="100" velocity="2"/></joint>
+<joint name="t" type="fixed"><parent link="l3"/><child link="tool0"/><origin xyz="0.25 0 0"/></joint>
+</robot>"""
+
+
+@pytest.mark.slow
+def test_gain_rule_for_zero_first_moments(tmp_path):
+    """With every nominal first moment 0 the gain rule scales the first moments' Γd by a
+    uniform rod along each link, 0.1 max_b m_b l_b / 2 (docs/robots-from-urdf.md), here
+    0.1 * 8 kg * 0.43 m / 2: the default gains track the default circle on the nominal arm.
+    The old fallback, a scale of 1 kg m (Γd 1 / (0.1 * 1.72)^2 = 34 times larger), diverges
+    within half a second on the same loop: the test can tell the rules apart."""
+    urdf = tmp_path / "rosi.urdf"
+    urdf.write_text(ROSI)
+    r = _pack(tmp_path, urdf, ["--tip", "tool0"], "Rosi")
+    assert r.returncode == 0, r.stderr
+    md = read_model_description(str(tmp_path / "RosiController.fmu"))
+    starts = {v.name: v.start for v in md.modelVariables}
+    assert all(float(starts[f"phi_d_hat0_first_moment[{i}]"]) == 0.0 for i in range(1, 7))
+    (radius,) = [float(starts["circle_radius"])]
+    e, h = _closed_loop(tmp_path, "Rosi", urdf, t_end=4.0, perturb=False)
+    norm = np.linalg.norm(e, axis=1)
+    late = np.sqrt(np.mean(norm[-round(1.0 / h):] ** 2))
+    assert late < 0.05 * radius and norm.max() < radius, (late, norm.max(), radius)
+    rod = 0.1 * 8 * 0.43 / 2
+    old = {f"Gamma_d_first_moment[{i}]": float(starts[f"Gamma_d_first_moment[{i}]"]) / rod ** 2
+           for i in range(1, 7)}
+    with pytest.raises(Diverged) as diverged:
+        _closed_loop(tmp_path, "Rosi", urdf, t_end=1.0, perturb=False, start_values=old)
+    assert diverged.value.t < 0.5

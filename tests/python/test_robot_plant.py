@@ -21,7 +21,7 @@ import pinocchio as pin
 import pytest
 
 from ajfmu import cases, cosim
-from ajfmu.robots import ROBOTS, RobotPlantFMU
+from ajfmu.robots import ROBOTS, RobotPlantFMU, pinocchio_model
 from conftest import REPO
 
 PACKER = REPO / "target" / "release" / "package-fmus"
@@ -62,12 +62,13 @@ def _initial_state(robot):
     q0 = [0.4, -0.7, 0.9][:n]
     if robot.name == "Scara3":
         q0[2] = -0.1  # the quill (prismatic, m)
+    if robot.name == "Panda3":
+        q0[2] = -0.9  # panda_joint4 lies in [-3.07, -0.07]
     return q0, [0.5, -0.3, 0.2][:n]
 
 
 def _pin_model(robot):
-    model = pin.buildModelFromUrdf(str(robot.plant_urdf))
-    return model, model.createData(), model.getFrameId(robot.tip)
+    return pinocchio_model(robot)  # the whole URDF, or Pinocchio's reduction to --joints
 
 
 def _pin_rk4(model, data, q, v, tau, h, damping):

@@ -66,6 +66,87 @@ const PLATFORMS: &[Platform] = &[
     },
 ];
 
+/// The binaries embedded at build time (`AJFMU_EMBED=DIR cargo install --path .`, build.rs):
+/// `EMBEDDED_BINARIES` (platform, crate, stripped bytes), `EMBEDDED_THIRD_PARTY`.
+mod embedded {
+    include!(concat!(env!("OUT_DIR"), "/embedded.rs"));
+}
+
+/// The prose of each FMU's documentation (docs/fmu/<name>.html), compiled in.
+fn prose(name: &str) -> std::io::Result<&'static str> {
+    Ok(match name {
+        "AdaptiveJacobianController" => {
+            include_str!("../../docs/fmu/AdaptiveJacobianController.html")
+        }
+        "PlanarArmPlant" => include_str!("../../docs/fmu/PlanarArmPlant.html"),
+        "NullController" => include_str!("../../docs/fmu/NullController.html"),
+        "RobotController" => include_str!("../../docs/fmu/RobotController.html"),
+        "RobotPlant" => include_str!("../../docs/fmu/RobotPlant.html"),
+        other => {
+            return Err(io_error(format!(
+                "docs/fmu/{other}.html: no such documentation (every FMU needs its documentation)"
+            )))
+        }
+    })
+}
+
+/// The FMU binary of `crate_name` for `platform`: the embedded one (already stripped), or
+/// the build in target/ stripped now.
+fn binary(
+    target: &Path,
+    profile: &str,
+    platform: &Platform,
+    crate_name: &str,
+    id: &str,
+) -> std::io::Result<Vec<u8>> {
+    if let Some((_, _, bytes)) = embedded::EMBEDDED_BINARIES
+        .iter()
+        .find(|(p, c, _)| *p == platform.name && *c == crate_name)
+    {
+        return Ok(bytes.to_vec());
+    }
+    if !embedded::EMBEDDED_BINARIES.is_empty() {
+        return Err(io_error(format!(
+            "this package-fmus carries no {} binary of {crate_name} (it was built with \
+             AJFMU_EMBED from a folder without it): choose --platforms among those it carries",
+            platform.name
+        )));
+    }
+    stripped_binary(target, profile, platform, crate_name, id)
+}
+
+/// Every cdylib crate (the paper's FMUs and the robot binaries), for `--stage`.
+const ALL_CRATES: &[&str] = &[
+    "adaptive_jacobian_controller",
+    "planar_arm_plant",
+    "null_fmu",
+    "robot2_controller",
+    "robot3_controller",
+    "robot2_plant",
+    "robot3_plant",
+];
+
+/// `--stage DIR`: the stripped binaries (`DIR/<platform>/<crate>.<ext>`, debug info in
+/// target/fmu-debug/) and THIRD-PARTY.txt that `AJFMU_EMBED=DIR` compiles into the packer.
+fn stage(
+    dir: &Path,
+    root: &Path,
+    target: &Path,
+    profile: &str,
+    platforms: &[&Platform],
+) -> std::io::Result<()> {
+    for p in platforms {
+        let out = dir.join(p.name);
+        std::fs::create_dir_all(&out)?;
+        for name in ALL_CRATES {
+            let bytes = stripped_binary(target, profile, p, name, name)?;
+            std::fs::write(out.join(format!("{name}.{}", p.extension)), bytes)?;
+        }
+    }
+    std::fs::write(dir.join("THIRD-PARTY.txt"), third_party(root)?)?;
+    Ok(())
+}
+
 /// The cdylib crates of the controller, plant and null FMUs.
 const CRATES: &[&str] = &[
     "adaptive_jacobian_controller",
@@ -205,18 +286,12 @@ fn pack(
             &xml,
         )?;
     }
-    let prose_path = root.join("docs").join("fmu").join(format!("{id}.html"));
-    let prose = std::fs::read_to_string(&prose_path).map_err(|e| {
-        io_error(format!(
-            "{}: {e} (every FMU needs its documentation)",
-            prose_path.display()
-        ))
-    })?;
+    let prose = prose(id)?;
     let mut files = Vec::new();
     for p in platforms {
         files.push(ArchiveFile {
             path: format!("binaries/{}/{id}.{}", p.name, p.extension),
-            contents: stripped_binary(target, profile, p, crate_name, id)?,
+            contents: binary(target, profile, p, crate_name, id)?,
         });
     }
     let names: Vec<&str> = platforms.iter().map(|p| p.name).collect();
@@ -240,7 +315,6 @@ fn pack(
 #[allow(clippy::too_many_arguments)]
 fn pack_robot(
     plans: &[PlannedFmu],
-    root: &Path,
     target: &Path,
     profile: &str,
     out: &Path,
@@ -250,18 +324,13 @@ fn pack_robot(
     let mut archives = Vec::new();
     for plan in plans {
         let id = &*plan.info.identifier;
-        let prose_path = root
-            .join("docs")
-            .join("fmu")
-            .join(format!("{}.html", plan.prose));
-        let mut prose = std::fs::read_to_string(&prose_path)
-            .map_err(|e| io_error(format!("{}: {e}", prose_path.display())))?;
+        let mut prose = prose(plan.prose)?.to_string();
         prose.push_str(&plan.chain_html);
         let mut files = Vec::new();
         for p in platforms {
             files.push(ArchiveFile {
                 path: format!("binaries/{}/{id}.{}", p.name, p.extension),
-                contents: stripped_binary(target, profile, p, &plan.crate_name, id)?,
+                contents: binary(target, profile, p, &plan.crate_name, id)?,
             });
         }
         let names: Vec<&str> = platforms.iter().map(|p| p.name).collect();
@@ -322,12 +391,28 @@ fn check_ssp(path: &Path) -> ! {
 fn main() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let mut profile = "fmu-release".to_string();
-    let mut out = root.join("target").join("fmu");
-    let mut platform_names = "linux64,win64".to_string();
-    let mut ssp_out = root
-        .join("target")
-        .join("ssp")
-        .join(format!("{}.ssp", ssp::SYSTEM_NAME));
+    // An installed packer (binaries embedded) writes to the working directory; the one of
+    // the source tree to its target/fmu (scripts/build-fmus).
+    let installed = !embedded::EMBEDDED_BINARIES.is_empty();
+    let mut out = if installed {
+        PathBuf::from(".")
+    } else {
+        root.join("target").join("fmu")
+    };
+    let mut platform_names = if installed {
+        let mut names: Vec<&str> = embedded::EMBEDDED_BINARIES.iter().map(|b| b.0).collect();
+        names.dedup();
+        names.join(",")
+    } else {
+        "linux64,win64".to_string()
+    };
+    let mut ssp_out = if installed {
+        PathBuf::from(".")
+    } else {
+        root.join("target").join("ssp")
+    }
+    .join(format!("{}.ssp", ssp::SYSTEM_NAME));
+    let mut stage_dir: Option<PathBuf> = None;
     let mut write_descriptions = false;
     let mut robot: Option<RobotRequest> = None;
     fn robot_request(robot: &mut Option<RobotRequest>) -> &mut RobotRequest {
@@ -342,6 +427,9 @@ fn main() {
             "--ssp-out" => ssp_out = PathBuf::from(args.next().expect("--ssp-out needs a value")),
             "--check-ssp" => check_ssp(Path::new(&args.next().expect("--check-ssp needs a file"))),
             "--write-descriptions" => write_descriptions = true,
+            "--stage" => {
+                stage_dir = Some(PathBuf::from(args.next().expect("--stage needs a folder")))
+            }
             "--robot" => {
                 robot_request(&mut robot).robot =
                     PathBuf::from(args.next().expect("--robot needs a URDF file"))
@@ -413,13 +501,27 @@ fn main() {
     });
     let target =
         std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), PathBuf::from);
+    if let Some(dir) = stage_dir {
+        match stage(&dir, &root, &target, &profile, &platforms) {
+            Ok(()) => println!("staged {}", dir.display()),
+            Err(e) => {
+                eprintln!("package-fmus: --stage: {e}");
+                std::process::exit(1);
+            }
+        }
+        return;
+    }
     let licenses = (|| -> std::io::Result<Vec<ArchiveFile>> {
         let mut files = Vec::new();
         for name in LICENSE_FILES {
-            let contents = if *name == "THIRD-PARTY.txt" {
-                third_party(&root)?.into_bytes()
-            } else {
-                std::fs::read(root.join(name))?
+            let contents = match *name {
+                "THIRD-PARTY.txt" => match embedded::EMBEDDED_THIRD_PARTY {
+                    Some(text) => text.as_bytes().to_vec(),
+                    None => third_party(&root)?.into_bytes(),
+                },
+                "LICENSE-MIT" => include_bytes!("../../LICENSE-MIT").to_vec(),
+                "LICENSE-APACHE" => include_bytes!("../../LICENSE-APACHE").to_vec(),
+                other => std::fs::read(root.join(other))?,
             };
             files.push(ArchiveFile {
                 path: format!("documentation/licenses/{name}"),
@@ -433,9 +535,7 @@ fn main() {
         std::process::exit(1);
     });
     if let Some(plans) = robot_plans {
-        match pack_robot(
-            &plans, &root, &target, &profile, &out, &platforms, &licenses,
-        ) {
+        match pack_robot(&plans, &target, &profile, &out, &platforms, &licenses) {
             Ok(written) => written
                 .iter()
                 .for_each(|f| println!("wrote {}", f.display())),

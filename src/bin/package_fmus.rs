@@ -25,6 +25,12 @@
 //! law can control (and a structural mismatch of TRUE.urdf) is an error naming the element,
 //! and no FMU is written.
 //!
+//! Installed (issue 19, docs/robots-from-urdf.md): `package-fmus --stage DIR` writes the
+//! stripped binaries of every FMU crate and THIRD-PARTY.txt to DIR; a packer built with
+//! `AJFMU_EMBED=DIR` (build.rs) carries them, writes to the working directory by default and
+//! needs neither the source tree nor cargo nor objcopy. The documentation prose and the
+//! licences are compiled into every build.
+//!
 //! `package-fmus --check-ssp FILE.ssp` checks an SSP archive's SSD and parameter sets
 //! against its FMUs (exit status 1 and one line per problem if any). After the FMUs the
 //! packer writes the closed loop as an SSP (default `target/ssp/PlanarArmTracking.ssp`,
@@ -297,7 +303,7 @@ fn pack(
     let names: Vec<&str> = platforms.iter().map(|p| p.name).collect();
     files.push(ArchiveFile {
         path: "documentation/index.html".into(),
-        contents: index_html(info, &prose, &names).into_bytes(),
+        contents: index_html(info, prose, &names).into_bytes(),
     });
     for l in licenses {
         files.push(ArchiveFile {

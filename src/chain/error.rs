@@ -13,20 +13,15 @@ pub enum ChainError {
     MalformedXml { message: String },
     /// A joint names a link that the description does not declare.
     UnknownLink { joint: String, link: String },
-    /// A link is the child of more than one joint, or the joints form a cycle.
+    /// A link is the child of more than one joint, or the joints form a cycle. (A link with
+    /// several child joints is fine: the links off the path are merged, issue 19.)
     Loop { link: String },
-    /// A link is the parent of more than one joint: a tree, not a serial chain.
-    Branch { link: String, joints: Vec<String> },
-    /// More than one link has no parent joint (the description is not connected).
-    MultipleRoots { links: Vec<String> },
     /// A joint type other than revolute, continuous, prismatic or fixed.
     UnsupportedJoint { joint: String, kind: String },
     /// A moving joint with a zero axis.
     ZeroAxis { joint: String },
     /// The tip link is not in the description.
     MissingTip { link: String },
-    /// A moving joint lies beyond the tip link: it would not move the tip.
-    JointBeyondTip { joint: String, tip: String },
     /// The number of moving joints n differs from the task dimension m (the law inverts Ĵ);
     /// `task: None`: no task given and n is neither 2 nor 3.
     DofMismatch {
@@ -87,17 +82,7 @@ impl fmt::Display for ChainError {
             Self::Loop { link } => write!(
                 f,
                 "link '{link}' closes a loop (it is the child of more than one joint, or a \
-                 joint cycle passes through it); only serial chains are supported"
-            ),
-            Self::Branch { link, joints } => write!(
-                f,
-                "link '{link}' branches into joints {}; only serial chains are supported",
-                quoted(joints)
-            ),
-            Self::MultipleRoots { links } => write!(
-                f,
-                "links {} have no parent joint; the description must be one connected chain",
-                quoted(links)
+                 joint cycle passes through it); a URDF must be a tree"
             ),
             Self::UnsupportedJoint { joint, kind } => write!(
                 f,
@@ -108,10 +93,6 @@ impl fmt::Display for ChainError {
             Self::MissingTip { link } => {
                 write!(f, "tip link '{link}' is not in the description")
             }
-            Self::JointBeyondTip { joint, tip } => write!(
-                f,
-                "moving joint '{joint}' lies beyond the tip link '{tip}' and would not move it"
-            ),
             Self::DofMismatch {
                 task: Some(task),
                 joints,

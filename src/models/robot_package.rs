@@ -4,6 +4,12 @@
 //! be the nominal arm with other numbers (offsets, inertias, friction), never another
 //! chain, since the controller's parametrization (ϕk, ϕd, one actuator gain per joint) is
 //! built from the nominal description.
+//!
+//! Issue 19: the request names a sub-chain of the URDF ([`SubChain`]: `--base`, `--joints`,
+//! `--lock`, `--tip-offset`) and optionally the task (suggested from the chain's motion when
+//! not given); [`check_rank`] refuses a task Jacobian without a margin at the home pose or
+//! along the default circle; the FMUs' robot.json stores the resolved sub-chain, and their
+//! documentation a paragraph on the chain (docs/robots-from-urdf.md).
 
 use std::path::{Path, PathBuf};
 

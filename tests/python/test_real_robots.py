@@ -217,7 +217,6 @@ def _closed_loop(fmu_dir, name, urdf, t_end=4.0, perturb=True, start_values=None
     return np.array(errors), h
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("name", list(PACKS))
 def test_real_arm_converges_against_a_perturbed_pinocchio_plant(packed, name):
     """The nominal home pose of the true (longer, heavier, loaded) arm puts its tip off the
@@ -277,7 +276,6 @@ ROSI = f"""<robot name="rosi"><link name="base_link"/>{_link("l1", 10, 0.3)}{_li
 </robot>"""
 
 
-@pytest.mark.slow
 def test_gain_rule_for_zero_first_moments(tmp_path):
     """With every nominal first moment 0 the gain rule scales the first moments' Γd by a
     uniform rod along each link, 0.1 max_b m_b l_b / 2 (docs/robots-from-urdf.md), here

@@ -47,6 +47,7 @@ fn robot(file: &str, tip: &str) -> RobotResources {
         )
         .unwrap(),
         phi_k_uncertainty: adaptive_jacobian_fmu::chain::defaults::DEFAULT_PHI_K_UNCERTAINTY,
+        sub_chain: Default::default(),
     }
 }
 

@@ -49,6 +49,7 @@ fn steps_allocate_nothing(urdf: &str, tip: &str) {
         )
         .unwrap(),
         phi_k_uncertainty: adaptive_jacobian_fmu::chain::defaults::DEFAULT_PHI_K_UNCERTAINTY,
+        sub_chain: Default::default(),
     };
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir(dir.path().join("resources")).unwrap();

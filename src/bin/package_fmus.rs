@@ -16,8 +16,10 @@
 //! `docs/fmu/<id>.html`; `documentation/licenses/` gets LICENSE-MIT, LICENSE-APACHE and
 //! THIRD-PARTY.txt (the crates linked into the binaries, from `cargo tree`).
 //!
-//! `package-fmus --robot ROBOT.urdf --tip LINK --task xy|xyz --name NAME
-//! [--plant-robot TRUE.urdf] [--phi-k-uncertainty U]` writes instead the two FMUs of one robot (issue 12),
+//! `package-fmus --robot ROBOT.urdf --tip LINK [--task xy|xz|yz|xyz] --name NAME
+//! [--plant-robot TRUE.urdf] [--base LINK] [--joints A,B,C] [--lock NAME=VALUE,..]
+//! [--tip-offset x,y,z] [--phi-k-uncertainty U] [--ssp]` writes instead the two FMUs of one
+//! robot (issues 12, 19, 22; the sub-chain options: docs/robots-from-urdf.md),
 //! `<NAME>Controller.fmu` (from ROBOT.urdf, the nominal arm) and `<NAME>Plant.fmu` (from
 //! TRUE.urdf, default ROBOT.urdf), each with the per-N binary (`robot<N>_controller`,
 //! `robot<N>_plant`) renamed to its modelIdentifier, `resources/robot.urdf` and
@@ -25,6 +27,12 @@
 //! robot's interface. A description that cannot be read or does not describe an arm the
 //! law can control (and a structural mismatch of TRUE.urdf) is an error naming the element,
 //! and no FMU is written.
+//!
+//! Installed (issue 19, docs/robots-from-urdf.md): `package-fmus --stage DIR` writes the
+//! stripped binaries of every FMU crate and THIRD-PARTY.txt to DIR; a packer built with
+//! `AJFMU_EMBED=DIR` (build.rs) carries them, writes to the working directory by default and
+//! needs neither the source tree nor cargo nor objcopy. The documentation prose and the
+//! licences are compiled into every build.
 //!
 //! `package-fmus --check-ssp FILE.ssp` checks an SSP archive's SSD and parameter sets
 //! against its FMUs (exit status 1 and one line per problem if any). After the FMUs the
@@ -75,6 +83,87 @@ const HOST_LINUX64: Platform = Platform {
     extension: "so",
     objcopy: "objcopy",
 };
+
+/// The binaries embedded at build time (`AJFMU_EMBED=DIR cargo install --path .`, build.rs):
+/// `EMBEDDED_BINARIES` (platform, crate, stripped bytes), `EMBEDDED_THIRD_PARTY`.
+mod embedded {
+    include!(concat!(env!("OUT_DIR"), "/embedded.rs"));
+}
+
+/// The prose of each FMU's documentation (docs/fmu/<name>.html), compiled in.
+fn prose(name: &str) -> std::io::Result<&'static str> {
+    Ok(match name {
+        "AdaptiveJacobianController" => {
+            include_str!("../../docs/fmu/AdaptiveJacobianController.html")
+        }
+        "PlanarArmPlant" => include_str!("../../docs/fmu/PlanarArmPlant.html"),
+        "NullController" => include_str!("../../docs/fmu/NullController.html"),
+        "RobotController" => include_str!("../../docs/fmu/RobotController.html"),
+        "RobotPlant" => include_str!("../../docs/fmu/RobotPlant.html"),
+        other => {
+            return Err(io_error(format!(
+                "docs/fmu/{other}.html: no such documentation (every FMU needs its documentation)"
+            )))
+        }
+    })
+}
+
+/// The FMU binary of `crate_name` for `platform`: the embedded one (already stripped), or
+/// the build in target/ stripped now.
+fn binary(
+    target: &Path,
+    profile: &str,
+    platform: &Platform,
+    crate_name: &str,
+    id: &str,
+) -> std::io::Result<Vec<u8>> {
+    if let Some((_, _, bytes)) = embedded::EMBEDDED_BINARIES
+        .iter()
+        .find(|(p, c, _)| *p == platform.name && *c == crate_name)
+    {
+        return Ok(bytes.to_vec());
+    }
+    if !embedded::EMBEDDED_BINARIES.is_empty() {
+        return Err(io_error(format!(
+            "this package-fmus carries no {} binary of {crate_name} (it was built with \
+             AJFMU_EMBED from a folder without it): choose --platforms among those it carries",
+            platform.name
+        )));
+    }
+    stripped_binary(target, profile, platform, crate_name, id)
+}
+
+/// Every cdylib crate (the paper's FMUs and the robot binaries), for `--stage`.
+const ALL_CRATES: &[&str] = &[
+    "adaptive_jacobian_controller",
+    "planar_arm_plant",
+    "null_fmu",
+    "robot2_controller",
+    "robot3_controller",
+    "robot2_plant",
+    "robot3_plant",
+];
+
+/// `--stage DIR`: the stripped binaries (`DIR/<platform>/<crate>.<ext>`, debug info in
+/// target/fmu-debug/) and THIRD-PARTY.txt that `AJFMU_EMBED=DIR` compiles into the packer.
+fn stage(
+    dir: &Path,
+    root: &Path,
+    target: &Path,
+    profile: &str,
+    platforms: &[&Platform],
+) -> std::io::Result<()> {
+    for p in platforms {
+        let out = dir.join(p.name);
+        std::fs::create_dir_all(&out)?;
+        for name in ALL_CRATES {
+            let bytes = stripped_binary(target, profile, p, name, name)?;
+            std::fs::write(out.join(format!("{name}.{}", p.extension)), bytes)?;
+        }
+    }
+    std::fs::write(dir.join("THIRD-PARTY.txt"), third_party(root)?)?;
+    Ok(())
+}
 
 /// The cdylib crates of the controller, plant and null FMUs.
 const CRATES: &[&str] = &[
@@ -215,24 +304,18 @@ fn pack(
             &xml,
         )?;
     }
-    let prose_path = root.join("docs").join("fmu").join(format!("{id}.html"));
-    let prose = std::fs::read_to_string(&prose_path).map_err(|e| {
-        io_error(format!(
-            "{}: {e} (every FMU needs its documentation)",
-            prose_path.display()
-        ))
-    })?;
+    let prose = prose(id)?;
     let mut files = Vec::new();
     for p in platforms {
         files.push(ArchiveFile {
             path: format!("binaries/{}/{id}.{}", p.name, p.extension),
-            contents: stripped_binary(target, profile, p, crate_name, id)?,
+            contents: binary(target, profile, p, crate_name, id)?,
         });
     }
     let names: Vec<&str> = platforms.iter().map(|p| p.name).collect();
     files.push(ArchiveFile {
         path: "documentation/index.html".into(),
-        contents: index_html(info, &prose, &names).into_bytes(),
+        contents: index_html(info, prose, &names).into_bytes(),
     });
     for l in licenses {
         files.push(ArchiveFile {
@@ -250,7 +333,6 @@ fn pack(
 #[allow(clippy::too_many_arguments)]
 fn pack_robot(
     plans: &[PlannedFmu],
-    root: &Path,
     target: &Path,
     profile: &str,
     out: &Path,
@@ -260,17 +342,13 @@ fn pack_robot(
     let mut archives = Vec::new();
     for plan in plans {
         let id = &*plan.info.identifier;
-        let prose_path = root
-            .join("docs")
-            .join("fmu")
-            .join(format!("{}.html", plan.prose));
-        let prose = std::fs::read_to_string(&prose_path)
-            .map_err(|e| io_error(format!("{}: {e}", prose_path.display())))?;
+        let mut prose = prose(plan.prose)?.to_string();
+        prose.push_str(&plan.chain_html);
         let mut files = Vec::new();
         for p in platforms {
             files.push(ArchiveFile {
                 path: format!("binaries/{}/{id}.{}", p.name, p.extension),
-                contents: stripped_binary(target, profile, p, &plan.crate_name, id)?,
+                contents: binary(target, profile, p, &plan.crate_name, id)?,
             });
         }
         let names: Vec<&str> = platforms.iter().map(|p| p.name).collect();
@@ -335,11 +413,29 @@ fn check_ssp(path: &Path) -> ! {
 fn main() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let mut profile = "fmu-release".to_string();
-    let mut out = root.join("target").join("fmu");
-    let mut platform_names = "linux64,win64".to_string();
-    let ssp_dir = root.join("target").join("ssp");
+    // An installed packer (binaries embedded) writes to the working directory; the one of
+    // the source tree to its target/fmu (scripts/build-fmus).
+    let installed = !embedded::EMBEDDED_BINARIES.is_empty();
+    let mut out = if installed {
+        PathBuf::from(".")
+    } else {
+        root.join("target").join("fmu")
+    };
+    let mut platform_names = if installed {
+        let mut names: Vec<&str> = embedded::EMBEDDED_BINARIES.iter().map(|b| b.0).collect();
+        names.dedup();
+        names.join(",")
+    } else {
+        "linux64,win64".to_string()
+    };
+    let ssp_dir = if installed {
+        PathBuf::from(".")
+    } else {
+        root.join("target").join("ssp")
+    };
     let mut ssp_out: Option<PathBuf> = None;
     let mut robot_ssp = false;
+    let mut stage_dir: Option<PathBuf> = None;
     let mut write_descriptions = false;
     let mut host = false;
     let mut robot: Option<RobotRequest> = None;
@@ -359,6 +455,9 @@ fn main() {
             "--check-ssp" => check_ssp(Path::new(&args.next().expect("--check-ssp needs a file"))),
             "--write-descriptions" => write_descriptions = true,
             "--host" => host = true,
+            "--stage" => {
+                stage_dir = Some(PathBuf::from(args.next().expect("--stage needs a folder")))
+            }
             "--robot" => {
                 robot_request(&mut robot).robot =
                     PathBuf::from(args.next().expect("--robot needs a URDF file"))
@@ -369,7 +468,26 @@ fn main() {
                 ))
             }
             "--tip" => robot_request(&mut robot).tip = args.next().expect("--tip needs a link"),
-            "--task" => robot_request(&mut robot).task = args.next().expect("--task needs xy|xyz"),
+            "--task" => {
+                robot_request(&mut robot).task = args.next().expect("--task needs xy|xz|yz|xyz")
+            }
+            "--base" => {
+                robot_request(&mut robot).sub_chain.base =
+                    Some(args.next().expect("--base needs a link"))
+            }
+            "--joints" | "--lock" | "--tip-offset" => {
+                let value = args.next().unwrap_or_else(|| panic!("{arg} needs a value"));
+                let r = robot_request(&mut robot);
+                let parsed = match arg.as_str() {
+                    "--joints" => r.set_joints(&value),
+                    "--lock" => r.add_locks(&value),
+                    _ => r.set_tip_offset(&value),
+                };
+                if let Err(e) = parsed {
+                    eprintln!("package-fmus: {e}");
+                    std::process::exit(2);
+                }
+            }
             "--name" => robot_request(&mut robot).name = args.next().expect("--name needs a name"),
             "--phi-k-uncertainty" => {
                 let value = args.next().expect("--phi-k-uncertainty needs a number");
@@ -417,28 +535,39 @@ fn main() {
             );
             std::process::exit(2);
         }
-        let plans = robot_package::plan(&request).unwrap_or_else(|e| {
+        let (plans, notes) = robot_package::plan(&request).unwrap_or_else(|e| {
+            let e = e.trim_end_matches("; no FMU written");
             eprintln!("package-fmus: {e}; no FMU written");
             std::process::exit(1);
         });
-        match robot_package::default_notes(&request) {
-            Ok(notes) => notes.iter().for_each(|n| println!("default: {n}")),
-            Err(e) => {
-                eprintln!("package-fmus: {e}; no FMU written");
-                std::process::exit(1);
-            }
+        for note in notes {
+            println!("package-fmus: {note}");
         }
         plans
     });
     let target =
         std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), PathBuf::from);
+    if let Some(dir) = stage_dir {
+        match stage(&dir, &root, &target, &profile, &platforms) {
+            Ok(()) => println!("staged {}", dir.display()),
+            Err(e) => {
+                eprintln!("package-fmus: --stage: {e}");
+                std::process::exit(1);
+            }
+        }
+        return;
+    }
     let licenses = (|| -> std::io::Result<Vec<ArchiveFile>> {
         let mut files = Vec::new();
         for name in LICENSE_FILES {
-            let contents = if *name == "THIRD-PARTY.txt" {
-                third_party(&root)?.into_bytes()
-            } else {
-                std::fs::read(root.join(name))?
+            let contents = match *name {
+                "THIRD-PARTY.txt" => match embedded::EMBEDDED_THIRD_PARTY {
+                    Some(text) => text.as_bytes().to_vec(),
+                    None => third_party(&root)?.into_bytes(),
+                },
+                "LICENSE-MIT" => include_bytes!("../../LICENSE-MIT").to_vec(),
+                "LICENSE-APACHE" => include_bytes!("../../LICENSE-APACHE").to_vec(),
+                other => std::fs::read(root.join(other))?,
             };
             files.push(ArchiveFile {
                 path: format!("documentation/licenses/{name}"),
@@ -452,9 +581,7 @@ fn main() {
         std::process::exit(1);
     });
     if let Some(plans) = robot_plans {
-        match pack_robot(
-            &plans, &root, &target, &profile, &out, &platforms, &licenses,
-        ) {
+        match pack_robot(&plans, &target, &profile, &out, &platforms, &licenses) {
             Ok(written) => written
                 .iter()
                 .for_each(|f| println!("wrote {}", f.display())),

@@ -136,6 +136,7 @@ mod tests {
                 task,
                 urdf: text.clone(),
                 phi_k_uncertainty: crate::chain::defaults::DEFAULT_PHI_K_UNCERTAINTY,
+                sub_chain: Default::default(),
             };
             let (c, p) = match n {
                 2 => (

@@ -34,6 +34,7 @@ fn resources(file: &str, tip: &str, task: Task, identifier: &str) -> RobotResour
         )
         .unwrap(),
         phi_k_uncertainty: crate::chain::defaults::DEFAULT_PHI_K_UNCERTAINTY,
+        sub_chain: Default::default(),
     }
 }
 

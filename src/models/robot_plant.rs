@@ -929,6 +929,7 @@ mod tests {
             task,
             urdf: std::fs::read_to_string(path).unwrap(),
             phi_k_uncertainty: crate::chain::defaults::DEFAULT_PHI_K_UNCERTAINTY,
+            sub_chain: Default::default(),
         }
     }
 

@@ -452,6 +452,7 @@ mod tests {
             task: Task::Xyz,
             urdf: urdf.clone(),
             phi_k_uncertainty: crate::chain::defaults::DEFAULT_PHI_K_UNCERTAINTY,
+            sub_chain: Default::default(),
         };
         let c = robot_controller::model_info::<3>(&resources("Puma3Controller")).unwrap();
         let p = robot_plant::model_info::<3>(&resources("Puma3Plant")).unwrap();

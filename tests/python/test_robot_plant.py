@@ -22,7 +22,7 @@ import pytest
 
 from ajfmu import cases, cosim
 from ajfmu.robot_loops import PAPER_PLANT_OFF
-from ajfmu.robots import ROBOTS, RobotPlantFMU
+from ajfmu.robots import ROBOTS, RobotPlantFMU, pinocchio_model
 from conftest import REPO
 
 PACKER = REPO / "target" / "release" / "package-fmus"
@@ -67,12 +67,13 @@ def _initial_state(robot):
     q0 = [0.4, -0.7, 0.9][:n]
     if robot.name == "Scara3":
         q0[2] = -0.1  # the quill (prismatic, m)
+    if robot.name == "Panda3":
+        q0[2] = -0.9  # panda_joint4 lies in [-3.07, -0.07]
     return q0, [0.5, -0.3, 0.2][:n]
 
 
 def _pin_model(robot):
-    model = pin.buildModelFromUrdf(str(robot.plant_urdf))
-    return model, model.createData(), model.getFrameId(robot.tip)
+    return pinocchio_model(robot)  # the whole URDF, or Pinocchio's reduction to --joints
 
 
 def _pin_rk4(model, data, q, v, tau, h, damping):
@@ -278,7 +279,7 @@ def test_plant_fmu_contents(name):
 
 BAD = [
     ("tests/urdf/loop.urdf", "link2", "xy", "link 'link2' closes a loop"),
-    ("tests/urdf/branch.urdf", "link2", "xy", "link 'link1' branches"),
+    ("tests/urdf/branch.urdf", "link1", "xy", "n = 1 moving joints"),
     ("tests/urdf/spherical.urdf", "link2", "xy", "joint 'elbow' has type 'spherical'"),
     ("tests/urdf/redundant_3r_planar.urdf", "tip", "xy", "n = 3 moving joints"),
     ("tests/urdf/zero_mass.urdf", "tip", "xy", "link2"),

@@ -3,8 +3,8 @@
 //! Run 0 of the spec is run once with its exchanged values recorded. Then, in each
 //! round, side by side: (1) the whole run as the runner does it (`simulate`); (2) the
 //! controller alone, a fresh instance fed the recorded plant outputs with the same calls
-//! the runner makes per step (set 8, fmi2DoStep, get u and ϕ̂k); (3) the plant alone, fed
-//! the recorded u (set 2, fmi2DoStep, get 8). (1) - (2) - (3) is what the master adds:
+//! the runner makes per step (set the measurements, fmi2DoStep, get u and ϕ̂k); (3) the
+//! plant alone, fed the recorded u (set u, fmi2DoStep, get the measurements). (1) - (2) - (3) is what the master adds:
 //! the coupling, the metrics, the extra get of e at the samples. Prints JSON on stdout.
 
 use std::time::Instant;
@@ -15,14 +15,14 @@ use crate::spec::{Run, Spec};
 
 /// Times `slave` (initialized) stepping once per element of `inputs` with the calls the
 /// runner makes per step: set the inputs, fmi2DoStep, get the outputs.
-fn replay<const I: usize, const O: usize>(
+fn replay(
     slave: &mut Slave,
-    input_vrs: &[u32; I],
-    output_vrs: &[u32; O],
+    input_vrs: &[u32],
+    output_vrs: &[u32],
     h: f64,
-    inputs: &[[f64; I]],
+    inputs: &[Vec<f64>],
 ) -> Result<f64, Refused> {
-    let mut out = [0.0; O];
+    let mut out = vec![0.0; output_vrs.len()];
     let start = Instant::now();
     for (k, values) in inputs.iter().enumerate() {
         slave.set_real(input_vrs, values)?;
@@ -74,17 +74,27 @@ pub fn bench(
     c: &LoadedFmu,
     p: &LoadedFmu,
     ports: &Ports,
+    noisy: &[(usize, f64)],
     rounds: usize,
 ) -> Result<String, String> {
     let mut trace = Trace::default();
-    let o = sim::simulate(spec, run, c, p, ports, None, Some(&mut trace));
+    let o = sim::simulate(
+        spec,
+        run,
+        c,
+        p,
+        ports,
+        noisy.to_vec(),
+        None,
+        Some(&mut trace),
+    );
     if let Some(m) = o.message {
         return Err(format!("the benchmark run must reach T: {m}"));
     }
     let fail = |e: Refused| format!("replay refused: {e:?}");
     let mut rows = Vec::new();
     for _ in 0..rounds {
-        let o = sim::simulate(spec, run, c, p, ports, None, None);
+        let o = sim::simulate(spec, run, c, p, ports, noisy.to_vec(), None, None);
         let ctrl = replay_alone(Component::Controller, run, c, p, ports, &trace).map_err(fail)?;
         let plant = replay_alone(Component::Plant, run, c, p, ports, &trace).map_err(fail)?;
         rows.push(format!(

@@ -12,15 +12,21 @@ use std::path::{Path, PathBuf};
 
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
-use fmi::fmi2::Fmi2Error;
+use fmi::fmi2::{Fmi2Error, Fmi2Res};
 use fmi::traits::{FmiImport, FmiInstance};
-
-use crate::spec::SetValue;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Component {
     Controller,
     Plant,
+}
+
+/// A value to set on an FMU (what a spec key resolves to, runner/src/spec.rs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SetValue {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -46,6 +52,8 @@ pub struct Variable {
 pub struct ModelVariables {
     pub model_name: String,
     by_name: HashMap<String, Variable>,
+    /// The names in the order of the modelDescription.xml.
+    names: Vec<String>,
 }
 
 impl ModelVariables {
@@ -54,6 +62,7 @@ impl ModelVariables {
         let root = doc.root_element();
         let model_name = root.attribute("modelName").unwrap_or("?").to_string();
         let mut by_name = HashMap::new();
+        let mut names = Vec::new();
         for sv in root
             .descendants()
             .filter(|n| n.has_tag_name("ScalarVariable"))
@@ -85,6 +94,7 @@ impl ModelVariables {
                     })
                     .transpose()
             };
+            names.push(name.to_string());
             by_name.insert(
                 name.to_string(),
                 Variable {
@@ -104,11 +114,31 @@ impl ModelVariables {
         Ok(ModelVariables {
             model_name,
             by_name,
+            names,
         })
     }
 
     pub fn get(&self, name: &str) -> Option<&Variable> {
         self.by_name.get(name)
+    }
+
+    /// The variables in the order of the modelDescription.xml.
+    pub fn in_order(&self) -> impl Iterator<Item = (&str, &Variable)> {
+        self.names.iter().map(|n| (n.as_str(), &self.by_name[n]))
+    }
+
+    /// The length of the array `base[1]`, `base[2]`, ... (0 if there is no `base[1]`).
+    pub fn array_len(&self, base: &str) -> usize {
+        (1..)
+            .take_while(|i| self.by_name.contains_key(&format!("{base}[{i}]")))
+            .count()
+    }
+
+    /// The value references of the Real array `base[1..len]`.
+    pub fn real_array(&self, base: &str, len: usize) -> Result<Vec<u32>, String> {
+        (1..=len)
+            .map(|i| self.real_vr(&format!("{base}[{i}]")))
+            .collect()
     }
 
     /// The value reference of a Real variable the master couples.
@@ -118,14 +148,6 @@ impl ModelVariables {
             Some(_) => Err(format!("{}: {name} is not a Real", self.model_name)),
             None => Err(format!("{} has no variable {name}", self.model_name)),
         }
-    }
-
-    pub fn real_vrs<const N: usize>(&self, names: [&str; N]) -> Result<[u32; N], String> {
-        let mut out = [0; N];
-        for (o, n) in out.iter_mut().zip(names) {
-            *o = self.real_vr(n)?;
-        }
-        Ok(out)
     }
 }
 
@@ -231,10 +253,11 @@ impl Slave {
         }
     }
 
+    /// fmi2DoStep(t, h); Ok(true) if it returned fmi2Warning.
     #[inline]
-    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Refused> {
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<bool, Refused> {
         match CoSimulation::do_step(&self.instance, t, h, true) {
-            Ok(_) => Ok(()),
+            Ok(r) => Ok(matches!(r, Fmi2Res::Warning)),
             Err(e) => Err(Refused::Step {
                 t,
                 message: format!("{}: fmi2DoStep({t}, {h}): {e}", self.name),

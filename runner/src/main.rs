@@ -3,7 +3,9 @@
 //!     ajfmu-run SPEC.json [--runs IDS] [--out FILE.csv] [--series DIR]
 //!               [--list | --header | --check | --serve]
 //!
-//! Loads the two packaged FMUs named by the spec through the `fmi` crate (each unzipped
+//! Any controller and plant pair (the paper's or a generated one), coupled by variable
+//! name (runner/src/sim.rs). Loads the two packaged FMUs named by the spec through the
+//! `fmi` crate (each unzipped
 //! once per process), checks every key of the spec against their modelDescription.xml
 //! (refused before any run, naming the key), then runs the runs in id order, one fresh
 //! pair of instances per run, and writes one CSV row per run (header first) to FILE.csv
@@ -11,7 +13,8 @@
 //! `diverged_at` and the next run goes on.
 //!
 //! - `--runs 0,4,7-9`: only these run ids (what `scripts/sweep` sends as a batch);
-//! - `--series DIR`: also DIR/run-<id>.csv, the 1 ms samples (t, θ, x, e, u, ϕ̂k, det Ĵ);
+//! - `--series DIR`: also DIR/run-<id>.csv, the 1 ms samples (t, θ, x, e, u, ϕ̂k, det Ĵ,
+//!   σmin(Ĵ));
 //! - `--list`: the run table (`run` and the key columns) without running;
 //! - `--header`: the CSV header of the output (what `scripts/sweep` expects);
 //! - `--check`: validate the spec and exit;
@@ -118,20 +121,34 @@ fn run(args: &Args) -> Result<(), String> {
     let spec = Spec::parse(&text).map_err(|e| format!("{}: {e}", args.spec.display()))?;
     let controller = LoadedFmu::load(&spec.controller)?;
     let plant = LoadedFmu::load(&spec.plant)?;
-    let ports = sim::Ports::new(&controller, &plant)?;
+    let ports = sim::Ports::new(&controller, &plant, &spec)
+        .map_err(|e| format!("{}: {e}", args.spec.display()))?;
     let runs = spec
         .runs(&controller.variables, &plant.variables)
+        .map_err(|e| format!("{}: {e}", args.spec.display()))?;
+    let noisy = runs
+        .iter()
+        .map(|r| ports.check_run(r))
+        .collect::<Result<Vec<_>, _>>()
         .map_err(|e| format!("{}: {e}", args.spec.display()))?;
     if args.check {
         eprintln!("{}: {} runs, valid", args.spec.display(), runs.len());
         return Ok(());
     }
     if args.header {
-        println!("{}", sim::header(&spec));
+        println!("{}", sim::header(&spec, &ports));
         return Ok(());
     }
     if let Some(rounds) = args.bench {
-        let json = bench::bench(&spec, &runs[0], &controller, &plant, &ports, rounds)?;
+        let json = bench::bench(
+            &spec,
+            &runs[0],
+            &controller,
+            &plant,
+            &ports,
+            &noisy[0],
+            rounds,
+        )?;
         println!("{json}");
         return Ok(());
     }
@@ -159,7 +176,7 @@ fn run(args: &Args) -> Result<(), String> {
     if let Some(dir) = &args.series {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
-    writeln!(out, "{}", sim::header(&spec)).map_err(write_err)?;
+    writeln!(out, "{}", sim::header(&spec, &ports)).map_err(write_err)?;
     out.flush().map_err(write_err)?;
     let batch = Batch {
         spec: &spec,
@@ -167,6 +184,7 @@ fn run(args: &Args) -> Result<(), String> {
         controller: &controller,
         plant: &plant,
         ports: &ports,
+        noisy: &noisy,
         series: args.series.as_deref(),
     };
     if !args.serve {
@@ -194,6 +212,8 @@ struct Batch<'a> {
     controller: &'a LoadedFmu,
     plant: &'a LoadedFmu,
     ports: &'a sim::Ports,
+    /// Per run: the measurements its noise applies to ([`sim::Ports::check_run`]).
+    noisy: &'a [Vec<(usize, f64)>],
     series: Option<&'a std::path::Path>,
 }
 
@@ -203,13 +223,16 @@ impl Batch<'_> {
         let write_err = |e: std::io::Error| format!("cannot write the output: {e}");
         for &id in ids {
             let r = &self.runs[id];
-            let mut series = self.series.map(|_| format!("{}\n", sim::SERIES_HEADER));
+            let mut series = self
+                .series
+                .map(|_| format!("{}\n", self.ports.series_header()));
             let outcome = sim::simulate(
                 self.spec,
                 r,
                 self.controller,
                 self.plant,
                 self.ports,
+                self.noisy[id].clone(),
                 series.as_mut(),
                 None,
             );
@@ -220,7 +243,7 @@ impl Batch<'_> {
                 let path = dir.join(format!("run-{id}.csv"));
                 std::fs::write(&path, s).map_err(|e| format!("{}: {e}", path.display()))?;
             }
-            writeln!(out, "{}", sim::row(r, &outcome)).map_err(write_err)?;
+            writeln!(out, "{}", sim::row(r, self.ports, &outcome)).map_err(write_err)?;
             out.flush().map_err(write_err)?;
         }
         Ok(())

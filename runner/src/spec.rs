@@ -16,11 +16,29 @@
 //! `<component>.<variable name>` and is checked against the component's
 //! modelDescription.xml (name, causality, type, declared min/max) before any run.
 //!
-//! Two keys of `grid` and `cases` are the master's, not a component's: `h` (the
-//! communication step) and `T` (the end time) of that run, each overriding the top-level
-//! value; every run's h must divide its T and `record_dt`. `windows`, a list of [a, b]
-//! (seconds), adds the RMSE of e over the samples in [a, b] to the output
-//! (runner/src/sim.rs).
+//! The spec names the two FMUs, so the same format serves the paper's pair and every
+//! generated one (`target/fmu/<Name>Controller.fmu`, `<Name>Plant.fmu`): the runner
+//! couples them by name (runner/src/sim.rs, `Ports`).
+//!
+//! Some keys are the master's, not a component's; each may be given at the top level
+//! (for every run) and as a key of `grid` or `cases` (overriding it for those runs), never
+//! in `base`:
+//! - `h` (the communication step) and `T` (the end time); every run's h must divide its
+//!   T and `record_dt`;
+//! - `noise.<output>` (top level: `"noise": {"<output>": sd}`): the controller gets each
+//!   element of the plant output `<output>` (e.g. `x`, the measured task position) plus
+//!   seeded Gaussian noise of standard deviation sd (default: none);
+//! - `noise_seed`: the seed of that noise, an integer >= 0 (default 1); a run's noise
+//!   depends on its seed only, not on its id or batch;
+//! - `delay_steps`: every measurement reaches the controller that many communication
+//!   steps late (default 0; the first measurement is repeated at the start);
+//! - `kt_from_plant`: true: before each controller step the master sets the controller's
+//!   `step_check_KT` to the plant's scheduled KT(t) (its parameters KT0, KT1, KT2, t_KT1,
+//!   t_KT2), the master that knows KT of the online step-size check (docs/design.md).
+//!
+//! `windows`, a list of [a, b] (seconds), adds the RMSE of e over the samples in [a, b]
+//! to the output; `track`, a list of `"<component>.<variable>"` (Real), adds the min and
+//! max of each over the run, read after every step of its component (runner/src/sim.rs).
 
 use std::collections::HashSet;
 use std::path::PathBuf;
@@ -29,6 +47,7 @@ use serde_json::{Number, Value};
 
 use crate::json::Json;
 
+pub use crate::fmu::SetValue;
 use crate::fmu::{Component, ModelVariables, VarType};
 
 /// How the master couples the two FMUs.
@@ -51,13 +70,6 @@ pub struct Setting {
     pub value: SetValue,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum SetValue {
-    Real(f64),
-    Integer(i32),
-    Boolean(bool),
-}
-
 /// One run: its id, the values of the grid and case keys (in column order) as they are
 /// written, and every setting (base, grid, case) in the order they are applied.
 #[derive(Clone, Debug)]
@@ -71,6 +83,56 @@ pub struct Run {
     pub steps: usize,
     /// Samples every `record_every` steps (record_dt / h).
     pub record_every: usize,
+    /// The master's measurement model and KT schedule for this run.
+    pub master: MasterOptions,
+}
+
+/// The master's options of a run (the module doc).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MasterOptions {
+    /// (plant output base name, standard deviation) of the measurement noise.
+    pub noise: Vec<(String, f64)>,
+    pub noise_seed: u64,
+    pub delay_steps: usize,
+    pub kt_from_plant: bool,
+}
+
+impl Default for MasterOptions {
+    fn default() -> Self {
+        MasterOptions {
+            noise: Vec::new(),
+            noise_seed: 1,
+            delay_steps: 0,
+            kt_from_plant: false,
+        }
+    }
+}
+
+impl MasterOptions {
+    /// Whether the controller gets other measurements than the plant's outputs.
+    pub fn alters_measurements(&self) -> bool {
+        self.delay_steps > 0 || self.noise.iter().any(|(_, sd)| *sd > 0.0)
+    }
+
+    fn apply(&mut self, option: &MasterOption) {
+        match option {
+            MasterOption::Noise(name, sd) => match self.noise.iter_mut().find(|(n, _)| n == name) {
+                Some(entry) => entry.1 = *sd,
+                None => self.noise.push((name.clone(), *sd)),
+            },
+            MasterOption::Seed(s) => self.noise_seed = *s,
+            MasterOption::Delay(d) => self.delay_steps = *d,
+            MasterOption::KtFromPlant(b) => self.kt_from_plant = *b,
+        }
+    }
+}
+
+/// A Real variable whose min and max over the run the output reports (`track`).
+#[derive(Clone, Debug)]
+pub struct Tracked {
+    pub key: String,
+    pub component: Component,
+    pub value_reference: u32,
 }
 
 /// A resolved grid or case value: a setting of a component, or the master's h or T.
@@ -79,10 +141,61 @@ enum Resolved {
     Fmu(Setting),
     Step(f64),
     End(f64),
+    Master(MasterOption),
 }
 
-/// The keys of the master (not of a component) that a grid or case may hold.
-const MASTER_KEYS: [&str; 2] = ["h", "T"];
+#[derive(Clone, Debug, PartialEq)]
+enum MasterOption {
+    Noise(String, f64),
+    Seed(u64),
+    Delay(usize),
+    KtFromPlant(bool),
+}
+
+/// The keys of the master (not of a component) that a grid or case may hold (and
+/// `noise.<output>`).
+const MASTER_KEYS: [&str; 5] = ["h", "T", "noise_seed", "delay_steps", "kt_from_plant"];
+
+fn is_master_key(key: &str) -> bool {
+    MASTER_KEYS.contains(&key) || key.starts_with("noise.")
+}
+
+/// A master option's value, checked.
+fn master_option(key: &str, value: &Value) -> Result<MasterOption, String> {
+    let count = || {
+        value
+            .as_u64()
+            .ok_or_else(|| format!("\"{key}\" = {value} must be an integer >= 0"))
+    };
+    match key {
+        "noise_seed" => Ok(MasterOption::Seed(count()?)),
+        "delay_steps" => {
+            let d = count()?;
+            usize::try_from(d)
+                .ok()
+                .filter(|d| *d <= 1_000_000)
+                .map(MasterOption::Delay)
+                .ok_or_else(|| format!("\"{key}\" = {value} is too large"))
+        }
+        "kt_from_plant" => value
+            .as_bool()
+            .map(MasterOption::KtFromPlant)
+            .ok_or_else(|| format!("\"{key}\" = {value} must be true or false")),
+        _ => {
+            let name = key.strip_prefix("noise.").unwrap_or_default();
+            if name.is_empty() || name.contains(['.', '[', ']']) {
+                return Err(format!(
+                    "\"{key}\": noise keys are \"noise.<plant output>\", e.g. \"noise.x\""
+                ));
+            }
+            value
+                .as_f64()
+                .filter(|x| x.is_finite() && *x >= 0.0)
+                .map(|sd| MasterOption::Noise(name.to_string(), sd))
+                .ok_or_else(|| format!("\"{key}\" = {value} must be a standard deviation >= 0"))
+        }
+    }
+}
 
 #[derive(Debug)]
 pub struct Spec {
@@ -97,12 +210,16 @@ pub struct Spec {
     pub windows: Vec<(f64, f64)>,
     /// The grid keys then the case keys: the key columns of the output.
     pub key_names: Vec<String>,
+    /// The master options given at the top level (each run's: [`Run::master`]).
+    pub master: MasterOptions,
+    /// The `track` keys, in their order.
+    pub track: Vec<String>,
     base: Vec<(String, Value)>,
     grid: Vec<(String, Vec<Value>)>,
     cases: Vec<Vec<(String, Value)>>,
 }
 
-const TOP_LEVEL: [&str; 10] = [
+const TOP_LEVEL: [&str; 15] = [
     "controller",
     "plant",
     "h",
@@ -113,6 +230,11 @@ const TOP_LEVEL: [&str; 10] = [
     "grid",
     "cases",
     "windows",
+    "noise",
+    "noise_seed",
+    "delay_steps",
+    "kt_from_plant",
+    "track",
 ];
 
 fn number(obj: &Json, key: &str, default: Option<f64>) -> Result<f64, String> {
@@ -206,8 +328,34 @@ impl Spec {
             }
             Some(w) => return Err(format!("\"windows\" = {w} must be a list of [a, b]")),
         }
+        let mut master = MasterOptions::default();
+        for key in ["noise_seed", "delay_steps", "kt_from_plant"] {
+            if let Some(v) = obj.get(key) {
+                master.apply(&master_option(key, &v.to_value())?);
+            }
+        }
+        for (name, sd) in members(obj.get("noise"), "\"noise\"")? {
+            master.apply(&master_option(&format!("noise.{name}"), &sd)?);
+        }
+        let mut track = Vec::new();
+        match obj.get("track").map(Json::to_value) {
+            None => {}
+            Some(Value::Array(list)) => {
+                for k in list {
+                    match k.as_str() {
+                        Some(k) if !track.iter().any(|t| t == k) => track.push(k.to_string()),
+                        _ => {
+                            return Err(format!(
+                                "\"track\": {k} must be a \"<component>.<variable>\" (once)"
+                            ))
+                        }
+                    }
+                }
+            }
+            Some(t) => return Err(format!("\"track\" = {t} must be a list of keys")),
+        }
         let base = members(obj.get("base"), "\"base\"")?;
-        if let Some((key, _)) = base.iter().find(|(k, _)| MASTER_KEYS.contains(&k.as_str())) {
+        if let Some((key, _)) = base.iter().find(|(k, _)| is_master_key(k)) {
             return Err(format!(
                 "base: \"{key}\" is the master's: give it at the top level of the spec"
             ));
@@ -249,10 +397,35 @@ impl Spec {
             record_dt,
             windows,
             key_names,
+            master,
+            track,
             base,
             grid,
             cases,
         })
+    }
+
+    /// The `track` keys resolved against the FMUs' variables (Real variables only).
+    pub fn tracked(
+        &self,
+        controller: &ModelVariables,
+        plant: &ModelVariables,
+    ) -> Result<Vec<Tracked>, String> {
+        self.track
+            .iter()
+            .map(|key| {
+                let (component, vars, name) =
+                    component_of(key, controller, plant).map_err(|e| format!("track: {e}"))?;
+                let value_reference = vars
+                    .real_vr(name)
+                    .map_err(|e| format!("track: \"{key}\": {e}"))?;
+                Ok(Tracked {
+                    key: key.clone(),
+                    component,
+                    value_reference,
+                })
+            })
+            .collect()
     }
 
     /// Number of runs: product of the grid sizes times the number of cases.
@@ -318,10 +491,12 @@ impl Spec {
                 let mut settings = base.clone();
                 let mut key_values = vec![String::new(); self.key_names.len()];
                 let (mut h, mut t_end) = (self.h, self.t_end);
+                let mut master = self.master.clone();
                 let mut apply = |r: &Resolved| match r {
                     Resolved::Fmu(s) => settings.push(s.clone()),
                     Resolved::Step(x) => h = *x,
                     Resolved::End(x) => t_end = *x,
+                    Resolved::Master(o) => master.apply(o),
                 };
                 for (column, (d, values)) in digits.iter().zip(&grid).enumerate() {
                     apply(&values[*d].0);
@@ -343,6 +518,7 @@ impl Spec {
                     h,
                     steps,
                     record_every,
+                    master,
                 });
             }
         }
@@ -357,6 +533,12 @@ fn resolve_key(
     controller: &ModelVariables,
     plant: &ModelVariables,
 ) -> Result<(Resolved, String), String> {
+    if is_master_key(key) && key != "h" && key != "T" {
+        return Ok((
+            Resolved::Master(master_option(key, value)?),
+            value.to_string(),
+        ));
+    }
     if MASTER_KEYS.contains(&key) {
         let x = value
             .as_f64()
@@ -372,6 +554,21 @@ fn resolve_key(
     resolve(key, value, controller, plant).map(|(s, text)| (Resolved::Fmu(s), text))
 }
 
+/// The component, its variables and the variable name of `<component>.<variable>`.
+fn component_of<'a, 'k>(
+    key: &'k str,
+    controller: &'a ModelVariables,
+    plant: &'a ModelVariables,
+) -> Result<(Component, &'a ModelVariables, &'k str), String> {
+    match key.split_once('.') {
+        Some(("controller", name)) => Ok((Component::Controller, controller, name)),
+        Some(("plant", name)) => Ok((Component::Plant, plant, name)),
+        _ => Err(format!(
+            "key \"{key}\" must be \"controller.<variable>\" or \"plant.<variable>\""
+        )),
+    }
+}
+
 /// `<component>.<variable>` = value, checked against the component's variables.
 fn resolve(
     key: &str,
@@ -379,19 +576,7 @@ fn resolve(
     controller: &ModelVariables,
     plant: &ModelVariables,
 ) -> Result<(Setting, String), String> {
-    let (component, name) = match key.split_once('.') {
-        Some(("controller", name)) => (Component::Controller, name),
-        Some(("plant", name)) => (Component::Plant, name),
-        _ => {
-            return Err(format!(
-                "key \"{key}\" must be \"controller.<variable>\" or \"plant.<variable>\""
-            ))
-        }
-    };
-    let vars = match component {
-        Component::Controller => controller,
-        Component::Plant => plant,
-    };
+    let (component, vars, name) = component_of(key, controller, plant)?;
     let var = vars
         .get(name)
         .ok_or_else(|| format!("\"{key}\": {} has no variable \"{name}\"", vars.model_name))?;

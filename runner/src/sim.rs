@@ -53,8 +53,11 @@
 //!   (the σmin of the Ĵ it inverted at t_k); empty if it has none;
 //! - `warning_steps`: the number of fmi2DoStep calls (both FMUs) that returned
 //!   fmi2Warning;
-//! - per `track` key: `min_<key>`, `max_<key>`, over the values read after every step of
-//!   its component (empty if there was none).
+//! - per `track` key: `min_<key>`, `max_<key>` over the values read after every step of
+//!   its component (empty if there was none), `t_min_<key>` the t of that step at the
+//!   min, per window [a, b] `min_<key>_<a>_<b>` over the steps with a - 1e-9 <= t <= b +
+//!   1e-9 (empty if none), and with `below_h` `t_below_h_<key>`: the first t at which the
+//!   value was < h (empty if never).
 //!
 //! The master's options (runner/src/spec.rs): with measurement noise or delay the
 //! controller gets z (noisy, delayed) instead of the plant's y; the metrics stay those of
@@ -305,8 +308,8 @@ pub struct Outcome {
     pub window_rmse: Vec<Option<Vec<f64>>>,
     pub min_sigma_j_hat: Option<f64>,
     pub warning_steps: usize,
-    /// Per `track` key: (min, max), None without a sample.
-    pub tracked: Vec<Option<(f64, f64)>>,
+    /// Per `track` key: its [`TrackedStats`].
+    pub tracked: Vec<TrackedStats>,
     /// Why the run stopped early (for stderr).
     pub message: Option<String>,
     pub wall_s: f64,
@@ -385,6 +388,29 @@ impl Measurement {
     }
 }
 
+/// What the output reports of a `track` key.
+#[derive(Clone, Debug)]
+pub struct TrackedStats {
+    pub min: f64,
+    pub max: f64,
+    pub t_min: f64,
+    /// Per spec window: the min over its steps.
+    pub window_min: Vec<f64>,
+    pub t_below_h: Option<f64>,
+}
+
+impl TrackedStats {
+    fn new(windows: usize) -> TrackedStats {
+        TrackedStats {
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+            t_min: f64::NAN,
+            window_min: vec![f64::INFINITY; windows],
+            t_below_h: None,
+        }
+    }
+}
+
 struct Accumulator {
     sum_sq: Vec<f64>,
     samples: usize,
@@ -398,7 +424,7 @@ struct Accumulator {
     /// Per window: sum of e_i² and the sample count.
     windows: Vec<(Vec<f64>, usize)>,
     warnings: usize,
-    tracked: Vec<(f64, f64)>,
+    tracked: Vec<TrackedStats>,
 }
 
 impl Accumulator {
@@ -441,18 +467,34 @@ pub fn instantiate(
     Ok((controller, plant))
 }
 
+/// Reads the `track` keys of `component` after its step at `t` (step `h`).
 fn track(
     acc: &mut Accumulator,
+    spec: &Spec,
     tracked: &[Tracked],
     component: Component,
     slave: &mut Slave,
+    (t, h): (f64, f64),
 ) -> Result<(), Refused> {
-    for (t, (lo, hi)) in tracked.iter().zip(acc.tracked.iter_mut()) {
-        if t.component == component {
-            let mut v = [0.0];
-            slave.get_real(&[t.value_reference], &mut v)?;
-            *lo = lo.min(v[0]);
-            *hi = hi.max(v[0]);
+    for (key, st) in tracked.iter().zip(acc.tracked.iter_mut()) {
+        if key.component != component {
+            continue;
+        }
+        let mut v = [0.0];
+        slave.get_real(&[key.value_reference], &mut v)?;
+        let v = v[0];
+        if v < st.min {
+            st.min = v;
+            st.t_min = t;
+        }
+        st.max = st.max.max(v);
+        for (w, m) in spec.windows.iter().zip(st.window_min.iter_mut()) {
+            if t >= w.0 - 1e-9 && t <= w.1 + 1e-9 {
+                *m = m.min(v);
+            }
+        }
+        if key.below_h && st.t_below_h.is_none() && v < h {
+            st.t_below_h = Some(t);
         }
     }
     Ok(())
@@ -500,7 +542,7 @@ pub fn simulate(
         estimates_t: None,
         windows: vec![(vec![0.0; m], 0); spec.windows.len()],
         warnings: 0,
-        tracked: vec![(f64::INFINITY, f64::NEG_INFINITY); ports.tracked.len()],
+        tracked: vec![TrackedStats::new(spec.windows.len()); ports.tracked.len()],
     };
     let altered = run.master.alters_measurements();
     let ny = ports.measurements.len();
@@ -575,11 +617,14 @@ pub fn simulate(
             }
             acc.warnings += usize::from(controller.do_step(t, h)?);
             controller.get_real(&ports.controller_step_outputs, &mut out)?;
+            let th = (t, h);
             track(
                 &mut acc,
+                spec,
                 &ports.tracked,
                 Component::Controller,
                 &mut controller,
+                th,
             )?;
             for ui in &out[..n] {
                 acc.max_abs_u = acc.max_abs_u.max(ui.abs());
@@ -652,7 +697,14 @@ pub fn simulate(
             }
             acc.warnings += usize::from(plant.do_step(t, h)?);
             plant.get_real(&ports.plant_outputs, &mut y)?;
-            track(&mut acc, &ports.tracked, Component::Plant, &mut plant)?;
+            track(
+                &mut acc,
+                spec,
+                &ports.tracked,
+                Component::Plant,
+                &mut plant,
+                (t, h),
+            )?;
             u_prev.copy_from_slice(&out[..n]);
             det = acc.jacobian(paper, &y, theta2, &out[n..n + p]);
         }
@@ -692,11 +744,7 @@ pub fn simulate(
         window_rmse,
         min_sigma_j_hat: (has_sigma && acc.min_sigma.is_finite()).then_some(acc.min_sigma),
         warning_steps: acc.warnings,
-        tracked: acc
-            .tracked
-            .iter()
-            .map(|&(lo, hi)| (lo <= hi).then_some((lo, hi)))
-            .collect(),
+        tracked: acc.tracked,
         message,
         wall_s: wall.elapsed().as_secs_f64(),
     }
@@ -723,6 +771,13 @@ pub fn header(spec: &Spec, ports: &Ports) -> String {
     for t in &ports.tracked {
         cols.push(format!("min_{}", t.key));
         cols.push(format!("max_{}", t.key));
+        cols.push(format!("t_min_{}", t.key));
+        for (a, b) in &spec.windows {
+            cols.push(format!("min_{}_{a}_{b}", t.key));
+        }
+        if t.below_h {
+            cols.push(format!("t_below_h_{}", t.key));
+        }
     }
     cols.join(",")
 }
@@ -752,10 +807,33 @@ pub fn row(run: &Run, ports: &Ports, o: &Outcome) -> String {
     }
     cols.push(opt(o.min_sigma_j_hat));
     cols.push(o.warning_steps.to_string());
-    for t in &o.tracked {
-        match t {
-            Some((lo, hi)) => cols.extend([lo.to_string(), hi.to_string()]),
-            None => cols.extend([String::new(), String::new()]),
+    let finite = |x: f64| {
+        if x.is_finite() {
+            x.to_string()
+        } else {
+            String::new()
+        }
+    };
+    for (t, key) in o.tracked.iter().zip(&ports.tracked) {
+        let sampled = t.min <= t.max;
+        cols.push(if sampled {
+            t.min.to_string()
+        } else {
+            String::new()
+        });
+        cols.push(if sampled {
+            t.max.to_string()
+        } else {
+            String::new()
+        });
+        cols.push(if sampled {
+            t.t_min.to_string()
+        } else {
+            String::new()
+        });
+        cols.extend(t.window_min.iter().map(|&m| finite(m)));
+        if key.below_h {
+            cols.push(opt(t.t_below_h));
         }
     }
     cols.join(",")

@@ -23,8 +23,9 @@
 //! Some keys are the master's, not a component's; each may be given at the top level
 //! (for every run) and as a key of `grid` or `cases` (overriding it for those runs), never
 //! in `base`:
-//! - `h` (the communication step) and `T` (the end time); every run's h must divide its
-//!   T and `record_dt`;
+//! - `h` (the communication step), `T` (the end time) and `record_dt` (the sampling
+//!   interval of the metrics, 1 ms by default); every run's h must divide its T and its
+//!   record_dt;
 //! - `noise.<output>` (top level: `"noise": {"<output>": sd}`): the controller gets each
 //!   element of the plant output `<output>` (e.g. `x`, the measured task position) plus
 //!   seeded Gaussian noise of standard deviation sd (default: none);
@@ -38,7 +39,11 @@
 //!
 //! `windows`, a list of [a, b] (seconds), adds the RMSE of e over the samples in [a, b]
 //! to the output; `track`, a list of `"<component>.<variable>"` (Real), adds the min and
-//! max of each over the run, read after every step of its component (runner/src/sim.rs).
+//! max of each over the run (and over each window), read after every step of its
+//! component, the time of the min, and, for a key given as `{"key": "<component>.
+//! <variable>", "below_h": true}`, the first t_k at which the value fell below the run's
+//! communication step (for a step-size bound such as the controller's `step_bound`;
+//! runner/src/sim.rs).
 
 use std::collections::HashSet;
 use std::path::PathBuf;
@@ -133,6 +138,8 @@ pub struct Tracked {
     pub key: String,
     pub component: Component,
     pub value_reference: u32,
+    /// Report the first t_k at which the value < h.
+    pub below_h: bool,
 }
 
 /// A resolved grid or case value: a setting of a component, or the master's h or T.
@@ -141,6 +148,7 @@ enum Resolved {
     Fmu(Setting),
     Step(f64),
     End(f64),
+    Record(f64),
     Master(MasterOption),
 }
 
@@ -154,7 +162,17 @@ enum MasterOption {
 
 /// The keys of the master (not of a component) that a grid or case may hold (and
 /// `noise.<output>`).
-const MASTER_KEYS: [&str; 5] = ["h", "T", "noise_seed", "delay_steps", "kt_from_plant"];
+const MASTER_KEYS: [&str; 6] = [
+    "h",
+    "T",
+    "record_dt",
+    "noise_seed",
+    "delay_steps",
+    "kt_from_plant",
+];
+
+/// The master keys that are positive numbers (the others: [`master_option`]).
+const STEP_KEYS: [&str; 3] = ["h", "T", "record_dt"];
 
 fn is_master_key(key: &str) -> bool {
     MASTER_KEYS.contains(&key) || key.starts_with("noise.")
@@ -212,8 +230,8 @@ pub struct Spec {
     pub key_names: Vec<String>,
     /// The master options given at the top level (each run's: [`Run::master`]).
     pub master: MasterOptions,
-    /// The `track` keys, in their order.
-    pub track: Vec<String>,
+    /// The `track` keys, in their order, and whether each reports `below_h`.
+    pub track: Vec<(String, bool)>,
     base: Vec<(String, Value)>,
     grid: Vec<(String, Vec<Value>)>,
     cases: Vec<Vec<(String, Value)>>,
@@ -342,11 +360,26 @@ impl Spec {
             None => {}
             Some(Value::Array(list)) => {
                 for k in list {
-                    match k.as_str() {
-                        Some(k) if !track.iter().any(|t| t == k) => track.push(k.to_string()),
+                    let entry = match &k {
+                        Value::String(key) => Some((key.clone(), false)),
+                        Value::Object(o)
+                            if o.keys().all(|x| x == "key" || x == "below_h")
+                                && o.get("below_h").is_none_or(Value::is_boolean) =>
+                        {
+                            o.get("key").and_then(Value::as_str).map(|key| {
+                                let below = o.get("below_h").and_then(Value::as_bool);
+                                (key.to_string(), below.unwrap_or(false))
+                            })
+                        }
+                        _ => None,
+                    };
+                    match entry {
+                        Some(e) if !track.iter().any(|(t, _)| *t == e.0) => track.push(e),
                         _ => {
                             return Err(format!(
-                                "\"track\": {k} must be a \"<component>.<variable>\" (once)"
+                                "\"track\": {k} must be a \"<component>.<variable>\" or \
+                                 {{\"key\": \"<component>.<variable>\", \"below_h\": true}} \
+                                 (each key once)"
                             ))
                         }
                     }
@@ -413,7 +446,7 @@ impl Spec {
     ) -> Result<Vec<Tracked>, String> {
         self.track
             .iter()
-            .map(|key| {
+            .map(|(key, below_h)| {
                 let (component, vars, name) =
                     component_of(key, controller, plant).map_err(|e| format!("track: {e}"))?;
                 let value_reference = vars
@@ -423,6 +456,7 @@ impl Spec {
                     key: key.clone(),
                     component,
                     value_reference,
+                    below_h: *below_h,
                 })
             })
             .collect()
@@ -490,12 +524,13 @@ impl Spec {
             for case in &cases {
                 let mut settings = base.clone();
                 let mut key_values = vec![String::new(); self.key_names.len()];
-                let (mut h, mut t_end) = (self.h, self.t_end);
+                let (mut h, mut t_end, mut record_dt) = (self.h, self.t_end, self.record_dt);
                 let mut master = self.master.clone();
                 let mut apply = |r: &Resolved| match r {
                     Resolved::Fmu(s) => settings.push(s.clone()),
                     Resolved::Step(x) => h = *x,
                     Resolved::End(x) => t_end = *x,
+                    Resolved::Record(x) => record_dt = *x,
                     Resolved::Master(o) => master.apply(o),
                 };
                 for (column, (d, values)) in digits.iter().zip(&grid).enumerate() {
@@ -509,8 +544,8 @@ impl Spec {
                 let id = runs.len();
                 let what = |e: String| format!("run {id} (h = {h}, T = {t_end}): {e}");
                 let steps = whole_multiple(t_end, h, "h").map_err(what)?;
-                let record_every = whole_multiple(self.record_dt, h, "h does not divide record_dt")
-                    .map_err(what)?;
+                let record_every =
+                    whole_multiple(record_dt, h, "h does not divide record_dt").map_err(what)?;
                 runs.push(Run {
                     id,
                     key_values,
@@ -533,21 +568,21 @@ fn resolve_key(
     controller: &ModelVariables,
     plant: &ModelVariables,
 ) -> Result<(Resolved, String), String> {
-    if is_master_key(key) && key != "h" && key != "T" {
+    if is_master_key(key) && !STEP_KEYS.contains(&key) {
         return Ok((
             Resolved::Master(master_option(key, value)?),
             value.to_string(),
         ));
     }
-    if MASTER_KEYS.contains(&key) {
+    if STEP_KEYS.contains(&key) {
         let x = value
             .as_f64()
             .filter(|x| x.is_finite() && *x > 0.0)
             .ok_or_else(|| format!("\"{key}\" = {value} must be a positive number"))?;
-        let r = if key == "h" {
-            Resolved::Step(x)
-        } else {
-            Resolved::End(x)
+        let r = match key {
+            "h" => Resolved::Step(x),
+            "T" => Resolved::End(x),
+            _ => Resolved::Record(x),
         };
         return Ok((r, value.to_string()));
     }

@@ -1,7 +1,7 @@
 """The controller FMU's online step-size check (issue 9; docs/design.md, "Online step-size
 check"): the output step_bound, the one logStepSize warning with its limiting mode, and the
 bound against the divergence boundary measured by step sweeps of the packaged FMUs
-(fmpy for the warning, the native driver examples/robustness_study for the sweeps)."""
+(fmpy for the warning, the native runner ajfmu-run for the sweeps, ajfmu.study_runs)."""
 import math
 
 import numpy as np
@@ -69,7 +69,7 @@ def test_warning_for_law_42_case_2_where_it_diverges_and_not_at_1e_4():
     # The bound at the first sample is the sliding loop's alone (phi_d_hat(0) = 0): far
     # above h, so the warning is the online check's, not the init check's.
     assert bounds[0] > 5 * h
-    # 0.1 ms: no warning over 0.5 s through fmpy, and over the whole 20 s in the driver.
+    # 0.1 ms: no warning over 0.5 s through fmpy, and over the whole 20 s in the runner.
     statuses, warnings, bounds, refused = loop("42", 2, 1e-4, 0.5)
     assert refused is None and warnings == [] and set(statuses) == {0}
     assert bounds.min() > 1e-4
@@ -102,7 +102,7 @@ def test_step_bound_is_an_output_that_only_reads_the_state(tmp_path):
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory):
     """The paper's step sweep of every law and case at its start pose through the
-    native driver, with step_check_KT following the plant's KT schedule."""
+    native runner, with step_check_KT following the plant's KT schedule."""
     rows = []
     for law in ("22", "41", "42"):
         for case in (1, 2):

@@ -1,11 +1,9 @@
 """The controller FMU's robust options (issue 9): current limit with anti-windup,
 projection of ϕ̂k onto a box, smooth start, step-size check, consistent input start values,
 and the refusal of bad values. Through fmpy (FMU2Slave, as a user scripting fmpy), the
-Python twin in python/ajfmu/controller.py, and, for the 20 s runs, the native study driver
-examples/robustness_study (a Gauss-Seidel master over the `fmi` crate)."""
+Python twin in python/ajfmu/controller.py, and, for the 20 s runs, the native runner
+ajfmu-run (a Gauss-Seidel master over the `fmi` crate) through ajfmu.study_runs."""
 import math
-import pathlib
-import subprocess
 
 import numpy as np
 import pytest
@@ -15,7 +13,6 @@ from ajfmu import cases
 from fmu_helpers import (CONTROLLER, MEASURED, Recorder, closed_loop, fmu_matches_python_twin,
                          open_fmu, refused_at_initialization)
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
 # A box around the paper's arm, true ϕk = [0.31, 0.4207, 0.0707], containing ϕ̂k(0) =
 # [0.26, 0.08, 0.07]; ϕk1 >= 0.2 and ϕk2 >= 0.05 keep det Ĵ = ϕk1 (ϕk2 s2 + ϕk3 c2) away
 # from the "estimate collapsed" singularities where (42) fails.
@@ -29,16 +26,17 @@ ESTIMATES = [f"phi_k_hat[{i}]" for i in (1, 2, 3)] + [f"phi_d_hat[{i}]" for i in
 
 
 def run_driver(tmp_path, rows):
-    """Runs examples/robustness_study on `rows` = [(id, h, t_end, controller, plant)]."""
-    plan = tmp_path / "plan.tsv"
-    fmt = lambda d: " ".join(f"{k}={v}" for k, v in d.items()) or "-"
-    plan.write_text("".join(f"{i}\t{h}\t{t}\t0\t0\t1\t{fmt(c)}\t{fmt(p)}\n"
-                            for i, h, t, c, p in rows))
-    out = tmp_path / "out.csv"
-    subprocess.run(["cargo", "run", "--quiet", "--release", "--example", "robustness_study",
-                    "--", "--jobs", "2", str(plan), str(out)], cwd=ROOT, check=True)
-    import csv
-    return {r["id"]: r for r in csv.DictReader(out.open())}
+    """Runs `rows` = [(id, h, t_end, controller, plant)] through the native runner
+    (ajfmu.study_runs, one runner process): {id: the study's metrics}. The controller key
+    `step_check_KT_from_plant` is the master's option kt_from_plant."""
+    from ajfmu import cosim, study_runs
+    runs = []
+    for i, h, t, c, p in rows:
+        c = dict(c)
+        follow = bool(c.pop("step_check_KT_from_plant", 0))
+        runs.append(study_runs.Run(i, h, t, c, p, follow_kt=follow))
+    return study_runs.run_study(runs, cosim.CONTROLLER_FMU, cosim.PLANT_FMU, tmp_path,
+                                use_sweep=False)
 
 
 @pytest.mark.parametrize("law", [1, 2, 3])
@@ -211,7 +209,7 @@ def test_along_run_step_bound_predicts_the_fmu_boundary_of_law_42_case_2(tmp_pat
     """The sliding-loop bound at initialization says 5.1 ms for (42) case 2; the loop
     diverges from 0.6 ms on. The along-run bound of ajfmu.step_modes (finite-difference
     linearisation of the one-step map of the Python twins) must place the boundary where
-    the packaged FMUs, run by the native driver, find it: stable at 0.5 ms, diverging
+    the packaged FMUs, run by the native runner, find it: stable at 0.5 ms, diverging
     within the start transient at 0.6 ms; and its limiting mode must be the φ Γk term of
     (24) in dĴ/dt: with φ = 0 in the linearisation the fast eigenvalue disappears."""
     from ajfmu.step_modes import T_TRANSIENT, along_run_boundary, min_velocity_step_bound

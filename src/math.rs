@@ -61,3 +61,9 @@ mod tests {
         assert_eq!(hypot(3.0, 4.0), 5.0);
     }
 }
+
+/// Arc cosine of x (x in [-1, 1]).
+#[inline]
+pub fn acos(x: f64) -> f64 {
+    libm::acos(x)
+}

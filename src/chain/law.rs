@@ -584,6 +584,8 @@ pub struct RobotOutput<const N: usize> {
     pub rates: RobotEstimates<N>,
     /// The damped inverse of Ĵ was used.
     pub jacobian_damped: bool,
+    /// The smallest singular value of Ĵ ([`sigma_min`]), a diagnostic for the master.
+    pub sigma_min_j_hat: f64,
     /// u was limited to u_max.
     pub saturated: bool,
 }
@@ -600,6 +602,61 @@ pub fn determinant<const N: usize>(m: &SMatrix<f64, N, N>) -> f64 {
                 + m[(0, 2)] * (m[(1, 0)] * m[(2, 1)] - m[(1, 1)] * m[(2, 0)])
         }
         _ => DMatrix::from_fn(N, N, |r, c| m[(r, c)]).determinant(),
+    }
+}
+
+/// The largest eigenvalue of a symmetric 3x3 matrix (the trigonometric closed form,
+/// accurate relative to itself; no allocation).
+fn largest_eigenvalue_sym3(b: &Matrix3<f64>) -> f64 {
+    let p1 = b[(0, 1)].powi(2) + b[(0, 2)].powi(2) + b[(1, 2)].powi(2);
+    let q = b.trace() / 3.0;
+    let p2 = (b[(0, 0)] - q).powi(2) + (b[(1, 1)] - q).powi(2) + (b[(2, 2)] - q).powi(2) + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    if p == 0.0 {
+        return q;
+    }
+    let c = (b - Matrix3::identity() * q) / p;
+    let r = (determinant(&c) / 2.0).clamp(-1.0, 1.0);
+    q + 2.0 * p * math::sin_cos(math::acos(r) / 3.0).1
+}
+
+/// The smallest singular value of a square Ĵ (N ≤ 3, no allocation): σmin = |det Ĵ| /
+/// (the product of the other singular values), which for N = 3 is σmax(adj Ĵ) (the
+/// singular values of adj Ĵ are the products of two of Ĵ's), for N = 2 σmax(Ĵ); each
+/// σmax from the largest eigenvalue of MᵀM, so that σmin keeps its relative accuracy near
+/// a singularity. For N = 2, σmax + σmin = √(S + 2D) and σmax - σmin = √(S - 2D) with
+/// S = |Ĵ|²_F, D = |det Ĵ|: σmin = 2D / (√(S + 2D) + √(S - 2D)). NaN for other N.
+pub fn sigma_min<const N: usize>(j: &SMatrix<f64, N, N>) -> f64 {
+    let d = determinant(j).abs();
+    match N {
+        1 => d,
+        2 => {
+            let s = j.norm_squared();
+            let sum = (s + 2.0 * d).sqrt() + (s - 2.0 * d).max(0.0).sqrt();
+            if sum > 0.0 {
+                2.0 * d / sum
+            } else {
+                0.0
+            }
+        }
+        3 => {
+            let m = Matrix3::from_fn(|r, c| j[(r, c)]);
+            // adj(J) = cofactor matrixᵀ; its singular values are σ1σ2, σ1σ3, σ2σ3.
+            let cof = Matrix3::from_fn(|r, c| {
+                let (r1, r2) = ((r + 1) % 3, (r + 2) % 3);
+                let (c1, c2) = ((c + 1) % 3, (c + 2) % 3);
+                m[(r1, c1)] * m[(r2, c2)] - m[(r1, c2)] * m[(r2, c1)]
+            });
+            let top = largest_eigenvalue_sym3(&(cof.transpose() * cof))
+                .max(0.0)
+                .sqrt();
+            if top > 0.0 {
+                d / top
+            } else {
+                0.0
+            }
+        }
+        _ => f64::NAN,
     }
 }
 
@@ -901,6 +958,7 @@ impl<const N: usize> RobotLaw<N> {
             delta_o,
             rates,
             jacobian_damped,
+            sigma_min_j_hat: sigma_min(&j_hat),
             saturated,
         }
     }

@@ -789,3 +789,48 @@ fn report_structure() {
     show("puma560_3dof", &puma());
     show("scara_3dof", &scara());
 }
+
+/// σmin of [`sigma_min`] against nalgebra's SVD, on random matrices and on ones built as
+/// U diag(σ) Vᵀ with σmin down to 1e-9 σmax (near a singularity), to 1e-9 relative plus
+/// 1e-14 σmax (the SVD's own accuracy is absolute, about ε σmax).
+#[test]
+fn sigma_min_equals_the_svd() {
+    macro_rules! check {
+        ($n:literal, $rng:expr) => {
+            for k in 0..SAMPLES {
+                let a = SMatrix::<f64, $n, $n>::from_fn(|_, _| $rng.uniform(-1.0, 1.0));
+                let j = if k % 2 == 0 {
+                    a
+                } else {
+                    // orthogonal factors from QR, singular values 1, 2, .. and 10^-(k % 10)
+                    let u = a.qr().q();
+                    let v = SMatrix::<f64, $n, $n>::from_fn(|_, _| $rng.uniform(-1.0, 1.0))
+                        .qr()
+                        .q();
+                    let mut s = SMatrix::<f64, $n, $n>::zeros();
+                    for i in 0..$n {
+                        s[(i, i)] = if i == $n - 1 {
+                            10f64.powi(-((k % 10) as i32))
+                        } else {
+                            1.0 + i as f64
+                        };
+                    }
+                    u * s * v.transpose()
+                };
+                let sv = j.singular_values();
+                let reference = sv.min();
+                let ours = sigma_min(&j);
+                assert!(
+                    (ours - reference).abs() <= 1e-9 * reference + 1e-14 * sv.max(),
+                    "N = {}: {ours} vs {reference} for {j}",
+                    $n
+                );
+            }
+        };
+    }
+    let mut rng = Rng(0x5EED_0018);
+    check!(1, rng);
+    check!(2, rng);
+    check!(3, rng);
+    assert_eq!(sigma_min(&SMatrix::<f64, 3, 3>::zeros()), 0.0);
+}

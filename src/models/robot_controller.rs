@@ -16,7 +16,7 @@ use std::borrow::Cow;
 use std::path::Path;
 use std::sync::Arc;
 
-use nalgebra::SVector;
+use nalgebra::{SVector, Vector1};
 use serde::{Deserialize, Serialize};
 
 use super::controller::{Reference, VelocitySource};
@@ -77,6 +77,7 @@ struct Vars {
     /// Per kind (mass, first moment, inertia); `None` when the robot has no active entry.
     phi_d_hat: [Option<Reals>; 3],
     phi_a_hat: Reals,
+    sigma_min_j_hat: Reals,
     alpha: Reals,
     phi: Reals,
     kr: Reals,
@@ -358,6 +359,19 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
         }
     }
     let phi_a_hat = t.output("phi_a_hat", n, "1", "Actuator parameter estimate, (26)");
+    let sigma_min_j_hat = t.local(
+        "sigma_min_J_hat",
+        1,
+        if chain.joints.iter().all(|j| j.kind == JointKind::Revolute) {
+            "m"
+        } else {
+            "1"
+        },
+        "Smallest singular value of the estimated Jacobian J_hat(theta, phi_k_hat) that the \
+         law inverts at the last sample (a diagnostic: 0 at a singularity of J_hat; unit 1 \
+         when revolute and prismatic joints mix; read by the native runner, \
+         runner/src/sim.rs)",
+    );
     let alpha = t.parameter(
         "alpha",
         1,
@@ -574,6 +588,7 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
             phi_k_hat,
             phi_d_hat,
             phi_a_hat,
+            sigma_min_j_hat,
             alpha,
             phi,
             kr,
@@ -817,6 +832,7 @@ impl<const N: usize> RobotController<N> {
         store.set_vector(v.u.vr, &out.u);
         store.set_vector(v.e.vr, &out.task_error);
         store.set_vector(v.s.vr, &out.sliding);
+        store.set_vector(v.sigma_min_j_hat.vr, &Vector1::new(out.sigma_min_j_hat));
     }
 
     /// Estimates at their initial values, the filter at rest at x, u, e, s from the

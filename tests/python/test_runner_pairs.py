@@ -271,3 +271,40 @@ def test_bad_master_options_are_refused(tmp_path, controller_fmu, plant_fmu, ent
     p = run_runner(spec, tmp_path, "--check", check=False)
     assert p.returncode == 1
     assert message in p.stderr, p.stderr
+
+
+@pytest.mark.parametrize("name", sorted(robots.ROBOTS))
+def test_generated_controller_sigma_min_equals_pinocchio(tmp_path, name):
+    """The generated controller's local sigma_min_J_hat after initialization (ϕ̂k = ϕ̂k(0),
+    the nominal description's offsets) is the smallest singular value of the nominal
+    arm's task Jacobian from Pinocchio (numpy's SVD) at the input θ; and the runner's
+    min_sigma_J_hat reads it (the min over a run is at most its value at the start)."""
+    import pinocchio as pin
+
+    robot = robots.ROBOTS[name]
+    n, m = robot.n, len(robot.task)
+    model = pin.buildModelFromUrdf(str(robot.urdf))
+    data = model.createData()
+    frame = model.getFrameId(robot.tip)
+    rng = np.random.default_rng(18)
+    for _ in range(5):
+        q = rng.uniform(model.lowerPositionLimit, model.upperPositionLimit)
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacements(model, data)
+        j = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)[:m]
+        x = data.oMf[frame].translation[:m]
+        ctrl = robots.RobotControllerFMU(robot.controller_fmu, n)
+        try:
+            ctrl.set_plant_outputs([*q, *[0.0] * n, *x, *[0.0] * m])
+            ctrl.initialize()
+            (sigma,) = ctrl.get(["sigma_min_J_hat"])
+        finally:
+            ctrl.close()
+        reference = np.linalg.svd(j, compute_uv=False).min()
+        assert rel(sigma, reference) < 1e-9, (name, q, sigma, reference)
+    csv_, psv = robot_case(name) if name != "Planar2R" else ({}, {})
+    spec = {"controller": str(robot.controller_fmu), "plant": str(robot.plant_fmu),
+            "h": 1e-3, "T": 0.5, "base": {**prefixed("controller", csv_),
+                                          **prefixed("plant", psv)}}
+    (row,) = rows_of(run_runner(spec, tmp_path).stdout)
+    assert 0.0 < float(row["min_sigma_J_hat"]) < math.inf

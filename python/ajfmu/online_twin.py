@@ -15,7 +15,7 @@ import numpy as np
 from ajfmu import cases
 from ajfmu.arm import PlanarArm
 from ajfmu.controller import AdaptiveJacobianController, jacobian
-from ajfmu.robustness import inertia
+from ajfmu.robust_settings import inertia
 
 PHI_K = (0.31, 0.35 + 0.1 * math.cos(math.pi / 4), 0.1 * math.sin(math.pi / 4))
 

@@ -1,24 +1,30 @@
-"""The robustness study of issue 9: writes docs/robustness.md and its figures.
+"""The robustness study (issues 9 and 18): writes docs/robustness.md and its figures.
 
-    scripts/robustness            (= PYTHONPATH=python .venv/bin/python -m ajfmu.robustness)
+    scripts/robustness [--jobs N] [--report-only] [--arms-only]
+    (= PYTHONPATH=python .venv/bin/python -m ajfmu.robustness)
 
-Every run is a closed loop of the packaged AdaptiveJacobianController.fmu and
-PlanarArmPlant.fmu, driven by the native driver examples/robustness_study (Gauss-Seidel over
-the `fmi` crate, two runs in parallel); this module writes its plan, runs it, and turns
-its CSV into tables and maps. Nothing here is tuned to the outcome: the robust setting is
-fixed by the rules in ROBUST_RULES below before the grid is run.
+Every run is a closed loop of a packaged controller FMU and plant FMU run by the native
+runner ajfmu-run through `scripts/sweep` (ajfmu.sweep on a local Dask cluster of --jobs
+workers; python/ajfmu/study_runs.py writes the runner spec, one case per run, and turns
+its rows into the study's metrics): the paper's AdaptiveJacobianController.fmu and
+PlanarArmPlant.fmu on a 20 x 20 pose grid, a step sweep and the current limit, and every
+robot of robots/robots.txt (<name>Controller.fmu, <name>Plant.fmu) on a grid of initial
+poses over its joint space away from singularities (`arm_poses`). Nothing here is tuned
+to the outcome: the robust settings are fixed by the rules in ajfmu.robust_settings
+(ROBUST_RULES) and ARM_RULES below before the grids are run.
 """
 import argparse
 import csv
-import functools
 import math
 import pathlib
-import subprocess
 import time
 
 import numpy as np
 
-from ajfmu import gamma_k_rule
+from ajfmu import gamma_k_rule, study_runs
+from ajfmu.robust_settings import (BLEND_TIME, GK_RULE, H_PAPER, H_ROBUST, KT_MAX, LAW_NAMES,
+                                   ROBUST_RULES, U_MAX, case_params, paper_gain,
+                                   robust_n, robust_params, step_bound)
 from ajfmu.step_modes import T_TRANSIENT, along_run_boundary
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -28,101 +34,6 @@ FIG = ROOT / "docs" / "robustness"
 
 GRID = 20  # 20 x 20 = 400 initial poses
 T_END = 20.0
-H_PAPER = 1e-4
-H_ROBUST = 1e-3
-U_MAX = 20.0
-BLEND_TIME = 2.0
-BOX = {"phi_k_min[1]": 0.2, "phi_k_min[2]": 0.05, "phi_k_min[3]": 0.0,
-       "phi_k_max[1]": 0.5, "phi_k_max[2]": 0.6, "phi_k_max[3]": 0.2}
-# The largest motor gains of each case (control-law.md): what the step-size check needs.
-KT_MAX = {1: (1.2, 1.0), 2: (4.0, 3.0)}
-# The step-size check's margin for the robust gain set: a one-step measurement delay turns
-# s_(k+1) = (1 - hλ) s_k into s_(k+1) = s_k - hλ s_(k-1), stable iff hλ < 1, i.e. h below
-# half the bound h* = 2/λ; so the robust gains are the largest with h* >= 2 h.
-MARGIN = 2.0
-ROBUST_RULES = (
-    f"h = {H_ROBUST * 1e3:g} ms; u_max = {U_MAX:g} A; blend_time = {BLEND_TIME:g} s; "
-    "ϕ̂k box [0.2, 0.05, 0] .. [0.5, 0.6, 0.2] m (contains the true ϕk and ϕ̂k(0)); "
-    "feedback gain G = n·Kr with the largest integer n whose step-size bound (with KT at "
-    f"the case's largest value) is at least {MARGIN:g} h: for (22) ϕ̂a(0) = 1 - n, for (42) "
-    "Kr = 3.5 n; every other gain as in the paper")
-# The robust_gk setting: robust, with Γk = γ I from the rule of ajfmu.gamma_k_rule
-# (critically damped averaged kinematic adaptation along its least excited direction).
-GK_RULE = ("robust, with Γk = γ I from the rule of python/ajfmu/gamma_k_rule.py (docs/design.md, "
-           "\"A rule for Γk\"): the γ that makes the averaged task-error / kinematic-estimate "
-           "pair of (7), (24) critically damped along its least excited direction")
-PAPER_PHI_D = (0.6278, 0.2875, 0.1162, 0.2013)
-LAWS = {"22": 1, "41": 2, "42": 3}
-LAW_NAMES = {"22": "proposed", "41": "41", "42": "42"}  # for ajfmu.cases
-
-
-# --- the step-size bound, computed independently of the FMU --------------------------
-
-def inertia(theta2, phi_d=PAPER_PHI_D):
-    a1, a2, a3, a4 = phi_d
-    c, s = math.cos(theta2), math.sin(theta2)
-    m12 = a2 + a3 * c + a4 * s
-    return np.array([[a1 + 2 * a3 * c + 2 * a4 * s, m12], [m12, a2]])
-
-
-def step_bound(gain_diag, kt, k=(0.8, 0.9), samples=360):
-    """h* = min over θ2 of 2 Re λ / |λ|² over the eigenvalues λ of M⁻¹ KT K⁻¹ G, for a
-    diagonal G (docs/design.md, "Step-size check")."""
-    d = np.diag(np.array(kt) / np.array(k) * np.array(gain_diag))
-    best = math.inf
-    for n in range(samples):
-        th2 = -math.pi + 2 * math.pi * n / samples
-        for lam in np.linalg.eigvals(np.linalg.solve(inertia(th2), d)):
-            best = min(best, 2 * lam.real / abs(lam) ** 2)
-    return best
-
-
-def paper_gain(law, phi_a0=(-19.0, -16.0), kr=3.5):
-    if law == "22":
-        return [(1 - a) * kr for a in phi_a0]
-    if law == "41":  # ĴᵀKvĴ is small against -diag(ϕ̂a) Kr; left out here
-        return [-a * kr for a in phi_a0]
-    return [kr, kr]
-
-
-@functools.lru_cache(maxsize=None)
-def robust_n(case):
-    n = 1
-    while step_bound([3.5 * (n + 1)] * 2, KT_MAX[case]) >= MARGIN * H_ROBUST:
-        n += 1
-    return n
-
-
-# --- plans ---------------------------------------------------------------------------
-
-def case_params(law, case):
-    c = {"law": LAWS[law]}
-    p = {}
-    if case == 2:
-        c.update({"alpha": 3.5, "Kp[1]": 12.25, "Kp[2]": 12.25,
-                  **{f"Gamma_k[{i}]": 2.5 for i in (1, 2, 3)}})
-        p.update({"KT1[1]": 2.0, "KT1[2]": 1.2, "KT2[1]": 4.0, "KT2[2]": 3.0})
-    c.update({"step_check_KT[1]": KT_MAX[case][0], "step_check_KT[2]": KT_MAX[case][1]})
-    return c, p
-
-
-@functools.lru_cache(maxsize=None)
-def rule_gamma_k(case):
-    c, _ = case_params("22", case)
-    return float(gamma_k_rule.gamma_k(c.get("alpha", 3.2), 0.11)["gamma"])
-
-
-def robust_params(law, case, gk_rule=False):
-    c, p = case_params(law, case)
-    if gk_rule:
-        c.update({f"Gamma_k[{i}]": rule_gamma_k(case) for i in (1, 2, 3)})
-    n = robust_n(case)
-    c.update({"u_max[1]": U_MAX, "u_max[2]": U_MAX, "blend_time": BLEND_TIME, **BOX})
-    if law == "42":
-        c.update({"Kr[1]": 3.5 * n, "Kr[2]": 3.5 * n})
-    else:
-        c.update({"phi_a_hat0[1]": 1.0 - n, "phi_a_hat0[2]": 1.0 - n})
-    return c, p
 
 
 def poses():
@@ -131,15 +42,13 @@ def poses():
     return [(i, j, a, b) for i, a in enumerate(th1) for j, b in enumerate(th2)]
 
 
-def fmt(d):
-    return " ".join(f"{k}={v!r}" for k, v in d.items()) or "-"
-
-
 def plan_rows():
+    """The paper arm's runs (ajfmu.study_runs.Run), ids `grid|setting|law|case|i|j`,
+    `step|setting|law|case|h`, `limit|paper+u_max|22|case`."""
     rows = []
 
-    def add(rid, h, c, p, noise=0.0, delay=0, seed=1):
-        rows.append(f"{rid}\t{h!r}\t{T_END!r}\t{noise!r}\t{delay}\t{seed}\t{fmt(c)}\t{fmt(p)}")
+    def add(rid, h, c, p, noise=0.0, delay=0, seed=1, follow_kt=False):
+        rows.append(study_runs.Run(rid, h, T_END, c, p, noise, delay, seed, follow_kt))
 
     variants = {"paper": (H_PAPER, 0.0, 0), "robust": (H_ROBUST, 0.0, 0),
                 "robust_noise0.5mm": (H_ROBUST, 0.5e-3, 0),
@@ -167,19 +76,18 @@ def plan_rows():
                     p = {**p, "theta0[1]": a, "theta0[2]": b}
                     add(f"grid|{name}|{law}|{case}|{i}|{j}", h, c, p, noise, delay,
                         seed=1 + i * GRID + j)
-    # the communication step at the paper's start pose; the driver tells the controller's
+    # the communication step at the paper's start pose; the master tells the controller's
     # online step-size check the KT in effect (its tunable step_check_KT, from the plant's
-    # schedule), the init check keeps the case's largest KT
-    follow = {"step_check_KT_from_plant": 1}
+    # schedule: the runner's kt_from_plant), the init check keeps the case's largest KT
     for h in STEPS:
         for case in (1, 2):
             for law in ("22", "41", "42"):
                 c, p = case_params(law, case)
-                add(f"step|paper|{law}|{case}|{h!r}", h, {**c, **follow}, p)
+                add(f"step|paper|{law}|{case}|{h!r}", h, c, p, follow_kt=True)
             for law in ("22", "42"):
                 for name, rule in (("robust", False), ("robust_gk", True)):
                     c, p = robust_params(law, case, rule)
-                    add(f"step|{name}|{law}|{case}|{h!r}", h, {**c, **follow}, p)
+                    add(f"step|{name}|{law}|{case}|{h!r}", h, c, p, follow_kt=True)
     # the current limit alone, at the paper's start pose
     for case in (1, 2):
         c, p = case_params("22", case)
@@ -195,35 +103,28 @@ REUSED = OUT / "reused.txt"
 
 
 def run(jobs, fmu_dir=None, reuse=None):
-    """Runs the plan. `reuse`: a runs.csv of an earlier run whose paper-setting grid rows
-    (the costly h = 0.1 ms runs, which no option touches) are copied instead of rerun;
-    the report says so."""
+    """Runs the paper arm's plan through the sweep. `reuse`: a runs.csv of an earlier run
+    whose paper-setting grid rows (the costly h = 0.1 ms runs, which no option touches)
+    are copied instead of rerun; the report says so."""
+    from ajfmu import cosim
     OUT.mkdir(parents=True, exist_ok=True)
-    plan = OUT / "plan.tsv"
-    rows = plan_rows()
+    runs = plan_rows()
     old = []
     if reuse:
         old = [r for r in csv.DictReader(open(reuse)) if r["id"].startswith("grid|paper|")]
         keep = {r["id"] for r in old}
-        rows = [r for r in rows if r.split("\t")[0] not in keep]
-    plan.write_text("\n".join(rows) + "\n")
-    out = OUT / "runs.csv"
+        runs = [r for r in runs if r.id not in keep]
+    fmu_dir = pathlib.Path(fmu_dir) if fmu_dir else cosim.CONTROLLER_FMU.parent
     t = time.time()
     (OUT / "seconds.txt").unlink(missing_ok=True)
-    extra = ["--fmu-dir", str(fmu_dir)] if fmu_dir else []
-    subprocess.run(["cargo", "run", "--quiet", "--release", "--example", "robustness_study",
-                    "--", "--jobs", str(jobs), *extra, str(plan), str(out)], cwd=ROOT,
-                   check=True)
+    result = study_runs.run_study(runs, fmu_dir / "AdaptiveJacobianController.fmu",
+                                  fmu_dir / "PlanarArmPlant.fmu", OUT / "sweep", jobs)
     seconds = time.time() - t
     (OUT / "seconds.txt").write_text(f"{seconds:.0f}\n")
+    out = OUT / "runs.csv"
+    study_runs.write_summaries([result[r.id] for r in runs] + old, out)
     REUSED.unlink(missing_ok=True)
     if old:
-        with open(out) as f:
-            header = next(csv.reader(f))
-        with open(out, "a", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=header, lineterminator="\n")
-            for r in old:
-                w.writerow({k: r.get(k, "") for k in header})
         REUSED.write_text(f"{len(old)} {reuse}\n")
     return out, seconds
 
@@ -510,7 +411,7 @@ def gamma_k_section():
     return f"""**Faster kinematic adaptation (side experiment).**
 `PYTHONPATH=python .venv/bin/python -m ajfmu.gamma_k_probe`: the robust setting with Γk
 multiplied by 1, 2, 4, 8, on every {gamma_k_probe.EVERY}th pose of the grid (25 poses per law and case),
-native driver, h = 1 ms, 20 A:
+native runner, h = 1 ms, 20 A:
 
 {gamma_k_probe.summary_table()}
 
@@ -528,6 +429,216 @@ def reused_note():
     return (f" The {n} runs of the paper setting on the pose grid were not rerun: they were "
             f"copied from an earlier run of this study (`--reuse-paper-grid`, {src.strip()}); "
             "no option and no change since touches them (the defaults give u bit for bit).")
+
+
+# --- every robot of robots/robots.txt (issue 18) ----------------------------------------
+
+# Points per joint of the pose grid (over each joint's URDF position range, [-π, π) for a
+# revolute joint without limits); the poses kept are those away from singularities of the
+# true arm: σmin(J) >= ARM_SINGULAR_RATIO σmax(J) at the start pose.
+ARM_POINTS = {2: 8, 3: 4}
+ARM_SINGULAR_RATIO = 0.1
+ARM_BOX = 0.5
+ARM_RULES = (f"blend_time = {BLEND_TIME:g} s (the smooth start); the ϕ̂k box "
+             f"[ϕ̂k(0) - {ARM_BOX:g} |ϕ̂k(0)|, ϕ̂k(0) + {ARM_BOX:g} |ϕ̂k(0)|] per entry "
+             "(it contains the true offsets whenever the nominal description is within "
+             f"{ARM_BOX * 100:.0f} % of them; the true arms of robots/true/ are 1/1.2 of it); "
+             "the FMUs' own default step and current limit u_max; every other value as in "
+             "the default setting")
+
+
+def _urdf_joints(urdf):
+    import xml.etree.ElementTree as ET
+    out = {}
+    for j in ET.parse(urdf).getroot().iter("joint"):
+        lim = j.find("limit")
+        lo = hi = None
+        if lim is not None and lim.get("lower") is not None and lim.get("upper") is not None:
+            lo, hi = float(lim.get("lower")), float(lim.get("upper"))
+        out[j.get("name")] = (j.get("type"), lo, hi)
+    return out
+
+
+def chain_eval(urdf, tip, task, qs):
+    import json
+    import subprocess
+    states = [{"q": list(q), "qd": [0.0] * len(q), "qdd": [0.0] * len(q),
+               "tau": [0.0] * len(q)} for q in qs]
+    exe = ROOT / "target" / "release" / "chain-eval"
+    out = subprocess.run([str(exe), "--urdf", str(urdf), "--tip", tip, "--task", task],
+                         input=json.dumps(states), capture_output=True, text=True, check=True)
+    return json.loads(out.stdout)
+
+
+def arm_poses(name):
+    """[(pose index, θ(0), x(0))]: the grid over the true arm's joint ranges, the poses
+    with σmin(J) >= ARM_SINGULAR_RATIO σmax(J) (chain-eval on the plant's URDF), x(0) its
+    true task position."""
+    import itertools
+    from ajfmu.robots import ROBOTS
+    robot = ROBOTS[name]
+    n = robot.n
+    probe = chain_eval(robot.plant_urdf, robot.tip, robot.task, [[0.0] * n])
+    joints = _urdf_joints(robot.plant_urdf)
+    axes = []
+    g = ARM_POINTS[n]
+    for jn in probe["joints"]:
+        kind, lo, hi = joints[jn]
+        if lo is None:
+            if kind != "revolute" and kind != "continuous":
+                raise ValueError(f"{robot.plant_urdf}: prismatic joint {jn} has no limits")
+            lo, hi = -math.pi, math.pi
+        axes.append([lo + (hi - lo) * (k + 0.5) / g for k in range(g)])
+    qs = [list(q) for q in itertools.product(*axes)]
+    states = chain_eval(robot.plant_urdf, robot.tip, robot.task, qs)["states"]
+    out = []
+    for k, (q, st) in enumerate(zip(qs, states)):
+        sv = np.linalg.svd(np.array(st["J"]), compute_uv=False)
+        if sv.min() >= ARM_SINGULAR_RATIO * sv.max():
+            out.append((k, q, st["x"]))
+    return out
+
+
+def arm_start_values(name):
+    """The default setting of robot `name`: robot_loops' case (Puma3's tilted circle, the
+    KT change 1 -> 1.6 -> 2.5 of every spatial arm), without its start pose."""
+    from ajfmu import robot_loops
+    from ajfmu.robots import ROBOTS
+    n = ROBOTS[name].n
+    c, p = {"Puma3": robot_loops.puma_start_values,
+            "Scara3": robot_loops.scara_start_values}.get(
+        name, lambda: ({}, robot_loops._kt_schedule(n)))()
+    return c, {k: v for k, v in p.items() if not k.startswith("theta0[")}
+
+
+def arm_box(controller_fmu):
+    from ajfmu.cosim import load_fmu
+    md = load_fmu(controller_fmu)[1]
+    box = {}
+    for v in md.modelVariables:
+        if v.name.startswith("phi_k_hat0["):
+            i = v.name[len("phi_k_hat0"):]
+            x = float(v.start)
+            box[f"phi_k_min{i}"] = x - ARM_BOX * abs(x)
+            box[f"phi_k_max{i}"] = x + ARM_BOX * abs(x)
+    return box
+
+
+def arm_runs(name):
+    from ajfmu import robot_loops
+    from ajfmu.robots import ROBOTS, vector_names
+    robot = ROBOTS[name]
+    h = float(robot_loops.default_step(name))
+    c0, p0 = arm_start_values(name)
+    box = arm_box(robot.controller_fmu)
+    runs = []
+    for k, q, x in arm_poses(name):
+        p = {**p0, **dict(zip(vector_names("theta0", robot.n), q))}
+        c = {**c0, **dict(zip(vector_names("circle_center", len(x)), x))}
+        runs.append(study_runs.Run(f"arm|{name}|default|{k}", h, T_END, c, p))
+        runs.append(study_runs.Run(f"arm|{name}|robust|{k}", h, T_END,
+                                   {**c, "blend_time": BLEND_TIME, **box}, p))
+    return runs
+
+
+def run_arms(jobs):
+    """Runs every robot's pose grid; writes out/robustness/arms.csv (with the start pose
+    and position of each run)."""
+    from ajfmu.robots import ROBOTS
+    rows = []
+    for name, robot in ROBOTS.items():
+        runs = arm_runs(name)
+        res = study_runs.run_study(runs, robot.controller_fmu, robot.plant_fmu,
+                                   OUT / "arms" / name, jobs)
+        for r in runs:
+            s = res[r.id]
+            s["theta0"] = " ".join(repr(v) for k, v in r.plant.items() if k.startswith("theta0["))
+            s["x0"] = " ".join(repr(v) for k, v in r.controller.items()
+                               if k.startswith("circle_center["))
+            s["h"] = r.h
+            rows.append(s)
+    study_runs.write_summaries(rows, OUT / "arms.csv")
+    return OUT / "arms.csv"
+
+
+def arms_section(path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    rows = list(csv.DictReader(open(path)))
+    by = {}
+    for r in rows:
+        _, name, setting, _ = r["id"].split("|")
+        by.setdefault(name, {}).setdefault(setting, []).append(r)
+    lines = ["| arm | setting | h (ms) | poses | converged | bounded | diverged | target (≥ 99 % converged) "
+             "| \\|x - xd\\| at 20 s, median / max of the runs reaching 20 s (mm) "
+             "| median / max peak \\|u\\| | min σmin(Ĵ) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    names = sorted(by)
+    fig, axes = plt.subplots(len(names), 2, figsize=(7.0, 3.0 * len(names)), squeeze=False)
+    colors = {"converged": "#2a9d3f", "bounded": "#e9c46a", "diverged": "#c1121f"}
+    for a, name in enumerate(names):
+        for b, setting in enumerate(("default", "robust")):
+            items = by[name].get(setting, [])
+            n = len(items)
+            oc = [r["outcome"] for r in items]
+            ok = [r for r in items if r["outcome"] != "diverged"]
+            errs = [float(r["err_final_m"]) * 1e3 for r in ok]
+            peaks = [float(r["peak_u_A"]) for r in items]
+            sig = [float(r["min_sigma"]) for r in items if r["min_sigma"] not in ("", "nan")]
+            conv = oc.count("converged")
+            target = "met" if n and conv >= 0.99 * n else "not met"
+            err_txt = f"{np.median(errs):.2f} / {np.max(errs):.2f}" if errs else "-"
+            lines.append(
+                f"| {name} | {setting} | {float(items[0]['h']) * 1e3:g} | {n} | {pct(conv, n)} | "
+                f"{pct(oc.count('bounded'), n)} | {pct(oc.count('diverged'), n)} | "
+                f"{target if setting == 'robust' else '-'} | {err_txt} | "
+                f"{np.median(peaks):.3g} / {np.max(peaks):.3g} A | "
+                f"{min(sig):.2g} |" if sig else "- |")
+            ax = axes[a, b]
+            xs = np.array([[float(v) for v in r["x0"].split()] for r in items])
+            col = [colors[o] for o in oc]
+            # planar arms: x1, x2; spatial: the distance from the z axis against z
+            if xs.shape[1] == 2:
+                ax.scatter(xs[:, 0], xs[:, 1], c=col, s=18)
+                ax.set_xlabel("x1(0) (m)")
+                ax.set_ylabel("x2(0) (m)")
+            else:
+                ax.scatter(np.hypot(xs[:, 0], xs[:, 1]), xs[:, 2], c=col, s=18)
+                ax.set_xlabel("√(x1² + x2²) at t = 0 (m)")
+                ax.set_ylabel("x3(0) (m)")
+            ax.set_title(f"{name}, {setting}", fontsize=9)
+    fig.suptitle("outcome per start position: green converged (|x - xd| < 3 mm at 20 s), "
+                 "yellow bounded, red diverged", fontsize=8)
+    fig.tight_layout()
+    FIG.mkdir(parents=True, exist_ok=True)
+    fig.savefig(FIG / "arm_outcome_maps.png", dpi=80)
+    plt.close(fig)
+    counts = {name: len(by[name].get("default", [])) for name in names}
+    grid_txt = ", ".join(f"{name} {counts[name]} of {ARM_POINTS[len(by[name]['default'][0]['theta0'].split())] ** len(by[name]['default'][0]['theta0'].split())}"
+                         for name in names)
+    return f"""## Every robot of robots/robots.txt
+
+The generated pairs (`<Name>Controller.fmu` from the nominal URDF, `<Name>Plant.fmu` from
+the true arm of robots/true/), through the same runner and sweep (`scripts/robustness`,
+python/ajfmu/robustness.py `run_arms`). Raw data: out/robustness/arms.csv.
+
+Initial poses: a grid of {", ".join(f"{g} points per joint for {n} joints" for n, g in sorted(ARM_POINTS.items()))}
+over each joint's range in the true arm's URDF (θ_i = lo + (hi - lo)(k + 1/2)/points), θ̇(0) = 0,
+kept where the true arm is away from its singularities, σmin(J(θ(0))) ≥ {ARM_SINGULAR_RATIO:g} σmax(J(θ(0)))
+(chain-eval on the plant's URDF): {grid_txt} poses. The controller's circle is centred on each
+pose's true start position (as docs/robot-loops.md), so every start is on the reachable
+workspace.
+
+- **default**: the FMUs' defaults at their default step, with robot_loops' case: the KT
+  change 1 -> 1.6 -> 2.5 at 5 s and 13 s (above the controller's K = 1), Puma3's circle of
+  radius 0.05 m in a plane tilted 30°.
+- **robust**: {ARM_RULES}.
+
+{chr(10).join(lines)}
+
+![outcome maps of the robots](robustness/arm_outcome_maps.png)
+"""
 
 
 def report(path, seconds):
@@ -551,8 +662,8 @@ def report(path, seconds):
     g1, g2 = gamma_k_rule.gamma_k(3.2, 0.11), gamma_k_rule.gamma_k(3.5, 0.11)
     text = f"""# Robustness study
 
-Generated by `scripts/robustness` (python/ajfmu/robustness.py driving the native
-driver examples/robustness_study: the packaged AdaptiveJacobianController.fmu and
+Generated by `scripts/robustness` (python/ajfmu/robustness.py through `scripts/sweep`
+and the native runner ajfmu-run: the packaged AdaptiveJacobianController.fmu and
 PlanarArmPlant.fmu, Gauss-Seidel over the `fmi` crate, {len(rows)} runs of {T_END:g} s,
 {"run time not recorded" if math.isnan(seconds) else f"in {seconds:.0f} s"} on 2 cores shared with other work). Raw data: out/robustness/runs.csv (one row per run).{reused_note()}
 
@@ -633,11 +744,11 @@ min(h\*, b); the last column checks it against the measured boundary, given as t
 {pred}
 
 **The FMU's online step-size check** (docs/design.md, "Online step-size check"; option
-`step_check = online`, which the driver turns on for every run): the
+`step_check = online`, which the study turns on for every run): the
 controller's output `step_bound`, the bound from the current estimates and state at every
-step, recorded by the driver along the same runs (its minimum over the run, and the first
+step, recorded by the runner along the same runs (its minimum over the run, and the first
 time it fell below h, which is when the FMU logs its one logStepSize warning), with
-step_check_KT set by the driver to the KT in effect at every step (the parameter is
+step_check_KT set by the runner (its option kt_from_plant) to the KT in effect at every step (the parameter is
 tunable; without it the check takes the case's largest KT and is conservative by up to
 KT_max / KT(t) = 3.3 while KT is small). The bound
 is read along the largest h whose run reaches 20 s below every diverging h, so the
@@ -655,24 +766,35 @@ The paper setting at its start pose with only u_max = {U_MAX:g} A added:
 {"; ".join(f"case {r['id'].split('|')[3]}: {r['outcome']}, |x - xd| at 20 s = {r['err_final_m'] * 1e3:.2f} mm, peak |u| = {r['peak_u_A']:.3g} A" for r in limit)}
 (paper setting without the limit: peak |u| of about 1.6e3 A, docs/reproduction.md).
 """
+    if (OUT / "arms.csv").exists():
+        text += "\n" + arms_section(OUT / "arms.csv")
     DOC.write_text(text)
     print(f"wrote {DOC}")
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--fmu-dir", help="the FMUs to run (default target/fmu)")
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="scripts/robustness", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--jobs", type=int, default=2, help="sweep workers (default 2)")
+    ap.add_argument("--fmu-dir", help="the paper's FMUs to run (default target/fmu)")
     ap.add_argument("--reuse-paper-grid", metavar="RUNS_CSV",
                     help="copy the paper setting's grid rows from an earlier runs.csv")
     ap.add_argument("--report-only", action="store_true",
-                    help="rebuild docs/robustness.md from out/robustness/runs.csv")
-    a = ap.parse_args()
+                    help="rebuild docs/robustness.md from out/robustness/runs.csv (and arms.csv)")
+    ap.add_argument("--arms-only", action="store_true",
+                    help="run only the robots' study (out/robustness/arms.csv), then the report")
+    a = ap.parse_args(argv)
+    t = OUT / "seconds.txt"
     if a.report_only:
-        t = OUT / "seconds.txt"
         report(OUT / "runs.csv", float(t.read_text()) if t.exists() else math.nan)
+    elif a.arms_only:
+        run_arms(a.jobs)
+        if (OUT / "runs.csv").exists():
+            report(OUT / "runs.csv", float(t.read_text()) if t.exists() else math.nan)
+        else:
+            print(arms_section(OUT / "arms.csv"))
     else:
         path, seconds = run(a.jobs, a.fmu_dir, a.reuse_paper_grid)
+        run_arms(a.jobs)
         from ajfmu import gamma_k_probe  # the side experiment of the report's "Targets"
         gamma_k_probe.main(a.fmu_dir)
         report(path, seconds)

@@ -112,7 +112,7 @@ def along_run_boundary(law, case, steps):
 def robust_gamma_k(law="22", case=2, multipliers=(1, 4, 8, 16, 32), t_end=4.0):
     """The along-run bound of the study's robust setting (h = 1 ms, smooth start) at the
     paper's start pose with Γk multiplied by each of `multipliers`: [(multiplier, b)]."""
-    from ajfmu import robustness
+    from ajfmu import robust_settings as robustness
     c, p = robustness.robust_params(law, case)
     gk = 2.8 if case == 1 else 2.5  # the paper's Γk of the case (control-law.md)
     out = []

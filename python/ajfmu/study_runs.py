@@ -2,7 +2,7 @@
 over it), for any controller and plant pair (issue 18): the shared piece of the
 robustness study (python/ajfmu/robustness.py), its side experiment
 (python/ajfmu/gamma_k_probe.py) and the tests that used the former driver
-examples/robustness_study.
+examples/robustness_study (removed).
 
 A study is a list of `Run`s; `spec_of` turns them into one runner spec whose `cases` are
 the runs (each with its own h, T, record_dt, parameters, measurement noise and delay, KT

@@ -65,7 +65,7 @@
 //! (computed from z) plus x(t_k) - z_x. Noise: xorshift64* and Box-Muller seeded by the
 //! run's `noise_seed`, one draw per noisy element in the plant's output order at each
 //! measurement (at initialization, then at every t_k), as the former
-//! examples/robustness_study driver. With Jacobi coupling the initialization exchanges
+//! examples/robustness_study driver (removed in issue 18). With Jacobi coupling the initialization exchanges
 //! the true values.
 
 use std::fmt::Write as _;

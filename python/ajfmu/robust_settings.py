@@ -1,0 +1,109 @@
+"""The settings of the robustness study (issue 9) shared by python/ajfmu/robustness.py,
+python/ajfmu/step_modes.py, python/ajfmu/online_twin.py and python/ajfmu/gamma_k_probe.py
+(their own module, so that none of those imports another for them: issue 18): the paper
+setting and the robust setting of each law and case, fixed by the rules in ROBUST_RULES
+before any grid is run, and the step-size bound they use, computed independently of the
+FMU.
+"""
+import functools
+import math
+
+import numpy as np
+
+from ajfmu import gamma_k_rule
+
+H_PAPER = 1e-4
+H_ROBUST = 1e-3
+U_MAX = 20.0
+BLEND_TIME = 2.0
+BOX = {"phi_k_min[1]": 0.2, "phi_k_min[2]": 0.05, "phi_k_min[3]": 0.0,
+       "phi_k_max[1]": 0.5, "phi_k_max[2]": 0.6, "phi_k_max[3]": 0.2}
+# The largest motor gains of each case (control-law.md): what the step-size check needs.
+KT_MAX = {1: (1.2, 1.0), 2: (4.0, 3.0)}
+# The step-size check's margin for the robust gain set: a one-step measurement delay turns
+# s_(k+1) = (1 - hλ) s_k into s_(k+1) = s_k - hλ s_(k-1), stable iff hλ < 1, i.e. h below
+# half the bound h* = 2/λ; so the robust gains are the largest with h* >= 2 h.
+MARGIN = 2.0
+ROBUST_RULES = (
+    f"h = {H_ROBUST * 1e3:g} ms; u_max = {U_MAX:g} A; blend_time = {BLEND_TIME:g} s; "
+    "ϕ̂k box [0.2, 0.05, 0] .. [0.5, 0.6, 0.2] m (contains the true ϕk and ϕ̂k(0)); "
+    "feedback gain G = n·Kr with the largest integer n whose step-size bound (with KT at "
+    f"the case's largest value) is at least {MARGIN:g} h: for (22) ϕ̂a(0) = 1 - n, for (42) "
+    "Kr = 3.5 n; every other gain as in the paper")
+# The robust_gk setting: robust, with Γk = γ I from the rule of ajfmu.gamma_k_rule
+# (critically damped averaged kinematic adaptation along its least excited direction).
+GK_RULE = ("robust, with Γk = γ I from the rule of python/ajfmu/gamma_k_rule.py (docs/design.md, "
+           "\"A rule for Γk\"): the γ that makes the averaged task-error / kinematic-estimate "
+           "pair of (7), (24) critically damped along its least excited direction")
+PAPER_PHI_D = (0.6278, 0.2875, 0.1162, 0.2013)
+LAWS = {"22": 1, "41": 2, "42": 3}
+LAW_NAMES = {"22": "proposed", "41": "41", "42": "42"}  # for ajfmu.cases
+
+
+# --- the step-size bound, computed independently of the FMU --------------------------
+
+def inertia(theta2, phi_d=PAPER_PHI_D):
+    a1, a2, a3, a4 = phi_d
+    c, s = math.cos(theta2), math.sin(theta2)
+    m12 = a2 + a3 * c + a4 * s
+    return np.array([[a1 + 2 * a3 * c + 2 * a4 * s, m12], [m12, a2]])
+
+
+def step_bound(gain_diag, kt, k=(0.8, 0.9), samples=360):
+    """h* = min over θ2 of 2 Re λ / |λ|² over the eigenvalues λ of M⁻¹ KT K⁻¹ G, for a
+    diagonal G (docs/design.md, "Step-size check")."""
+    d = np.diag(np.array(kt) / np.array(k) * np.array(gain_diag))
+    best = math.inf
+    for n in range(samples):
+        th2 = -math.pi + 2 * math.pi * n / samples
+        for lam in np.linalg.eigvals(np.linalg.solve(inertia(th2), d)):
+            best = min(best, 2 * lam.real / abs(lam) ** 2)
+    return best
+
+
+def paper_gain(law, phi_a0=(-19.0, -16.0), kr=3.5):
+    if law == "22":
+        return [(1 - a) * kr for a in phi_a0]
+    if law == "41":  # ĴᵀKvĴ is small against -diag(ϕ̂a) Kr; left out here
+        return [-a * kr for a in phi_a0]
+    return [kr, kr]
+
+
+@functools.lru_cache(maxsize=None)
+def robust_n(case):
+    n = 1
+    while step_bound([3.5 * (n + 1)] * 2, KT_MAX[case]) >= MARGIN * H_ROBUST:
+        n += 1
+    return n
+
+
+# --- plans ---------------------------------------------------------------------------
+
+def case_params(law, case):
+    c = {"law": LAWS[law]}
+    p = {}
+    if case == 2:
+        c.update({"alpha": 3.5, "Kp[1]": 12.25, "Kp[2]": 12.25,
+                  **{f"Gamma_k[{i}]": 2.5 for i in (1, 2, 3)}})
+        p.update({"KT1[1]": 2.0, "KT1[2]": 1.2, "KT2[1]": 4.0, "KT2[2]": 3.0})
+    c.update({"step_check_KT[1]": KT_MAX[case][0], "step_check_KT[2]": KT_MAX[case][1]})
+    return c, p
+
+
+@functools.lru_cache(maxsize=None)
+def rule_gamma_k(case):
+    c, _ = case_params("22", case)
+    return float(gamma_k_rule.gamma_k(c.get("alpha", 3.2), 0.11)["gamma"])
+
+
+def robust_params(law, case, gk_rule=False):
+    c, p = case_params(law, case)
+    if gk_rule:
+        c.update({f"Gamma_k[{i}]": rule_gamma_k(case) for i in (1, 2, 3)})
+    n = robust_n(case)
+    c.update({"u_max[1]": U_MAX, "u_max[2]": U_MAX, "blend_time": BLEND_TIME, **BOX})
+    if law == "42":
+        c.update({"Kr[1]": 3.5 * n, "Kr[2]": 3.5 * n})
+    else:
+        c.update({"phi_a_hat0[1]": 1.0 - n, "phi_a_hat0[2]": 1.0 - n})
+    return c, p

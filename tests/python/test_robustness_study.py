@@ -1,0 +1,117 @@
+"""The robustness study for every arm (issue 18, item 4) on small grids: its pose grids
+against Pinocchio, its runs through the real sweep (ajfmu.sweep on Dask over ajfmu-run)
+against one runner process, its metrics against the fmpy driver, and the module
+structure (no import cycle between the study and its helpers)."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ajfmu import robot_loops, robots, robustness, study_runs
+from conftest import REPO
+
+
+@pytest.mark.parametrize("name", sorted(robots.ROBOTS))
+def test_arm_poses_are_in_range_and_away_from_singularities(name):
+    """Every pose kept has σmin(J) >= ratio σmax(J) for Pinocchio's Jacobian of the true
+    arm, lies within its URDF limits, and its x(0) is the true tip position; the grid
+    drops at least one pose (so the filter is exercised) and keeps at least half."""
+    import pinocchio as pin
+
+    robot = robots.ROBOTS[name]
+    model = pin.buildModelFromUrdf(str(robot.plant_urdf))
+    data = model.createData()
+    frame = model.getFrameId(robot.tip)
+    m = len(robot.task)
+    poses = robustness.arm_poses(name)
+    total = robustness.ARM_POINTS[robot.n] ** robot.n
+    assert total // 2 <= len(poses) < total
+    for _, q, x in poses:
+        q = np.array(q)
+        assert np.all(q >= model.lowerPositionLimit) and np.all(q <= model.upperPositionLimit)
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacements(model, data)
+        j = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)[:m]
+        sv = np.linalg.svd(j, compute_uv=False)
+        assert sv.min() >= robustness.ARM_SINGULAR_RATIO * sv.max() * (1 - 1e-9)
+        assert np.allclose(x, data.oMf[frame].translation[:m], atol=1e-12)
+
+
+def test_arm_box_contains_the_true_offsets():
+    """The robust setting's ϕ̂k box (rule: ϕ̂k(0) ± 50 %) contains the true arm's offsets
+    (chain-eval's phi_k of the plant URDF, in the controller's order)."""
+    for name, robot in robots.ROBOTS.items():
+        box = robustness.arm_box(robot.controller_fmu)
+        true = robustness.chain_eval(robot.plant_urdf, robot.tip, robot.task,
+                                     [[0.0] * robot.n])["phi_k"]
+        assert len(true) == len(box) // 2
+        for i, v in enumerate(true, start=1):
+            assert box[f"phi_k_min[{i}]"] <= v <= box[f"phi_k_max[{i}]"], (name, i, v, box)
+
+
+@pytest.mark.slow
+def test_arm_runs_through_the_sweep_equal_one_runner_and_fmpy(tmp_path):
+    """Two Puma3 runs of the study (one pose, default and robust), 20 s: the rows of the
+    Dask sweep equal those of one runner process (except wall time); the default run's
+    |e(T)|, RMSE of the last quarter and peak |u| equal robots.simulate's (fmpy) to
+    1e-12; the report section renders them."""
+    robot = robots.ROBOTS["Puma3"]
+    runs = robustness.arm_runs("Puma3")[:2]
+    assert [r.id.split("|")[2] for r in runs] == ["default", "robust"]
+    swept = study_runs.run_study(runs, robot.controller_fmu, robot.plant_fmu,
+                                 tmp_path / "sweep", jobs=2, use_sweep=True)
+    direct = study_runs.run_study(runs, robot.controller_fmu, robot.plant_fmu,
+                                  tmp_path / "direct", use_sweep=False)
+    for r in runs:
+        a, b = swept[r.id], direct[r.id]
+        assert a.keys() == b.keys()
+        for k in a:
+            same = (a[k] == b[k]) or (isinstance(a[k], float) and math.isnan(a[k])
+                                      and math.isnan(b[k]))
+            assert same, (r.id, k, a[k], b[k])
+    r = runs[0]
+    fm = robot_loops.run("Puma3", r.controller, r.plant, h=r.h, t_end=r.t_end)
+    s = direct[r.id]
+    e = fm["e"]
+    late = fm["t"] >= 0.75 * r.t_end - 1e-9
+    assert s["outcome"] != "diverged"
+    assert abs(s["err_final_m"] - np.linalg.norm(e[-1])) <= 1e-12 * np.linalg.norm(e[-1])
+    rl = math.sqrt(np.mean(np.sum(e[late] ** 2, axis=1)))
+    assert abs(s["rmse_late_m"] - rl) <= 1e-12 * rl, (s["rmse_late_m"], rl)
+    peak = float(np.max(np.abs(fm["u"])))
+    assert abs(s["peak_u_A"] - peak) <= 1e-12 * peak
+    # the report's section from these rows
+    rows = []
+    for r in runs:
+        s = dict(direct[r.id], h=r.h,
+                 x0=" ".join(repr(v) for k, v in r.controller.items()
+                             if k.startswith("circle_center[")),
+                 theta0=" ".join(repr(v) for k, v in r.plant.items()
+                                 if k.startswith("theta0[")))
+        rows.append(s)
+    path = tmp_path / "arms.csv"
+    study_runs.write_summaries(rows, path)
+    saved = robustness.FIG
+    robustness.FIG = tmp_path
+    try:
+        text = robustness.arms_section(path)
+    finally:
+        robustness.FIG = saved
+    assert "| Puma3 | default | 1 | 1 |" in text and "| Puma3 | robust | 1 | 1 |" in text
+    assert (tmp_path / "arm_outcome_maps.png").is_file()
+
+
+def test_no_import_cycle_between_the_study_and_its_helpers():
+    """step_modes, online_twin and gamma_k_probe take the shared settings from
+    ajfmu.robust_settings, not from ajfmu.robustness."""
+    code = ("import sys; import ajfmu.step_modes, ajfmu.online_twin, ajfmu.gamma_k_probe, "
+            "ajfmu.robust_settings; "
+            "assert 'ajfmu.robustness' not in sys.modules, sorted(sys.modules)")
+    p = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
+                       text=True, env={"PYTHONPATH": str(REPO / "python")})
+    assert p.returncode == 0, p.stderr
+    src = (REPO / "python" / "ajfmu" / "step_modes.py").read_text()
+    assert "from ajfmu import robustness" not in src

@@ -16,6 +16,11 @@
 3. The same runs through the fmpy driver (python/ajfmu/cosim.py, the same coupling and
    settings), timed on a subset and extrapolated to 1000 runs on all cores assuming
    perfect scaling (which favours fmpy).
+4. (issue 18) 1000 runs of a generated pair, Puma3Controller.fmu and Puma3Plant.fmu (20 s
+   at the controller's default step; robot_loops' Puma3 case with the circle centred on
+   the start position, over a 40 x 25 grid of circle phase and radius) through
+   `scripts/sweep` with the variant reported first, against the single-run throughput
+   measured before and after on 20 runs. --arms '' skips it.
 """
 
 import argparse
@@ -64,6 +69,29 @@ def case1_spec(grid=None):
     if grid:
         spec["grid"] = grid
     return spec
+
+
+ARM_PHASES = np.linspace(0.0, 2 * np.pi, 40, endpoint=False)
+ARM_RADII = np.linspace(0.02, 0.06, 25)
+
+
+def arm_spec(name):
+    """1000 runs of robot `name` (section 4 of the module doc)."""
+    from ajfmu import robot_loops
+    from ajfmu.robots import ROBOTS
+
+    robot = ROBOTS[name]
+    csv_, psv = {"Puma3": robot_loops.puma_start_values,
+                 "Scara3": robot_loops.scara_start_values}[name]()
+    center = robot_loops.start_position(name, psv)
+    csv_ = {**csv_, **robot_loops._vec("circle_center", center)}
+    csv_.pop("circle_radius", None)
+    base = {f"controller.{k}": v for k, v in csv_.items()}
+    base.update({f"plant.{k}": v for k, v in psv.items()})
+    return {"controller": str(robot.controller_fmu), "plant": str(robot.plant_fmu),
+            "h": float(robot_loops.default_step(name)), "T": 20.0, "base": base,
+            "grid": {"controller.circle_phase": [float(x) for x in ARM_PHASES],
+                     "controller.circle_radius": [float(x) for x in ARM_RADII]}}
 
 
 def write(path, spec):
@@ -115,6 +143,32 @@ def fmpy_run(theta1, theta2):
     return time.perf_counter() - t, cosim.rmse(r)
 
 
+def arm_sweeps(arms, bench_dir, variant, cores):
+    """Section 4: {name: the sweep of its 1000 runs, as the paper's entries}."""
+    out = {}
+    for name in arms:
+        print(f"== 1000 {name} runs through scripts/sweep ({variant})", flush=True)
+        spec = write(bench_dir / f"sweep-1000-{name}.json", arm_spec(name))
+        csv_out = bench_dir / f"sweep-1000-{name}.csv"
+        sample = list(range(0, 1000, 50))
+        before, load_before = serial(spec, sample), load()
+        wall, cpu = timed_sweep(spec, csv_out, VARIANTS[variant])
+        load_after = load()
+        after = serial(spec, sample)
+        rows = list(csv.DictReader(csv_out.open()))
+        assert len(rows) == 1000 and len({r["run"] for r in rows}) == 1000
+        single = (before[0] + after[0]) / 2
+        out[name] = {"variant": variant, "runs": len(rows), "wall_s": wall, "cpu_s": cpu,
+                     "diverged": sum(1 for r in rows if r["diverged_at"]),
+                     "single_before_s": before[0], "single_after_s": after[0],
+                     "efficiency": len(rows) * single / (cores * wall),
+                     "load_before": load_before, "load_after": load_after}
+        print(f"   {name}: {wall:.1f} s, {100 * out[name]['efficiency']:.0f} % of {cores} x "
+              f"single run ({single * 1e3:.0f} ms), {out[name]['diverged']} diverged",
+              flush=True)
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=str(REPO / "target" / "bench" / "sweep.json"))
@@ -125,6 +179,9 @@ def main():
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--fmu-dir", default=None,
                     help="the two FMUs from here (a copy, while a build rewrites target/fmu)")
+    ap.add_argument("--arms", default="Puma3",
+                    help="comma-separated generated pairs for section 4 ('' for none)")
+    ap.add_argument("--arms-only", action="store_true", help="section 4 only")
     a = ap.parse_args()
     if a.fmu_dir:
         FMUS.update({k: Path(a.fmu_dir).resolve() / v.name for k, v in FMUS.items()})
@@ -132,6 +189,13 @@ def main():
     bench_dir.mkdir(parents=True, exist_ok=True)
     cores = os.cpu_count() or 1
     result = {"cores": cores}
+    variants = a.variants.split(",")
+    arms = [n for n in a.arms.split(",") if n]
+    if a.arms_only:
+        result["arms"] = arm_sweeps(arms, bench_dir, variants[0], cores)
+        Path(a.out).write_text(json.dumps(result, indent=1))
+        print(f"wrote {a.out}")
+        return
 
     print("== ajfmu-run --bench (case 1)", flush=True)
     one = write(bench_dir / "sweep-case1.json", case1_spec())
@@ -145,7 +209,6 @@ def main():
     big = write(bench_dir / "sweep-1000.json", case1_spec(grid))
     sample = list(range(0, 1000, 50))
     out = bench_dir / "sweep-1000.csv"
-    variants = a.variants.split(",")
     sweeps, reference = [], None
     after = serial(big, sample)
     for repeat in range(a.repeats):
@@ -215,6 +278,7 @@ def main():
         _, _, native = serial(big, [i])
         ratios.append(wall / native[0])
     result["fmpy"] = {"runs": len(times), "run_s": times, "ratio_to_runner": ratios}
+    result["arms"] = arm_sweeps(arms, bench_dir, variants[0], cores)
     result["load"] = load()
     Path(a.out).write_text(json.dumps(result, indent=1))
     print(f"wrote {a.out}")

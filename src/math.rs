@@ -29,6 +29,12 @@ pub fn exp(x: f64) -> f64 {
     libm::exp(x)
 }
 
+/// Arc cosine of x (x in [-1, 1]).
+#[inline]
+pub fn acos(x: f64) -> f64 {
+    libm::acos(x)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -60,10 +66,4 @@ mod tests {
         assert_eq!(atan2(0.0, 1.0), 0.0);
         assert_eq!(hypot(3.0, 4.0), 5.0);
     }
-}
-
-/// Arc cosine of x (x in [-1, 1]).
-#[inline]
-pub fn acos(x: f64) -> f64 {
-    libm::acos(x)
 }

@@ -614,6 +614,21 @@ def arms_section(path):
     FIG.mkdir(parents=True, exist_ok=True)
     fig.savefig(FIG / "arm_outcome_maps.png", dpi=80)
     plt.close(fig)
+    notes = []
+    for name in names:
+        for setting in ("default", "robust"):
+            items = by[name].get(setting, [])
+            div = [r for r in items if r["outcome"] == "diverged"]
+            if not div:
+                continue
+            sd = [float(r["min_sigma"]) for r in div]
+            sc = [float(r["min_sigma"]) for r in items if r["outcome"] == "converged"]
+            notes.append(f"{name} {setting}: {len(div)} of {len(items)} diverge (t = "
+                         f"{min(float(r['t_stop']) for r in div):.2f}-"
+                         f"{max(float(r['t_stop']) for r in div):.2f} s); min σmin(Ĵ) along "
+                         f"these runs median {np.median(sd):.2g}, against {np.median(sc):.2g} "
+                         "along the converged ones" if sc else "")
+    planar = planar_margins(by)
     counts = {name: len(by[name].get("default", [])) for name in names}
     grid_txt = ", ".join(f"{name} {counts[name]} of {ARM_POINTS[len(by[name]['default'][0]['theta0'].split())] ** len(by[name]['default'][0]['theta0'].split())}"
                          for name in names)
@@ -638,7 +653,54 @@ workspace.
 {chr(10).join(lines)}
 
 ![outcome maps of the robots](robustness/arm_outcome_maps.png)
+
+**What the numbers say.** {"; ".join(n for n in notes if n) or "no run diverges"}.
+{planar}
+The pose rule looks at the start pose only; the reference circle (centred there) can leave
+the reachable workspace, or cross the singular set, when the start is within one circle
+radius of it; the robust options here (smooth start, ϕ̂k box) do not change that, and no
+current limit is set by default (u_max = INF: peak |u| grows without bound before the
+plant refuses a step). Not done: a pose rule on the whole circle (σmin(J) ≥ ratio σmax(J)
+along the true arm's inverse kinematics of the circle), and a default current limit
+(issue 22).
 """
+
+
+def planar_margins(by):
+    """For the planar arms (two joints, task xy): the reach r(θ2) = |x| of the true arm
+    (chain-eval, 3600 values of θ2) and, per pose, the margin min(r_max - r0, r0 - r_min)
+    against the controller's circle radius: the runs whose circle leaves the annulus."""
+    from ajfmu.cosim import load_fmu
+    from ajfmu.robots import ROBOTS
+    out = []
+    for name, settings in sorted(by.items()):
+        robot = ROBOTS[name]
+        if robot.n != 2 or robot.task != "xy":
+            continue
+        th2 = np.linspace(-math.pi, math.pi, 3600, endpoint=False)
+        st = chain_eval(robot.plant_urdf, robot.tip, robot.task, [[0.0, t] for t in th2])
+        reach = np.array([np.hypot(*s["x"]) for s in st["states"]])
+        radius = next(float(v.start) for v in load_fmu(robot.controller_fmu)[1].modelVariables
+                      if v.name == "circle_radius")
+        for setting in ("default", "robust"):
+            items = settings.get(setting, [])
+            leave = div_leave = div = conv_inside = 0
+            for r in items:
+                x0 = [float(v) for v in r["x0"].split()]
+                r0 = math.hypot(*x0)
+                if min(reach.max() - r0, r0 - reach.min()) < radius:
+                    leave += 1
+                    div_leave += r["outcome"] == "diverged"
+                else:
+                    conv_inside += r["outcome"] == "converged"
+                div += r["outcome"] == "diverged"
+            out.append(f"{name} {setting}: the true arm reaches {reach.min():.3f}-"
+                       f"{reach.max():.3f} m from its base, the default circle's radius is "
+                       f"{radius:.3g} m; on {leave} of the {len(items)} poses the circle "
+                       f"leaves that annulus, and {div_leave} of the {div} diverging runs are "
+                       f"among them; of the other {len(items) - leave} poses {conv_inside} "
+                       "converge.")
+    return " ".join(out)
 
 
 def report(path, seconds):
@@ -782,6 +844,9 @@ def main(argv=None):
                     help="rebuild docs/robustness.md from out/robustness/runs.csv (and arms.csv)")
     ap.add_argument("--arms-only", action="store_true",
                     help="run only the robots' study (out/robustness/arms.csv), then the report")
+    ap.add_argument("--paper-only", action="store_true",
+                    help="run only the paper arm's study (and the side experiment), then the "
+                         "report (with the robots' section if out/robustness/arms.csv exists)")
     a = ap.parse_args(argv)
     t = OUT / "seconds.txt"
     if a.report_only:
@@ -794,7 +859,8 @@ def main(argv=None):
             print(arms_section(OUT / "arms.csv"))
     else:
         path, seconds = run(a.jobs, a.fmu_dir, a.reuse_paper_grid)
-        run_arms(a.jobs)
+        if not a.paper_only:
+            run_arms(a.jobs)
         from ajfmu import gamma_k_probe  # the side experiment of the report's "Targets"
         gamma_k_probe.main(a.fmu_dir)
         report(path, seconds)

@@ -731,10 +731,14 @@ PlanarArmPlant.fmu, Gauss-Seidel over the `fmi` crate, {len(rows)} runs of {T_EN
 
 Outcome of a run: **diverged** when a component refused a step (non-finite values, or a
 joint rate beyond the plant's max_joint_rate); **converged** when |x - xd| < 3 mm at
-20 s (true x of the plant against the paper's circle); **bounded** otherwise. RMSE per
-coordinate over 0-20 s sampled every 1 ms (it includes the start transient, which the
-smooth start spreads over {BLEND_TIME:g} s). Peak |u| over all steps, min |det Ĵ| over
-1 ms samples.
+20 s (true x of the plant against the controller's reference, the paper's circle);
+**bounded** otherwise. RMSE per coordinate of x - xd over 0-20 s sampled every 1 ms,
+with the controller's own xd (the runner's e; with the smooth start that is the blend
+into the circle over the first {BLEND_TIME:g} s, so the distance from a start pose to the
+circle does not enter it: until issue 18 the study's own driver measured it against the
+circle itself, hence RMSEs of 75-95 mm for the robust settings then against 6-15 mm now;
+the outcomes and the final errors do not depend on this). Peak |u| over all steps, min
+|det Ĵ(θ(t_k), ϕ̂k(t_k))| over the 1 ms samples (python/ajfmu/study_runs.py).
 
 ## Settings
 

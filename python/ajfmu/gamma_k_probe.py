@@ -19,7 +19,8 @@ EVERY = 16
 OUT = pathlib.Path(__file__).resolve().parents[2] / "out" / "robustness"
 
 
-def main(fmu_dir=None, jobs=2):
+def probe(fmu_dir=None, jobs=2):
+    """Runs the probe; writes out/robustness/gamma_k_runs.csv and prints its table."""
     from ajfmu import cosim
     from ajfmu import robustness as R
     OUT.mkdir(parents=True, exist_ok=True)
@@ -60,6 +61,16 @@ def summary_table(out=None):
         lines.append(f"| ({law}) | {case} | {m[1:]} x paper | {conv}/{len(rs)} | {div} | "
                      f"{errs[len(errs) // 2]:.2f} / {errs[-1]:.2f} |")
     return "\n".join(lines)
+
+
+def main(argv=None):
+    import argparse
+    ap = argparse.ArgumentParser(prog="python -m ajfmu.gamma_k_probe",
+                                 description=__doc__.split("\n\n")[0])
+    ap.add_argument("--fmu-dir", help="the paper's FMUs to run (default target/fmu)")
+    ap.add_argument("--jobs", type=int, default=2, help="sweep workers (default 2)")
+    a = ap.parse_args(argv)
+    probe(a.fmu_dir, a.jobs)
 
 
 if __name__ == "__main__":

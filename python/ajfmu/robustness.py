@@ -866,7 +866,7 @@ def main(argv=None):
         if not a.paper_only:
             run_arms(a.jobs)
         from ajfmu import gamma_k_probe  # the side experiment of the report's "Targets"
-        gamma_k_probe.main(a.fmu_dir)
+        gamma_k_probe.probe(a.fmu_dir, a.jobs)
         report(path, seconds)
 
 

@@ -29,6 +29,12 @@ pub fn exp(x: f64) -> f64 {
     libm::exp(x)
 }
 
+/// Arc cosine of x (x in [-1, 1]).
+#[inline]
+pub fn acos(x: f64) -> f64 {
+    libm::acos(x)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -16,11 +16,34 @@
 //! `<component>.<variable name>` and is checked against the component's
 //! modelDescription.xml (name, causality, type, declared min/max) before any run.
 //!
-//! Two keys of `grid` and `cases` are the master's, not a component's: `h` (the
-//! communication step) and `T` (the end time) of that run, each overriding the top-level
-//! value; every run's h must divide its T and `record_dt`. `windows`, a list of [a, b]
-//! (seconds), adds the RMSE of e over the samples in [a, b] to the output
-//! (runner/src/sim.rs).
+//! The spec names the two FMUs, so the same format serves the paper's pair and every
+//! generated one (`target/fmu/<Name>Controller.fmu`, `<Name>Plant.fmu`): the runner
+//! couples them by name (runner/src/sim.rs, `Ports`).
+//!
+//! Some keys are the master's, not a component's; each may be given at the top level
+//! (for every run) and as a key of `grid` or `cases` (overriding it for those runs), never
+//! in `base`:
+//! - `h` (the communication step), `T` (the end time) and `record_dt` (the sampling
+//!   interval of the metrics, 1 ms by default); every run's h must divide its T and its
+//!   record_dt;
+//! - `noise.<output>` (top level: `"noise": {"<output>": sd}`): the controller gets each
+//!   element of the plant output `<output>` (e.g. `x`, the measured task position) plus
+//!   seeded Gaussian noise of standard deviation sd (default: none);
+//! - `noise_seed`: the seed of that noise, an integer >= 0 (default 1); a run's noise
+//!   depends on its seed only, not on its id or batch;
+//! - `delay_steps`: every measurement reaches the controller that many communication
+//!   steps late (default 0; the first measurement is repeated at the start);
+//! - `kt_from_plant`: true: before each controller step the master sets the controller's
+//!   `step_check_KT` to the plant's scheduled KT(t) (its parameters KT0, KT1, KT2, t_KT1,
+//!   t_KT2), the master that knows KT of the online step-size check (docs/design.md).
+//!
+//! `windows`, a list of [a, b] (seconds), adds the RMSE of e over the samples in [a, b]
+//! to the output; `track`, a list of `"<component>.<variable>"` (Real), adds the min and
+//! max of each over the run (and over each window), read after every step of its
+//! component, the time of the min, and, for a key given as `{"key": "<component>.
+//! <variable>", "below_h": true}`, the first t_k at which the value fell below the run's
+//! communication step (for a step-size bound such as the controller's `step_bound`;
+//! runner/src/sim.rs).
 
 use std::collections::HashSet;
 use std::path::PathBuf;
@@ -29,6 +52,7 @@ use serde_json::{Number, Value};
 
 use crate::json::Json;
 
+pub use crate::fmu::SetValue;
 use crate::fmu::{Component, ModelVariables, VarType};
 
 /// How the master couples the two FMUs.
@@ -51,13 +75,6 @@ pub struct Setting {
     pub value: SetValue,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum SetValue {
-    Real(f64),
-    Integer(i32),
-    Boolean(bool),
-}
-
 /// One run: its id, the values of the grid and case keys (in column order) as they are
 /// written, and every setting (base, grid, case) in the order they are applied.
 #[derive(Clone, Debug)]
@@ -71,6 +88,58 @@ pub struct Run {
     pub steps: usize,
     /// Samples every `record_every` steps (record_dt / h).
     pub record_every: usize,
+    /// The master's measurement model and KT schedule for this run.
+    pub master: MasterOptions,
+}
+
+/// The master's options of a run (the module doc).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MasterOptions {
+    /// (plant output base name, standard deviation) of the measurement noise.
+    pub noise: Vec<(String, f64)>,
+    pub noise_seed: u64,
+    pub delay_steps: usize,
+    pub kt_from_plant: bool,
+}
+
+impl Default for MasterOptions {
+    fn default() -> Self {
+        MasterOptions {
+            noise: Vec::new(),
+            noise_seed: 1,
+            delay_steps: 0,
+            kt_from_plant: false,
+        }
+    }
+}
+
+impl MasterOptions {
+    /// Whether the controller gets other measurements than the plant's outputs.
+    pub fn alters_measurements(&self) -> bool {
+        self.delay_steps > 0 || self.noise.iter().any(|(_, sd)| *sd > 0.0)
+    }
+
+    fn apply(&mut self, option: &MasterOption) {
+        match option {
+            MasterOption::Noise(name, sd) => match self.noise.iter_mut().find(|(n, _)| n == name) {
+                Some(entry) => entry.1 = *sd,
+                None => self.noise.push((name.clone(), *sd)),
+            },
+            MasterOption::Seed(s) => self.noise_seed = *s,
+            MasterOption::Delay(d) => self.delay_steps = *d,
+            MasterOption::KtFromPlant(b) => self.kt_from_plant = *b,
+        }
+    }
+}
+
+/// A Real variable whose min and max over the run the output reports (`track`).
+#[derive(Clone, Debug)]
+pub struct Tracked {
+    pub key: String,
+    pub component: Component,
+    pub value_reference: u32,
+    /// Report the first t_k at which the value < h.
+    pub below_h: bool,
 }
 
 /// A resolved grid or case value: a setting of a component, or the master's h or T.
@@ -79,10 +148,72 @@ enum Resolved {
     Fmu(Setting),
     Step(f64),
     End(f64),
+    Record(f64),
+    Master(MasterOption),
 }
 
-/// The keys of the master (not of a component) that a grid or case may hold.
-const MASTER_KEYS: [&str; 2] = ["h", "T"];
+#[derive(Clone, Debug, PartialEq)]
+enum MasterOption {
+    Noise(String, f64),
+    Seed(u64),
+    Delay(usize),
+    KtFromPlant(bool),
+}
+
+/// The keys of the master (not of a component) that a grid or case may hold (and
+/// `noise.<output>`).
+const MASTER_KEYS: [&str; 6] = [
+    "h",
+    "T",
+    "record_dt",
+    "noise_seed",
+    "delay_steps",
+    "kt_from_plant",
+];
+
+/// The master keys that are positive numbers (the others: [`master_option`]).
+const STEP_KEYS: [&str; 3] = ["h", "T", "record_dt"];
+
+fn is_master_key(key: &str) -> bool {
+    MASTER_KEYS.contains(&key) || key.starts_with("noise.")
+}
+
+/// A master option's value, checked.
+fn master_option(key: &str, value: &Value) -> Result<MasterOption, String> {
+    let count = || {
+        value
+            .as_u64()
+            .ok_or_else(|| format!("\"{key}\" = {value} must be an integer >= 0"))
+    };
+    match key {
+        "noise_seed" => Ok(MasterOption::Seed(count()?)),
+        "delay_steps" => {
+            let d = count()?;
+            usize::try_from(d)
+                .ok()
+                .filter(|d| *d <= 1_000_000)
+                .map(MasterOption::Delay)
+                .ok_or_else(|| format!("\"{key}\" = {value} is too large"))
+        }
+        "kt_from_plant" => value
+            .as_bool()
+            .map(MasterOption::KtFromPlant)
+            .ok_or_else(|| format!("\"{key}\" = {value} must be true or false")),
+        _ => {
+            let name = key.strip_prefix("noise.").unwrap_or_default();
+            if name.is_empty() || name.contains(['.', '[', ']']) {
+                return Err(format!(
+                    "\"{key}\": noise keys are \"noise.<plant output>\", e.g. \"noise.x\""
+                ));
+            }
+            value
+                .as_f64()
+                .filter(|x| x.is_finite() && *x >= 0.0)
+                .map(|sd| MasterOption::Noise(name.to_string(), sd))
+                .ok_or_else(|| format!("\"{key}\" = {value} must be a standard deviation >= 0"))
+        }
+    }
+}
 
 #[derive(Debug)]
 pub struct Spec {
@@ -97,12 +228,16 @@ pub struct Spec {
     pub windows: Vec<(f64, f64)>,
     /// The grid keys then the case keys: the key columns of the output.
     pub key_names: Vec<String>,
+    /// The master options given at the top level (each run's: [`Run::master`]).
+    pub master: MasterOptions,
+    /// The `track` keys, in their order, and whether each reports `below_h`.
+    pub track: Vec<(String, bool)>,
     base: Vec<(String, Value)>,
     grid: Vec<(String, Vec<Value>)>,
     cases: Vec<Vec<(String, Value)>>,
 }
 
-const TOP_LEVEL: [&str; 10] = [
+const TOP_LEVEL: [&str; 15] = [
     "controller",
     "plant",
     "h",
@@ -113,6 +248,11 @@ const TOP_LEVEL: [&str; 10] = [
     "grid",
     "cases",
     "windows",
+    "noise",
+    "noise_seed",
+    "delay_steps",
+    "kt_from_plant",
+    "track",
 ];
 
 fn number(obj: &Json, key: &str, default: Option<f64>) -> Result<f64, String> {
@@ -206,8 +346,49 @@ impl Spec {
             }
             Some(w) => return Err(format!("\"windows\" = {w} must be a list of [a, b]")),
         }
+        let mut master = MasterOptions::default();
+        for key in ["noise_seed", "delay_steps", "kt_from_plant"] {
+            if let Some(v) = obj.get(key) {
+                master.apply(&master_option(key, &v.to_value())?);
+            }
+        }
+        for (name, sd) in members(obj.get("noise"), "\"noise\"")? {
+            master.apply(&master_option(&format!("noise.{name}"), &sd)?);
+        }
+        let mut track = Vec::new();
+        match obj.get("track").map(Json::to_value) {
+            None => {}
+            Some(Value::Array(list)) => {
+                for k in list {
+                    let entry = match &k {
+                        Value::String(key) => Some((key.clone(), false)),
+                        Value::Object(o)
+                            if o.keys().all(|x| x == "key" || x == "below_h")
+                                && o.get("below_h").is_none_or(Value::is_boolean) =>
+                        {
+                            o.get("key").and_then(Value::as_str).map(|key| {
+                                let below = o.get("below_h").and_then(Value::as_bool);
+                                (key.to_string(), below.unwrap_or(false))
+                            })
+                        }
+                        _ => None,
+                    };
+                    match entry {
+                        Some(e) if !track.iter().any(|(t, _)| *t == e.0) => track.push(e),
+                        _ => {
+                            return Err(format!(
+                                "\"track\": {k} must be a \"<component>.<variable>\" or \
+                                 {{\"key\": \"<component>.<variable>\", \"below_h\": true}} \
+                                 (each key once)"
+                            ))
+                        }
+                    }
+                }
+            }
+            Some(t) => return Err(format!("\"track\" = {t} must be a list of keys")),
+        }
         let base = members(obj.get("base"), "\"base\"")?;
-        if let Some((key, _)) = base.iter().find(|(k, _)| MASTER_KEYS.contains(&k.as_str())) {
+        if let Some((key, _)) = base.iter().find(|(k, _)| is_master_key(k)) {
             return Err(format!(
                 "base: \"{key}\" is the master's: give it at the top level of the spec"
             ));
@@ -249,10 +430,36 @@ impl Spec {
             record_dt,
             windows,
             key_names,
+            master,
+            track,
             base,
             grid,
             cases,
         })
+    }
+
+    /// The `track` keys resolved against the FMUs' variables (Real variables only).
+    pub fn tracked(
+        &self,
+        controller: &ModelVariables,
+        plant: &ModelVariables,
+    ) -> Result<Vec<Tracked>, String> {
+        self.track
+            .iter()
+            .map(|(key, below_h)| {
+                let (component, vars, name) =
+                    component_of(key, controller, plant).map_err(|e| format!("track: {e}"))?;
+                let value_reference = vars
+                    .real_vr(name)
+                    .map_err(|e| format!("track: \"{key}\": {e}"))?;
+                Ok(Tracked {
+                    key: key.clone(),
+                    component,
+                    value_reference,
+                    below_h: *below_h,
+                })
+            })
+            .collect()
     }
 
     /// Number of runs: product of the grid sizes times the number of cases.
@@ -317,11 +524,14 @@ impl Spec {
             for case in &cases {
                 let mut settings = base.clone();
                 let mut key_values = vec![String::new(); self.key_names.len()];
-                let (mut h, mut t_end) = (self.h, self.t_end);
+                let (mut h, mut t_end, mut record_dt) = (self.h, self.t_end, self.record_dt);
+                let mut master = self.master.clone();
                 let mut apply = |r: &Resolved| match r {
                     Resolved::Fmu(s) => settings.push(s.clone()),
                     Resolved::Step(x) => h = *x,
                     Resolved::End(x) => t_end = *x,
+                    Resolved::Record(x) => record_dt = *x,
+                    Resolved::Master(o) => master.apply(o),
                 };
                 for (column, (d, values)) in digits.iter().zip(&grid).enumerate() {
                     apply(&values[*d].0);
@@ -334,8 +544,8 @@ impl Spec {
                 let id = runs.len();
                 let what = |e: String| format!("run {id} (h = {h}, T = {t_end}): {e}");
                 let steps = whole_multiple(t_end, h, "h").map_err(what)?;
-                let record_every = whole_multiple(self.record_dt, h, "h does not divide record_dt")
-                    .map_err(what)?;
+                let record_every =
+                    whole_multiple(record_dt, h, "h does not divide record_dt").map_err(what)?;
                 runs.push(Run {
                     id,
                     key_values,
@@ -343,6 +553,7 @@ impl Spec {
                     h,
                     steps,
                     record_every,
+                    master,
                 });
             }
         }
@@ -357,19 +568,40 @@ fn resolve_key(
     controller: &ModelVariables,
     plant: &ModelVariables,
 ) -> Result<(Resolved, String), String> {
-    if MASTER_KEYS.contains(&key) {
+    if is_master_key(key) && !STEP_KEYS.contains(&key) {
+        return Ok((
+            Resolved::Master(master_option(key, value)?),
+            value.to_string(),
+        ));
+    }
+    if STEP_KEYS.contains(&key) {
         let x = value
             .as_f64()
             .filter(|x| x.is_finite() && *x > 0.0)
             .ok_or_else(|| format!("\"{key}\" = {value} must be a positive number"))?;
-        let r = if key == "h" {
-            Resolved::Step(x)
-        } else {
-            Resolved::End(x)
+        let r = match key {
+            "h" => Resolved::Step(x),
+            "T" => Resolved::End(x),
+            _ => Resolved::Record(x),
         };
         return Ok((r, value.to_string()));
     }
     resolve(key, value, controller, plant).map(|(s, text)| (Resolved::Fmu(s), text))
+}
+
+/// The component, its variables and the variable name of `<component>.<variable>`.
+fn component_of<'a, 'k>(
+    key: &'k str,
+    controller: &'a ModelVariables,
+    plant: &'a ModelVariables,
+) -> Result<(Component, &'a ModelVariables, &'k str), String> {
+    match key.split_once('.') {
+        Some(("controller", name)) => Ok((Component::Controller, controller, name)),
+        Some(("plant", name)) => Ok((Component::Plant, plant, name)),
+        _ => Err(format!(
+            "key \"{key}\" must be \"controller.<variable>\" or \"plant.<variable>\""
+        )),
+    }
 }
 
 /// `<component>.<variable>` = value, checked against the component's variables.
@@ -379,19 +611,7 @@ fn resolve(
     controller: &ModelVariables,
     plant: &ModelVariables,
 ) -> Result<(Setting, String), String> {
-    let (component, name) = match key.split_once('.') {
-        Some(("controller", name)) => (Component::Controller, name),
-        Some(("plant", name)) => (Component::Plant, name),
-        _ => {
-            return Err(format!(
-                "key \"{key}\" must be \"controller.<variable>\" or \"plant.<variable>\""
-            ))
-        }
-    };
-    let vars = match component {
-        Component::Controller => controller,
-        Component::Plant => plant,
-    };
+    let (component, vars, name) = component_of(key, controller, plant)?;
     let var = vars
         .get(name)
         .ok_or_else(|| format!("\"{key}\": {} has no variable \"{name}\"", vars.model_name))?;

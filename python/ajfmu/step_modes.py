@@ -126,6 +126,10 @@ def robust_gamma_k(law="22", case=2, multipliers=(1, 4, 8, 16, 32), t_end=4.0):
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] in (["-h"], ["--help"]):
+        print("usage: ajfmu step-modes [robust [LAW CASE] | LAW CASE [H [T_END]]]\n\n"
+              + __doc__.splitlines()[0])
+        return
     if argv[:1] == ["robust"]:
         law, case = (argv[1], int(argv[2])) if len(argv) > 2 else ("22", 2)
         for m, b in robust_gamma_k(law, case):

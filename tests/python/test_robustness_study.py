@@ -105,13 +105,15 @@ def test_arm_runs_through_the_sweep_equal_one_runner_and_fmpy(tmp_path):
 
 
 def test_no_import_cycle_between_the_study_and_its_helpers():
-    """step_modes, online_twin and gamma_k_probe take the shared settings from
-    ajfmu.robust_settings, not from ajfmu.robustness."""
-    code = ("import sys; import ajfmu.step_modes, ajfmu.online_twin, ajfmu.gamma_k_probe, "
-            "ajfmu.robust_settings; "
+    """step_modes and online_twin take the shared settings from ajfmu.robust_settings, not
+    from ajfmu.robustness; gamma_k_probe is a command over robustness, which never imports
+    it back."""
+    code = ("import sys; import ajfmu.step_modes, ajfmu.online_twin, ajfmu.robust_settings; "
             "assert 'ajfmu.robustness' not in sys.modules, sorted(sys.modules)")
     p = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
                        text=True, env={"PYTHONPATH": str(REPO / "python")})
     assert p.returncode == 0, p.stderr
+    assert "gamma_k_probe import" not in (REPO / "python" / "ajfmu" / "robustness.py").read_text()
+    assert "import gamma_k_probe" not in (REPO / "python" / "ajfmu" / "robustness.py").read_text()
     src = (REPO / "python" / "ajfmu" / "step_modes.py").read_text()
     assert "from ajfmu import robustness" not in src

@@ -158,7 +158,7 @@ def default_pair(name, out_dir):
     subprocess.run([str(REPO / "target" / "release" / "package-fmus"), "--robot", str(robot.urdf),
                     "--tip", robot.tip, "--task", robot.task, "--name", f"{name}Default",
                     "--plant-robot", str(true_urdf), "--out", str(out_dir),
-                    "--platforms", "linux64"], check=True, capture_output=True, cwd=REPO)
+                    "--platforms", "linux64", *robot.options], check=True, capture_output=True, cwd=REPO)
     return out_dir / f"{name}DefaultController.fmu", out_dir / f"{name}DefaultPlant.fmu"
 
 

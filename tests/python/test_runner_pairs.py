@@ -46,13 +46,9 @@ def prefixed(component, values):
 
 
 def robot_case(name):
-    """robot_loops' start values of `name` with the circle centred on the true arm's start
-    position (as robot_loops.spatial_runs)."""
-    csv_, psv = {"Puma3": robot_loops.puma_start_values,
-                 "Scara3": robot_loops.scara_start_values}[name]()
-    center = robot_loops.start_position(name, psv)
-    csv_ = {**csv_, **robot_loops._vec("circle_center", center)}
-    return csv_, psv
+    """The generated pair with every parameter at its default (issue 22: the circle centred
+    on the measured start) but the plant's KT change of robot_loops."""
+    return {}, robot_loops.kt_change(robots.ROBOTS[name].n)
 
 
 @pytest.mark.parametrize("name", ["Puma3", "Scara3"])
@@ -61,7 +57,7 @@ def test_generated_pair_equals_the_fmpy_driver(tmp_path, name):
     the peak |u| equal robots.simulate's (fmpy, Gauss-Seidel) to 1e-12; the columns are
     those of n = m = 3; the paper-only det column is empty."""
     robot = robots.ROBOTS[name]
-    h, t_end = float(robot_loops.default_step(name)), 3.0
+    h, t_end = float(robot_loops.default_experiment(robot.controller_fmu)[2]), 3.0
     assert h == 1e-3  # so that the 1 ms samples of fmpy are every step
     csv_, psv = robot_case(name)
     spec = {"controller": str(robot.controller_fmu), "plant": str(robot.plant_fmu),
@@ -283,9 +279,8 @@ def test_generated_controller_sigma_min_equals_pinocchio(tmp_path, name):
 
     robot = robots.ROBOTS[name]
     n, m = robot.n, len(robot.task)
-    model = pin.buildModelFromUrdf(str(robot.urdf))
-    data = model.createData()
-    frame = model.getFrameId(robot.tip)
+    # the chain the FMU controls: the URDF's sub-chain for robots with --joints
+    model, data, frame = robots.pinocchio_model(robot, robot.urdf)
     rng = np.random.default_rng(18)
     for _ in range(5):
         q = rng.uniform(model.lowerPositionLimit, model.upperPositionLimit)

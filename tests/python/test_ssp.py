@@ -479,9 +479,10 @@ def test_libcosim_runs_a_generated_ssp_with_its_defaults_like_our_jacobi_master(
 def test_fmpy_runs_a_generated_ssp_with_the_ssds_settings_like_our_jacobi_master(generated_ssp):
     """fmpy's simulate_ssp with the SSD's step, experiment and bound sets equals our model
     of its master sequence. That sequence starts every connector at 0, so each FMU's first
-    step sees zero inputs (the controller an arm at θ = 0, x = 0, far from the circle), and
-    Planar2R's plant refuses its third step (fmi2Discard), in fmpy and in our model of fmpy
-    alike: a property of fmpy 0.3.32's master that no SSP content changes (docs/ssp.md)."""
+    step sees zero inputs (the controller an arm at θ = 0, x = 0, far from the circle, and
+    since issue 22 a circle centred on that x = 0), and the plants refuse a step
+    (fmi2Discard), in fmpy and in our model of fmpy alike: a property of fmpy 0.3.32's
+    master that no SSP content changes (docs/ssp.md)."""
     from fmpy.fmi1 import FMICallException
     from fmpy.ssp.simulation import simulate_ssp
 
@@ -497,7 +498,11 @@ def test_fmpy_runs_a_generated_ssp_with_the_ssds_settings_like_our_jacobi_master
         assert e.status == 2  # fmi2Discard
         with pytest.raises(SimulationDiverged, match=r"^plant: fmi2DoStep\(") as ours:
             ssp_run.jacobi(ssp, GENERATED_STEPS, zero_start=True)
-        assert name == "Planar2R" and ours.value.t == pytest.approx(3 * h), ours.value
+        # Since issue 22 every generated controller latches its circle's centre from the x
+        # it measures at its first step, which fmpy's zero-start sequence makes 0: every
+        # generated pair is refused under fmpy's master, and our model of that sequence
+        # is refused the same way (docs/ssp.md).
+        assert ours.value.t > 0, ours.value
         return
     ours = ssp_run.jacobi(ssp, GENERATED_STEPS, zero_start=True)
     assert len(got) == len(ours["time"])

@@ -219,22 +219,20 @@ def _closed_loop(fmu_dir, name, urdf, t_end=4.0, perturb=True, start_values=None
 
 @pytest.mark.parametrize("name", list(PACKS))
 def test_real_arm_converges_against_a_perturbed_pinocchio_plant(packed, name):
-    """The nominal home pose of the true (longer, heavier, loaded) arm puts its tip off the
-    controller's default circle (radius r = 0.05 of the reach): |e(0)| > 0. Converged: over
-    the last second of 4 s the RMS error is below a quarter of |e(0)| and below 5 % of r
-    (the adaptation is slow on purpose, Γk, Γd of docs/robot-controller.md, so a residual
-    of the model error remains; 5 % of r is 1-2 mm here), and it never exceeds
-    1.5 |e(0)| + r on the way (no divergence)."""
+    """Every controller parameter at its default (issue 22: the circle of radius r centred
+    on the tip measured at the first step, entered by the smooth start) against the true
+    (longer, heavier, loaded) arm: converged, over the last second of 4 s the RMS error is
+    below 5 % of r (the adaptation is slow on purpose, Γk, Γd of docs/robot-controller.md,
+    so a residual of the model error remains), and it never exceeds r on the way (no
+    divergence)."""
     urdf, _ = PACKS[name]
     e, h = _closed_loop(packed, name, urdf)
     md = read_model_description(str(packed / f"{name}Controller.fmu"))
     (radius,) = [float(v.start) for v in md.modelVariables if v.name == "circle_radius"]
     norm = np.linalg.norm(e, axis=1)
-    e0 = norm[0]
-    assert e0 > 1e-4, f"{name}: the perturbed arm starts on the circle (|e(0)| = {e0})"
     late = np.sqrt(np.mean(norm[-round(1.0 / h):] ** 2))
-    assert late < 0.25 * e0 and late < 0.05 * radius, (name, late, e0, radius)
-    assert norm.max() < 1.5 * e0 + radius, (name, norm.max(), e0, radius)
+    assert late < 0.05 * radius, (name, late, radius)
+    assert norm.max() < radius, (name, norm.max(), radius)
 
 
 def test_robot_json_records_the_chain(packed):

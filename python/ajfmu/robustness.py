@@ -508,13 +508,15 @@ def _urdf_joints(urdf):
     return out
 
 
-def chain_eval(urdf, tip, task, qs):
+def chain_eval(urdf, tip, task, qs, options=()):
+    """chain-eval on the chain of `urdf` (with the packer's sub-chain `options`)."""
     import json
     import subprocess
     states = [{"q": list(q), "qd": [0.0] * len(q), "qdd": [0.0] * len(q),
                "tau": [0.0] * len(q)} for q in qs]
     exe = ROOT / "target" / "release" / "chain-eval"
-    out = subprocess.run([str(exe), "--urdf", str(urdf), "--tip", tip, "--task", task],
+    out = subprocess.run([str(exe), "--urdf", str(urdf), "--tip", tip, "--task", task,
+                          *options],
                          input=json.dumps(states), capture_output=True, text=True, check=True)
     return json.loads(out.stdout)
 
@@ -527,7 +529,7 @@ def arm_poses(name):
     from ajfmu.robots import ROBOTS
     robot = ROBOTS[name]
     n = robot.n
-    probe = chain_eval(robot.plant_urdf, robot.tip, robot.task, [[0.0] * n])
+    probe = chain_eval(robot.plant_urdf, robot.tip, robot.task, [[0.0] * n], robot.options)
     joints = _urdf_joints(robot.plant_urdf)
     axes = []
     g = ARM_POINTS[n]
@@ -539,7 +541,7 @@ def arm_poses(name):
             lo, hi = -math.pi, math.pi
         axes.append([lo + (hi - lo) * (k + 0.5) / g for k in range(g)])
     qs = [list(q) for q in itertools.product(*axes)]
-    states = chain_eval(robot.plant_urdf, robot.tip, robot.task, qs)["states"]
+    states = chain_eval(robot.plant_urdf, robot.tip, robot.task, qs, robot.options)["states"]
     out = []
     for k, (q, st) in enumerate(zip(qs, states)):
         sv = np.linalg.svd(np.array(st["J"]), compute_uv=False)
@@ -549,15 +551,12 @@ def arm_poses(name):
 
 
 def arm_start_values(name):
-    """The default setting of robot `name`: robot_loops' case (Puma3's tilted circle, the
-    KT change 1 -> 1.6 -> 2.5 of every spatial arm), without its start pose."""
+    """The default setting of robot `name`: every parameter at its default (issue 22: the
+    circle centred on the measured start) and the KT change 1 -> 1.6 -> 2.5 of
+    robot_loops, without a start pose."""
     from ajfmu import robot_loops
     from ajfmu.robots import ROBOTS
-    n = ROBOTS[name].n
-    c, p = {"Puma3": robot_loops.puma_start_values,
-            "Scara3": robot_loops.scara_start_values}.get(
-        name, lambda: ({}, robot_loops._kt_schedule(n)))()
-    return c, {k: v for k, v in p.items() if not k.startswith("theta0[")}
+    return {}, robot_loops.kt_change(ROBOTS[name].n)
 
 
 def arm_box(controller_fmu):
@@ -577,7 +576,7 @@ def arm_runs(name):
     from ajfmu import robot_loops
     from ajfmu.robots import ROBOTS, vector_names
     robot = ROBOTS[name]
-    h = float(robot_loops.default_step(name))
+    h = float(robot_loops.default_experiment(robot.controller_fmu)[2])
     c0, p0 = arm_start_values(name)
     box = arm_box(robot.controller_fmu)
     runs = []
@@ -590,12 +589,20 @@ def arm_runs(name):
     return runs
 
 
+def study_robots():
+    """The robots of robots/robots.txt the arm study covers: those packed from their whole
+    URDF (the sub-chains of real arms, UR5 and Panda3, are not in it yet: their pose grids
+    need the locked joints; issue 18 remains open for them)."""
+    from ajfmu.robots import ROBOTS
+    return {name: robot for name, robot in ROBOTS.items() if not robot.options}
+
+
 def run_arms(jobs):
     """Runs every robot's pose grid; writes out/robustness/arms.csv (with the start pose
     and position of each run)."""
     from ajfmu.robots import ROBOTS
     rows = []
-    for name, robot in ROBOTS.items():
+    for name, robot in study_robots().items():
         runs = arm_runs(name)
         res = study_runs.run_study(runs, robot.controller_fmu, robot.plant_fmu,
                                    OUT / "arms" / name, jobs)

@@ -14,7 +14,7 @@ from ajfmu import robot_loops, robots, robustness, study_runs
 from conftest import REPO
 
 
-@pytest.mark.parametrize("name", sorted(robots.ROBOTS))
+@pytest.mark.parametrize("name", sorted(robustness.study_robots()))
 def test_arm_poses_are_in_range_and_away_from_singularities(name):
     """Every pose kept has σmin(J) >= ratio σmax(J) for Pinocchio's Jacobian of the true
     arm, lies within its URDF limits, and its x(0) is the true tip position; the grid
@@ -43,7 +43,7 @@ def test_arm_poses_are_in_range_and_away_from_singularities(name):
 def test_arm_box_contains_the_true_offsets():
     """The robust setting's ϕ̂k box (rule: ϕ̂k(0) ± 50 %) contains the true arm's offsets
     (chain-eval's phi_k of the plant URDF, in the controller's order)."""
-    for name, robot in robots.ROBOTS.items():
+    for name, robot in robustness.study_robots().items():
         box = robustness.arm_box(robot.controller_fmu)
         true = robustness.chain_eval(robot.plant_urdf, robot.tip, robot.task,
                                      [[0.0] * robot.n])["phi_k"]
@@ -72,9 +72,15 @@ def test_arm_runs_through_the_sweep_equal_one_runner_and_fmpy(tmp_path):
             same = (a[k] == b[k]) or (isinstance(a[k], float) and math.isnan(a[k])
                                       and math.isnan(b[k]))
             assert same, (r.id, k, a[k], b[k])
-    r = runs[0]
+    # fmpy against the first default run the runner saw converge (issue 22's defaults make
+    # some grid poses diverge: the study's content, not this comparison's)
+    r = next(r for r in robustness.arm_runs("Puma3")[::2]
+             if study_runs.run_study([r], robot.controller_fmu, robot.plant_fmu,
+                                     tmp_path / r.id.replace("|", "_"),
+                                     use_sweep=False)[r.id]["outcome"] != "diverged")
     fm = robot_loops.run("Puma3", r.controller, r.plant, h=r.h, t_end=r.t_end)
-    s = direct[r.id]
+    s = study_runs.run_study([r], robot.controller_fmu, robot.plant_fmu,
+                             tmp_path / "fmpy-case", use_sweep=False)[r.id]
     e = fm["e"]
     late = fm["t"] >= 0.75 * r.t_end - 1e-9
     assert s["outcome"] != "diverged"

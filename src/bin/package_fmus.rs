@@ -212,7 +212,10 @@ fn stripped_binary(
     std::fs::create_dir_all(&debug_dir)?;
     let file = format!("{id}.{}", platform.extension);
     let debug = debug_dir.join(format!("{file}.debug"));
-    let stripped = debug_dir.join(&file);
+    // The stripped copy under a name of this process's own: packers running side by side
+    // (the tests do) never read each other's half-written file.
+    let own = format!("{file}.{}.tmp", std::process::id());
+    let stripped = debug_dir.join(&own);
     run(Command::new(platform.objcopy)
         .arg("--only-keep-debug")
         .arg(&built)
@@ -223,8 +226,10 @@ fn stripped_binary(
         .arg("--strip-all")
         .arg(format!("--add-gnu-debuglink={file}.debug"))
         .arg(&built)
-        .arg(&file))?;
-    std::fs::read(&stripped)
+        .arg(&own))?;
+    let bytes = std::fs::read(&stripped);
+    let _ = std::fs::remove_file(&stripped);
+    bytes
 }
 
 /// THIRD-PARTY.txt: the crates the FMU libraries are built from, with their licences.

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from ajfmu import robot_loops as loops
+from ajfmu.robots import option as loops_option
 from conftest import REPO
 
 pytestmark = pytest.mark.slow  # the closed loops of every robot (module fixtures, minutes)
@@ -53,11 +54,14 @@ def test_paper_arm_through_the_general_code_is_close_to_table1(today, paper, law
     np.testing.assert_allclose(loops.rmse(r), ref, rtol=bound)
 
 
-def urdf_limits(path):
-    """(effort, lower, upper) per moving joint of a URDF, read here with ElementTree (not
-    through the project's reader)."""
+def urdf_limits(path, joints=None):
+    """(effort, lower, upper) per moving joint of a URDF (only those named in `joints`, the
+    packer's --joints, if given), read here with ElementTree (not through the project's
+    reader)."""
     out = []
     for joint in ET.parse(path).getroot().iter("joint"):
+        if joints is not None and joint.get("name") not in joints:
+            continue
         if joint.get("type") in ("revolute", "prismatic", "continuous"):
             limit = joint.find("limit")
             out.append((float(limit.get("effort")), float(limit.get("lower")),
@@ -82,11 +86,13 @@ def test_default_pair_converges_within_its_limits(spatial, name):
     assert r["t"][-1] == pytest.approx(r["experiment"][1])
     assert r["plant_experiment"] == r["experiment"]
     assert r["h"] <= r["step_bound"]
-    limits = urdf_limits(robot.urdf)
+    joints = loops_option(robot, "--joints")
+    joints = joints.split(",") if joints else None
+    limits = urdf_limits(robot.urdf, joints)
     np.testing.assert_array_equal(r["u_max"], [effort for effort, _, _ in limits])
     assert (np.abs(r["u"]) <= r["u_max"]).all()
-    lower = np.array([lo for _, lo, _ in urdf_limits(robot.plant_urdf)])
-    upper = np.array([hi for _, _, hi in urdf_limits(robot.plant_urdf)])
+    lower = np.array([lo for _, lo, _ in urdf_limits(robot.plant_urdf, joints)])
+    upper = np.array([hi for _, _, hi in urdf_limits(robot.plant_urdf, joints)])
     assert (r["theta"] > lower).all() and (r["theta"] < upper).all()
     # xd = x - e is on the circle of that radius about x(0), once the smooth start is over.
     late = r["t"] > 1.0 + 1e-9

@@ -853,14 +853,14 @@ At the paper's start pose θ(0) = [π/2, π/6], h in ms; c converged, b bounded,
 {steps}
 
 The step-size bounds (docs/design.md, "Step-size check") against the measured boundary of
-the paper setting. **h\* at init** is the controller's check (the sliding loop at
+the paper setting. **h\\* at init** is the controller's check (the sliding loop at
 initialization, KT at the case's largest value: case 1 diag(1.2, 1), case 2 diag(4, 3)),
 recomputed here in numpy from the same formula. **b** is the along-run bound of the start
 transient (python/ajfmu/step_modes.py on the Python twins of both FMUs): the minimum over
 the first {T_TRANSIENT:g} s of a run at step h of 2 Re λ/|λ|² for the eigenvalues λ of
 (I - ∂θ̇(t+h)/∂θ̇(t))/h of the one-step map, taken at the largest h of the sweep with
 b(h) ≥ h (self-consistent: the transient itself depends on h). The prediction is
-min(h\*, b); the last column checks it against the measured boundary, given as the interval
+min(h\\*, b); the last column checks it against the measured boundary, given as the interval
 (largest h reaching 20 s below every diverging h, smallest diverging h]:
 
 {pred}

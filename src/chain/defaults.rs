@@ -326,15 +326,9 @@ pub fn step_bound<const N: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::chain::urdf::chain_from_file;
     use crate::chain::Task;
 
-    fn robot<const N: usize>(file: &str, tip: &str, task: Task) -> Chain<N> {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("robots")
-            .join(file);
-        chain_from_file(&path, tip, task).unwrap()
-    }
+    use crate::chain::urdf::robots_chain as robot;
 
     /// The home pose of every robot lies inside its URDF limits with the margin, and a
     /// joint whose range misses the grid (a quill [-0.2, 0] m) sits in its middle.

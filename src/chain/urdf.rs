@@ -757,3 +757,12 @@ fn joint_limits(joint: &urdf_rs::Joint) -> Result<JointLimits, ChainError> {
         velocity: positive(l.velocity),
     })
 }
+
+/// The chain of `robots/<file>` of this repository (the unit tests' robots).
+#[cfg(test)]
+pub(crate) fn robots_chain<const N: usize>(file: &str, tip: &str, task: Task) -> Chain<N> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("robots")
+        .join(file);
+    chain_from_file(&path, tip, task).unwrap()
+}

@@ -842,16 +842,10 @@ impl<const N: usize> Model for RobotPlant<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::chain::urdf::chain_from_file;
     use crate::chain::Task;
     use nalgebra::{Vector2, Vector4};
 
-    fn robot<const N: usize>(file: &str, tip: &str, task: Task) -> Chain<N> {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("robots")
-            .join(file);
-        chain_from_file(&path, tip, task).unwrap()
-    }
+    use crate::chain::urdf::robots_chain as robot;
 
     /// The general plant's θ̈ of the paper's arm equals the paper plant's closed form
     /// (src/robot.rs) with ϕd = [0.6278, 0.2875, 0.1162, 0.2013]: the URDF is that arm

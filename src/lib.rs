@@ -6,6 +6,7 @@
 //! - [`fmi2`]: the FMI 2.0 layer shared by every FMU;
 //! - [`math`]: the step path's transcendental functions, pure Rust (bit-identical on every platform);
 //! - [`models`]: the FMUs' models (controller, plant, and the no-math floor);
+//! - [`pose`]: the pose (6-D) task's orientation error and the redundant arm's reference (issue 20);
 //! - [`paper`]: the numbers of the paper's simulation (arm, gains, cases), in one place;
 //! - [`ssp`]: the closed loop as an SSP 1.0 system (SSD, parameter sets, checks).
 //!
@@ -20,6 +21,7 @@ pub mod math;
 pub mod models;
 pub mod online_step;
 pub mod paper;
+pub mod pose;
 pub mod robot;
 pub mod robust;
 pub mod ssp;

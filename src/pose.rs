@@ -15,7 +15,8 @@
 
 use nalgebra::{Cholesky, Matrix3, Quaternion, SMatrix, SVector, UnitQuaternion, Vector3};
 
-use crate::chain::ChainData;
+use crate::chain::kinematics::offset_regressor_blocks;
+use crate::chain::{Chain, ChainData, JointKind};
 
 /// `q` or `-q` (the same rotation), whichever has a non-negative scalar product with `q_d`,
 /// so that the error below is that of the shorter of the two rotations from `q_d` to `q`
@@ -103,6 +104,48 @@ pub fn angular_jacobian_time_derivative<const N: usize>(
         omega_parent += z * qd[i];
     }
     out
+}
+
+/// The kinematic regressor of the tip position's three rows, Yk(θ, ζ) (3 x P) with
+/// Yk ϕk = Jv(θ) ζ - Jv0(θ) ζ: the linear rows Ĵv(θ; ϕ̂k) of a pose task adapt through it with
+/// (24), as the square task's N rows do through `chain::kinematics::kinematic_regressor`.
+pub fn position_kinematic_regressor<const N: usize, const P: usize>(
+    chain: &Chain<N>,
+    data: &ChainData<N>,
+    zeta: &SVector<f64, N>,
+) -> SMatrix<f64, 3, P> {
+    debug_assert_eq!(P, chain.kinematic_parameters.len());
+    let blocks = offset_regressor_blocks(data, zeta);
+    let mut y = SMatrix::<f64, 3, P>::zeros();
+    for (col, p) in chain.kinematic_parameters.iter().take(P).enumerate() {
+        y.set_column(col, &blocks[p.offset - 1].column(p.component));
+    }
+    y
+}
+
+/// The part Jv0(θ) of the tip position's Jacobian (3 x N) that no offset enters (prismatic
+/// joints: column j = [j prismatic] z_j + Σ_{prismatic i > j} (ω_j × z_i) θ_i; zero for
+/// revolute chains), so that Ĵv = Jv0 + Σ ϕ̂k,i Jv,i is affine in ϕ̂k.
+pub fn position_jacobian_constant_part<const N: usize>(
+    chain: &Chain<N>,
+    data: &ChainData<N>,
+) -> SMatrix<f64, 3, N> {
+    let mut j0 = SMatrix::<f64, 3, N>::zeros();
+    for j in 0..N {
+        let mut col = Vector3::zeros();
+        if chain.joints[j].kind == JointKind::Prismatic {
+            col += data.motion_subspace[j].fixed_rows::<3>(3);
+        }
+        let omega_j: Vector3<f64> = data.motion_subspace[j].fixed_rows::<3>(0).into_owned();
+        for i in (j + 1)..N {
+            if chain.joints[i].kind == JointKind::Prismatic {
+                col += omega_j.cross(&data.motion_subspace[i].fixed_rows::<3>(3).into_owned())
+                    * data.q[i];
+            }
+        }
+        j0.set_column(j, &col);
+    }
+    j0
 }
 
 /// The orientation of the last body's frame in the base frame (the joint frame of the last

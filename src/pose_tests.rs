@@ -354,3 +354,40 @@ fn pose_reference_reduces_to_the_desired_motion_on_the_reference() {
         assert_eq!(a[i + 3], wd[i] - 4.0 * e_dot[i]);
     }
 }
+
+fn check_position_regressor<const N: usize, const P: usize>(chain: &Chain<N>, seed: u64) {
+    assert_eq!(chain.kinematic_parameters.len(), P);
+    let phi = SVector::<f64, P>::from_column_slice(&chain.phi_k());
+    let mut rng = Rng(seed);
+    for _ in 0..20 {
+        let q = SVector::<f64, N>::from_fn(|_, _| rng.uniform(-1.0, 1.0) * 0.2);
+        let zeta = SVector::<f64, N>::from_fn(|_, _| rng.uniform(-1.0, 1.0));
+        let mut d = ChainData::default();
+        forward_kinematics(chain, &mut d, &q);
+        let jv = crate::chain::kinematics::tip_jacobian(&d) * zeta;
+        let ours = position_kinematic_regressor::<N, P>(chain, &d, &zeta) * phi
+            + position_jacobian_constant_part(chain, &d) * zeta;
+        assert!(
+            (jv - ours).norm() < 1e-12 * (1.0 + jv.norm()),
+            "{jv} vs {ours}"
+        );
+    }
+}
+
+#[test]
+fn position_regressor_gives_the_tip_jacobian_on_whole_and_prismatic_chains() {
+    let ur5: Chain<6> = whole_chain("ur5_robot.urdf", "wrist_3_link");
+    let panda: Chain<7> = whole_chain("panda.urdf", "panda_link7");
+    let scara: Chain<3> = whole_chain("scara_3dof.urdf", "tool");
+    macro_rules! check {
+        ($chain:expr, $seed:expr, $($p:literal)*) => {
+            match $chain.kinematic_parameters.len() {
+                $($p => check_position_regressor::<_, $p>(&$chain, $seed),)*
+                other => panic!("{other} kinematic parameters"),
+            }
+        };
+    }
+    check!(ur5, 1, 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21);
+    check!(panda, 2, 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21);
+    check!(scara, 3, 1 2 3 4 5 6 7 8 9);
+}

@@ -1,5 +1,8 @@
 //! `chain-eval --urdf FILE --tip LINK --task xy|xz|yz|xyz [--gravity GX GY GZ] [--base LINK]
-//! [--joints A,B] [--lock NAME=VALUE,..] [--tip-offset x,y,z]` (the packer's sub-chain): reads a JSON list of
+//! [--joints A,B] [--lock NAME=VALUE,..] [--tip-offset x,y,z] [--any-dof]` (the packer's
+//! sub-chain; `--any-dof`: any number of joints, 1 to 7, the 6- and 7-joint arms of issue 20,
+//! with the tip frame's rotation, angular Jacobian and its derivative (src/pose.rs) and
+//! the 3-row kinematic regressor instead of the task's n rows): reads a JSON list of
 //! states `[{"q": [..], "qd": [..], "qdd": [..], "tau": [..]}, ..]` on stdin and prints, as
 //! JSON with every f64 in full precision, the chain's parameters and for each state the
 //! quantities of `adaptive_jacobian_fmu::chain` (tip position, J, dJ/dt, M, C, g, RNEA,
@@ -17,8 +20,14 @@ use adaptive_jacobian_fmu::chain::kinematics::{
     forward_kinematics, jacobian, jacobian_constant_part, kinematic_regressor, task_position,
     tip_jacobian, tip_jacobian_time_derivative,
 };
-use adaptive_jacobian_fmu::chain::urdf::{read_description_file_with, ChainOptions, SubChain};
+use adaptive_jacobian_fmu::chain::urdf::{
+    read_description_file_any_dof, read_description_file_with, ChainOptions, SubChain,
+};
 use adaptive_jacobian_fmu::chain::{Chain, ChainData, Task};
+use adaptive_jacobian_fmu::pose::{
+    angular_jacobian, angular_jacobian_time_derivative, last_body_rotation,
+    position_jacobian_constant_part, position_kinematic_regressor,
+};
 use nalgebra::{SMatrix, SVector, Vector3};
 use serde::Deserialize;
 use serde_json::{json, Value};
@@ -70,6 +79,25 @@ fn yk_phi_k<const N: usize>(
     with_p!(1 2 3 4 5 6 7 8 9)
 }
 
+/// Yk(θ, ζ) ϕk of the 3-row position regressor (src/pose.rs), for chains of any length.
+fn position_yk_phi_k<const N: usize>(
+    chain: &Chain<N>,
+    data: &ChainData<N>,
+    zeta: &SVector<f64, N>,
+) -> Vector3<f64> {
+    let phi = chain.phi_k();
+    macro_rules! with_p {
+        ($($p:literal)*) => {
+            match phi.len() {
+                $($p => position_kinematic_regressor::<N, $p>(chain, data, zeta) * SVector::<f64, $p>::from_column_slice(&phi),)*
+                0 => Vector3::zeros(),
+                other => panic!("{other} kinematic parameters"),
+            }
+        };
+    }
+    with_p!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21)
+}
+
 fn evaluate<const N: usize>(chain: Chain<N>, states: &[State]) -> Result<Value, String> {
     let phi_d = chain.phi_d();
     let mut out = Vec::new();
@@ -83,20 +111,29 @@ fn evaluate<const N: usize>(chain: Chain<N>, states: &[State]) -> Result<Value, 
         let yd = dynamic_regressor(&chain, &d, &qd, &qd, &qdd);
         let aba = forward_dynamics(&chain, &d, &qd, &tau)
             .ok_or("the inertia matrix is not positive definite")?;
-        out.push(json!({
+        let mut state = json!({
             "tip": list(&tip),
-            "x": list(&task_position(&d)),
             "J_tip": rows(&tip_jacobian(&d)),
-            "J": rows(&jacobian(&d)),
             "dJ_tip": rows(&tip_jacobian_time_derivative(&d, &qd)),
+            "J_omega": rows(&angular_jacobian(&d)),
+            "dJ_omega": rows(&angular_jacobian_time_derivative(&d, &qd)),
+            "R_last": rows(&last_body_rotation(&d)),
+            "Yk3_phi_k_plus_J0_zeta": list(&(position_yk_phi_k(&chain, &d, &qd) + position_jacobian_constant_part(&chain, &d) * qd)),
             "M": rows(&crba(&chain, &d)),
             "C": rows(&coriolis_matrix(&chain, &d, &qd)),
             "g": list(&generalized_gravity(&chain, &d)),
             "rnea": list(&rnea(&chain, &q, &qd, &qdd)),
             "aba": list(&aba),
-            "Yk_phi_k_plus_J0_zeta": list(&(yk_phi_k(&chain, &d, &qd) + jacobian_constant_part(&chain, &d) * qd)),
             "Yd_phi_d": list(&regressor_times_parameters(&yd, &phi_d)),
-        }));
+        });
+        // The square task's quantities (n = m ≤ 3).
+        if N <= 3 {
+            state["x"] = list(&task_position(&d));
+            state["J"] = rows(&jacobian(&d));
+            state["Yk_phi_k_plus_J0_zeta"] =
+                list(&(yk_phi_k(&chain, &d, &qd) + jacobian_constant_part(&chain, &d) * qd));
+        }
+        out.push(state);
     }
     Ok(json!({
         "n": N,
@@ -117,6 +154,7 @@ fn run() -> Result<Value, String> {
     let mut task = None;
     let mut gravity = None;
     let mut sub = SubChain::default();
+    let mut any_dof = false;
     let mut i = 0;
     while i < args.len() {
         let value = |k: usize| {
@@ -125,6 +163,11 @@ fn run() -> Result<Value, String> {
                 .ok_or(format!("{} needs a value", args[i]))
         };
         match args[i].as_str() {
+            "--any-dof" => {
+                any_dof = true;
+                i += 1;
+                continue;
+            }
             "--urdf" => urdf = Some(value(1)?),
             "--tip" => tip = Some(value(1)?),
             "--task" => task = Some(value(1)?.parse::<Task>().map_err(|e| e.to_string())?),
@@ -171,8 +214,13 @@ fn run() -> Result<Value, String> {
         task: Some(task),
         sub,
     };
-    let description = read_description_file_with(std::path::Path::new(&urdf), &options)
-        .map_err(|e| e.to_string())?;
+    let path = std::path::Path::new(&urdf);
+    let description = if any_dof {
+        read_description_file_any_dof(path, &options)
+    } else {
+        read_description_file_with(path, &options)
+    }
+    .map_err(|e| e.to_string())?;
     macro_rules! with_n {
         ($($n:literal)*) => {
             match description.joints.len() {
@@ -185,7 +233,7 @@ fn run() -> Result<Value, String> {
             }
         };
     }
-    with_n!(2 3)
+    with_n!(1 2 3 4 5 6 7)
 }
 
 fn main() -> ExitCode {

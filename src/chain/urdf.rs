@@ -224,6 +224,21 @@ pub fn read_description_with(
     read(xml, options, true)
 }
 
+/// Reads the URDF at `path` as [`read_description_with`] does, but for any number of
+/// controlled joints (no n = m check; without a task, xyz): the 6- and 7-joint chains that
+/// `chain-eval --any-dof` checks against Pinocchio (issue 20), for which no controller
+/// exists yet.
+pub fn read_description_file_any_dof(
+    path: &std::path::Path,
+    options: &ChainOptions,
+) -> Result<ChainDescription, ChainError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ChainError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    read(&text, options, false)
+}
+
 /// The description of the whole path from the root to `tip`, of any length (no n = m
 /// check; the task is xyz): for tests that compare a sub-chain with the whole chain.
 #[cfg(test)]

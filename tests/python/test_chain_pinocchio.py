@@ -186,3 +186,76 @@ def test_sub_chain_matches_pinocchios_reduced_model(case):
         mass = pin.crba(red, data, q)
         assert_close(ours["M"], np.triu(mass) + np.triu(mass, 1).T, "M")
         assert_close(ours["g"], pin.computeGeneralizedGravity(red, data, q), "g")
+
+
+# Issue 20: the whole 6- and 7-joint arms of robots/ (as example-robot-data ships them), read
+# with `chain-eval --any-dof`: besides the quantities above, the angular rows of the frame
+# Jacobian and their time variation (src/pose.rs), the last body's rotation and the 3-row
+# kinematic regressor of the tip position that a pose task adapts.
+WHOLE_ARMS = {
+    "ur5": ("ur5_robot.urdf", "wrist_3_link"),
+    "panda": ("panda.urdf", "panda_link7"),
+}
+
+
+def reduced_to(model, joints):
+    """Pinocchio's model with every joint but `joints` locked at the packer's default (0, or
+    the middle of the limits where 0 lies outside them), as src/chain/urdf.rs merges them."""
+    q_ref = pin.neutral(model)
+    locked = []
+    for jid in range(1, model.njoints):
+        if model.names[jid] in joints:
+            continue
+        locked.append(jid)
+        i = model.joints[jid].idx_q
+        lo, hi = model.lowerPositionLimit[i], model.upperPositionLimit[i]
+        if model.joints[jid].nq == 1:
+            q_ref[i] = 0.5 * (lo + hi) if np.isfinite(lo + hi) and not lo <= 0 <= hi else 0.0
+    return pin.buildReducedModel(model, locked, q_ref) if locked else model
+
+
+@pytest.mark.parametrize("arm", sorted(WHOLE_ARMS))
+def test_whole_six_and_seven_joint_arms_match_pinocchio(arm):
+    name, tip = WHOLE_ARMS[arm]
+    urdf = str(REPO / "robots" / name)
+    full = pin.buildModelFromUrdf(urdf)
+    rng = np.random.default_rng(20)
+    probe = chain_eval(urdf, tip, "xyz", [], ("--any-dof",))
+    model = reduced_to(full, probe["joints"])
+    data = model.createData()
+    n = model.nv
+    assert probe["n"] == n == {"ur5": 6, "panda": 7}[arm]
+    assert probe["joints"] == [model.names[i] for i in range(1, model.njoints)]
+    assert_close(np.asarray(probe["phi_d"]),
+                 np.concatenate([model.inertias[i].toDynamicParameters()
+                                 for i in range(1, model.njoints)]), "phi_d")
+    states = [{"q": rng.uniform(-np.pi, np.pi, n).tolist(), "qd": rng.uniform(-3, 3, n).tolist(),
+               "qdd": rng.uniform(-10, 10, n).tolist(), "tau": rng.uniform(-20, 20, n).tolist()}
+              for _ in range(20)]
+    result = chain_eval(urdf, tip, "xyz", states, ("--any-dof",))
+    damping = np.asarray(result["damping"])
+    frame = model.getFrameId(tip)
+    last = model.njoints - 1
+    for state, ours in zip(states, result["states"]):
+        q, qd, qdd, tau = (np.asarray(state[k]) for k in ("q", "qd", "qdd", "tau"))
+        assert "J" not in ours and "x" not in ours  # no square task for n > 3
+        pin.forwardKinematics(model, data, q, qd)
+        pin.updateFramePlacements(model, data)
+        assert_close(ours["tip"], data.oMf[frame].translation, "tip position")
+        assert_close(ours["R_last"], data.oMi[last].rotation, "last body's rotation")
+        j6 = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)
+        assert_close(ours["J_tip"], j6[:3], "linear rows of the frame Jacobian")
+        assert_close(ours["J_omega"], j6[3:], "angular rows of the frame Jacobian")
+        pin.computeJointJacobiansTimeVariation(model, data, q, qd)
+        dj6 = pin.getFrameJacobianTimeVariation(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
+        assert_close(ours["dJ_tip"], dj6[:3], "dJv/dt")
+        assert_close(ours["dJ_omega"], dj6[3:], "dJw/dt")
+        mass = pin.crba(model, data, q)
+        assert_close(ours["M"], np.triu(mass) + np.triu(mass, 1).T, "M")
+        assert_close(ours["C"], pin.computeCoriolisMatrix(model, data, q, qd), "C")
+        assert_close(ours["g"], pin.computeGeneralizedGravity(model, data, q), "g")
+        tau_ref = pin.rnea(model, data, q, qd, qdd)
+        assert_close(ours["rnea"], tau_ref, "rnea")
+        assert_close(ours["Yd_phi_d"], tau_ref, "Yd phi_d")
+        assert_close(ours["aba"], pin.aba(model, data, q, qd, tau - damping * qd), "aba")
+        assert_close(ours["Yk3_phi_k_plus_J0_zeta"], j6[:3] @ qd, "Yk phi_k + J0 zeta (3 rows)")

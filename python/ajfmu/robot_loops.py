@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from . import cases
-from .robots import REPO, ROBOTS, RobotControllerFMU, RobotPlantFMU, simulate, vector_names
+from .robots import (REPO, ROBOTS, Robot, RobotControllerFMU, RobotPlantFMU, simulate,
+                     vector_names)
 
 T_END = 20.0
 # Table 1's runs through the general code: (law, case).
@@ -89,11 +90,12 @@ def rmse(result, t0=0.0, t1=T_END):
     return np.sqrt(np.mean(e[sel] ** 2, axis=0))
 
 
-def run(name, controller_sv, plant_sv, h, t_end=T_END, fmus=None):
-    """One closed loop of robot `name`'s FMUs (or of `fmus` = (controller, plant) paths);
-    the result of robots.simulate with the controller's e (the reference is the
-    controller's built-in circle, xd = x - e)."""
-    robot = ROBOTS[name]
+def run(name, controller_sv, plant_sv, h, t_end=T_END, fmus=None, robot=None):
+    """One closed loop of robot `name`'s FMUs (or of `fmus` = (controller, plant) paths;
+    `robot`: a Robot not in robots/robots.txt, `real_arms`); the result of robots.simulate
+    with the controller's e (the reference is the controller's built-in circle, xd = x -
+    e)."""
+    robot = robot or ROBOTS[name]
     n = robot.n
     controller_fmu, plant_fmu = fmus or (robot.controller_fmu, robot.plant_fmu)
     ctrl = RobotControllerFMU(controller_fmu, n, controller_sv)
@@ -142,13 +144,14 @@ def perturbed_copy(text, stem):
     return true_arms.true_arm(text, stem)
 
 
-def default_pair(name, out_dir):
-    """(controller, plant) FMU paths of the default run of robot `name`: the FMUs of
-    scripts/build-fmus, except for an arm that is its own true arm (Planar2R), whose pair is
-    packed into `out_dir` with the plant from a perturbed copy (perturbed_copy)."""
+def default_pair(name, out_dir, robot=None):
+    """(controller, plant) FMU paths of the default run of robot `name` (`robot`: one not
+    in robots/robots.txt): the FMUs of scripts/build-fmus, except for an arm that is its
+    own true arm (Planar2R, UR5, Panda3, the real arms), whose pair is packed into
+    `out_dir` with the plant from a perturbed copy (perturbed_copy)."""
     import subprocess
 
-    robot = ROBOTS[name]
+    robot = robot or ROBOTS[name]
     if robot.plant_urdf != robot.urdf:
         return robot.controller_fmu, robot.plant_fmu
     out_dir = Path(out_dir)
@@ -160,6 +163,43 @@ def default_pair(name, out_dir):
                     "--plant-robot", str(true_urdf), "--out", str(out_dir),
                     "--platforms", "linux64", *robot.options], check=True, capture_output=True, cwd=REPO)
     return out_dir / f"{name}DefaultController.fmu", out_dir / f"{name}DefaultPlant.fmu"
+
+
+def real_arms():
+    """The real arms that tests/python/test_real_robots.py packs beyond the sub-chains of
+    robots/ (UR5, Panda3), as Robot records: their URDFs as PyPI's example-robot-data 6.0.0
+    and rtb-data 2.0.0 ship them (installed by scripts/setup), the packer options of that
+    test. Pendulum: the double pendulum's two joints, task xz (the plane its y axes move
+    the tip in), the tip 0.2 m along link2; KR16: the KUKA KR 16's first three joints, the
+    tip at link_4's origin."""
+    import sysconfig
+
+    import rtbdata
+
+    erd = (Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix" / "share"
+           / "example-robot-data" / "robots")
+    rtb = Path(rtbdata.__file__).parent / "xacro"
+    pendulum = erd / "double_pendulum_description/urdf/double_pendulum.urdf"
+    kr16 = rtb / "kuka_description/kuka_kr16/urdf/kr16_2.urdf"
+    return {
+        "Pendulum": Robot("Pendulum", pendulum, "link2", "xz", pendulum,
+                          ("--tip-offset", "0,0,0.2")),
+        "KR16": Robot("KR16", kr16, "link_4", "xyz", kr16,
+                      ("--joints", "joint_a1,joint_a2,joint_a3")),
+    }
+
+
+def default_run(name, out_dir, robot=None):
+    """Robot `name` (or `robot`) with every parameter at its default but the plant's KT
+    change, over the controller's default experiment."""
+    robot = robot or ROBOTS[name]
+    fmus = default_pair(name, out_dir, robot)
+    t0, t1, h = default_experiment(fmus[0])
+    assert t0 == 0.0
+    r = run(name, {}, kt_change(robot.n), h=h, t_end=t1, fmus=fmus, robot=robot)
+    r.update(label=f"{name}: every default, true arm 20 % / 50 % off, KT 1 -> 1.6 -> 2.5",
+             experiment=(t0, t1, h), plant_experiment=default_experiment(fmus[1]))
+    return r
 
 
 def default_runs(out_dir):

@@ -5,12 +5,16 @@ a generated pair) in engines that are not ours.
   default experiment, the step of libcosim's and of OMSimulator's annotation);
 - `parameter_set(ssp, case)`: the values of resources/case<N>_<component>.ssv (one set per
   component per case);
-- `fmpy_options(ssp)`: the arguments that make fmpy's simulate_ssp run the archive as the
-  SSD says (fmpy 0.3.32 reads neither the default experiment, nor a step annotation, nor the
-  parameter bindings: its defaults are stop 1 s and a step of stop / 100);
+- `fmpy_options(ssp)`: the arguments that make fmpy's simulate_ssp run the archive at the
+  SSD's experiment and step (fmpy 0.3.32 reads neither the default experiment nor a step
+  annotation: its defaults are stop 1 s and a step of stop / 100), not its parameter sets
+  (fmpy applies no binding either; `fmpy_parameter_set` gives them);
 - `jacobi(ssp, steps)`: our own Jacobi master over fmpy's FMU2Slave for any pair, from the
   SSD's connections and bound sets (the reference libcosim and fmpy are compared with);
-- `run_libcosim(ssp, ...)`: the archive in libcosim (libcosimpy), x and u at every step;
+- `libcosim_series(ssp, steps, ...)`, `run_libcosim(ssp, ...)`: the archive in libcosim
+  (libcosimpy), every output (x and u) at every step;
+- `run_fmpy_defaults(ssp)`: fmpy's simulate_ssp with `fmpy_options`, every parameter at
+  its default; `tracking_summary(ssp, run)`: |e| at the end, |u| / u_max of such a run;
 - `run_our_jacobi(ssp, case)`: our driver (cosim.simulate) under libcosim's Jacobi sequence
   with the same parameter set;
 - `fmpy_parameter_set`, `run_fmpy(ssp, case, stop)`: the archive in fmpy's simulate_ssp,
@@ -145,27 +149,33 @@ def split_by_component(values, variables):
     return out
 
 
-def run_libcosim(ssp_path=SSP, steps=STEPS, step_size=H_NS, parameters=None):
-    """libcosim's run of the archive: (t (n+1,), x (n+1, 2), u (n+1, 2)) at steps 0..n
-    (x[1], x[2] of the plant, u[1], u[2] of the controller).
+def libcosim_series(ssp_path, steps, step_size=None, parameters=None, series=None):
+    """libcosim's run of the archive: {"time": (n+1,), "<component>.<variable>": (n+1,)} at
+    steps 0..n (0: the values after initialization), for every Real variable of `series`
+    ([(component, name)]; default: every output of every component).
 
     `parameters` ({name: value}) are applied as initial values after loading: how a
     parameter set other than the SSD's default is selected (libcosimpy 0.0.6 has no
-    argument for it). `step_size` (ns) None: the SSD's osp:FixedStepAlgorithm step."""
-    from libcosimpy.CosimEnums import CosimVariableType
+    argument for it). `step_size` (ns) None: the SSD's osp:FixedStepAlgorithm step, as
+    libcosim does when it is left out."""
+    from libcosimpy.CosimEnums import CosimVariableCausality, CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
 
-    # ERROR: libcosim warns about each name of the shared parameter set that a
-    # component does not have (SSP 1.0 says such names are ignored).
+    # ERROR: libcosim's default level logs every FMI call
     log_output_level(CosimLogLevel.ERROR)
     kwargs = {} if step_size is None else {"step_size": step_size}
     h_ns = step_size if step_size is not None else round(system(ssp_path)["osp_step"] * 1e9)
     execution = CosimExecution.from_ssp_file(str(ssp_path), **kwargs)
     index = {s.name.decode(): s.index for s in execution.slave_infos()}
-    variables = {c: {v.name.decode(): v.reference for v in execution.slave_variables(i)}
-                 for c, i in index.items()}
+    infos = {c: {v.name.decode(): v for v in execution.slave_variables(i)}
+             for c, i in index.items()}
+    variables = {c: {n: v.reference for n, v in vs.items()} for c, vs in infos.items()}
+    if series is None:
+        series = [(c, n) for c, vs in infos.items() for n, v in vs.items()
+                  if v.causality == CosimVariableCausality.OUTPUT.value
+                  and v.type == CosimVariableType.REAL.value]
     by = split_by_component(parameters or {}, {c: set(v) for c, v in variables.items()})
     for component, values in by.items():
         for name, value in values.items():
@@ -178,15 +188,13 @@ def run_libcosim(ssp_path=SSP, steps=STEPS, step_size=H_NS, parameters=None):
                 raise RuntimeError(f"libcosim refused the initial value of {component}.{name}")
     observer = CosimObserver.create_time_series(buffer_size=steps + 10)
     execution.add_observer(observer)
-    series = [("plant", "x[1]"), ("plant", "x[2]"), ("controller", "u[1]"),
-              ("controller", "u[2]")]
     for c, n in series:
         observer.start_time_series(index[c], variables[c][n], CosimVariableType.REAL)
     if not execution.step(steps):
         raise RuntimeError("libcosim: step failed")
     if execution.status().current_time != steps * h_ns:
         raise RuntimeError(f"libcosim stopped at {execution.status().current_time} ns")
-    columns = []
+    out = {}
     for c, n in series:
         # libcosimpy 0.0.6 returns one sample less than asked for when from_step = 0:
         # step 0 (the values after initialization) and steps 1..n are read separately
@@ -199,9 +207,19 @@ def run_libcosim(ssp_path=SSP, steps=STEPS, step_size=H_NS, parameters=None):
                                   list(v0) + list(values))
         if numbers != list(range(steps + 1)):
             raise RuntimeError(f"libcosim: samples of {c}.{n} are not steps 0..{steps}")
-        columns.append(values)
-    data = np.array(columns).T
-    return np.asarray(times, dtype=float) / 1e9, data[:, 0:2], data[:, 2:4]
+        out.setdefault("time", np.asarray(times, dtype=float) / 1e9)
+        out[f"{c}.{n}"] = np.asarray(values, dtype=float)
+    return out
+
+
+def run_libcosim(ssp_path=SSP, steps=STEPS, step_size=H_NS, parameters=None):
+    """libcosim's run of the archive (`libcosim_series`): (t (n+1,), x (n+1, 2), u (n+1, 2))
+    at steps 0..n (x[1], x[2] of the plant, u[1], u[2] of the controller)."""
+    series = [("plant", "x[1]"), ("plant", "x[2]"), ("controller", "u[1]"),
+              ("controller", "u[2]")]
+    r = libcosim_series(ssp_path, steps, step_size, parameters, series)
+    data = np.column_stack([r[f"{c}.{n}"] for c, n in series])
+    return r["time"], data[:, 0:2], data[:, 2:4]
 
 
 def _slave(ssp_path, component, source, t0, values, tmp):
@@ -392,12 +410,105 @@ def fmpy_parameter_set(ssp_path, case=None):
 
 
 def fmpy_options(ssp_path):
-    """Keyword arguments of fmpy's simulate_ssp that run the archive as its SSD says: the
-    default experiment, the declared step (libcosim's annotation, which OMSimulator's
-    equals) and the bound parameter sets."""
+    """Keyword arguments of fmpy's simulate_ssp that run the archive at the SSD's default
+    experiment and declared step (libcosim's annotation, which OMSimulator's equals): fmpy
+    0.3.32 reads neither and would run 0-1 s at stop / 100. Not the bound parameter sets:
+    fmpy does not apply them, and with these options alone every FMU runs at its own
+    defaults (for a generated pair the sets hold exactly those; for the paper's archive
+    add `parameter_set=fmpy_parameter_set(ssp_path)` to run its case 1)."""
     s = system(ssp_path)
-    return {"start_time": s["start"], "stop_time": s["stop"], "step_size": s["osp_step"],
-            "parameter_set": fmpy_parameter_set(ssp_path)}
+    return {"start_time": s["start"], "stop_time": s["stop"], "step_size": s["osp_step"]}
+
+
+def run_fmpy_defaults(ssp_path, stop_time=None):
+    """fmpy's simulate_ssp of the archive with `fmpy_options` (every FMU parameter at its
+    default), to the SSD's stop time or `stop_time`: {"time", "<component>.<connector>"}
+    (fmpy's record: after every step, from t = start)."""
+    from fmpy.ssp.simulation import simulate_ssp
+
+    options = fmpy_options(ssp_path)
+    if stop_time is not None:
+        options["stop_time"] = stop_time
+    result = simulate_ssp(str(ssp_path), **options)
+    return {name: np.asarray(result[name], dtype=float) for name in result.dtype.names}
+
+
+def default_parameters(ssp_path, component):
+    """{name: start value} of the parameters of `component`'s FMU inside the archive (its
+    model description)."""
+    from fmpy import read_model_description
+
+    source = system(ssp_path)["components"][component]
+    md = read_model_description(io.BytesIO(read_member(ssp_path, source)))
+    return {v.name: float(v.start) for v in md.modelVariables
+            if v.causality == "parameter" and v.type == "Real"}
+
+
+def vector(run, name):
+    """The columns `name[1]`, `name[2]`, ... of a run as an (n, m) array."""
+    keys = sorted((k for k in run if k.startswith(name + "[")),
+                  key=lambda k: int(k[len(name) + 1:-1]))
+    return np.column_stack([run[k] for k in keys])
+
+
+def circle_xd(params, center, t):
+    """The built-in circle of the controller's parameters `params` about `center`, at the
+    times `t` (after the smooth start): xd = c + r (sin(phase + rate t) a + cos(phase +
+    rate t) b) (docs/robot-controller.md), here from the parameters, not from the FMU."""
+    m = len(center)
+    a = np.array([params[f"circle_axis_a[{i + 1}]"] for i in range(m)])
+    b = np.array([params[f"circle_axis_b[{i + 1}]"] for i in range(m)])
+    w = params["circle_phase"] + params["circle_rate"] * np.asarray(t)[:, None]
+    return np.asarray(center) + params["circle_radius"] * (np.sin(w) * a + np.cos(w) * b)
+
+
+def tracking_summary(ssp_path, t, x, u, center):
+    """What "converges with its defaults" is checked on, for a run of a generated pair's
+    archive: x (n, m) of the plant at the times t (n,), u (n, N) of the controller, and
+    the centre the controller latched (`circle_center_source = start`: the x it sampled
+    first). Returns the circle's radius and u_max (the controller's defaults), |x - xd| at
+    the end, the largest |u_i| / u_max_i, the end time and whether all is finite."""
+    params = default_parameters(ssp_path, "controller")
+    u_max = np.array([params[f"u_max[{i + 1}]"] for i in range(u.shape[1])])
+    e_end = x[-1] - circle_xd(params, center, t[-1:])[0]
+    return {"radius": params["circle_radius"], "u_max": u_max,
+            "e_end": float(np.linalg.norm(e_end)),
+            "u_ratio": float(np.max(np.abs(u) / u_max)), "t_end": float(t[-1]),
+            "finite": bool(np.isfinite(u).all() and np.isfinite(x).all())}
+
+
+def libcosim_default_summary(ssp_path):
+    """The archive in libcosim at its defaults (the SSD's step, experiment, bound sets):
+    `tracking_summary` of the full default experiment. libcosim transfers the plant's
+    outputs before the first step, so the controller latches the centre at x(0); the
+    controller's own e = x - xd at the end is returned as well (`e_end_fmu`)."""
+    s = system(ssp_path)
+    steps = round((s["stop"] - s["start"]) / s["osp_step"])
+    n = sum(1 for c in s["connections"] if c[0] == "controller")
+    m = sum(1 for c in s["connections"] if c[0] == "plant" and c[1].startswith("x["))
+    series = ([("plant", f"x[{i + 1}]") for i in range(m)]
+              + [("controller", f"{v}[{i + 1}]") for v in ("u", "e") for i in range(n)])
+    run = libcosim_series(ssp_path, steps, series=series)
+    x, u = vector(run, "plant.x"), vector(run, "controller.u")
+    out = tracking_summary(ssp_path, run["time"], x, u, x[0])
+    out["e_end_fmu"] = float(np.linalg.norm(vector(run, "controller.e")[-1]))
+    out["steps"] = steps
+    return out
+
+
+def fmpy_default_summary(ssp_path, stop_time=None):
+    """The archive in fmpy's simulate_ssp with `fmpy_options` (every parameter at its
+    default): `tracking_summary` to the SSD's stop time (or `stop_time`). fmpy records
+    after each step from t: row k holds x(t_k + h). Its connectors start at 0, so the
+    controller's first step sees θ = 0, x = 0, holds u = 0 and latches at its second step
+    the plant's x after the first (row 0)."""
+    run = run_fmpy_defaults(ssp_path, stop_time)
+    h = fmpy_options(ssp_path)["step_size"]
+    x, u = vector(run, "plant.x"), vector(run, "controller.u")
+    out = tracking_summary(ssp_path, run["time"] + h, x, u, x[0])
+    out["steps"] = len(run["time"])
+    out["u_first"] = u[0].tolist()
+    return out
 
 
 def run_fmpy(ssp_path=SSP, case=1, stop_time=2.0):

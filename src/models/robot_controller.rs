@@ -24,9 +24,9 @@ use super::robot_resources::RobotResources;
 use crate::chain::defaults::{self, DEFAULT_BLEND_TIME};
 use crate::chain::kinematics::{forward_kinematics, task_position};
 use crate::chain::law::{
-    advance_estimates, dynamic_structure, home_configuration, nominal_inertials, Inertials,
-    Offsets, RobotEstimates, RobotGains, RobotLaw, RobotMeasurement, RobotOutput, RobotRobustness,
-    TaskCircle, TaskDesired, TaskSmoothStart,
+    advance_estimates, dynamic_structure, home_configuration, nominal_inertials, with_offsets,
+    Inertials, Offsets, RobotEstimates, RobotGains, RobotLaw, RobotMeasurement, RobotOutput,
+    RobotRobustness, TaskCircle, TaskDesired, TaskSmoothStart,
 };
 use crate::chain::{Chain, ChainData, JointKind, INERTIAL_PARAMETER_NAMES};
 use crate::control::{Law, DEFAULT_SINGULARITY_THRESHOLD};
@@ -43,6 +43,12 @@ pub type RobotController3 = RobotController<3>;
 pub const DEFAULT_STEP: f64 = 1e-3;
 /// The default experiment's stop time (s).
 pub const DEFAULT_STOP_TIME: f64 = 60.0;
+/// With `circle_center_source = start`, the most communication steps the start of the
+/// reference waits for a measurement consistent with the kinematics (`start_consistent`)
+/// before it is latched anyway, with a warning. One is what fmpy's `simulate_ssp` needs
+/// (its connectors start at 0, so the first step sees θ = 0, x = 0); the margin covers a
+/// master that delays its inputs by a few steps, at a cost of at most 10 steps of u = 0.
+pub const START_HOLD_MAX_STEPS: u32 = 10;
 
 /// Where the built-in circle's centre comes from (option `circle_center_source`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -781,6 +787,14 @@ struct Config<const N: usize> {
     /// smooth start's start) to the measured x.
     first_step_pending: bool,
     center_from_start: bool,
+    /// How far the measured x may be from the forward kinematics of the measured θ with
+    /// the initial estimates ϕ̂k(0) for (θ, x) to be a measurement of an arm inside the ϕ̂k
+    /// box: Σ_i max ‖d_i - d̂_i(0)‖ over the box (x is linear in the offsets d_i and every
+    /// rotation keeps lengths, kinematics.rs). `None`: some entry unbounded (no box), every
+    /// sample is consistent.
+    start_tolerance: Option<f64>,
+    /// Steps the start of the reference has waited for a consistent measurement.
+    start_held: u32,
     step_check: RobotStepCheck,
     step_check_kt: SVector<f64, N>,
 }
@@ -905,6 +919,43 @@ impl<const N: usize> RobotController<N> {
         r
     }
 
+    /// [`Config::start_tolerance`]: Σ over the offsets d_i of the largest distance from
+    /// d̂_i(0) to a corner of the box (the inactive components are the description's
+    /// zeros, fixed); `None` if the box is unbounded in any active entry.
+    fn start_tolerance(
+        robot: &Robot<N>,
+        store: &Store,
+        robust: &RobotRobustness<N>,
+    ) -> Option<f64> {
+        let v = &robot.vars;
+        let mut worst = Offsets::<N>::zeros();
+        for (i, &(r, c)) in robot.k_index.iter().enumerate() {
+            let d0 = store.real(v.phi_k_hat0.at(i));
+            worst[(r, c)] = (robust.phi_k_max[(r, c)] - d0).max(d0 - robust.phi_k_min[(r, c)]);
+        }
+        let tolerance: f64 = worst.column_iter().map(|d| d.norm()).sum();
+        tolerance.is_finite().then_some(tolerance)
+    }
+
+    /// Whether the sampled θ, x can be a measurement of an arm whose offsets lie in the ϕ̂k
+    /// box: |x - x̂(θ; ϕ̂k)| within [`Config::start_tolerance`] (plus 1e-9 m for
+    /// rounding). Returns the distance as well. No allocation.
+    fn start_consistent(&self, config: &Config<N>, store: &Store) -> (bool, f64) {
+        let Some(tolerance) = config.start_tolerance else {
+            return (true, 0.0);
+        };
+        let robot = self.robot();
+        let v = &robot.vars;
+        let theta: SVector<f64, N> = vector(store, v.theta);
+        let x: SVector<f64, N> = vector(store, v.x);
+        let est = Self::estimates(robot, store);
+        let mut data = ChainData::<N>::default();
+        forward_kinematics(&robot.law.nominal, &mut data, &theta);
+        let placed = with_offsets(&robot.law.nominal, &data, &est.phi_k);
+        let distance = (x - task_position(&placed)).norm();
+        (distance <= tolerance + 1e-9, distance)
+    }
+
     fn config(robot: &Robot<N>, store: &Store, time: f64) -> Config<N> {
         let v = &robot.vars;
         let mut gamma_d = Inertials::<N>::zeros();
@@ -917,6 +968,7 @@ impl<const N: usize> RobotController<N> {
         }
         let blend_time = store.real(v.blend_time.vr);
         let from_start = store.option(v.circle_center_source) == CircleCenterSource::Start;
+        let robust = Self::robustness(robot, store);
         let center = if from_start {
             vector(store, v.x)
         } else {
@@ -935,7 +987,7 @@ impl<const N: usize> RobotController<N> {
                 gamma_d,
                 gamma_a: vector(store, v.gamma_a),
             },
-            robust: Self::robustness(robot, store),
+            robust,
             circle: (store.option(v.reference) == Reference::InternalCircle).then(|| TaskCircle {
                 center,
                 radius: store.real(v.circle_radius.vr),
@@ -955,6 +1007,8 @@ impl<const N: usize> RobotController<N> {
             singularity_threshold: store.real(v.singularity_threshold.vr),
             first_step_pending: store.option(v.reference) == Reference::InternalCircle,
             center_from_start: from_start,
+            start_tolerance: Self::start_tolerance(robot, store, &robust),
+            start_held: 0,
             step_check: store.option(v.step_check),
             step_check_kt: vector(store, v.step_check_kt),
         }
@@ -1080,6 +1134,46 @@ impl<const N: usize> RobotController<N> {
             );
         }
         true
+    }
+
+    /// A step before the start of the reference is latched (`circle_center_source = start`,
+    /// the inputs not yet consistent with the kinematics, [`Self::start_consistent`]): u
+    /// = 0 (no torque: whatever the inputs are, no current computed from them reaches the
+    /// arm), the estimates, filter and other outputs unchanged. Logs once (category
+    /// logEvents) why it waits.
+    fn hold_start(
+        &mut self,
+        mut config: Config<N>,
+        store: &mut Store,
+        time: f64,
+        step: f64,
+        distance: f64,
+        log: &mut dyn Log,
+    ) -> StepOutcome {
+        if config.start_held == 0 && log.enabled(Category::Events) {
+            log.log(
+                Category::Events,
+                &format!(
+                    "t = {time}: the measured x is {distance:.3e} m from the forward \
+                     kinematics of the measured theta with phi_k_hat0, more than the phi_k box \
+                     allows ({:.3e} m): not yet a measurement of the arm (a master that starts \
+                     its connections at 0, as fmpy's simulate_ssp); u = 0 and the start of \
+                     the circle (circle_center_source = start) waits for a consistent sample \
+                     (at most {START_HOLD_MAX_STEPS} steps)",
+                    config.start_tolerance.unwrap_or(f64::INFINITY)
+                ),
+            );
+        }
+        config.start_held += 1;
+        self.config = Some(config);
+        let step_warned = self.check_step(step, log);
+        let u = self.robot().vars.u;
+        store.set_vector(u.vr, &SVector::<f64, N>::zeros());
+        if step_warned {
+            StepOutcome::Warning
+        } else {
+            StepOutcome::Ok
+        }
     }
 
     /// At the first step with `circle_center_source = start`: the centre (and the smooth
@@ -1357,11 +1451,32 @@ impl<const N: usize> Model for RobotController<N> {
                 terminate: true,
             };
         };
+        let mut start_warned = false;
         if config.first_step_pending {
+            if config.center_from_start {
+                let (consistent, distance) = self.start_consistent(&config, store);
+                if !consistent && config.start_held < START_HOLD_MAX_STEPS {
+                    return self.hold_start(config, store, time, step, distance, log);
+                }
+                start_warned = !consistent;
+                if start_warned && log.enabled(Category::Warning) {
+                    log.warning(&format!(
+                        "t = {time}: after {START_HOLD_MAX_STEPS} steps the measured x is \
+                         still {distance:.3e} m from the forward kinematics of theta with \
+                         phi_k_hat0, more than the phi_k box allows ({:.3e} m): the start of \
+                         the reference is latched here anyway (is the arm outside the box?)",
+                        config.start_tolerance.unwrap_or(f64::INFINITY)
+                    ));
+                }
+                if config.start_held > 0 {
+                    // The filter was at rest at the start value of x, not at the arm.
+                    self.filter_state = vector(store, self.robot().vars.x);
+                }
+            }
             Self::start_reference(&mut config, vector(store, self.robot().vars.x), time);
             self.config = Some(config);
         }
-        let step_warned = self.check_step(step, log);
+        let step_warned = self.check_step(step, log) || start_warned;
         self.note_limits(store, time, log);
         let robot = self.robot.clone().expect("robot set at instantiation");
         let mut next = Self::estimates(&robot, store);

@@ -493,10 +493,12 @@ fn generated_defaults_are_the_safe_ones() {
     assert_eq!(info.default_experiment.step_size, DEFAULT_STEP);
     let mut log = NoLog(Vec::new());
     let mut store = start.clone();
-    // The arm measured elsewhere than the start values say: the centre follows it.
-    let x_vr = var(&info, "x").vr as usize;
-    let measured = [0.3, 0.2, 0.4];
-    store.reals[x_vr..x_vr + 3].copy_from_slice(&measured);
+    // The arm measured elsewhere than the start values say (another pose of an arm 20 %
+    // shorter than the nominal one, inside the box): the centre follows it.
+    let (theta, measured) = true_arm_sample(&c, 0.8, [0.3, -0.2, 0.4]);
+    set(&mut store, &info, "theta", theta.as_slice());
+    set(&mut store, &info, "x", measured.as_slice());
+    let measured = measured.as_slice().to_vec();
     let mut ctrl = c.clone();
     ctrl.exit_initialization(&mut store, 0.0, &mut log).unwrap();
     let bound = store.reals[var(&info, "step_bound").vr as usize];
@@ -506,10 +508,10 @@ fn generated_defaults_are_the_safe_ones() {
         StepOutcome::Ok
     );
     let circle = ctrl.config.unwrap().circle.unwrap();
-    assert_eq!(circle.center.as_slice(), &measured);
+    assert_eq!(circle.center.as_slice(), &measured[..]);
     assert_eq!(
         ctrl.config.unwrap().smooth_start.unwrap().start.as_slice(),
-        &measured
+        &measured[..]
     );
     // A step above the bound: one warning in logStepSize, then no more.
     let long = 2.0 * bound;
@@ -563,8 +565,11 @@ fn reference_outside_the_joint_limits_is_reported_not_refused() {
     ctrl.exit_initialization(&mut store, 0.0, &mut log).unwrap();
     assert!(log.0.iter().any(|m| m.contains("leaves the joint limits")));
     // theta[2] beyond the shoulder's lower limit (-1.9199 rad): one line, then no more.
+    // (x the tip there, so that the first sample is a measurement and latches.)
     let theta = var(&info, "theta").vr as usize;
     store.reals[theta + 1] = -2.0;
+    let beyond = SVector::<f64, 3>::from_column_slice(&store.reals[theta..theta + 3]);
+    set(&mut store, &info, "x", tip_of(&c, 1.0, &beyond).as_slice());
     log.0.clear();
     for k in 0..3 {
         ctrl.do_step(&mut store, k as f64 * 1e-3, 1e-3, &mut log);
@@ -575,4 +580,138 @@ fn reference_outside_the_joint_limits_is_reported_not_refused() {
         .filter(|m| m.contains("at or beyond its limit"))
         .count();
     assert_eq!(notes, 1, "{:?}", log.0);
+}
+
+/// θ = home + `dtheta` and the tip x there of the arm whose offsets are the nominal ones
+/// times `scale` (computed here from the chain, not by the controller's check).
+fn true_arm_sample(
+    c: &RobotController3,
+    scale: f64,
+    dtheta: [f64; 3],
+) -> (SVector<f64, 3>, SVector<f64, 3>) {
+    let theta = home_configuration(&c.robot().law.nominal) + SVector::<f64, 3>::from(dtheta);
+    (theta, tip_of(c, scale, &theta))
+}
+
+/// The tip at `theta` of the arm whose offsets are the nominal ones times `scale`.
+fn tip_of(c: &RobotController3, scale: f64, theta: &SVector<f64, 3>) -> SVector<f64, 3> {
+    let nominal = &c.robot().law.nominal;
+    let arm = nominal.with_phi_k(
+        &nominal
+            .phi_k()
+            .iter()
+            .map(|v| v * scale)
+            .collect::<Vec<_>>(),
+    );
+    let mut data = ChainData::<3>::default();
+    forward_kinematics(&arm, &mut data, theta);
+    task_position(&data)
+}
+
+/// Issue 22: a master that starts every connection at 0 (fmpy's simulate_ssp) gives the
+/// first step θ = 0, x = 0, which no arm inside the ϕ̂k box measures (the PUMA's tip at
+/// θ = 0 is 1.03 m from the origin, the box allows 0.27 m: 0.3 x the offsets' lengths). The
+/// controller holds u = 0 and the estimates, logs once, and latches the centre and the
+/// smooth start at the first consistent sample; a sample that stays inconsistent is latched
+/// after START_HOLD_MAX_STEPS steps with a warning; with the box off the first sample is
+/// latched, as before the rule.
+#[test]
+fn zero_inputs_hold_the_start_until_the_measurement_is_consistent() {
+    let c = RobotController3::from_resources(&puma()).unwrap();
+    let info = c.info();
+    let start = Store::from_start_values(&info.variables);
+    let h = DEFAULT_STEP;
+    let zero = [0.0; 3];
+    let (theta, x) = true_arm_sample(&c, 0.8, [0.1, 0.2, -0.3]);
+    // The tolerance is the box's: Σ_i ‖0.3 d_i‖ for the PUMA's offsets.
+    let nominal = c.robot().law.nominal.clone();
+    let tolerance: f64 = (1..=3).map(|i| 0.3 * nominal.offset(i).norm()).sum();
+
+    let mut store = start.clone();
+    let mut log = NoLog(Vec::new());
+    let mut ctrl = c.clone();
+    ctrl.exit_initialization(&mut store, 0.0, &mut log).unwrap();
+    let config = ctrl.config.unwrap();
+    assert!((config.start_tolerance.unwrap() - tolerance).abs() < 1e-12);
+    let estimates = get(&store, &info, "phi_k_hat");
+    log.0.clear();
+    for k in 0..3 {
+        set(&mut store, &info, "theta", &zero);
+        set(&mut store, &info, "x", &zero);
+        set(&mut store, &info, "u", &[1.0; 3]);
+        let outcome = ctrl.do_step(&mut store, k as f64 * h, h, &mut log);
+        assert_eq!(outcome, StepOutcome::Ok);
+        assert_eq!(get(&store, &info, "u"), zero);
+        assert_eq!(get(&store, &info, "phi_k_hat"), estimates);
+        assert!(ctrl.config.unwrap().first_step_pending);
+    }
+    assert_eq!(log.0.len(), 1, "{:?}", log.0);
+    assert!(log.0[0].contains("not yet a measurement"), "{}", log.0[0]);
+    // A consistent sample at t = 3 h: latched there.
+    set(&mut store, &info, "theta", theta.as_slice());
+    set(&mut store, &info, "x", x.as_slice());
+    assert_eq!(
+        ctrl.do_step(&mut store, 3.0 * h, h, &mut log),
+        StepOutcome::Ok
+    );
+    let config = ctrl.config.unwrap();
+    assert!(!config.first_step_pending);
+    assert_eq!(config.circle.unwrap().center, x);
+    let blend = config.smooth_start.unwrap();
+    assert_eq!((blend.start, blend.start_time), (x, 3.0 * h));
+    assert_eq!(ctrl.filter_state, x);
+    assert!(get(&store, &info, "u").iter().any(|u| *u != 0.0));
+    assert_eq!(log.0.len(), 1, "{:?}", log.0);
+
+    // Inconsistent at every sample: latched after START_HOLD_MAX_STEPS holds, warned.
+    let mut store = start.clone();
+    let mut ctrl = c.clone();
+    ctrl.exit_initialization(&mut store, 0.0, &mut log).unwrap();
+    set(&mut store, &info, "theta", &zero);
+    set(&mut store, &info, "x", &zero);
+    log.0.clear();
+    for k in 0..START_HOLD_MAX_STEPS {
+        assert_eq!(
+            ctrl.do_step(&mut store, k as f64 * h, h, &mut log),
+            StepOutcome::Ok
+        );
+        assert!(ctrl.config.unwrap().first_step_pending);
+    }
+    let t = START_HOLD_MAX_STEPS as f64 * h;
+    assert_eq!(
+        ctrl.do_step(&mut store, t, h, &mut log),
+        StepOutcome::Warning
+    );
+    assert!(!ctrl.config.unwrap().first_step_pending);
+    assert_eq!(
+        ctrl.config.unwrap().circle.unwrap().center,
+        SVector::<f64, 3>::zeros()
+    );
+    assert!(
+        log.0.iter().any(|m| m.contains("latched here anyway")),
+        "{:?}",
+        log.0
+    );
+
+    // The box off (equal bounds): no tolerance, the first sample is latched.
+    let mut store = start.clone();
+    let lo = get(&store, &info, "phi_k_min");
+    set(&mut store, &info, "phi_k_max", &lo);
+    let mut ctrl = c.clone();
+    ctrl.exit_initialization(&mut store, 0.0, &mut log).unwrap();
+    assert_eq!(ctrl.config.unwrap().start_tolerance, None);
+    set(&mut store, &info, "theta", &zero);
+    set(&mut store, &info, "x", &zero);
+    ctrl.do_step(&mut store, 0.0, h, &mut log);
+    assert!(!ctrl.config.unwrap().first_step_pending);
+
+    // circle_center_source = parameter: nothing waits, whatever the inputs.
+    let mut store = start.clone();
+    store.integers[var(&info, "circle_center_source").vr as usize] = 2;
+    let mut ctrl = c.clone();
+    ctrl.exit_initialization(&mut store, 0.0, &mut log).unwrap();
+    set(&mut store, &info, "theta", &zero);
+    set(&mut store, &info, "x", &zero);
+    ctrl.do_step(&mut store, 0.0, h, &mut log);
+    assert!(!ctrl.config.unwrap().first_step_pending);
 }

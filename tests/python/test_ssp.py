@@ -25,8 +25,9 @@ connector, a unit mismatch across a connection, or an unknown parameter.
 The SSPs of the pairs generated from robots/robots.txt (target/ssp/<Name>Tracking.ssp,
 `package-fmus --robot ... --ssp` in scripts/build-fmus) pass the same checks, and short
 runs in libcosim (at the SSD's step, its own default) and in fmpy's simulate_ssp (with the
-SSD's step, experiment and bound sets, `ajfmu.ssp.fmpy_options`) agree to 1e-12 with our
-own Jacobi master over fmpy's FMU2Slave (`ajfmu.ssp.jacobi`) under each engine's sequence.
+SSD's step and experiment, `ajfmu.ssp.fmpy_options`) agree to 1e-12 with our own Jacobi
+master over fmpy's FMU2Slave (`ajfmu.ssp.jacobi`) under each engine's sequence; the full
+default experiments of both engines are tests/python/test_ssp_defaults.py.
 """
 
 import contextlib
@@ -477,43 +478,35 @@ def test_libcosim_runs_a_generated_ssp_with_its_defaults_like_our_jacobi_master(
 
 
 def test_fmpy_runs_a_generated_ssp_with_the_ssds_settings_like_our_jacobi_master(generated_ssp):
-    """fmpy's simulate_ssp with the SSD's step, experiment and bound sets equals our model
-    of its master sequence. That sequence starts every connector at 0, so each FMU's first
-    step sees zero inputs (the controller an arm at θ = 0, x = 0, far from the circle, and
-    since issue 22 a circle centred on that x = 0), and the plants refuse a step
-    (fmi2Discard), in fmpy and in our model of fmpy alike: a property of fmpy 0.3.32's
-    master that no SSP content changes (docs/ssp.md)."""
-    from fmpy.fmi1 import FMICallException
+    """fmpy's simulate_ssp with the SSD's step and experiment (`fmpy_options`) equals our
+    model of its master sequence. That sequence starts every connector at 0, so the
+    controller's first step sees θ = 0, x = 0, which no arm inside its ϕ̂k box measures:
+    it holds u = 0 and latches the start at its second step, on the plant's x (before
+    that rule, issue 22, every generated pair's plant refused a step here). Not the SSD's
+    parameter sets: they hold the start values, so the run with them is the same."""
     from fmpy.ssp.simulation import simulate_ssp
-
-    from ajfmu.cosim import SimulationDiverged
 
     name, ssp = generated_ssp
     options = ssp_run.fmpy_options(ssp)
+    assert set(options) == {"start_time", "stop_time", "step_size"}
     h = options["step_size"]
     options["stop_time"] = options["start_time"] + GENERATED_STEPS * h
-    try:
-        got = simulate_ssp(str(ssp), **options)
-    except FMICallException as e:
-        assert e.status == 2  # fmi2Discard
-        with pytest.raises(SimulationDiverged, match=r"^plant: fmi2DoStep\(") as ours:
-            ssp_run.jacobi(ssp, GENERATED_STEPS, zero_start=True)
-        # Since issue 22 every generated controller latches its circle's centre from the x
-        # it measures at its first step, which fmpy's zero-start sequence makes 0: every
-        # generated pair is refused under fmpy's master, and our model of that sequence
-        # is refused the same way (docs/ssp.md).
-        assert ours.value.t > 0, ours.value
-        return
+    got = simulate_ssp(str(ssp), **options)
     ours = ssp_run.jacobi(ssp, GENERATED_STEPS, zero_start=True)
     assert len(got) == len(ours["time"])
     assert max_relative_difference(got["time"], ours["time"]) <= TOLERANCE
-    for key in ("plant.x[1]", "plant.x[2]", "controller.u[1]", "controller.u[2]"):
+    n = sum(1 for k in ours if k.startswith("controller.u["))
+    keys = [f"plant.x[{i}]" for i in range(1, n + 1)] + [f"controller.u[{i}]"
+                                                          for i in range(1, n + 1)]
+    for key in keys:
         assert max_relative_difference(got[key], ours[key]) <= TOLERANCE, key
-    # the sets hold the start values (written and read back bit for bit), so the FMUs'
-    # own defaults give the same run
-    default = simulate_ssp(str(ssp), start_time=options["start_time"],
-                           stop_time=options["stop_time"], step_size=h)
-    assert max_relative_difference(default["controller.u[1]"], got["controller.u[1]"]) == 0.0
+    # the first step held u = 0, the second did not
+    assert all(got[f"controller.u[{i}]"][0] == 0.0 for i in range(1, n + 1))
+    assert any(got[f"controller.u[{i}]"][1] != 0.0 for i in range(1, n + 1))
+    with_sets = simulate_ssp(str(ssp), **options,
+                             parameter_set=ssp_run.fmpy_parameter_set(ssp))
+    for key in keys:
+        assert max_relative_difference(with_sets[key], got[key]) == 0.0, key
 
 
 LIBCOSIM_WARNINGS = """

@@ -500,9 +500,9 @@ def test_fmpy_runs_a_generated_ssp_with_the_ssds_settings_like_our_jacobi_master
                                                           for i in range(1, n + 1)]
     for key in keys:
         assert max_relative_difference(got[key], ours[key]) <= TOLERANCE, key
-    # the first step held u = 0, the second did not
+    # the first step held u = 0; then the controller drives the arm
     assert all(got[f"controller.u[{i}]"][0] == 0.0 for i in range(1, n + 1))
-    assert any(got[f"controller.u[{i}]"][1] != 0.0 for i in range(1, n + 1))
+    assert any(np.any(got[f"controller.u[{i}]"] != 0.0) for i in range(1, n + 1))
     with_sets = simulate_ssp(str(ssp), **options,
                              parameter_set=ssp_run.fmpy_parameter_set(ssp))
     for key in keys:

@@ -144,6 +144,15 @@ def perturbed_copy(text, stem):
     return true_arms.true_arm(text, stem)
 
 
+def packer_binaries():
+    """The packer options that pack the binaries target/fmu's FMUs were built with: those
+    of `scripts/build-fmus --dev` (host build, release profile) where target/fmu holds its
+    stamp, else the shipped ones (fmu-release), linux64 only."""
+    if (REPO / "target" / "fmu" / ".dev-build").is_file():
+        return ["--platforms", "linux64", "--host", "--profile", "release"]
+    return ["--platforms", "linux64"]
+
+
 def default_pair(name, out_dir, robot=None):
     """(controller, plant) FMU paths of the default run of robot `name` (`robot`: one not
     in robots/robots.txt): the FMUs of scripts/build-fmus, except for an arm that is its
@@ -161,7 +170,7 @@ def default_pair(name, out_dir, robot=None):
     subprocess.run([str(REPO / "target" / "release" / "package-fmus"), "--robot", str(robot.urdf),
                     "--tip", robot.tip, "--task", robot.task, "--name", f"{name}Default",
                     "--plant-robot", str(true_urdf), "--out", str(out_dir),
-                    "--platforms", "linux64", *robot.options], check=True, capture_output=True, cwd=REPO)
+                    *packer_binaries(), *robot.options], check=True, capture_output=True, cwd=REPO)
     return out_dir / f"{name}DefaultController.fmu", out_dir / f"{name}DefaultPlant.fmu"
 
 
@@ -169,8 +178,8 @@ def real_arms():
     """The real arms that tests/python/test_real_robots.py packs beyond the sub-chains of
     robots/ (UR5, Panda3), as Robot records: their URDFs as PyPI's example-robot-data 6.0.0
     and rtb-data 2.0.0 ship them (installed by scripts/setup), the packer options of that
-    test. Pendulum: the double pendulum's two joints, task xz (the plane its y axes move
-    the tip in), the tip 0.2 m along link2; KR16: the KUKA KR 16's first three joints, the
+    test. Pendulum: the double pendulum's two joints, task yz (the plane its x axes move
+    the tip in, as the packer suggests it), the tip 0.2 m along link2; KR16: the KUKA KR 16's first three joints, the
     tip at link_4's origin."""
     import sysconfig
 
@@ -182,21 +191,22 @@ def real_arms():
     pendulum = erd / "double_pendulum_description/urdf/double_pendulum.urdf"
     kr16 = rtb / "kuka_description/kuka_kr16/urdf/kr16_2.urdf"
     return {
-        "Pendulum": Robot("Pendulum", pendulum, "link2", "xz", pendulum,
+        "Pendulum": Robot("Pendulum", pendulum, "link2", "yz", pendulum,
                           ("--tip-offset", "0,0,0.2")),
         "KR16": Robot("KR16", kr16, "link_4", "xyz", kr16,
                       ("--joints", "joint_a1,joint_a2,joint_a3")),
     }
 
 
-def default_run(name, out_dir, robot=None):
+def default_run(name, out_dir, robot=None, plant_sv=None):
     """Robot `name` (or `robot`) with every parameter at its default but the plant's KT
-    change, over the controller's default experiment."""
+    change (and `plant_sv`), over the controller's default experiment."""
     robot = robot or ROBOTS[name]
     fmus = default_pair(name, out_dir, robot)
     t0, t1, h = default_experiment(fmus[0])
     assert t0 == 0.0
-    r = run(name, {}, kt_change(robot.n), h=h, t_end=t1, fmus=fmus, robot=robot)
+    r = run(name, {}, {**kt_change(robot.n), **(plant_sv or {})}, h=h, t_end=t1, fmus=fmus,
+            robot=robot)
     r.update(label=f"{name}: every default, true arm 20 % / 50 % off, KT 1 -> 1.6 -> 2.5",
              experiment=(t0, t1, h), plant_experiment=default_experiment(fmus[1]))
     return r

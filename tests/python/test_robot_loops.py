@@ -107,3 +107,58 @@ def test_docs_table_is_current(today, paper, spatial):
     text = (REPO / "docs" / "robot-loops.md").read_text()
     table = loops.table(list(paper.values()), list(spatial.values()), today)
     assert table in text, "docs/robot-loops.md is out of date: run scripts/robot-loops"
+
+
+# ---------------------------------------------------------------------------------------
+# issue 22, item 5: "every real arm the packer accepts in its tests"
+# ---------------------------------------------------------------------------------------
+
+# Pendulum's URDF gives each joint <dynamics damping="0.05">, viscous friction the plant
+# applies and the law does not model (the paper's model (1) has no friction term); with
+# the small default Kr of so light an arm (0.046 N.m.s/rad on joint 2) it leaves a
+# steady error of about 5 % of the radius (docs/robot-loops.md, "Real arms"). The
+# converging run sets the plant's damping to 0; the run with the URDF's damping is
+# the known failure below (strict: it fails the suite once it converges).
+REAL_RUNS = {"KR16": ("KR16", {}), "Pendulum, no friction": ("Pendulum", "no friction"),
+             "Pendulum": ("Pendulum", {})}
+
+
+@pytest.fixture(scope="module")
+def real(tmp_path_factory):
+    arms = loops.real_arms()
+    out = {}
+    for label, (name, plant_sv) in REAL_RUNS.items():
+        robot = arms[name]
+        if plant_sv == "no friction":
+            plant_sv = {f"damping[{i + 1}]": 0.0 for i in range(robot.n)}
+        out[label] = loops.default_run(name, tmp_path_factory.mktemp(name), robot, plant_sv)
+    return out
+
+
+def check_real_arm(r):
+    radius = r["circle_radius"]
+    assert radius > 0.0
+    assert r["t"][-1] == pytest.approx(r["experiment"][1])
+    assert np.isfinite(r["u"]).all()
+    # u_max 0: the URDF gives effort="0", read as no limit (the packer says so)
+    limited = r["u_max"] > 0
+    assert (np.abs(r["u"][:, limited]) <= r["u_max"][limited]).all()
+    assert np.linalg.norm(r["e"][-1]) < 0.01 * radius, (np.linalg.norm(r["e"][-1]), radius)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("label", ["KR16", "Pendulum, no friction"])
+def test_real_arm_default_pair_converges(real, label):
+    """The arms that tests/python/test_real_robots.py packs beyond UR5 and Panda3 (KUKA KR 16
+    of rtb-data, the double pendulum of example-robot-data): the controller from the URDF
+    as shipped, the plant from a copy perturbed as scripts/true-arms perturbs (offsets but
+    the first / 1.2, masses and inertias / 1.5), KT 1 -> 1.6 -> 2.5, every other parameter
+    at its default, over the default experiment: within 1 % of the radius at the end."""
+    check_real_arm(real[label])
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="unmodelled joint friction of the URDF (<dynamics "
+                   "damping>): the law has no friction term; docs/robot-loops.md")
+def test_pendulum_with_its_urdf_friction_converges(real):
+    check_real_arm(real["Pendulum"])

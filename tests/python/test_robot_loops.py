@@ -115,7 +115,7 @@ def test_docs_table_is_current(today, paper, spatial):
 
 # Pendulum's URDF gives each joint <dynamics damping="0.05">, viscous friction the plant
 # applies and the law does not model (the paper's model (1) has no friction term); with
-# the small default Kr of so light an arm (0.046 N.m.s/rad on joint 2) it leaves a
+# the small default Kr of so light an arm (0.046 on joint 2) it leaves a
 # steady error of about 5 % of the radius (docs/robot-loops.md, "Real arms"). The
 # converging run sets the plant's damping to 0; the run with the URDF's damping is
 # the known failure below (strict: it fails the suite once it converges).

@@ -458,13 +458,27 @@ pub fn evaluate_robust(
 
     // (24) kinematic adaptation law; its rate enters dĴ/dt in (17).
     let yk = kinematic_regressor_at(&trig, &theta_dot_r);
-    let phi_k_rate = crate::robust::project_rate(
-        &gains
-            .gamma_k
-            .component_mul(&(yk.transpose() * (gains.phi * dx_dot + dx))),
-        &est.phi_k,
-        robust,
-    );
+    let mut phi_k_raw = gains
+        .gamma_k
+        .component_mul(&(yk.transpose() * (gains.phi * dx_dot + dx)));
+    if robust.kinematic_normalisation > 0.0 {
+        // Normalised (24) (issue 18, crate::robust::normalisation_factor).
+        phi_k_raw *=
+            crate::robust::normalisation_factor(robust.kinematic_normalisation, yk.norm_squared());
+    }
+    let mut phi_k_rate = crate::robust::project_rate(&phi_k_raw, &est.phi_k, robust);
+    if robust.det_j_hat_min > 0.0 {
+        // |det Ĵ| kept above its floor (issue 18, crate::robust::keep_det_above).
+        let (det, grad) = crate::robust::paper_det_gradient(&trig, &j_hat);
+        phi_k_rate = crate::robust::keep_det_above(
+            &phi_k_raw,
+            &phi_k_rate,
+            &gains.gamma_k,
+            det,
+            &grad,
+            robust.det_j_hat_min,
+        );
+    }
 
     // (17) joint reference acceleration with the total derivative of Ĵ.
     let j_hat_dot = jacobian_time_derivative_at(&trig, theta_dot, &est.phi_k, &phi_k_rate);

@@ -8,11 +8,14 @@
 //!
 //! See docs/design.md, "Robust options", for the schemes and the derivation.
 
-use nalgebra::{Complex, Matrix2, Vector2, Vector3, Vector4};
+use nalgebra::{Complex, Matrix2, SMatrix, SVector, Vector2, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
+use crate::chain::kinematics::offset_regressor_blocks;
+use crate::chain::law::Offsets;
+use crate::chain::ChainData;
 use crate::control::{DesignRuleViolation, Estimates, Gains, Law};
-use crate::robot::{inertia, jacobian};
+use crate::robot::{inertia, jacobian, kinematic_regressor_at, Trig};
 
 /// Current limit and parameter box. Infinite bounds switch an option off.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -24,6 +27,11 @@ pub struct Robustness {
     pub phi_k_min: Vector3<f64>,
     /// Upper corner of the box for ϕ̂k, m; +∞: unbounded.
     pub phi_k_max: Vector3<f64>,
+    /// Floor of |det Ĵ| kept by [`keep_det_above`], m²; 0: off (issue 18).
+    pub det_j_hat_min: f64,
+    /// c of the normalised kinematic adaptation ([`normalisation_factor`]), s² (the units
+    /// of 1/|Yk|², Yk(θ, θ̇r) in 1/s); 0: off (issue 18).
+    pub kinematic_normalisation: f64,
 }
 
 /// Serialized form of [`Robustness`]: bit patterns, so that ±∞ survive JSON.
@@ -32,6 +40,8 @@ struct RobustnessBits {
     u_max: [u64; 2],
     phi_k_min: [u64; 3],
     phi_k_max: [u64; 3],
+    det_j_hat_min: u64,
+    kinematic_normalisation: u64,
 }
 
 fn bits<const N: usize>(v: &[f64]) -> [u64; N] {
@@ -44,6 +54,8 @@ impl From<Robustness> for RobustnessBits {
             u_max: bits(r.u_max.as_slice()),
             phi_k_min: bits(r.phi_k_min.as_slice()),
             phi_k_max: bits(r.phi_k_max.as_slice()),
+            det_j_hat_min: r.det_j_hat_min.to_bits(),
+            kinematic_normalisation: r.kinematic_normalisation.to_bits(),
         }
     }
 }
@@ -54,6 +66,8 @@ impl From<RobustnessBits> for Robustness {
             u_max: Vector2::from(b.u_max.map(f64::from_bits)),
             phi_k_min: Vector3::from(b.phi_k_min.map(f64::from_bits)),
             phi_k_max: Vector3::from(b.phi_k_max.map(f64::from_bits)),
+            det_j_hat_min: f64::from_bits(b.det_j_hat_min),
+            kinematic_normalisation: f64::from_bits(b.kinematic_normalisation),
         }
     }
 }
@@ -111,6 +125,7 @@ impl Robustness {
             u_max: u_max.map(current_limit),
             phi_k_min,
             phi_k_max,
+            ..Self::off()
         };
         for i in 0..3 {
             (r.phi_k_min[i], r.phi_k_max[i]) = box_side(phi_k_min[i], phi_k_max[i]);
@@ -124,6 +139,18 @@ impl Robustness {
             u_max: Vector2::repeat(f64::INFINITY),
             phi_k_min: Vector3::repeat(f64::NEG_INFINITY),
             phi_k_max: Vector3::repeat(f64::INFINITY),
+            det_j_hat_min: 0.0,
+            kinematic_normalisation: 0.0,
+        }
+    }
+
+    /// With the remedies of the kinematic adaptation (issue 18): the floor of |det Ĵ| and
+    /// the normalisation c, both 0 = off.
+    pub fn with_kinematic_remedies(self, det_j_hat_min: f64, kinematic_normalisation: f64) -> Self {
+        Robustness {
+            det_j_hat_min,
+            kinematic_normalisation,
+            ..self
         }
     }
 
@@ -140,6 +167,7 @@ impl Robustness {
                 });
             }
         }
+        check_remedies(self.det_j_hat_min, self.kinematic_normalisation)?;
         for i in 0..3 {
             let (lo, hi) = (self.phi_k_min[i], self.phi_k_max[i]);
             if lo.is_nan()
@@ -163,6 +191,27 @@ impl Robustness {
     pub fn box_contains(&self, phi_k: &Vector3<f64>) -> bool {
         (0..3).all(|i| phi_k[i] >= self.phi_k_min[i] && phi_k[i] <= self.phi_k_max[i])
     }
+}
+
+/// `det_J_hat_min` and `kinematic_normalisation` finite and ≥ 0 (0: off); both families.
+pub fn check_remedies(
+    det_j_hat_min: f64,
+    kinematic_normalisation: f64,
+) -> Result<(), DesignRuleViolation> {
+    for (parameter, v) in [
+        ("det_J_hat_min", det_j_hat_min),
+        ("kinematic_normalisation", kinematic_normalisation),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(DesignRuleViolation {
+                parameter,
+                index: None,
+                rule: "must be finite and >= 0 (0: off)",
+                value: v,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Saturates u componentwise to [-u_max, u_max]; returns whether any channel was
@@ -217,6 +266,145 @@ pub fn clip_to_box(est: &mut Estimates, robust: &Robustness) {
             est.phi_k[i] = robust.phi_k_min[i];
         }
     }
+}
+
+// --- Remedies for the kinematic adaptation (issue 18) ---------------------------------
+//
+// Two options of the kinematic adaptation law (24), off by default (0), for both model
+// families: the functions below are generic over the size of ϕ̂k (a 3-vector for the
+// paper's arm, the 3 x N offsets d̂ of a generated chain), so that both controllers call
+// the same code. See docs/robustness.md, "Remedies", for why and for the rules that set
+// them.
+
+/// The model description's text of `det_J_hat_min` (both controllers).
+pub const DET_J_HAT_MIN_DESCRIPTION: &str = "Floor of |det J_hat| kept by the projection of \
+    the kinematic adaptation (24): while |det J_hat| <= det_J_hat_min, the part of \
+    d(phi_k_hat)/dt that would decrease |det J_hat| is projected out (Ioannou & Sun 1996, \
+    ch. 4 gradient projection); >= 0, 0 (the default) = off";
+/// The model description's text of `kinematic_normalisation` (both controllers).
+pub const KINEMATIC_NORMALISATION_DESCRIPTION: &str = "Normalisation c of the kinematic \
+    adaptation (24): d(phi_k_hat)/dt = Gamma_k Yk^T (phi dx_dot + dx) / (1 + c |Yk|^2), |Yk| \
+    the Frobenius norm of the kinematic regressor Yk(theta, theta_dot_r) (Ioannou & Sun \
+    1996, ch. 4 normalised gradient); >= 0, 0 (the default) = off";
+
+/// The divisor 1/m² of the normalised adaptation law, m² = 1 + c |Yk|² (Ioannou & Sun,
+/// Robust Adaptive Control, 1996, Sec. 4.3-4.5: the normalised gradient law
+/// θ̇ = Γ ε φ / m², m² = 1 + n_s², n_s² = c φᵀφ): the rate of ϕ̂k then stays bounded by
+/// |Γk| |e| / (2 √c) however large the regressor grows (a fast transient, θ̇r large near a
+/// folded pose), while for |Yk|² ≪ 1/c the law is (24). 1 when `c` is 0 (off).
+#[inline]
+pub fn normalisation_factor(c: f64, regressor_norm_sq: f64) -> f64 {
+    1.0 / (1.0 + c * regressor_norm_sq)
+}
+
+/// The adjugate adj(M) (M adj(M) = det(M) I) of a small square matrix: closed forms for
+/// N ≤ 3 (finite and exact at a singular M, unlike det(M) M⁻¹); det(M) M⁻¹ above.
+pub fn adjugate<const N: usize>(m: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
+    match N {
+        1 => SMatrix::identity(),
+        2 => SMatrix::from_fn(|r, c| match (r, c) {
+            (0, 0) => m[(1, 1)],
+            (1, 1) => m[(0, 0)],
+            _ => -m[(r, c)],
+        }),
+        3 => SMatrix::from_fn(|r, c| {
+            // adj(M)_rc = cofactor_cr.
+            let (r1, r2) = ((c + 1) % 3, (c + 2) % 3);
+            let (c1, c2) = ((r + 1) % 3, (r + 2) % 3);
+            m[(r1, c1)] * m[(r2, c2)] - m[(r1, c2)] * m[(r2, c1)]
+        }),
+        _ => match m.try_inverse() {
+            Some(inv) => inv * crate::chain::law::determinant(m),
+            None => SMatrix::zeros(),
+        },
+    }
+}
+
+/// The projection that keeps |det Ĵ| above a floor (the gradient projection of Ioannou &
+/// Sun 1996, Sec. 4.4, onto {ϕ̂k : g(ϕ̂k) = floor - |det Ĵ(θ, ϕ̂k)| ≤ 0}, at the current θ):
+/// on or beyond the boundary, |det Ĵ| ≤ `floor`, a rate that would decrease |det Ĵ|
+/// (∇|det|ᵀ ϕ̂̇k < 0) loses its component along Γk ∇|det|,
+///
+///   ϕ̂̇k ← ϕ̂̇k - Γf ∇ (∇ᵀ ϕ̂̇k) / (∇ᵀ Γf ∇),   ∇ = sign(det Ĵ) ∂det Ĵ/∂ϕ̂k,
+///
+/// so that |det Ĵ| stays constant to first order; every other rate is returned as it is,
+/// bit for bit. Adaptive Jacobian control needs Ĵ invertible along the run (Cheah, Liu &
+/// Slotine, IEEE TAC 51(6), 2006, assume a projection that keeps it so): near det Ĵ = 0,
+/// Ĵ⁻¹ in (16), (17) and the fast loop's gain grow without bound.
+///
+/// `boxed` is the rate after the box projection ([`project_rate`]) and `raw` before it:
+/// an entry the box has stopped (raw ≠ 0, boxed = 0) and an entry with zero gain stay 0
+/// (Γf is Γk with those entries 0). `floor` ≤ 0 is off.
+pub fn keep_det_above<const R: usize, const C: usize>(
+    raw: &SMatrix<f64, R, C>,
+    boxed: &SMatrix<f64, R, C>,
+    gamma: &SMatrix<f64, R, C>,
+    det: f64,
+    det_gradient: &SMatrix<f64, R, C>,
+    floor: f64,
+) -> SMatrix<f64, R, C> {
+    if !(floor > 0.0 && det.abs() <= floor) {
+        return *boxed;
+    }
+    let grad = if det < 0.0 {
+        -det_gradient
+    } else {
+        *det_gradient
+    };
+    let descent = grad.dot(boxed);
+    if !(descent < 0.0) {
+        return *boxed;
+    }
+    let free_gain = SMatrix::<f64, R, C>::from_fn(|r, c| {
+        if raw[(r, c)] != 0.0 && boxed[(r, c)] == 0.0 {
+            0.0
+        } else {
+            gamma[(r, c)]
+        }
+    });
+    let w = free_gain.component_mul(&grad);
+    let denom = grad.dot(&w);
+    if denom > 0.0 {
+        boxed - w * (descent / denom)
+    } else {
+        SMatrix::zeros()
+    }
+}
+
+/// det Ĵ(θ, ϕ̂k) and its gradient ∂det Ĵ/∂ϕ̂k for the paper's arm: Ĵ = J(θ; ϕ̂k) is
+/// linear in ϕ̂k, Ĵ e_j = Yk(θ, e_j) ϕ̂k, so ∂det/∂ϕ̂k = Σ_j Yk(θ, e_j)ᵀ adj(Ĵ)_j,: (from
+/// d det = tr(adj(Ĵ) dĴ)).
+pub fn paper_det_gradient(trig: &Trig, j_hat: &Matrix2<f64>) -> (f64, Vector3<f64>) {
+    let adj = adjugate(j_hat);
+    let mut grad = Vector3::zeros();
+    for j in 0..2 {
+        let yk = kinematic_regressor_at(trig, &Vector2::from_fn(|r, _| f64::from(r == j)));
+        grad += yk.transpose() * adj.row(j).transpose();
+    }
+    (j_hat.determinant(), grad)
+}
+
+/// det Ĵ and ∂det Ĵ/∂d̂ (3 x N, as the offsets d̂) for a generated chain at the placements
+/// `placed` (with the estimated offsets): Ĵ is affine in d̂ and ∂(Ĵ ζ)/∂d̂_k is the block
+/// k of `offset_regressor_blocks(placed, ζ)` (its first N rows), so ∂det/∂d̂_k =
+/// Σ_j block_k(e_j)ᵀ adj(Ĵ)_j,: as for the paper's arm.
+pub fn chain_det_gradient<const N: usize>(
+    placed: &ChainData<N>,
+    j_hat: &SMatrix<f64, N, N>,
+) -> (f64, Offsets<N>) {
+    let adj = adjugate(j_hat);
+    let mut grad = Offsets::<N>::zeros();
+    for j in 0..N {
+        let blocks = offset_regressor_blocks(placed, &SVector::from_fn(|r, _| f64::from(r == j)));
+        let a = Vector3::from_fn(|r, _| if r < N { adj[(j, r)] } else { 0.0 });
+        for (k, block) in blocks.iter().enumerate() {
+            let col = block.transpose() * a;
+            for c in 0..3 {
+                grad[(c, k)] += col[c];
+            }
+        }
+    }
+    (crate::chain::law::determinant(j_hat), grad)
 }
 
 /// What the step-size check needs of the plant: the largest motor gains KT expected, a
@@ -499,5 +687,191 @@ mod tests {
         est.phi_a = Vector2::new(2.0, 2.0); // 1 - ϕ̂a < 0
         let h = largest_stable_step(Law::Proposed, &gains, &est, 0.0, &paper_plant());
         assert_eq!(h, 0.0);
+    }
+
+    // --- the remedies of the kinematic adaptation (issue 18) ---
+
+    #[test]
+    fn adjugate_times_matrix_is_the_determinant() {
+        fn check<const N: usize>(m: SMatrix<f64, N, N>) {
+            let det = crate::chain::law::determinant(&m);
+            let lhs = m * adjugate(&m);
+            let rhs = SMatrix::<f64, N, N>::identity() * det;
+            assert!(
+                (lhs - rhs).amax() <= 1e-14 * (1.0 + m.amax().powi(N as i32)),
+                "{m}"
+            );
+        }
+        check(SMatrix::<f64, 1, 1>::new(-0.7));
+        check(Matrix2::new(0.3, -1.2, 0.8, 0.45));
+        check(SMatrix::<f64, 3, 3>::new(
+            0.3, -1.2, 0.8, 0.45, 0.1, -0.6, 2.0, 0.7, 0.2,
+        ));
+        // singular: adj(M) still finite and M adj(M) = 0
+        check(Matrix2::new(1.0, 2.0, 0.5, 1.0));
+        check(SMatrix::<f64, 3, 3>::new(
+            1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.1, 0.2, 0.7,
+        ));
+        assert_eq!(
+            adjugate(&Matrix2::new(1.0, 2.0, 0.5, 1.0)),
+            Matrix2::new(1.0, -2.0, -0.5, 1.0)
+        );
+    }
+
+    #[test]
+    fn paper_det_gradient_matches_finite_differences() {
+        for (theta, phi_k) in [
+            (Vector2::new(0.4, 2.8), Vector3::new(0.26, 0.08, 0.07)),
+            (Vector2::new(-2.0, 0.5), Vector3::from(PAPER_PHI_K)),
+            (Vector2::new(1.0, -1.3), Vector3::new(0.3, 0.05, 0.0)),
+        ] {
+            let trig = Trig::new(&theta);
+            let (det, grad) = paper_det_gradient(&trig, &jacobian(&theta, &phi_k));
+            // the closed form det J = ϕk1 (ϕk2 sin θ2 + ϕk3 cos θ2)
+            let closed = phi_k[0] * (phi_k[1] * theta[1].sin() + phi_k[2] * theta[1].cos());
+            assert!((det - closed).abs() < 1e-15, "{det} {closed}");
+            for i in 0..3 {
+                let h = 1e-6;
+                let mut p = phi_k;
+                p[i] += h;
+                let mut m = phi_k;
+                m[i] -= h;
+                let fd = (jacobian(&theta, &p).determinant() - jacobian(&theta, &m).determinant())
+                    / (2.0 * h);
+                assert!(
+                    (grad[i] - fd).abs() < 1e-9,
+                    "∂det/∂ϕk{}: {} vs {fd}",
+                    i + 1,
+                    grad[i]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn chain_det_gradient_matches_finite_differences() {
+        use crate::chain::kinematics::{forward_kinematics, jacobian as chain_jacobian};
+        use crate::chain::law::{determinant, with_offsets};
+        use crate::chain::urdf::robots_chain;
+        use crate::chain::Task;
+        fn check<const N: usize>(chain: &crate::chain::Chain<N>, q: SVector<f64, N>) {
+            let mut nominal = ChainData::<N>::default();
+            forward_kinematics(chain, &mut nominal, &q);
+            let nominal_offsets = crate::chain::law::nominal_offsets(chain);
+            // estimated offsets away from the nominal ones, so that no entry is special
+            let offsets = nominal_offsets.map(|v| 0.9 * v + 0.01);
+            let det_at =
+                |d: &Offsets<N>| determinant(&chain_jacobian(&with_offsets(chain, &nominal, d)));
+            let placed = with_offsets(chain, &nominal, &offsets);
+            let (det, grad) = chain_det_gradient(&placed, &chain_jacobian(&placed));
+            assert_eq!(det, det_at(&offsets));
+            let scale = grad.amax().max(det.abs());
+            for k in 0..N {
+                for c in 0..3 {
+                    let h = 1e-6;
+                    let (mut p, mut m) = (offsets, offsets);
+                    p[(c, k)] += h;
+                    m[(c, k)] -= h;
+                    let fd = (det_at(&p) - det_at(&m)) / (2.0 * h);
+                    assert!(
+                        (grad[(c, k)] - fd).abs() < 1e-8 * scale,
+                        "{}: ∂det/∂d[{c},{k}] = {} vs {fd}",
+                        chain.name,
+                        grad[(c, k)]
+                    );
+                }
+            }
+        }
+        check(
+            &robots_chain::<2>("planar_2r_paper.urdf", "tool", Task::Xy),
+            SVector::from([0.3, 2.5]),
+        );
+        check(
+            &robots_chain::<3>("puma560_3dof.urdf", "wrist", Task::Xyz),
+            SVector::from([0.3, -0.7, 1.1]),
+        );
+        check(
+            &robots_chain::<3>("scara_3dof.urdf", "tool", Task::Xyz),
+            SVector::from([0.3, 1.2, -0.1]),
+        );
+    }
+
+    #[test]
+    fn det_floor_projection_stops_only_the_decrease_of_abs_det() {
+        let gamma = Vector3::new(2.0, 1.0, 3.0);
+        let grad = Vector3::new(0.5, -1.0, 0.25);
+        let down = Vector3::new(-1.0, 1.0, 0.4); // grad·down = -1.4
+        let up = -down;
+        let floor = 0.01;
+        // off, above the floor, or not decreasing |det|: bit for bit
+        assert_eq!(
+            keep_det_above(&down, &down, &gamma, 0.005, &grad, 0.0),
+            down
+        );
+        assert_eq!(
+            keep_det_above(&down, &down, &gamma, 0.02, &grad, floor),
+            down
+        );
+        assert_eq!(keep_det_above(&up, &up, &gamma, 0.005, &grad, floor), up);
+        // a negative det: |det| decreases along +grad
+        assert_eq!(
+            keep_det_above(&down, &down, &gamma, -0.005, &grad, floor),
+            down
+        );
+        // on the boundary, decreasing: the rate of |det| becomes 0, and the change is along Γ∇
+        let out = keep_det_above(&down, &down, &gamma, 0.005, &grad, floor);
+        assert!(grad.dot(&out).abs() < 1e-15, "{out}");
+        let change = (down - out).component_div(&gamma.component_mul(&grad));
+        assert!((change[0] - change[1]).abs() < 1e-15 && (change[1] - change[2]).abs() < 1e-15);
+        let out = keep_det_above(&up, &up, &gamma, -0.005, &grad, floor);
+        assert!(grad.dot(&out).abs() < 1e-15, "{out}");
+        // an entry stopped by the box stays 0; the others take the whole correction
+        let boxed = Vector3::new(0.0, 1.0, 0.4);
+        let out = keep_det_above(&down, &boxed, &gamma, 0.005, &grad, floor);
+        assert_eq!(out[0], 0.0);
+        assert!(grad.dot(&out).abs() < 1e-15, "{out}");
+        // zero-gain entries (inactive offsets) likewise
+        let g0 = Vector3::new(2.0, 0.0, 3.0);
+        let r0 = Vector3::new(-1.0, 0.0, 0.4);
+        let out = keep_det_above(&r0, &r0, &g0, 0.005, &grad, floor);
+        assert_eq!(out[1], 0.0);
+        assert!(grad.dot(&out).abs() < 1e-15, "{out}");
+    }
+
+    #[test]
+    fn normalisation_bounds_the_rate_and_is_one_when_off() {
+        assert_eq!(normalisation_factor(0.0, 1e300), 1.0);
+        assert_eq!(normalisation_factor(0.5, 0.0), 1.0);
+        // |Yk| |e| / (1 + c |Yk|²) ≤ |e| / (2 √c), with equality at |Yk|² = 1/c
+        let c = 0.04;
+        for y in [0.1, 1.0, 5.0, 50.0, 1e4] {
+            let rate: f64 = y * normalisation_factor(c, y * y);
+            assert!(
+                rate <= 1.0 / (2.0 * c.sqrt()) * (1.0 + 1e-15),
+                "{y}: {rate}"
+            );
+        }
+        assert!((5.0 * normalisation_factor(c, 25.0) - 2.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_remedies_are_checked_and_off_by_default() {
+        let r = Robustness::off();
+        assert_eq!((r.det_j_hat_min, r.kinematic_normalisation), (0.0, 0.0));
+        assert!(r.validate().is_ok());
+        for (d, c, name) in [
+            (-1e-3, 0.0, "det_J_hat_min"),
+            (f64::NAN, 0.0, "det_J_hat_min"),
+            (0.0, -1.0, "kinematic_normalisation"),
+            (0.0, f64::INFINITY, "kinematic_normalisation"),
+        ] {
+            let e = r.with_kinematic_remedies(d, c).validate().unwrap_err();
+            assert_eq!(e.parameter, name);
+        }
+        let on = r.with_kinematic_remedies(1e-3, 0.5);
+        assert!(on.validate().is_ok());
+        // the serialized form keeps them
+        let back: Robustness = serde_json::from_str(&serde_json::to_string(&on).unwrap()).unwrap();
+        assert_eq!(back, on);
     }
 }

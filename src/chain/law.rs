@@ -491,6 +491,10 @@ pub struct RobotRobustness<const N: usize> {
     /// Upper corner of the box for d̂ (inactive entries: +∞).
     #[serde(with = "matrix_bits")]
     pub phi_k_max: Offsets<N>,
+    /// Floor of |det Ĵ| (`crate::robust::keep_det_above`); 0: off (issue 18).
+    pub det_j_hat_min: f64,
+    /// c of the normalised (24) (`crate::robust::normalisation_factor`); 0: off.
+    pub kinematic_normalisation: f64,
 }
 
 impl<const N: usize> RobotRobustness<N> {
@@ -500,6 +504,8 @@ impl<const N: usize> RobotRobustness<N> {
             u_max: SVector::repeat(f64::INFINITY),
             phi_k_min: Offsets::repeat(f64::NEG_INFINITY),
             phi_k_max: Offsets::repeat(f64::INFINITY),
+            det_j_hat_min: 0.0,
+            kinematic_normalisation: 0.0,
         }
     }
 }
@@ -840,6 +846,22 @@ impl<const N: usize> RobotLaw<N> {
         }
     }
 
+    /// |Yk(θ, θ̇r)|² over the adapted entries of d̂, from the blocks of
+    /// `offset_regressor_blocks` (their first N rows), for the normalised (24).
+    fn kinematic_regressor_norm_sq(&self, blocks: &[Matrix3<f64>; N]) -> f64 {
+        let mut sum = 0.0;
+        for (k, block) in blocks.iter().enumerate() {
+            for c in 0..3 {
+                if self.kinematic[(c, k)] {
+                    for r in 0..N {
+                        sum += block[(r, c)] * block[(r, c)];
+                    }
+                }
+            }
+        }
+        sum
+    }
+
     /// Evaluates the law at one sample (the general form of
     /// `crate::control::evaluate_robust`, same order of computation):
     /// Ĵ = J(θ; d̂); Δx, Δẋ (6); ẋr, ẍr (7); θ̇r = Ĵ⁻¹ ẋr (16);
@@ -879,10 +901,24 @@ impl<const N: usize> RobotLaw<N> {
         let e = gains.phi * dx_dot + dx;
         let e3 = Vector3::from_fn(|r, _| if r < N { e[r] } else { 0.0 });
         let mut phi_k_rate = Offsets::<N>::zeros();
+        let mut phi_k_raw = Offsets::<N>::zeros();
+        // Normalised (24) (issue 18, crate::robust::normalisation_factor); 1 when off.
+        let normalisation = if robust.kinematic_normalisation > 0.0 {
+            crate::robust::normalisation_factor(
+                robust.kinematic_normalisation,
+                self.kinematic_regressor_norm_sq(&blocks),
+            )
+        } else {
+            1.0
+        };
         for k in 0..N {
             let g = blocks[k].transpose() * e3;
             for c in 0..3 {
                 let mut rate = gains.gamma_k[(c, k)] * g[c];
+                if robust.kinematic_normalisation > 0.0 {
+                    rate *= normalisation;
+                }
+                phi_k_raw[(c, k)] = rate;
                 let v = est.phi_k[(c, k)];
                 // Projection onto the box (crate::robust::project_rate).
                 if (v >= robust.phi_k_max[(c, k)] && rate > 0.0)
@@ -893,6 +929,18 @@ impl<const N: usize> RobotLaw<N> {
                 }
                 phi_k_rate[(c, k)] = rate;
             }
+        }
+        if robust.det_j_hat_min > 0.0 {
+            // |det Ĵ| kept above its floor (issue 18, crate::robust::keep_det_above).
+            let (det, grad) = crate::robust::chain_det_gradient(&placed, &j_hat);
+            phi_k_rate = crate::robust::keep_det_above(
+                &phi_k_raw,
+                &phi_k_rate,
+                &gains.gamma_k,
+                det,
+                &grad,
+                robust.det_j_hat_min,
+            );
         }
 
         // (17): dĴ/dt θ̇r = (∂Ĵ/∂θ)θ̇ θ̇r + Σ_k block_k(θ̇r) dd̂_k/dt.

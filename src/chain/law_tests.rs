@@ -177,12 +177,21 @@ fn paper_arm_equals_the_closed_forms() {
                 g.phi_k_max[(r, col)] = hi[i];
             }
             robust_cases += 1;
+            // The remedies of issue 18 on: a floor of |det Ĵ| around its value here
+            // (active in about half of these cases), a normalisation c in [0, 1] s².
+            let det = robot::jacobian(&theta, &est.phi_k).determinant().abs();
+            let floor = det * rng.uniform(0.5, 1.5);
+            let c = rng.uniform(0.0, 1.0);
+            g.det_j_hat_min = floor;
+            g.kinematic_normalisation = c;
             (
                 Robustness {
                     u_max,
                     phi_k_min: lo,
                     phi_k_max: hi,
-                },
+                    ..Robustness::off()
+                }
+                .with_kinematic_remedies(floor, c),
                 g,
             )
         };

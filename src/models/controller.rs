@@ -17,7 +17,8 @@ use crate::online_step;
 use crate::paper::{self, CASE1};
 use crate::robot::PAPER_PHI_K;
 use crate::robust::{
-    self, NominalPlant, Robustness, PHI_K_MAX_DESCRIPTION, PHI_K_MIN_DESCRIPTION, U_MAX_DESCRIPTION,
+    self, NominalPlant, Robustness, DET_J_HAT_MIN_DESCRIPTION, KINEMATIC_NORMALISATION_DESCRIPTION,
+    PHI_K_MAX_DESCRIPTION, PHI_K_MIN_DESCRIPTION, U_MAX_DESCRIPTION,
 };
 use crate::trajectory::{Circle, DesiredState, SmoothStart};
 
@@ -160,6 +161,10 @@ impl Config {
                 store.vector(vars.u_max.vr),
                 store.vector(vars.phi_k_min.vr),
                 store.vector(vars.phi_k_max.vr),
+            )
+            .with_kinematic_remedies(
+                store.real(vars.det_j_hat_min.vr),
+                store.real(vars.kinematic_normalisation.vr),
             ),
             smooth_start: (blend_time > 0.0).then(|| SmoothStart {
                 start: store.vector(vars.x.vr),
@@ -484,6 +489,8 @@ pub struct Vars {
     pub step_check_phi_d: Reals,
     pub step_bound: Reals,
     pub step_check_phi_k: Reals,
+    pub det_j_hat_min: Reals,
+    pub kinematic_normalisation: Reals,
     pub law: Choice<Law>,
     pub reference: Choice<Reference>,
     pub velocity_source: Choice<VelocitySource>,
@@ -544,6 +551,9 @@ fn declare() -> (Vars, ModelInfo) {
         // A diagnostic to read, not a signal to connect: causality local.
         step_bound: t.local("step_bound", 1, "s", "Step-size check: the largest stable communication step estimated from the initial estimates (step_check = initial) or at the last sample from the current estimates and state (step_check = online); INF: no fast mode; see docs/design.md"),
         step_check_phi_k: t.parameter("step_check_phi_k", 3, "m", s(&PAPER_PHI_K), "Nominal kinematic parameters the online step-size check assumes for d(x_dot)/d(theta_dot) = J(theta) (not used by the law); finite"),
+        // Appended after the older parameters: their value references stay as they were.
+        det_j_hat_min: t.parameter("det_J_hat_min", 1, "m2", s(&[0.0]), DET_J_HAT_MIN_DESCRIPTION),
+        kinematic_normalisation: t.parameter("kinematic_normalisation", 1, "s2", s(&[0.0]), KINEMATIC_NORMALISATION_DESCRIPTION),
         law: t.option("law", Law::Proposed, "Control law: proposed (22), transpose_jacobian (41), no_actuator_adaptation (42)"),
         reference: t.option("reference", Reference::InternalCircle, "Desired trajectory: built-in circle or the xd inputs"),
         velocity_source: t.option("velocity_source", VelocitySource::Measured, "Task velocity: the x_dot input, or x differentiated by a filter"),
@@ -662,6 +672,10 @@ impl Model for Controller {
             store.vector(vars().u_max.vr),
             store.vector(vars().phi_k_min.vr),
             store.vector(vars().phi_k_max.vr),
+        )
+        .with_kinematic_remedies(
+            store.real(vars().det_j_hat_min.vr),
+            store.real(vars().kinematic_normalisation.vr),
         );
         robust.validate().map_err(|v| v.to_string())?;
         for i in 0..3 {

@@ -155,6 +155,8 @@ struct Vars {
     blend_time: Reals,
     step_check_kt: Reals,
     step_bound: Reals,
+    det_j_hat_min: Reals,
+    kinematic_normalisation: Reals,
     law: Choice<Law>,
     reference: Choice<Reference>,
     velocity_source: Choice<VelocitySource>,
@@ -635,6 +637,22 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
         "Step-size check: the largest actuator gain KT of the plant expected (default K); the law never reads it; > 0".into(),
     );
     let step_bound = t.local("step_bound", 1, "s", "Step-size check: the largest stable communication step estimated at exit-init from the gains, the initial estimates, the nominal arm's M over the home grid and step_check_KT (INF: no fast mode, or step_check = off); docs/robot-controller.md");
+    // The remedies of the kinematic adaptation (issue 18), off by default; after the older
+    // reals so that their value references stay.
+    let det_j_hat_min = t.parameter(
+        "det_J_hat_min",
+        1,
+        if n == 2 { "m2" } else { "m3" },
+        vec![0.0],
+        robust::DET_J_HAT_MIN_DESCRIPTION,
+    );
+    let kinematic_normalisation = t.parameter(
+        "kinematic_normalisation",
+        1,
+        "s2",
+        vec![0.0],
+        robust::KINEMATIC_NORMALISATION_DESCRIPTION,
+    );
     // The options are the paper controller's enumerations (the same Rust enums).
     let law_var = t.option(
         "law",
@@ -730,6 +748,8 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
             blend_time,
             step_check_kt,
             step_bound,
+            det_j_hat_min,
+            kinematic_normalisation,
             law: law_var,
             reference,
             velocity_source,
@@ -894,6 +914,8 @@ impl<const N: usize> RobotController<N> {
         let v = &robot.vars;
         let mut r = RobotRobustness {
             u_max: vector::<N>(store, v.u_max).map(robust::current_limit),
+            det_j_hat_min: store.real(v.det_j_hat_min.vr),
+            kinematic_normalisation: store.real(v.kinematic_normalisation.vr),
             ..RobotRobustness::off()
         };
         for (i, &(row, col)) in robot.k_index.iter().enumerate() {
@@ -1239,6 +1261,11 @@ impl<const N: usize> RobotController<N> {
                 ));
             }
         }
+        robust::check_remedies(
+            store.real(v.det_j_hat_min.vr),
+            store.real(v.kinematic_normalisation.vr),
+        )
+        .map_err(|e| e.to_string())?;
         for i in 0..v.phi_k_hat0.len {
             let (lo, hi) =
                 robust::box_side(store.real(v.phi_k_min.at(i)), store.real(v.phi_k_max.at(i)));

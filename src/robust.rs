@@ -29,8 +29,8 @@ pub struct Robustness {
     pub phi_k_max: Vector3<f64>,
     /// Floor of |det Ĵ| kept by [`keep_det_above`], m²; 0: off (issue 18).
     pub det_j_hat_min: f64,
-    /// c of the normalised kinematic adaptation ([`normalisation_factor`]), s² (the units
-    /// of 1/|Yk|², Yk(θ, θ̇r) in 1/s); 0: off (issue 18).
+    /// c of the normalised kinematic adaptation ([`normalisation_factor`]), s²/rad² (the
+    /// units of 1/|Yk|², Yk(θ, θ̇r) in rad/s); 0: off (issue 18).
     pub kinematic_normalisation: f64,
 }
 

@@ -107,3 +107,64 @@ def robust_params(law, case, gk_rule=False):
     else:
         c.update({"phi_a_hat0[1]": 1.0 - n, "phi_a_hat0[2]": 1.0 - n})
     return c, p
+
+
+# --- the remedies of the kinematic adaptation (issue 18), each set by a rule ----------
+#
+# Both look only at the nominal arm (gamma_k_rule.PHI_K) along the desired circle (θd by
+# inverse kinematics from the branch of the paper's start pose, θ̇d = J⁻¹ ẋd), never at a
+# run: src/robust.rs, docs/robustness.md "Remedies".
+
+# det_J_hat_min = DET_FLOOR_SHARE x the smallest |det J| of the nominal arm along the
+# circle: the estimate may not make the arm look more than twice as close to its
+# singularity as the nominal arm ever is on the task.
+DET_FLOOR_SHARE = 0.5
+# kinematic_normalisation c: the normalised rate stays within NORMALISATION_LOSS of (24)
+# along the circle, 1/(1 + c max |Yk(θd, θ̇d)|²) = 1 - NORMALISATION_LOSS, so that the
+# Γk rule (which assumes the circle's excitation) still holds there and only the larger
+# regressors of a transient are damped.
+NORMALISATION_LOSS = 0.1
+REMEDY_RULES = (
+    f"det_J_hat_min = {DET_FLOOR_SHARE:g} x the smallest |det J| of the nominal arm along the "
+    "desired circle; kinematic_normalisation c with 1/(1 + c max|Yk(θd, θ̇d)|²) = "
+    f"{1 - NORMALISATION_LOSS:g} along the circle")
+
+
+@functools.lru_cache(maxsize=None)
+def reference_kinematics(samples=2000):
+    """(min |det J(θd)|, max |Yk(θd, θ̇d)|²_F) of the nominal arm over one period of the
+    desired circle."""
+    k = gamma_k_rule.PHI_K
+    circle = gamma_k_rule.CIRCLE
+    th = np.array((math.pi / 2, math.pi / 6))
+    c, r, w, p = circle["center"], circle["radius"], circle["rate"], circle["phase"]
+    min_det, max_yk = math.inf, 0.0
+    for n in range(samples):
+        a = p + 2 * math.pi * n / samples
+        xd = np.array([c[0] + r * math.sin(a), c[1] + r * math.cos(a)])
+        xd_dot = np.array([r * w * math.cos(a), -r * w * math.sin(a)])
+        for _ in range(30):
+            th = th - np.linalg.solve(gamma_k_rule._jac(th, k), gamma_k_rule._fk(th, k) - xd)
+        j = gamma_k_rule._jac(th, k)
+        min_det = min(min_det, abs(np.linalg.det(j)))
+        y = gamma_k_rule._yk(th, np.linalg.solve(j, xd_dot))
+        max_yk = max(max_yk, float(np.sum(y * y)))
+    return min_det, max_yk
+
+
+def rule_det_floor():
+    return DET_FLOOR_SHARE * reference_kinematics()[0]
+
+
+def rule_normalisation():
+    return (1.0 / (1.0 - NORMALISATION_LOSS) - 1.0) / reference_kinematics()[1]
+
+
+def remedy_params(det_floor=True, normalisation=False):
+    """The controller parameters of the remedies (docs/robustness.md, "Remedies")."""
+    c = {}
+    if det_floor:
+        c["det_J_hat_min"] = rule_det_floor()
+    if normalisation:
+        c["kinematic_normalisation"] = rule_normalisation()
+    return c

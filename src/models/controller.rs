@@ -553,7 +553,7 @@ fn declare() -> (Vars, ModelInfo) {
         step_check_phi_k: t.parameter("step_check_phi_k", 3, "m", s(&PAPER_PHI_K), "Nominal kinematic parameters the online step-size check assumes for d(x_dot)/d(theta_dot) = J(theta) (not used by the law); finite"),
         // Appended after the older parameters: their value references stay as they were.
         det_j_hat_min: t.parameter("det_J_hat_min", 1, "m2", s(&[0.0]), DET_J_HAT_MIN_DESCRIPTION),
-        kinematic_normalisation: t.parameter("kinematic_normalisation", 1, "s2", s(&[0.0]), KINEMATIC_NORMALISATION_DESCRIPTION),
+        kinematic_normalisation: t.parameter("kinematic_normalisation", 1, "s2/rad2", s(&[0.0]), KINEMATIC_NORMALISATION_DESCRIPTION),
         law: t.option("law", Law::Proposed, "Control law: proposed (22), transpose_jacobian (41), no_actuator_adaptation (42)"),
         reference: t.option("reference", Reference::InternalCircle, "Desired trajectory: built-in circle or the xd inputs"),
         velocity_source: t.option("velocity_source", VelocitySource::Measured, "Task velocity: the x_dot input, or x differentiated by a filter"),

@@ -649,7 +649,7 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
     let kinematic_normalisation = t.parameter(
         "kinematic_normalisation",
         1,
-        "s2",
+        "s2/rad2",
         vec![0.0],
         robust::KINEMATIC_NORMALISATION_DESCRIPTION,
     );

@@ -196,4 +196,23 @@ def section(s):
              f"{s['cores']} cores with perfect scaling would take about "
              f"{n['fm_1000']:.0f} s, against {sw['wall_s']:.1f} s through the runner on Dask.")
     w.append("")
+    arm_sweeps = s.get("arm_sweeps") or {}
+    if arm_sweeps:
+        # issue 18, item 5: the generated pairs, each variant side by side
+        w.append("### Generated pairs")
+        w.append("")
+        w.append("1000 runs of each generated pair (bench/sweep_bench.py section 4: 20 s at "
+                 "the controller's default step, a 40 x 25 grid of circle phase and radius), "
+                 "each sweep between two serial measurements, the variants interleaved:")
+        w.append("")
+        w.append("| pair | # | variant | wall | single run | achieved / (cores x single) | "
+                 "diverged | load after |")
+        w.append("|---|---|---|---|---|---|---|---|")
+        for name, entries in arm_sweeps.items():
+            for i, e in enumerate(entries):
+                single = (e["single_before_s"] + e["single_after_s"]) / 2
+                w.append(f"| {name} | {i + 1} | `{e['variant']}` | {e['wall_s']:.1f} s | "
+                         f"{single * 1e3:.0f} ms | {100 * e['efficiency']:.0f} % | "
+                         f"{e['diverged']} | {' '.join(e['load_after'])} |")
+        w.append("")
     return w

@@ -16,11 +16,17 @@
 3. The same runs through the fmpy driver (python/ajfmu/cosim.py, the same coupling and
    settings), timed on a subset and extrapolated to 1000 runs on all cores assuming
    perfect scaling (which favours fmpy).
-4. (issue 18) 1000 runs of a generated pair, Puma3Controller.fmu and Puma3Plant.fmu (20 s
-   at the controller's default step; robot_loops' Puma3 case with the circle centred on
-   the start position, over a 40 x 25 grid of circle phase and radius) through
-   `scripts/sweep` with the variant reported first, against the single-run throughput
-   measured before and after on 20 runs. --arms '' skips it.
+4. (issue 18) 1000 runs of a generated pair, Puma3Controller.fmu and Puma3Plant.fmu (its
+   default experiment, 20 s at the controller's default step; every parameter at its
+   default, the circle centred on the start position, robot_loops' KT change; over a
+   40 x 25 grid of circle phase and radius) through
+   `scripts/sweep` with each of --variants side by side (interleaved as in 2), against
+   the single-run throughput measured before and after on 20 runs. --arms '' skips it.
+
+--grid AxB (default 40x25) and --t-end (default 20 s) shrink sections 2 and 4 (A x B
+runs of t-end each): tests/python/test_sweep_bench.py runs a small version (--grid 4x2
+--t-end 0.05) to keep this script working; the timings are taken on an idle machine by
+scripts/bench with the defaults.
 """
 
 import argparse
@@ -41,8 +47,22 @@ from ajfmu import cases, cosim
 REPO = Path(__file__).resolve().parents[1]
 RUNNER = REPO / "target" / "release" / "ajfmu-run"
 SWEEP = REPO / "scripts" / "sweep"
-THETA1 = np.linspace(1.45, 1.70, 40)
-THETA2 = np.linspace(0.40, 0.65, 25)
+# The grids of sections 2 and 4 (40 x 25 = 1000 runs; --grid changes them) and the runs'
+# length (--t-end).
+SHAPE = {"a": 40, "b": 25, "t_end": None}
+
+
+def theta_grid():
+    return np.linspace(1.45, 1.70, SHAPE["a"]), np.linspace(0.40, 0.65, SHAPE["b"])
+
+
+def n_runs():
+    return SHAPE["a"] * SHAPE["b"]
+
+
+def sample_ids():
+    """The 20 runs (or all, for a small grid) of the serial throughput measurement."""
+    return list(range(0, n_runs(), max(1, n_runs() // 20)))
 # scripts/sweep's options per variant.
 VARIANTS = {
     # as it is: LocalCluster threads, a runner kept alive per worker, guided batches
@@ -64,34 +84,30 @@ def case1_spec(grid=None):
     base = {f"controller.{k}": v for k, v in csv_.items()}
     base.update({f"plant.{k}": v for k, v in psv.items()})
     spec = {"controller": str(FMUS["controller"]), "plant": str(FMUS["plant"]),
-            "h": cases.H_CANONICAL, "T": cases.T_END, "coupling": "gauss-seidel",
+            "h": cases.H_CANONICAL, "T": SHAPE["t_end"] or cases.T_END,
+            "coupling": "gauss-seidel",
             "base": base}
     if grid:
         spec["grid"] = grid
     return spec
 
 
-ARM_PHASES = np.linspace(0.0, 2 * np.pi, 40, endpoint=False)
-ARM_RADII = np.linspace(0.02, 0.06, 25)
-
-
 def arm_spec(name):
     """1000 runs of robot `name` (section 4 of the module doc)."""
+    phases = np.linspace(0.0, 2 * np.pi, SHAPE["a"], endpoint=False)
+    radii = np.linspace(0.02, 0.06, SHAPE["b"])
     from ajfmu import robot_loops
     from ajfmu.robots import ROBOTS
 
     robot = ROBOTS[name]
-    csv_, psv = {"Puma3": robot_loops.puma_start_values,
-                 "Scara3": robot_loops.scara_start_values}[name]()
-    center = robot_loops.start_position(name, psv)
-    csv_ = {**csv_, **robot_loops._vec("circle_center", center)}
-    csv_.pop("circle_radius", None)
-    base = {f"controller.{k}": v for k, v in csv_.items()}
-    base.update({f"plant.{k}": v for k, v in psv.items()})
+    # issue 22's defaults (the circle centred on the measured start, the default current
+    # limit) with robot_loops' KT change, at the controller's default experiment
+    _, stop, h = robot_loops.default_experiment(robot.controller_fmu)
+    base = {f"plant.{k}": v for k, v in robot_loops.kt_change(robot.n).items()}
     return {"controller": str(robot.controller_fmu), "plant": str(robot.plant_fmu),
-            "h": float(robot_loops.default_step(name)), "T": 20.0, "base": base,
-            "grid": {"controller.circle_phase": [float(x) for x in ARM_PHASES],
-                     "controller.circle_radius": [float(x) for x in ARM_RADII]}}
+            "h": h, "T": SHAPE["t_end"] or stop, "base": base,
+            "grid": {"controller.circle_phase": [float(x) for x in phases],
+                     "controller.circle_radius": [float(x) for x in radii]}}
 
 
 def write(path, spec):
@@ -135,7 +151,7 @@ def fmpy_run(theta1, theta2):
     ctrl = cosim.FMUController(FMUS["controller"], csv_)
     plant = cosim.FMUPlant(FMUS["plant"], psv)
     try:
-        r = cosim.simulate(ctrl, plant, h=cases.H_CANONICAL, t_end=cases.T_END,
+        r = cosim.simulate(ctrl, plant, h=cases.H_CANONICAL, t_end=SHAPE["t_end"] or cases.T_END,
                            circle=cases.circle_from(csv_))
     finally:
         ctrl.close()
@@ -143,33 +159,47 @@ def fmpy_run(theta1, theta2):
     return time.perf_counter() - t, cosim.rmse(r)
 
 
-def arm_sweeps(arms, bench_dir, variant, cores):
-    """Section 4: {name: the sweep of its 1000 runs, as the paper's entries}."""
-    out = {}
+def arm_sweeps(arms, bench_dir, variants, cores, repeats=1):
+    """Section 4: {name: the sweep of its 1000 runs with variants[0] (the median of its
+    repeats), as the paper's entries}, and {name: every sweep, each variant side by side,
+    interleaved as in section 2}."""
+    out, every = {}, {}
     for name in arms:
-        print(f"== 1000 {name} runs through scripts/sweep ({variant})", flush=True)
         spec = write(bench_dir / f"sweep-1000-{name}.json", arm_spec(name))
         csv_out = bench_dir / f"sweep-1000-{name}.csv"
-        sample = list(range(0, 1000, 50))
-        before, load_before = serial(spec, sample), load()
-        wall, cpu = timed_sweep(spec, csv_out, VARIANTS[variant])
-        load_after = load()
-        after = serial(spec, sample)
-        rows = list(csv.DictReader(csv_out.open()))
-        assert len(rows) == 1000 and len({r["run"] for r in rows}) == 1000
-        single = (before[0] + after[0]) / 2
-        out[name] = {"variant": variant, "runs": len(rows), "wall_s": wall, "cpu_s": cpu,
-                     "diverged": sum(1 for r in rows if r["diverged_at"]),
+        sample = sample_ids()
+        after, reference, entries = serial(spec, sample), None, []
+        for repeat in range(repeats):
+            for variant in variants[repeat % len(variants):] + variants[:repeat % len(variants)]:
+                print(f"== {n_runs()} {name} runs through scripts/sweep ({variant} #{repeat})",
+                      flush=True)
+                before, load_before = after, load()
+                wall, cpu = timed_sweep(spec, csv_out, VARIANTS[variant])
+                load_after = load()
+                after = serial(spec, sample)
+                rows = list(csv.DictReader(csv_out.open()))
+                assert len(rows) == n_runs() and len({r["run"] for r in rows}) == n_runs()
+                by_run = {r["run"]: {k: v for k, v in r.items() if k != "wall_s"} for r in rows}
+                reference = reference or by_run
+                assert by_run == reference, f"{name}, {variant}: other results than the first"
+                single = (before[0] + after[0]) / 2
+                e = {"variant": variant, "repeat": repeat, "runs": len(rows), "wall_s": wall,
+                     "cpu_s": cpu, "diverged": sum(1 for r in rows if r["diverged_at"]),
                      "single_before_s": before[0], "single_after_s": after[0],
                      "efficiency": len(rows) * single / (cores * wall),
                      "load_before": load_before, "load_after": load_after}
-        print(f"   {name}: {wall:.1f} s, {100 * out[name]['efficiency']:.0f} % of {cores} x "
-              f"single run ({single * 1e3:.0f} ms), {out[name]['diverged']} diverged",
-              flush=True)
-    return out
+                entries.append(e)
+                print(f"   {name} {variant} #{repeat}: {wall:.1f} s, "
+                      f"{100 * e['efficiency']:.0f} % of {cores} x single run "
+                      f"({single * 1e3:.0f} ms), {e['diverged']} diverged", flush=True)
+        first = sorted((e for e in entries if e["variant"] == variants[0]),
+                       key=lambda e: e["efficiency"])
+        out[name] = first[(len(first) - 1) // 2]
+        every[name] = entries
+    return out, every
 
 
-def main():
+def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=str(REPO / "target" / "bench" / "sweep.json"))
     ap.add_argument("--rounds", type=int, default=10)
@@ -182,7 +212,15 @@ def main():
     ap.add_argument("--arms", default="Puma3",
                     help="comma-separated generated pairs for section 4 ('' for none)")
     ap.add_argument("--arms-only", action="store_true", help="section 4 only")
-    a = ap.parse_args()
+    ap.add_argument("--grid", default="40x25",
+                    help="AxB: the runs of sections 2 and 4 (default 40x25 = 1000)")
+    ap.add_argument("--t-end", type=float, default=None,
+                    help="length of those runs, s (default: 20 s)")
+    ap.add_argument("--cost-repeats", type=int, default=3,
+                    help="repeats of the sweep's own cost (1 ms runs), at least --repeats")
+    a = ap.parse_args(argv)
+    SHAPE["a"], SHAPE["b"] = (int(v) for v in a.grid.split("x"))
+    SHAPE["t_end"] = a.t_end
     if a.fmu_dir:
         FMUS.update({k: Path(a.fmu_dir).resolve() / v.name for k, v in FMUS.items()})
     bench_dir = Path(a.out).parent
@@ -192,7 +230,8 @@ def main():
     variants = a.variants.split(",")
     arms = [n for n in a.arms.split(",") if n]
     if a.arms_only:
-        result["arms"] = arm_sweeps(arms, bench_dir, variants[0], cores)
+        result["arms"], result["arm_sweeps"] = arm_sweeps(arms, bench_dir, variants, cores,
+                                                          a.repeats)
         Path(a.out).write_text(json.dumps(result, indent=1))
         print(f"wrote {a.out}")
         return
@@ -203,11 +242,12 @@ def main():
                        capture_output=True, text=True, check=True)
     result["overhead"] = json.loads(p.stdout)
 
-    print("== 1000 runs through scripts/sweep (LocalCluster)", flush=True)
-    grid = {"plant.theta0[1]": [float(x) for x in THETA1],
-            "plant.theta0[2]": [float(x) for x in THETA2]}
+    print(f"== {n_runs()} runs through scripts/sweep (LocalCluster)", flush=True)
+    theta1, theta2 = theta_grid()
+    grid = {"plant.theta0[1]": [float(x) for x in theta1],
+            "plant.theta0[2]": [float(x) for x in theta2]}
     big = write(bench_dir / "sweep-1000.json", case1_spec(grid))
-    sample = list(range(0, 1000, 50))
+    sample = sample_ids()
     out = bench_dir / "sweep-1000.csv"
     sweeps, reference = [], None
     after = serial(big, sample)
@@ -219,7 +259,7 @@ def main():
             load_after = load()
             after = serial(big, sample)
             rows = list(csv.DictReader(out.open()))
-            assert len(rows) == 1000 and len({r["run"] for r in rows}) == 1000
+            assert len(rows) == n_runs() and len({r["run"] for r in rows}) == n_runs()
             by_run = {r["run"]: {k: v for k, v in r.items() if k != "wall_s"} for r in rows}
             reference = reference or by_run
             assert by_run == reference, f"{name}: other results than the first sweep's"
@@ -257,7 +297,7 @@ def main():
     tiny = write(bench_dir / "sweep-1000-1ms.json", {**case1_spec(grid), "T": 1e-3})
     tiny_out = bench_dir / "sweep-1000-1ms.csv"
     costs = []
-    for repeat in range(max(3, a.repeats)):
+    for repeat in range(max(a.cost_repeats, a.repeats)):
         for name in variants:
             wall, cpu = timed_sweep(tiny, tiny_out, VARIANTS[name])
             costs.append({"variant": name, "repeat": repeat, "wall_s": wall, "cpu_s": cpu,
@@ -269,16 +309,17 @@ def main():
     print("== fmpy subset", flush=True)
     times, ratios = [], []
     by_id = {int(r["run"]): r for r in rows}
-    for i in np.linspace(0, 999, a.fmpy_runs).round().astype(int):
+    for i in np.linspace(0, n_runs() - 1, a.fmpy_runs).round().astype(int):
         i = int(i)
-        th1, th2 = THETA1[i // len(THETA2)], THETA2[i % len(THETA2)]
+        th1, th2 = theta1[i // len(theta2)], theta2[i % len(theta2)]
         wall, rmse = fmpy_run(th1, th2)
         assert abs(rmse[0] - float(by_id[i]["rmse_x1"])) <= 1e-12 * rmse[0], (i, rmse)
         times.append(wall)
         _, _, native = serial(big, [i])
         ratios.append(wall / native[0])
     result["fmpy"] = {"runs": len(times), "run_s": times, "ratio_to_runner": ratios}
-    result["arms"] = arm_sweeps(arms, bench_dir, variants[0], cores)
+    result["arms"], result["arm_sweeps"] = arm_sweeps(arms, bench_dir, variants, cores,
+                                                      a.repeats)
     result["load"] = load()
     Path(a.out).write_text(json.dumps(result, indent=1))
     print(f"wrote {a.out}")

@@ -35,6 +35,13 @@ The robust options of issue 9 (docs/design.md, "Robust options"), off by default
 * ``blend_time`` T > 0: the internal circle c(t) is entered from x(t0) by
   xd = x0 + σ (c - x0), σ(τ) = 10τ³ - 15τ⁴ + 6τ⁵, τ = (t - t0)/T (derivatives by the
   product rule).
+
+The remedies of the kinematic adaptation (issue 18; src/robust.rs), off by default (0):
+
+* ``kinematic_normalisation`` c > 0: the rate (24) divided by 1 + c |Yk|² (Frobenius);
+* ``det_J_hat_min`` δ > 0: while |det Ĵ| ≤ δ, a rate (after the box) that decreases
+  |det Ĵ| loses its component along Γk ∇|det Ĵ| (the entries the box stopped excluded),
+  with det Ĵ = ϕ̂k1 (ϕ̂k2 sin θ2 + ϕ̂k3 cos θ2) differentiated by hand here.
 """
 
 import math
@@ -77,6 +84,7 @@ CONTROLLER_DEFAULTS = {
     "phi_k_min[1]": 0.0, "phi_k_min[2]": 0.0, "phi_k_min[3]": 0.0,
     "phi_k_max[1]": 0.0, "phi_k_max[2]": 0.0, "phi_k_max[3]": 0.0,
     "blend_time": 0.0,
+    "det_J_hat_min": 0.0, "kinematic_normalisation": 0.0,
     # used by the FMU's step-size check only
     "step_check_KT[1]": 1.2, "step_check_KT[2]": 1.0,
     "step_check_phi_d[1]": 0.6278, "step_check_phi_d[2]": 0.2875,
@@ -197,6 +205,8 @@ class AdaptiveJacobianController:
         self.pk_min = tuple(lo for lo, _ in boxes)
         self.pk_max = tuple(hi for _, hi in boxes)
         self.blend_time = float(p["blend_time"])
+        self.det_min = float(p["det_J_hat_min"])
+        self.c_norm = float(p["kinematic_normalisation"])
         self._blend_from = None  # (x0, t0) of the smooth start
         self.saturated = False
         self._check_design_rules()
@@ -320,9 +330,15 @@ class AdaptiveJacobianController:
         ek = (self.phi * dxd[0] + dx[0], self.phi * dxd[1] + dx[1])
         Yk = yk_regressor(th, thr_d)
         dk = tuple(g * y for g, y in zip(self.Gk, _tmv(Yk, ek)))
+        if self.c_norm > 0:  # normalised (24)
+            n2 = sum(v * v for row in Yk for v in row)
+            dk = tuple(v / (1.0 + self.c_norm * n2) for v in dk)
+        raw = dk
         # projection: no rate out of the box from its boundary
         dk = tuple(0.0 if (pk[i] >= self.pk_max[i] and dk[i] > 0)
                    or (pk[i] <= self.pk_min[i] and dk[i] < 0) else dk[i] for i in range(3))
+        if self.det_min > 0:
+            dk = self._keep_det_above(th, pk, raw, dk)
         # (17), total derivative of Ĵ
         Jr = jacobian_rate(th, thd, pk)
         Jk = jacobian(th, dk)
@@ -365,6 +381,23 @@ class AdaptiveJacobianController:
         if self.saturated:  # conditional integration: no adaptation while limited
             return (0.0,) * 3, (0.0,) * 4, (0.0,) * 2
         return dk, dd, da
+
+    def _keep_det_above(self, th, pk, raw, dk):
+        s2, c2 = math.sin(th[1]), math.cos(th[1])
+        inner = pk[1] * s2 + pk[2] * c2
+        det = pk[0] * inner
+        if abs(det) > self.det_min:
+            return dk
+        sign = -1.0 if det < 0 else 1.0
+        g = (sign * inner, sign * pk[0] * s2, sign * pk[0] * c2)  # ∇|det Ĵ|
+        descent = sum(g[i] * dk[i] for i in range(3))
+        if not descent < 0:
+            return dk
+        free = [0.0 if (raw[i] != 0 and dk[i] == 0) else self.Gk[i] for i in range(3)]
+        den = sum(g[i] * free[i] * g[i] for i in range(3))
+        if not den > 0:
+            return (0.0,) * 3
+        return tuple(dk[i] - free[i] * g[i] * descent / den for i in range(3))
 
     def _blend(self, t, c, c_dot, c_ddot):
         """Smooth start: quintic blend from x(t0) at rest into the circle over T."""

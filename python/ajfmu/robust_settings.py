@@ -96,10 +96,16 @@ def rule_gamma_k(case):
     return float(gamma_k_rule.gamma_k(c.get("alpha", 3.2), 0.11)["gamma"])
 
 
-def robust_params(law, case, gk_rule=False):
+def robust_params(law, case, gk_rule=False, normalised=False):
+    """The robust setting; `gk_rule`: Γk from the rule; `normalised`: with the normalised
+    kinematic adaptation (kinematic_normalisation from its rule) and, with `gk_rule`, Γk
+    from the rule applied to the normalised law (rule_gamma_k_normalised)."""
     c, p = case_params(law, case)
     if gk_rule:
-        c.update({f"Gamma_k[{i}]": rule_gamma_k(case) for i in (1, 2, 3)})
+        gamma = rule_gamma_k_normalised(case) if normalised else rule_gamma_k(case)
+        c.update({f"Gamma_k[{i}]": gamma for i in (1, 2, 3)})
+    if normalised:
+        c["kinematic_normalisation"] = rule_normalisation()
     n = robust_n(case)
     c.update({"u_max[1]": U_MAX, "u_max[2]": U_MAX, "blend_time": BLEND_TIME, **BOX})
     if law == "42":
@@ -131,14 +137,14 @@ REMEDY_RULES = (
 
 
 @functools.lru_cache(maxsize=None)
-def reference_kinematics(samples=2000):
-    """(min |det J(θd)|, max |Yk(θd, θ̇d)|²_F) of the nominal arm over one period of the
-    desired circle."""
+def reference_kinematics(samples=gamma_k_rule.SAMPLES):
+    """(min |det J(θd)|, max |Yk(θd, θ̇d)|²_F, [Yk(θd, θ̇d)]) of the nominal arm over one
+    period of the desired circle (the samples of gamma_k_rule.averaged_excitation)."""
     k = gamma_k_rule.PHI_K
     circle = gamma_k_rule.CIRCLE
     th = np.array((math.pi / 2, math.pi / 6))
     c, r, w, p = circle["center"], circle["radius"], circle["rate"], circle["phase"]
-    min_det, max_yk = math.inf, 0.0
+    min_det, max_yk, yks = math.inf, 0.0, []
     for n in range(samples):
         a = p + 2 * math.pi * n / samples
         xd = np.array([c[0] + r * math.sin(a), c[1] + r * math.cos(a)])
@@ -149,7 +155,8 @@ def reference_kinematics(samples=2000):
         min_det = min(min_det, abs(np.linalg.det(j)))
         y = gamma_k_rule._yk(th, np.linalg.solve(j, xd_dot))
         max_yk = max(max_yk, float(np.sum(y * y)))
-    return min_det, max_yk
+        yks.append(y)
+    return min_det, max_yk, tuple(yks)
 
 
 def rule_det_floor():
@@ -158,6 +165,20 @@ def rule_det_floor():
 
 def rule_normalisation():
     return (1.0 / (1.0 - NORMALISATION_LOSS) - 1.0) / reference_kinematics()[1]
+
+
+@functools.lru_cache(maxsize=None)
+def rule_gamma_k_normalised(case):
+    """The Γk rule (gamma_k_rule) applied to the normalised law: the smallest eigenvalue
+    σ̄² of mean(Ykᵀ Yk / (1 + c |Yk|²)) along the circle in place of mean(Ykᵀ Yk), so that
+    the least excited direction of the normalised law is critically damped as the rule
+    asks of (24)."""
+    cn = rule_normalisation()
+    yks = reference_kinematics()[2]
+    gram = sum(y.T @ y / (1.0 + cn * float(np.sum(y * y))) for y in yks) / len(yks)
+    sigma2 = float(np.linalg.eigvalsh(gram)[0])
+    c, _ = case_params("22", case)
+    return gamma_k_rule.critical_kappa(c.get("alpha", 3.2), 0.11) / sigma2
 
 
 def remedy_params(det_floor=True, normalisation=False):

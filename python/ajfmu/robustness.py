@@ -499,7 +499,8 @@ ARM_RULES = (f"blend_time = {BLEND_TIME:g} s (the smooth start); the ϕ̂k box "
 def _urdf_joints(urdf):
     import xml.etree.ElementTree as ET
     out = {}
-    for j in ET.parse(urdf).getroot().iter("joint"):
+    # the robot's own joints only: a <transmission> names them too (without type or limits)
+    for j in ET.parse(urdf).getroot().findall("joint"):
         lim = j.find("limit")
         lo = hi = None
         if lim is not None and lim.get("lower") is not None and lim.get("upper") is not None:
@@ -590,11 +591,10 @@ def arm_runs(name):
 
 
 def study_robots():
-    """The robots of robots/robots.txt the arm study covers: those packed from their whole
-    URDF (the sub-chains of real arms, UR5 and Panda3, are not in it yet: their pose grids
-    need the locked joints; issue 18 remains open for them)."""
+    """The robots of robots/robots.txt the arm study covers: all of them, the sub-chains of
+    real arms (UR5, Panda3: the packer's --joints options, passed to chain-eval) too."""
     from ajfmu.robots import ROBOTS
-    return {name: robot for name, robot in ROBOTS.items() if not robot.options}
+    return dict(ROBOTS)
 
 
 def run_arms(jobs):

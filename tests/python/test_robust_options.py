@@ -230,3 +230,36 @@ def test_along_run_step_bound_predicts_the_fmu_boundary_of_law_42_case_2(tmp_pat
     assert min_velocity_step_bound("42", 2, 1e-4)[0] < 1.5e-3
     # ... and with φ = 0 in the perturbed steps (same run) the velocity loop is slow
     assert min_velocity_step_bound("42", 2, 1e-4, fd_phi=0.0)[0] > 10e-3
+
+
+# --- the remedies of the kinematic adaptation (issue 18) ---
+
+@pytest.mark.slow
+def test_python_twin_matches_the_fmu_with_the_remedies(controller_fmu):
+    """A folded start (θ2(0) = 2.8 rad: det Ĵ(0) = -0.010 m², the true det J = 0.023 m²,
+    both below the rule's floor 0.0596 m², so the projection acts from the first step),
+    with the study's robust setting and both remedies: the FMU (Rust: the adjugate
+    gradient of src/robust.rs) and the Python twin (the closed form of det Ĵ, differentiated
+    by hand) agree; and the remedies change the estimates (they are not inert)."""
+    from ajfmu import robust_settings
+    csv, psv = cases.start_values("proposed", 2)
+    psv = {**psv, "theta0[1]": 0.4, "theta0[2]": 2.8}
+    # the study's robust setting of case 2 (current limit, box, smooth start, Γk rule)
+    robust, _ = robust_settings.robust_params("22", 2, gk_rule=True, normalised=True)
+    csv = {**csv, **robust, "det_J_hat_min": robust_settings.rule_det_floor()}
+    with_remedies = fmu_matches_python_twin(controller_fmu, csv, psv)
+    without = fmu_matches_python_twin(
+        controller_fmu, {**csv, "det_J_hat_min": 0.0, "kinematic_normalisation": 0.0}, psv)
+    assert not np.array_equal(with_remedies["u"], without["u"])
+    det_floor_only = fmu_matches_python_twin(controller_fmu, {**csv, "kinematic_normalisation": 0.0}, psv)
+    assert not np.array_equal(det_floor_only["u"], without["u"])
+
+
+@pytest.mark.parametrize("start, words", [
+    ({"det_J_hat_min": -1e-3}, ["det_J_hat_min", ">= 0"]),
+    ({"det_J_hat_min": float("nan")}, ["det_J_hat_min"]),
+    ({"kinematic_normalisation": -1.0}, ["kinematic_normalisation", ">= 0"]),
+    ({"kinematic_normalisation": float("inf")}, ["kinematic_normalisation", "finite"]),
+])
+def test_bad_remedy_parameters_are_refused_with_the_parameter_named(start, words):
+    refused_at_initialization(start, words)

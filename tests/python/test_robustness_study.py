@@ -18,7 +18,7 @@ from conftest import REPO
 def test_arm_poses_are_in_range_and_away_from_singularities(name):
     """Every pose kept has σmin(J) >= ratio σmax(J) for Pinocchio's Jacobian of the true
     arm, lies within its URDF limits, and its x(0) is the true tip position; the grid
-    drops at least one pose (so the filter is exercised) and keeps at least half."""
+    keeps at least half (UR5's keeps all: test_arm_pose_filter_drops_poses)."""
     import pinocchio as pin
 
     robot = robots.ROBOTS[name]
@@ -28,7 +28,7 @@ def test_arm_poses_are_in_range_and_away_from_singularities(name):
     m = len(robot.task)
     poses = robustness.arm_poses(name)
     total = robustness.ARM_POINTS[robot.n] ** robot.n
-    assert total // 2 <= len(poses) < total
+    assert total // 2 <= len(poses) <= total
     for _, q, x in poses:
         q = np.array(q)
         assert np.all(q >= model.lowerPositionLimit) and np.all(q <= model.upperPositionLimit)
@@ -38,6 +38,14 @@ def test_arm_poses_are_in_range_and_away_from_singularities(name):
         sv = np.linalg.svd(j, compute_uv=False)
         assert sv.min() >= robustness.ARM_SINGULAR_RATIO * sv.max() * (1 - 1e-9)
         assert np.allclose(x, data.oMf[frame].translation[:m], atol=1e-12)
+
+
+def test_arm_pose_filter_drops_poses():
+    """The singularity filter is exercised: it drops poses of the 2- and 3-joint arms whose
+    grids cross a singular set (Planar2R's θ2 = 0, Puma3's stretched elbow)."""
+    for name in ("Planar2R", "Puma3"):
+        robot = robots.ROBOTS[name]
+        assert len(robustness.arm_poses(name)) < robustness.ARM_POINTS[robot.n] ** robot.n
 
 
 def test_arm_box_contains_the_true_offsets():

@@ -1,0 +1,98 @@
+"""The remedies of the kinematic adaptation (issue 18) on the paper arm's pose grid: the
+robust_gk setting of the robustness study (python/ajfmu/robust_settings.py) with either
+remedy, each set by its rule (robust_settings.REMEDY_RULES), on the 20 x 20 grid of
+python/ajfmu/robustness.py, through the native runner (docs/robustness.md, "Remedies").
+
+    PYTHONPATH=python .venv/bin/python -m ajfmu.remedy_study [--cases 1,2] [--settings ...]
+
+Settings:
+- robust_gk_det: robust_gk with det_J_hat_min from its rule;
+- robust_gk_norm: robust_gk with the normalised (24), kinematic_normalisation from its
+  rule and Γk from the Γk rule applied to the normalised law;
+- robust_gk_norm_det: both.
+Prints one markdown row per setting, law and case; the runs go to
+out/robustness/remedies/<setting>-<cases>/runs.csv (a rerun resumes through the sweep).
+"""
+import argparse
+import collections
+import time
+
+from ajfmu import robust_settings as rs
+from ajfmu import robustness, study_runs
+from ajfmu.study_runs import Run
+
+SETTINGS = {
+    "robust_gk_det": dict(det=True, norm=False),
+    "robust_gk_norm": dict(det=False, norm=True),
+    "robust_gk_norm_det": dict(det=True, norm=True),
+}
+
+
+def runs_of(setting, cases, laws=("22", "42")):
+    o = SETTINGS[setting]
+    runs = []
+    for law in laws:
+        for case in cases:
+            c, p = rs.robust_params(law, case, True, normalised=o["norm"])
+            if o["det"]:
+                c["det_J_hat_min"] = rs.rule_det_floor()
+            for i, j, a, b in robustness.poses():
+                runs.append(Run(f"grid|{setting}|{law}|{case}|{i}|{j}", rs.H_ROBUST,
+                                robustness.T_END, c, {**p, "theta0[1]": a, "theta0[2]": b}))
+    return runs
+
+
+def table_rows(runs, res):
+    tot, conv, bad = collections.Counter(), collections.Counter(), collections.defaultdict(list)
+    for r in runs:
+        _, setting, law, case, _, _ = r.id.split("|")
+        s = res[r.id]
+        key = (setting, law, case)
+        tot[key] += 1
+        if s["outcome"] == "converged":
+            conv[key] += 1
+        else:
+            bad[key].append(s)
+    out = []
+    for key in tot:
+        setting, law, case = key
+        misses = bad[key]
+        slow = sum(1 for s in misses if s["outcome"] == "bounded" and s["err_final_m"] < 5e-3)
+        away = sum(1 for s in misses if s["outcome"] == "bounded" and s["err_final_m"] >= 5e-3)
+        div = sum(1 for s in misses if s["outcome"] == "diverged")
+        pct = 100 * conv[key] / tot[key]
+        out.append(f"| {setting} | ({law}) | {case} | {pct:.1f} % ({conv[key]}/{tot[key]}) | "
+                   f"{'met' if pct >= 99 else 'not met'} | {slow} | {away} | {div} |")
+    return out
+
+
+HEADER = ["| setting | law | case | converged | target (≥ 99 %) | bounded, \\|x - xd\\| at 20 s "
+          "in 3-5 mm | bounded, ≥ 5 mm (run away) | diverged |",
+          "|---|---|---|---|---|---|---|---|"]
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="ajfmu.remedy_study", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--cases", default="1,2")
+    ap.add_argument("--settings", default="robust_gk_norm")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--fmu-dir", default="target/fmu")
+    a = ap.parse_args(argv)
+    cases = [int(c) for c in a.cases.split(",")]
+    rows = []
+    t = time.time()
+    for setting in a.settings.split(","):
+        runs = runs_of(setting, cases)
+        res = study_runs.run_study(
+            runs, f"{a.fmu_dir}/AdaptiveJacobianController.fmu", f"{a.fmu_dir}/PlanarArmPlant.fmu",
+            robustness.OUT / "remedies" / f"{setting}-{a.cases.replace(',', '')}", a.jobs)
+        rows += table_rows(runs, res)
+    print(f"det_J_hat_min = {rs.rule_det_floor():.4g} m2, kinematic_normalisation = "
+          f"{rs.rule_normalisation():.4g} s2/rad2, Gamma_k (normalised rule) = "
+          + ", ".join(f"{rs.rule_gamma_k_normalised(c):.4g} (case {c})" for c in cases))
+    print("\n".join(HEADER + rows))
+    print(f"({time.time() - t:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()

@@ -90,8 +90,17 @@ def main(argv=None):
     print(f"det_J_hat_min = {rs.rule_det_floor():.4g} m2, kinematic_normalisation = "
           f"{rs.rule_normalisation():.4g} s2/rad2, Gamma_k (normalised rule) = "
           + ", ".join(f"{rs.rule_gamma_k_normalised(c):.4g} (case {c})" for c in cases))
-    print("\n".join(HEADER + rows))
-    print(f"({time.time() - t:.0f} s)")
+    seconds = time.time() - t
+    table = "\n".join(HEADER + rows)
+    print(table)
+    print(f"({seconds:.0f} s)")
+    robustness.OUT.mkdir(parents=True, exist_ok=True)
+    TABLE.write_text(f"{table}\n\n(`PYTHONPATH=python .venv/bin/python -m ajfmu.remedy_study "
+                     f"--cases {a.cases} --settings {a.settings}`: {len(rows) * 400} runs in "
+                     f"{seconds:.0f} s)\n")
+
+
+TABLE = robustness.REMEDIES_TABLE
 
 
 if __name__ == "__main__":

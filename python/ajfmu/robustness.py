@@ -759,6 +759,44 @@ def planar_margins(by):
     return " ".join(out)
 
 
+REMEDIES_TABLE = OUT / "remedies.md"  # written by ajfmu.remedy_study
+
+
+def remedies_section():
+    """The report's section (docs/robustness.md, "Remedies"), with the last table of main
+    (out/robustness/remedies.md) if there is one."""
+    from ajfmu import robust_settings as rs
+    table = REMEDIES_TABLE.read_text() if REMEDIES_TABLE.exists() else (
+        "(not run: `PYTHONPATH=python .venv/bin/python -m ajfmu.remedy_study`)\n")
+    return f"""**Remedies of the kinematic adaptation (issue 18).** Two controller options, both
+off by default (0: the paper's results stay bit for bit), one implementation for the
+paper's controller and every generated one (src/robust.rs, generic over the size of ϕ̂k):
+
+- `kinematic_normalisation` c: the normalised gradient law of Ioannou & Sun (Robust
+  Adaptive Control, 1996, ch. 4), dϕ̂k/dt = Γk Ykᵀ(φΔẋ + Δx) / (1 + c |Yk|²). Why: the
+  runaways above start in the first seconds, while |θ̇r| (so Yk, so the adaptation rate
+  γ |Yk|²) is many times the circle's; the normalisation bounds the rate by
+  |Γk| |e| / (2 √c) whatever the regressor, and leaves (24) nearly as it is while
+  |Yk|² ≪ 1/c. Rule: c such that the rate stays within {100 * rs.NORMALISATION_LOSS:g} % of (24) along the
+  circle, 1/(1 + c max|Yk(θd, θ̇d)|²) = {1 - rs.NORMALISATION_LOSS:g} (nominal arm, θd by inverse kinematics
+  of the circle): c = {rs.rule_normalisation():.4g} s²/rad²; and Γk from the Γk rule applied to the
+  normalised law (σ̄² the smallest eigenvalue of mean(YkᵀYk/(1 + c|Yk|²)) in place of
+  mean(YkᵀYk)): Γk = {rs.rule_gamma_k_normalised(1):.4g} I (case 1), {rs.rule_gamma_k_normalised(2):.4g} I (case 2).
+- `det_J_hat_min` δ: a gradient projection (Ioannou & Sun, Sec. 4.4) onto
+  {{ϕ̂k : |det Ĵ(θ, ϕ̂k)| ≥ δ}} at the current θ: while |det Ĵ| ≤ δ, the part of dϕ̂k/dt
+  along Γk ∇|det Ĵ| that would decrease |det Ĵ| is removed (after the box; entries the
+  box stopped stay 0). Why: adaptive Jacobian control assumes Ĵ invertible along the run
+  (Cheah, Liu & Slotine, IEEE TAC 51(6), 2006, keep it so by a projection); near
+  det Ĵ = 0, Ĵ⁻¹ in (16), (17) grows without bound. Rule: δ = {rs.DET_FLOOR_SHARE:g} x the smallest
+  |det J| of the nominal arm along the circle: δ = {rs.rule_det_floor():.4g} m². It cannot stop θ itself
+  from taking det Ĵ through 0 (the estimate's singular set, θ2 = atan2(-ϕ̂k3, ϕ̂k2), is not
+  the arm's), which is what most remaining runaways do.
+
+Neither rule looks at a run. The robust_gk setting with them, on the 400-pose grid:
+
+{table}"""
+
+
 def report(path, seconds):
     rows = load(path)
     table, by, verdicts = grid_table(rows)
@@ -838,6 +876,7 @@ With the robust options at h = 1 ms and |u| ≤ 20 A, at least 99 % of the poses
 
 {gamma_k_section()}
 
+{remedies_section()}
 ## Pose grid
 
 {table}

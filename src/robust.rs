@@ -352,7 +352,7 @@ pub fn keep_det_above<const R: usize, const C: usize>(
         *det_gradient
     };
     let descent = grad.dot(boxed);
-    if !(descent < 0.0) {
+    if descent >= 0.0 || descent.is_nan() {
         return *boxed;
     }
     let free_gain = SMatrix::<f64, R, C>::from_fn(|r, c| {

@@ -691,8 +691,10 @@ def arms_section(path):
     return f"""## Every robot of robots/robots.txt
 
 The generated pairs (`<Name>Controller.fmu` from the nominal URDF, `<Name>Plant.fmu` from
-the true arm of robots/true/), through the same runner and sweep (`scripts/robustness`,
-python/ajfmu/robustness.py `run_arms`). Raw data: out/robustness/arms.csv.
+the true arm of robots/true/; UR5 and Panda3, the 3-joint sub-chains of the real arms, have
+no true arm there: their plant is the nominal arm), through the same runner and sweep
+(`scripts/robustness --arms-only`, python/ajfmu/robustness.py `run_arms`). Raw data:
+out/robustness/arms.csv.
 
 Initial poses: a grid of {", ".join(f"{g} points per joint for {n} joints" for n, g in sorted(ARM_POINTS.items()))}
 over each joint's range in the true arm's URDF (θ_i = lo + (hi - lo)(k + 1/2)/points), θ̇(0) = 0,
@@ -701,9 +703,10 @@ kept where the true arm is away from its singularities, σmin(J(θ(0))) ≥ {ARM
 pose's true start position (as docs/robot-loops.md), so every start is on the reachable
 workspace.
 
-- **default**: the FMUs' defaults at their default step, with robot_loops' case: the KT
-  change 1 -> 1.6 -> 2.5 at 5 s and 13 s (above the controller's K = 1), Puma3's circle of
-  radius 0.05 m in a plane tilted 30°.
+- **default**: every parameter at the FMUs' defaults (issue 22: the circle centred on the
+  measured start, the current limit u_max from the URDF's `<limit effort>`) at their
+  default step, with robot_loops' KT change 1 -> 1.6 -> 2.5 at 5 s and 13 s (above the
+  controller's K = 1).
 - **robust**: {ARM_RULES}.
 
 {chr(10).join(lines)}
@@ -714,11 +717,9 @@ workspace.
 {planar}
 The pose rule looks at the start pose only; the reference circle (centred there) can leave
 the reachable workspace, or cross the singular set, when the start is within one circle
-radius of it; the robust options here (smooth start, ϕ̂k box) do not change that, and no
-current limit is set by default (u_max = INF: peak |u| grows without bound before the
-plant refuses a step). Not done: a pose rule on the whole circle (σmin(J) ≥ ratio σmax(J)
-along the true arm's inverse kinematics of the circle), and a default current limit
-(issue 22).
+radius of it; the robust options here (smooth start, ϕ̂k box) do not change that. Not
+done: a pose rule on the whole circle (σmin(J) ≥ ratio σmax(J) along the true arm's
+inverse kinematics of the circle).
 """
 
 

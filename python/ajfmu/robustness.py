@@ -387,9 +387,10 @@ sliding loop much faster than the adaptation; in case 2 the step-size check allo
 n = 2 (against 7 in case 1), and near a folded pose the transient's |θ̇r| makes Yk, and so
 the adaptation rate γ σ², many times larger than the circle's average. Neither the box
 (which must contain ϕ̂k(0) = [0.26, 0.08, 0.07], so ϕ̂k2 ≥ 0.05 at best) nor the rule
-excludes that. The standard remedies, not tried here: a normalized adaptation law,
+excludes that. The standard remedies, a normalized adaptation law,
 Γk Ykᵀ(...)/(1 + c |Yk|²), which bounds the adaptation rate whatever the regressor
-(Ioannou & Sun 1996, ch. 4), or a box on det Ĵ rather than on ϕ̂k."""
+(Ioannou & Sun 1996, ch. 4), and a bound on |det Ĵ| rather than a box on ϕ̂k, are
+controller options since issue 18: see "Remedies" below."""
 
 
 def misses_by_row(rows, name):
@@ -790,8 +791,9 @@ paper's controller and every generated one (src/robust.rs, generic over the size
   (Cheah, Liu & Slotine, IEEE TAC 51(6), 2006, keep it so by a projection); near
   det Ĵ = 0, Ĵ⁻¹ in (16), (17) grows without bound. Rule: δ = {rs.DET_FLOOR_SHARE:g} x the smallest
   |det J| of the nominal arm along the circle: δ = {rs.rule_det_floor():.4g} m². It cannot stop θ itself
-  from taking det Ĵ through 0 (the estimate's singular set, θ2 = atan2(-ϕ̂k3, ϕ̂k2), is not
-  the arm's), which is what most remaining runaways do.
+  from taking det Ĵ through 0: the estimate's singular set, θ2 = atan2(-ϕ̂k3, ϕ̂k2), is not
+  the arm's (with ϕ̂k(0) at θ2 = -41°, the true arm's at -9.5°), and a start between the
+  two (θ2(0) = -27° on the grid) begins with det Ĵ and det J of opposite signs.
 
 Neither rule looks at a run. The robust_gk setting with them, on the 400-pose grid:
 

@@ -23,6 +23,12 @@ def test_arm_poses_are_in_range_and_away_from_singularities(name):
 
     robot = robots.ROBOTS[name]
     model = pin.buildModelFromUrdf(str(robot.plant_urdf))
+    opts = list(robot.options)
+    if "--joints" in opts:  # a sub-chain (UR5, Panda3): the other joints locked at 0
+        assert "--lock" not in opts  # robots.txt locks at 0 only; else pass the values here
+        keep = opts[opts.index("--joints") + 1].split(",")
+        lock = [model.getJointId(n) for n in model.names[1:] if n not in keep]
+        model = pin.buildReducedModel(model, lock, pin.neutral(model))
     data = model.createData()
     frame = model.getFrameId(robot.tip)
     m = len(robot.task)
@@ -54,7 +60,7 @@ def test_arm_box_contains_the_true_offsets():
     for name, robot in robustness.study_robots().items():
         box = robustness.arm_box(robot.controller_fmu)
         true = robustness.chain_eval(robot.plant_urdf, robot.tip, robot.task,
-                                     [[0.0] * robot.n])["phi_k"]
+                                     [[0.0] * robot.n], robot.options)["phi_k"]
         assert len(true) == len(box) // 2
         for i, v in enumerate(true, start=1):
             assert box[f"phi_k_min[{i}]"] <= v <= box[f"phi_k_max[{i}]"], (name, i, v, box)

@@ -137,3 +137,34 @@ def test_no_import_cycle_between_the_study_and_its_helpers():
     assert "import gamma_k_probe" not in (REPO / "python" / "ajfmu" / "robustness.py").read_text()
     src = (REPO / "python" / "ajfmu" / "step_modes.py").read_text()
     assert "from ajfmu import robustness" not in src
+
+
+def test_generated_controller_has_the_remedies_off_by_default_and_refuses_bad_ones(tmp_path):
+    """Puma3Controller.fmu (the generated family, src/models/robot_controller.rs): both
+    remedies start at 0 (off) in its model description; a negative value is refused at
+    fmi2ExitInitializationMode with an error naming the parameter; through the runner, one
+    second from a start pose with the remedies on differs from the same with them off
+    (they reach the generated law) and neither diverges."""
+    from fmpy import read_model_description
+    from fmpy.fmi1 import FMICallException
+    from fmu_helpers import Recorder, open_fmu
+
+    robot = robots.ROBOTS["Puma3"]
+    starts = {v.name: v.start for v in read_model_description(robot.controller_fmu).modelVariables}
+    assert float(starts["det_J_hat_min"]) == 0.0 and float(starts["kinematic_normalisation"]) == 0.0
+    for name in ("det_J_hat_min", "kinematic_normalisation"):
+        log = Recorder()
+        c, _ = open_fmu(robot.controller_fmu, "controller", {name: -1.0}, log)
+        with pytest.raises(FMICallException):
+            c.exitInitializationMode()
+        errors = "\n".join(m for s, cat, m in log.messages if cat == "logStatusError")
+        assert name in errors and ">= 0" in errors, errors
+        c.freeInstance()
+    k, q, x = robustness.arm_poses("Puma3")[0]
+    plant = dict(zip(robots.vector_names("theta0", 3), q))
+    on = {"det_J_hat_min": 1e-3, "kinematic_normalisation": 0.5}
+    runs = [study_runs.Run("off", 1e-3, 1.0, {}, plant), study_runs.Run("on", 1e-3, 1.0, on, plant)]
+    res = study_runs.run_study(runs, robot.controller_fmu, robot.plant_fmu,
+                               tmp_path, use_sweep=False)
+    assert res["off"]["outcome"] != "diverged" and res["on"]["outcome"] != "diverged"
+    assert res["on"]["rmse_x1_m"] != res["off"]["rmse_x1_m"]

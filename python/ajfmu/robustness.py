@@ -387,9 +387,10 @@ sliding loop much faster than the adaptation; in case 2 the step-size check allo
 n = 2 (against 7 in case 1), and near a folded pose the transient's |θ̇r| makes Yk, and so
 the adaptation rate γ σ², many times larger than the circle's average. Neither the box
 (which must contain ϕ̂k(0) = [0.26, 0.08, 0.07], so ϕ̂k2 ≥ 0.05 at best) nor the rule
-excludes that. The standard remedies, not tried here: a normalized adaptation law,
+excludes that. The standard remedies, a normalized adaptation law,
 Γk Ykᵀ(...)/(1 + c |Yk|²), which bounds the adaptation rate whatever the regressor
-(Ioannou & Sun 1996, ch. 4), or a box on det Ĵ rather than on ϕ̂k."""
+(Ioannou & Sun 1996, ch. 4), and a bound on |det Ĵ| rather than a box on ϕ̂k, are
+controller options since issue 18: see "Remedies" below."""
 
 
 def misses_by_row(rows, name):
@@ -499,7 +500,8 @@ ARM_RULES = (f"blend_time = {BLEND_TIME:g} s (the smooth start); the ϕ̂k box "
 def _urdf_joints(urdf):
     import xml.etree.ElementTree as ET
     out = {}
-    for j in ET.parse(urdf).getroot().iter("joint"):
+    # the robot's own joints only: a <transmission> names them too (without type or limits)
+    for j in ET.parse(urdf).getroot().findall("joint"):
         lim = j.find("limit")
         lo = hi = None
         if lim is not None and lim.get("lower") is not None and lim.get("upper") is not None:
@@ -590,11 +592,10 @@ def arm_runs(name):
 
 
 def study_robots():
-    """The robots of robots/robots.txt the arm study covers: those packed from their whole
-    URDF (the sub-chains of real arms, UR5 and Panda3, are not in it yet: their pose grids
-    need the locked joints; issue 18 remains open for them)."""
+    """The robots of robots/robots.txt the arm study covers: all of them, the sub-chains of
+    real arms (UR5, Panda3: the packer's --joints options, passed to chain-eval) too."""
     from ajfmu.robots import ROBOTS
-    return {name: robot for name, robot in ROBOTS.items() if not robot.options}
+    return dict(ROBOTS)
 
 
 def run_arms(jobs):
@@ -691,8 +692,10 @@ def arms_section(path):
     return f"""## Every robot of robots/robots.txt
 
 The generated pairs (`<Name>Controller.fmu` from the nominal URDF, `<Name>Plant.fmu` from
-the true arm of robots/true/), through the same runner and sweep (`scripts/robustness`,
-python/ajfmu/robustness.py `run_arms`). Raw data: out/robustness/arms.csv.
+the true arm of robots/true/; UR5 and Panda3, the 3-joint sub-chains of the real arms, have
+no true arm there: their plant is the nominal arm), through the same runner and sweep
+(`scripts/robustness --arms-only`, python/ajfmu/robustness.py `run_arms`). Raw data:
+out/robustness/arms.csv.
 
 Initial poses: a grid of {", ".join(f"{g} points per joint for {n} joints" for n, g in sorted(ARM_POINTS.items()))}
 over each joint's range in the true arm's URDF (θ_i = lo + (hi - lo)(k + 1/2)/points), θ̇(0) = 0,
@@ -701,9 +704,10 @@ kept where the true arm is away from its singularities, σmin(J(θ(0))) ≥ {ARM
 pose's true start position (as docs/robot-loops.md), so every start is on the reachable
 workspace.
 
-- **default**: the FMUs' defaults at their default step, with robot_loops' case: the KT
-  change 1 -> 1.6 -> 2.5 at 5 s and 13 s (above the controller's K = 1), Puma3's circle of
-  radius 0.05 m in a plane tilted 30°.
+- **default**: every parameter at the FMUs' defaults (issue 22: the circle centred on the
+  measured start, the current limit u_max from the URDF's `<limit effort>`) at their
+  default step, with robot_loops' KT change 1 -> 1.6 -> 2.5 at 5 s and 13 s (above the
+  controller's K = 1).
 - **robust**: {ARM_RULES}.
 
 {chr(10).join(lines)}
@@ -714,11 +718,9 @@ workspace.
 {planar}
 The pose rule looks at the start pose only; the reference circle (centred there) can leave
 the reachable workspace, or cross the singular set, when the start is within one circle
-radius of it; the robust options here (smooth start, ϕ̂k box) do not change that, and no
-current limit is set by default (u_max = INF: peak |u| grows without bound before the
-plant refuses a step). Not done: a pose rule on the whole circle (σmin(J) ≥ ratio σmax(J)
-along the true arm's inverse kinematics of the circle), and a default current limit
-(issue 22).
+radius of it; the robust options here (smooth start, ϕ̂k box) do not change that. Not
+done: a pose rule on the whole circle (σmin(J) ≥ ratio σmax(J) along the true arm's
+inverse kinematics of the circle).
 """
 
 
@@ -757,6 +759,45 @@ def planar_margins(by):
                        f"among them; of the other {len(items) - leave} poses {conv_inside} "
                        "converge.")
     return " ".join(out)
+
+
+REMEDIES_TABLE = OUT / "remedies.md"  # written by ajfmu.remedy_study
+
+
+def remedies_section():
+    """The report's section (docs/robustness.md, "Remedies"), with the last table of main
+    (out/robustness/remedies.md) if there is one."""
+    from ajfmu import robust_settings as rs
+    table = REMEDIES_TABLE.read_text() if REMEDIES_TABLE.exists() else (
+        "(not run: `PYTHONPATH=python .venv/bin/python -m ajfmu.remedy_study`)\n")
+    return f"""**Remedies of the kinematic adaptation (issue 18).** Two controller options, both
+off by default (0: the paper's results stay bit for bit), one implementation for the
+paper's controller and every generated one (src/robust.rs, generic over the size of ϕ̂k):
+
+- `kinematic_normalisation` c: the normalised gradient law of Ioannou & Sun (Robust
+  Adaptive Control, 1996, ch. 4), dϕ̂k/dt = Γk Ykᵀ(φΔẋ + Δx) / (1 + c |Yk|²). Why: the
+  runaways above start in the first seconds, while |θ̇r| (so Yk, so the adaptation rate
+  γ |Yk|²) is many times the circle's; the normalisation bounds the rate by
+  |Γk| |e| / (2 √c) whatever the regressor, and leaves (24) nearly as it is while
+  |Yk|² ≪ 1/c. Rule: c such that the rate stays within {100 * rs.NORMALISATION_LOSS:g} % of (24) along the
+  circle, 1/(1 + c max|Yk(θd, θ̇d)|²) = {1 - rs.NORMALISATION_LOSS:g} (nominal arm, θd by inverse kinematics
+  of the circle): c = {rs.rule_normalisation():.4g} s²/rad²; and Γk from the Γk rule applied to the
+  normalised law (σ̄² the smallest eigenvalue of mean(YkᵀYk/(1 + c|Yk|²)) in place of
+  mean(YkᵀYk)): Γk = {rs.rule_gamma_k_normalised(1):.4g} I (case 1), {rs.rule_gamma_k_normalised(2):.4g} I (case 2).
+- `det_J_hat_min` δ: a gradient projection (Ioannou & Sun, Sec. 4.4) onto
+  {{ϕ̂k : |det Ĵ(θ, ϕ̂k)| ≥ δ}} at the current θ: while |det Ĵ| ≤ δ, the part of dϕ̂k/dt
+  along Γk ∇|det Ĵ| that would decrease |det Ĵ| is removed (after the box; entries the
+  box stopped stay 0). Why: adaptive Jacobian control assumes Ĵ invertible along the run
+  (Cheah, Liu & Slotine, IEEE TAC 51(6), 2006, keep it so by a projection); near
+  det Ĵ = 0, Ĵ⁻¹ in (16), (17) grows without bound. Rule: δ = {rs.DET_FLOOR_SHARE:g} x the smallest
+  |det J| of the nominal arm along the circle: δ = {rs.rule_det_floor():.4g} m². It cannot stop θ itself
+  from taking det Ĵ through 0: the estimate's singular set, θ2 = atan2(-ϕ̂k3, ϕ̂k2), is not
+  the arm's (with ϕ̂k(0) at θ2 = -41°, the true arm's at -9.5°), and a start between the
+  two (θ2(0) = -27° on the grid) begins with det Ĵ and det J of opposite signs.
+
+Neither rule looks at a run. The robust_gk setting with them, on the 400-pose grid:
+
+{table}"""
 
 
 def report(path, seconds):
@@ -838,6 +879,7 @@ With the robust options at h = 1 ms and |u| ≤ 20 A, at least 99 % of the poses
 
 {gamma_k_section()}
 
+{remedies_section()}
 ## Pose grid
 
 {table}

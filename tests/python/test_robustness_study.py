@@ -18,17 +18,23 @@ from conftest import REPO
 def test_arm_poses_are_in_range_and_away_from_singularities(name):
     """Every pose kept has σmin(J) >= ratio σmax(J) for Pinocchio's Jacobian of the true
     arm, lies within its URDF limits, and its x(0) is the true tip position; the grid
-    drops at least one pose (so the filter is exercised) and keeps at least half."""
+    keeps at least half (UR5's keeps all: test_arm_pose_filter_drops_poses)."""
     import pinocchio as pin
 
     robot = robots.ROBOTS[name]
     model = pin.buildModelFromUrdf(str(robot.plant_urdf))
+    opts = list(robot.options)
+    if "--joints" in opts:  # a sub-chain (UR5, Panda3): the other joints locked at 0
+        assert "--lock" not in opts  # robots.txt locks at 0 only; else pass the values here
+        keep = opts[opts.index("--joints") + 1].split(",")
+        lock = [model.getJointId(n) for n in model.names[1:] if n not in keep]
+        model = pin.buildReducedModel(model, lock, pin.neutral(model))
     data = model.createData()
     frame = model.getFrameId(robot.tip)
     m = len(robot.task)
     poses = robustness.arm_poses(name)
     total = robustness.ARM_POINTS[robot.n] ** robot.n
-    assert total // 2 <= len(poses) < total
+    assert total // 2 <= len(poses) <= total
     for _, q, x in poses:
         q = np.array(q)
         assert np.all(q >= model.lowerPositionLimit) and np.all(q <= model.upperPositionLimit)
@@ -40,13 +46,21 @@ def test_arm_poses_are_in_range_and_away_from_singularities(name):
         assert np.allclose(x, data.oMf[frame].translation[:m], atol=1e-12)
 
 
+def test_arm_pose_filter_drops_poses():
+    """The singularity filter is exercised: it drops poses of the 2- and 3-joint arms whose
+    grids cross a singular set (Planar2R's θ2 = 0, Puma3's stretched elbow)."""
+    for name in ("Planar2R", "Puma3"):
+        robot = robots.ROBOTS[name]
+        assert len(robustness.arm_poses(name)) < robustness.ARM_POINTS[robot.n] ** robot.n
+
+
 def test_arm_box_contains_the_true_offsets():
     """The robust setting's ϕ̂k box (rule: ϕ̂k(0) ± 50 %) contains the true arm's offsets
     (chain-eval's phi_k of the plant URDF, in the controller's order)."""
     for name, robot in robustness.study_robots().items():
         box = robustness.arm_box(robot.controller_fmu)
         true = robustness.chain_eval(robot.plant_urdf, robot.tip, robot.task,
-                                     [[0.0] * robot.n])["phi_k"]
+                                     [[0.0] * robot.n], robot.options)["phi_k"]
         assert len(true) == len(box) // 2
         for i, v in enumerate(true, start=1):
             assert box[f"phi_k_min[{i}]"] <= v <= box[f"phi_k_max[{i}]"], (name, i, v, box)
@@ -123,3 +137,34 @@ def test_no_import_cycle_between_the_study_and_its_helpers():
     assert "import gamma_k_probe" not in (REPO / "python" / "ajfmu" / "robustness.py").read_text()
     src = (REPO / "python" / "ajfmu" / "step_modes.py").read_text()
     assert "from ajfmu import robustness" not in src
+
+
+def test_generated_controller_has_the_remedies_off_by_default_and_refuses_bad_ones(tmp_path):
+    """Puma3Controller.fmu (the generated family, src/models/robot_controller.rs): both
+    remedies start at 0 (off) in its model description; a negative value is refused at
+    fmi2ExitInitializationMode with an error naming the parameter; through the runner, one
+    second from a start pose with the remedies on differs from the same with them off
+    (they reach the generated law) and neither diverges."""
+    from fmpy import read_model_description
+    from fmpy.fmi1 import FMICallException
+    from fmu_helpers import Recorder, open_fmu
+
+    robot = robots.ROBOTS["Puma3"]
+    starts = {v.name: v.start for v in read_model_description(robot.controller_fmu).modelVariables}
+    assert float(starts["det_J_hat_min"]) == 0.0 and float(starts["kinematic_normalisation"]) == 0.0
+    for name in ("det_J_hat_min", "kinematic_normalisation"):
+        log = Recorder()
+        c, _ = open_fmu(robot.controller_fmu, "controller", {name: -1.0}, log)
+        with pytest.raises(FMICallException):
+            c.exitInitializationMode()
+        errors = "\n".join(m for s, cat, m in log.messages if cat == "logStatusError")
+        assert name in errors and ">= 0" in errors, errors
+        c.freeInstance()
+    k, q, x = robustness.arm_poses("Puma3")[0]
+    plant = dict(zip(robots.vector_names("theta0", 3), q))
+    on = {"det_J_hat_min": 1e-3, "kinematic_normalisation": 0.5}
+    runs = [study_runs.Run("off", 1e-3, 1.0, {}, plant), study_runs.Run("on", 1e-3, 1.0, on, plant)]
+    res = study_runs.run_study(runs, robot.controller_fmu, robot.plant_fmu,
+                               tmp_path, use_sweep=False)
+    assert res["off"]["outcome"] != "diverged" and res["on"]["outcome"] != "diverged"
+    assert res["on"]["rmse_x1_m"] != res["off"]["rmse_x1_m"]

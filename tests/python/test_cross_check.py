@@ -3,7 +3,8 @@ fmpy's simulate_fmu, given <Model>_in.csv as its input signals and the start, st
 of <Model>_ref.opt, gets <Model>_ref.csv from the FMU, as the fmi-standard.org cross-check
 asks of an importer. The reference was written by stepping the FMU directly through
 FMU2Slave; simulate_fmu takes its own path (input interpolation, its own loop and
-recorder), so agreement says the files are consistent with the FMU and with each other."""
+recorder), so agreement says the files are consistent with the FMU and with each other. The
+agreement is exact (every bit; the .csv files hold each double's shortest round-trip decimal)."""
 import csv
 import pathlib
 
@@ -47,8 +48,9 @@ def test_replay_of_in_csv_gives_ref_csv(model):
     np.testing.assert_array_equal(result["time"], ref["time"])
     moving = 0
     for name in outputs:
-        np.testing.assert_allclose(result[name], ref[name], rtol=1e-12, atol=1e-15,
-                                   err_msg=f"{model}.{name}")
+        # bit for bit: the refactor of issue 17 must not move the paper FMUs by one bit
+        # (tests/paper_bits.rs guards the closed loops the same way)
+        np.testing.assert_array_equal(result[name], ref[name], err_msg=f"{model}.{name}")
         moving += np.ptp(ref[name]) > 0
     if model != "NullController":
         assert moving >= 4, "the reference hardly moves: a replay would prove little"

@@ -10,7 +10,9 @@
 
 use core::fmt;
 
-use nalgebra::{Matrix2, Vector2, Vector3, Vector4};
+use nalgebra::{Matrix2, Matrix2x3, Matrix2x4, Vector2, Vector3, Vector4};
+
+use crate::adaptive::{AdaptiveArm, Limits};
 
 use crate::math;
 use crate::robot::{
@@ -43,28 +45,9 @@ pub enum Law {
     NoActuatorAdaptation,
 }
 
-/// Controller gains (Sec. 3.3, 4.2). Diagonal matrices are given by their diagonals.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Gains {
-    /// α in (7): task-space position-error gain, α > 0.
-    pub alpha: f64,
-    /// φ in (24): weight of Δẋ in the kinematic adaptation, φ ≥ 0, αφ ≤ 1.
-    pub phi: f64,
-    /// Diagonal of Kr in (22), (23).
-    pub kr: Vector2<f64>,
-    /// Diagonal of K in (22), (41), (42): the controller's approximation of KT.
-    pub k: Vector2<f64>,
-    /// Diagonal of Kv in (41) (used by [`Law::TransposeJacobian`] only).
-    pub kv: Vector2<f64>,
-    /// Diagonal of Kp in (41) (used by [`Law::TransposeJacobian`] only).
-    pub kp: Vector2<f64>,
-    /// Diagonal of Γk in (24).
-    pub gamma_k: Vector3<f64>,
-    /// Diagonal of Γd in (25).
-    pub gamma_d: Vector4<f64>,
-    /// Diagonal of Γa in (26); 0 switches actuator adaptation off.
-    pub gamma_a: Vector2<f64>,
-}
+/// Controller gains (Sec. 3.3, 4.2) of the paper's arm: Γk 3 x 1, Γd 4 x 1
+/// ([`crate::adaptive::Gains`]).
+pub type Gains = crate::adaptive::Gains<2, 3, 1, 4, 1>;
 
 impl Gains {
     /// Paper case 1 (Sec. 4.2.1; control-law.md table): α = 3.2, Γk = 2.8 I3, φ = 0.11,
@@ -230,17 +213,10 @@ impl fmt::Display for DesignRuleViolation {
 
 impl std::error::Error for DesignRuleViolation {}
 
-/// The adapted parameters: ϕ̂k (24), ϕ̂d (25), ϕ̂a (26). The same type carries their time
+/// The adapted parameters of the paper's arm: ϕ̂k (24) (40), 3 x 1, ϕ̂d (25) (4), 4 x 1,
+/// ϕ̂a (26), 2 x 1 ([`crate::adaptive::Estimates`]). The same type carries their time
 /// derivatives in [`ControlOutput::rates`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Estimates {
-    /// Kinematic parameter estimate ϕ̂k (40).
-    pub phi_k: Vector3<f64>,
-    /// Dynamic parameter estimate ϕ̂d (4).
-    pub phi_d: Vector4<f64>,
-    /// Actuator parameter estimate ϕ̂a (22), (28).
-    pub phi_a: Vector2<f64>,
-}
+pub type Estimates = crate::adaptive::Estimates<2, 3, 1, 4, 1>;
 
 impl Estimates {
     /// The paper's initial estimates (Sec. 4.2.1): ϕ̂k(0) = [0.26, 0.08, 0.07], ϕ̂d(0) = 0,
@@ -254,19 +230,8 @@ impl Estimates {
     }
 }
 
-/// Sampled measurements: joint angles and velocities, and the task-space position and
-/// velocity (the paper's camera; ẋ is measured, not computed from Ĵ).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Measurement {
-    /// Joint angles θ, rad.
-    pub theta: Vector2<f64>,
-    /// Joint velocities θ̇, rad/s.
-    pub theta_dot: Vector2<f64>,
-    /// End-effector position x, m.
-    pub x: Vector2<f64>,
-    /// End-effector velocity ẋ, m/s.
-    pub x_dot: Vector2<f64>,
-}
+/// Sampled measurements θ, θ̇, x, ẋ of the paper's arm ([`crate::adaptive::Measurement`]).
+pub type Measurement = crate::adaptive::Measurement<2>;
 
 /// Everything [`evaluate`] computes at one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -439,95 +404,107 @@ pub fn evaluate_robust(
     desired: &DesiredState,
     singularity_threshold: f64,
 ) -> ControlOutput {
-    let theta = &meas.theta;
-    let theta_dot = &meas.theta_dot;
-    // One set of sin/cos of the joint angles serves Ĵ, Yk, dĴ/dt and Yd.
-    let trig = Trig::new(theta);
-    let j_hat = jacobian_at(&trig, &est.phi_k);
-
-    // (6) task-space errors.
-    let dx = meas.x - desired.x;
-    let dx_dot = meas.x_dot - desired.x_dot;
-    // (7) task-space reference velocity and acceleration.
-    let xr_dot = desired.x_dot - gains.alpha * dx;
-    let xr_ddot = desired.x_ddot - gains.alpha * dx_dot;
-
-    // (16) joint reference velocity.
-    let (j_inv, jacobian_damped) = inverse_or_damped(&j_hat, singularity_threshold);
-    let theta_dot_r = j_inv * xr_dot;
-
-    // (24) kinematic adaptation law; its rate enters dĴ/dt in (17).
-    let yk = kinematic_regressor_at(&trig, &theta_dot_r);
-    let phi_k_rate = crate::robust::project_rate(
-        &gains
-            .gamma_k
-            .component_mul(&(yk.transpose() * (gains.phi * dx_dot + dx))),
-        &est.phi_k,
-        robust,
+    let limits = Limits {
+        u_max: robust.u_max,
+        phi_k_min: robust.phi_k_min,
+        phi_k_max: robust.phi_k_max,
+    };
+    let (out, trig) = crate::adaptive::evaluate(
+        &PaperArm,
+        law,
+        gains,
+        &limits,
+        est,
+        meas,
+        desired,
+        singularity_threshold,
     );
-
-    // (17) joint reference acceleration with the total derivative of Ĵ.
-    let j_hat_dot = jacobian_time_derivative_at(&trig, theta_dot, &est.phi_k, &phi_k_rate);
-    let theta_ddot_r = j_inv * (xr_ddot - j_hat_dot * theta_dot_r);
-
-    // (9) sliding vector.
-    let s = theta_dot - theta_dot_r;
-
-    // (4), (21) dynamic regressor at ξ = θ̇r; (23) δo.
-    let yd = dynamic_regressor_at(&trig, theta_dot, &theta_dot_r, &theta_ddot_r);
-    let yd_phi_d = yd * est.phi_d;
-    let kr_s = gains.kr.component_mul(&s);
-    let delta_o = kr_s - yd_phi_d;
-    // Ya(δo) ϕ̂a = diag(δo) ϕ̂a.
-    let actuator_term = delta_o.component_mul(&est.phi_a);
-
-    let k_u = match law {
-        // (22)
-        Law::Proposed => -kr_s + yd_phi_d + actuator_term,
-        // (41)
-        Law::TransposeJacobian => {
-            let feedback = gains.kv.component_mul(&dx_dot) + gains.kp.component_mul(&dx);
-            -(j_hat.transpose() * feedback) + yd_phi_d + actuator_term
-        }
-        // (42)
-        Law::NoActuatorAdaptation => -kr_s + yd_phi_d,
-    };
-    let (u, saturated) = crate::robust::saturate(&k_u.component_div(&gains.k), &robust.u_max);
-
-    // (25) dynamic adaptation law.
-    let phi_d_rate = -gains.gamma_d.component_mul(&(yd.transpose() * s));
-    // (26) actuator adaptation law: Ya(δo)ᵀ s = diag(δo) s.
-    // (26) actuator adaptation law: Ya(δo)ᵀ s = diag(δo) s; the comparison laws keep the
-    // same adaptation laws (control-law.md), so (42) integrates it although u ignores ϕ̂a.
-    let phi_a_rate = -gains.gamma_a.component_mul(&delta_o.component_mul(&s));
-    let rates = if saturated {
-        // Conditional integration (anti-windup): no adaptation while u is limited.
-        Estimates {
-            phi_k: Vector3::zeros(),
-            phi_d: Vector4::zeros(),
-            phi_a: Vector2::zeros(),
-        }
-    } else {
-        Estimates {
-            phi_k: phi_k_rate,
-            phi_d: phi_d_rate,
-            phi_a: phi_a_rate,
-        }
-    };
-
     ControlOutput {
-        u,
-        task_error: dx,
-        task_velocity_error: dx_dot,
-        sliding: s,
-        theta_dot_r,
-        theta_ddot_r,
-        delta_o,
-        rates,
-        jacobian_damped,
-        saturated,
+        u: out.u,
+        task_error: out.task_error,
+        task_velocity_error: out.task_velocity_error,
+        sliding: out.sliding,
+        theta_dot_r: out.theta_dot_r,
+        theta_ddot_r: out.theta_ddot_r,
+        delta_o: out.delta_o,
+        rates: out.rates,
+        jacobian_damped: out.jacobian_damped,
+        saturated: out.saturated,
         trig,
-        j_hat_inv: j_inv,
+        j_hat_inv: out.j_hat_inv,
+    }
+}
+
+/// The paper's 2-DOF arm (Sec. 4.1) for [`crate::adaptive::evaluate`]: its closed forms
+/// (src/robot.rs) with ϕk = [l1, l2 + lo cos θo, lo sin θo] (40), ϕd = [a1..a4] (4), the
+/// closed-form 2 x 2 inverse of [`inverse_or_damped`], and the products in the order the
+/// paper FMUs have always computed them (bit for bit, tests/paper_bits.rs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PaperArm;
+
+impl AdaptiveArm<2, 3, 1, 4, 1> for PaperArm {
+    /// One set of sin/cos of the joint angles serves Ĵ, Yk, dĴ/dt and Yd.
+    type Kinematics = Trig;
+    type KinematicRegressor = Matrix2x3<f64>;
+    type DynamicRegressor = Matrix2x4<f64>;
+
+    #[inline]
+    fn kinematics(&self, theta: &Vector2<f64>, _phi_k: &Vector3<f64>) -> Trig {
+        Trig::new(theta)
+    }
+    #[inline]
+    fn jacobian(&self, trig: &Trig, phi_k: &Vector3<f64>) -> Matrix2<f64> {
+        jacobian_at(trig, phi_k)
+    }
+    #[inline]
+    fn inverse_or_damped(&self, j: &Matrix2<f64>, threshold: f64) -> (Matrix2<f64>, bool) {
+        inverse_or_damped(j, threshold)
+    }
+    #[inline]
+    fn kinematic_regressor(&self, trig: &Trig, zeta: &Vector2<f64>) -> Matrix2x3<f64> {
+        kinematic_regressor_at(trig, zeta)
+    }
+    #[inline]
+    fn kinematic_regressor_transpose_times(
+        &self,
+        yk: &Matrix2x3<f64>,
+        e: &Vector2<f64>,
+    ) -> Vector3<f64> {
+        yk.transpose() * e
+    }
+    #[inline]
+    fn jacobian_time_derivative_times(
+        &self,
+        trig: &Trig,
+        _yk: &Matrix2x3<f64>,
+        theta_dot: &Vector2<f64>,
+        phi_k: &Vector3<f64>,
+        phi_k_rate: &Vector3<f64>,
+        theta_dot_r: &Vector2<f64>,
+    ) -> Vector2<f64> {
+        jacobian_time_derivative_at(trig, theta_dot, phi_k, phi_k_rate) * theta_dot_r
+    }
+    #[inline]
+    fn dynamic_regressor(
+        &self,
+        trig: &Trig,
+        theta_dot: &Vector2<f64>,
+        theta_dot_r: &Vector2<f64>,
+        theta_ddot_r: &Vector2<f64>,
+    ) -> Matrix2x4<f64> {
+        dynamic_regressor_at(trig, theta_dot, theta_dot_r, theta_ddot_r)
+    }
+    #[inline]
+    fn dynamic_regressor_times(&self, yd: &Matrix2x4<f64>, phi_d: &Vector4<f64>) -> Vector2<f64> {
+        yd * phi_d
+    }
+    #[inline]
+    fn dynamic_regressor_transpose_times(
+        &self,
+        yd: &Matrix2x4<f64>,
+        s: &Vector2<f64>,
+    ) -> Vector4<f64> {
+        yd.transpose() * s
     }
 }
 
@@ -536,9 +513,7 @@ pub fn evaluate_robust(
 /// samples at t_k (sampled-data form of (24)-(26)).
 #[inline]
 pub fn advance_estimates(est: &mut Estimates, rates: &Estimates, h: f64) {
-    est.phi_k += h * rates.phi_k;
-    est.phi_d += h * rates.phi_d;
-    est.phi_a += h * rates.phi_a;
+    est.advance(rates, h);
 }
 
 #[cfg(test)]

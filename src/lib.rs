@@ -3,6 +3,8 @@
 //! 2020, 5070354), packaged as FMI 2.0 Co-Simulation FMUs.
 //!
 //! - [`robot`], [`trajectory`], [`control`]: the pure math core, no FMI;
+//! - [`adaptive`]: the one law (22), (41), (42) with (24)-(26) for every arm, generic over
+//!   [`adaptive::AdaptiveArm`] (the paper's closed forms and `chain::law::RobotLaw`);
 //! - [`fmi2`]: the FMI 2.0 layer shared by every FMU;
 //! - [`math`]: the step path's transcendental functions, pure Rust (bit-identical on every platform);
 //! - [`models`]: the FMUs' models (controller, plant, and the no-math floor);
@@ -13,6 +15,7 @@
 
 #![deny(unsafe_code)]
 
+pub mod adaptive;
 pub mod chain;
 pub mod control;
 pub mod fmi2;

@@ -8,7 +8,7 @@
 //!
 //! See docs/design.md, "Robust options", for the schemes and the derivation.
 
-use nalgebra::{Complex, Matrix2, Vector2, Vector3, Vector4};
+use nalgebra::{Complex, Matrix2, SMatrix, SVector, Vector2, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::control::{DesignRuleViolation, Estimates, Gains, Law};
@@ -166,12 +166,16 @@ impl Robustness {
 }
 
 /// Saturates u componentwise to [-u_max, u_max]; returns whether any channel was
-/// limited. With u_max = +∞ the current is returned unchanged, bit for bit.
+/// limited. With u_max = +∞ the current is returned unchanged, bit for bit. For any
+/// number of joints (crate::adaptive::evaluate).
 #[inline]
-pub fn saturate(u: &Vector2<f64>, u_max: &Vector2<f64>) -> (Vector2<f64>, bool) {
+pub fn saturate<const N: usize>(
+    u: &SVector<f64, N>,
+    u_max: &SVector<f64, N>,
+) -> (SVector<f64, N>, bool) {
     let mut out = *u;
     let mut saturated = false;
-    for i in 0..2 {
+    for i in 0..N {
         if out[i] > u_max[i] {
             out[i] = u_max[i];
             saturated = true;
@@ -193,11 +197,21 @@ pub fn project_rate(
     phi_k: &Vector3<f64>,
     robust: &Robustness,
 ) -> Vector3<f64> {
+    project_rate_onto_box(rate, phi_k, &robust.phi_k_min, &robust.phi_k_max)
+}
+
+/// [`project_rate`] for an estimate of any layout (crate::adaptive::evaluate): the box
+/// [`lo`, `hi`] entry by entry.
+#[inline]
+pub fn project_rate_onto_box<const R: usize, const C: usize>(
+    rate: &SMatrix<f64, R, C>,
+    phi_k: &SMatrix<f64, R, C>,
+    lo: &SMatrix<f64, R, C>,
+    hi: &SMatrix<f64, R, C>,
+) -> SMatrix<f64, R, C> {
     let mut out = *rate;
-    for i in 0..3 {
-        if (phi_k[i] >= robust.phi_k_max[i] && out[i] > 0.0)
-            || (phi_k[i] <= robust.phi_k_min[i] && out[i] < 0.0)
-        {
+    for i in 0..R * C {
+        if (phi_k[i] >= hi[i] && out[i] > 0.0) || (phi_k[i] <= lo[i] && out[i] < 0.0) {
             out[i] = 0.0;
         }
     }

@@ -2,18 +2,22 @@
 //! (6) and (7) of Zhou et al. (Complexity 2020), and the paper's circle (Sec. 4.1).
 
 use crate::math;
-use nalgebra::Vector2;
+use nalgebra::{SVector, Vector2};
 
-/// Desired end-effector state at one instant: xd, ẋd, ẍd (used in (6), (7)).
+/// Desired task state at one instant: xd, ẋd, ẍd (used in (6), (7)), for m task
+/// coordinates (one type for every arm, crate::adaptive).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DesiredState {
+pub struct Desired<const M: usize> {
     /// Desired position xd, m.
-    pub x: Vector2<f64>,
+    pub x: SVector<f64, M>,
     /// Desired velocity ẋd, m/s.
-    pub x_dot: Vector2<f64>,
+    pub x_dot: SVector<f64, M>,
     /// Desired acceleration ẍd, m/s².
-    pub x_ddot: Vector2<f64>,
+    pub x_ddot: SVector<f64, M>,
 }
+
+/// The desired state of the paper's planar task (m = 2).
+pub type DesiredState = Desired<2>;
 
 /// Circular reference xd(t) = center + radius [sin(phase + rate t), cos(phase + rate t)].
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]

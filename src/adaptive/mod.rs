@@ -1,0 +1,351 @@
+//! One adaptive inverse-Jacobian law for every arm (issue 17): the evaluation of laws (22),
+//! (41), (42) with the adaptation laws (24)-(26) of Zhou et al. (Complexity 2020), written
+//! once, generic over [`AdaptiveArm`], which supplies what differs between arms: the
+//! per-sample kinematics, Ĵ(θ; ϕ̂k), its inverse, the kinematic regressor Yk and the
+//! ϕ̂k-part of dĴ/dt, the dynamic regressor Yd, and the layout of the estimates.
+//!
+//! Two implementations: the paper's closed forms for its 2-DOF arm
+//! ([`crate::control::PaperArm`]: ϕk 3 x 1, ϕd 4 x 1, the 2 x 2 closed-form inverse) and the
+//! general form for any URDF chain ([`crate::chain::law::RobotLaw`]: ϕk the 3 x N offset
+//! matrix, ϕd the 10 x N inertial parameters). Both keep their float operation order (the
+//! paper FMUs' results are bit for bit those of before the refactor, tests/paper_bits.rs):
+//! where the two families compute a product differently, the trait supplies it.
+//!
+//! Shapes are const generics: N joints = m task coordinates, ϕk a KR x KC matrix, ϕd a
+//! DR x DC matrix; every quantity is a fixed-size nalgebra matrix on the stack, and the
+//! evaluation is static dispatch (no `dyn`, no allocation).
+
+use nalgebra::{SMatrix, SVector};
+use serde::{Deserialize, Serialize};
+
+use crate::control::Law;
+use crate::trajectory::Desired;
+
+/// What differs between arms. `N` joints (= task coordinates), ϕk of shape `KR` x `KC`,
+/// ϕd of shape `DR` x `DC`.
+pub trait AdaptiveArm<
+    const N: usize,
+    const KR: usize,
+    const KC: usize,
+    const DR: usize,
+    const DC: usize,
+>
+{
+    /// What the arm computes once per sample from θ and ϕ̂k and reuses for Ĵ, Yk, dĴ/dt,
+    /// Yd (the paper's sin/cos terms; a chain's placements).
+    type Kinematics;
+    /// The kinematic regressor Yk(θ, ζ) (25)-(27) in the arm's layout.
+    type KinematicRegressor;
+    /// The dynamic regressor Yd(θ, θ̇, ζ, ζ̇) (4), (21) in the arm's layout.
+    type DynamicRegressor;
+
+    /// The per-sample kinematics at θ with the estimate ϕ̂k.
+    fn kinematics(&self, theta: &SVector<f64, N>, phi_k: &SMatrix<f64, KR, KC>)
+        -> Self::Kinematics;
+    /// Ĵ = J(θ; ϕ̂k).
+    fn jacobian(&self, kin: &Self::Kinematics, phi_k: &SMatrix<f64, KR, KC>) -> SMatrix<f64, N, N>;
+    /// Ĵ⁻¹, or a damped inverse near a singularity (`true`); see
+    /// [`crate::control::inverse_or_damped`].
+    fn inverse_or_damped(
+        &self,
+        j: &SMatrix<f64, N, N>,
+        singularity_threshold: f64,
+    ) -> (SMatrix<f64, N, N>, bool);
+    /// Yk(θ, ζ): Ĵ ζ is linear in ϕ̂k (Property 2), J(θ; ϕk) ζ = Yk(θ, ζ) ϕk.
+    fn kinematic_regressor(
+        &self,
+        kin: &Self::Kinematics,
+        zeta: &SVector<f64, N>,
+    ) -> Self::KinematicRegressor;
+    /// Ykᵀ e in the layout of ϕ̂k (the gradient of (24)).
+    fn kinematic_regressor_transpose_times(
+        &self,
+        yk: &Self::KinematicRegressor,
+        e: &SVector<f64, N>,
+    ) -> SMatrix<f64, KR, KC>;
+    /// Sets to 0 the rates of the entries of ϕ̂k that are not adapted (default: none).
+    #[inline]
+    fn mask_kinematic_rate(&self, _rate: &mut SMatrix<f64, KR, KC>) {}
+    /// (dĴ/dt) θ̇r with dĴ/dt = (∂Ĵ/∂θ) θ̇ + J(θ; dϕ̂k/dt) (Ĵ is linear in ϕ̂k), as (17) needs.
+    #[allow(clippy::too_many_arguments)]
+    fn jacobian_time_derivative_times(
+        &self,
+        kin: &Self::Kinematics,
+        yk: &Self::KinematicRegressor,
+        theta_dot: &SVector<f64, N>,
+        phi_k: &SMatrix<f64, KR, KC>,
+        phi_k_rate: &SMatrix<f64, KR, KC>,
+        theta_dot_r: &SVector<f64, N>,
+    ) -> SVector<f64, N>;
+    /// Yd(θ, θ̇, θ̇r, θ̈r).
+    fn dynamic_regressor(
+        &self,
+        kin: &Self::Kinematics,
+        theta_dot: &SVector<f64, N>,
+        theta_dot_r: &SVector<f64, N>,
+        theta_ddot_r: &SVector<f64, N>,
+    ) -> Self::DynamicRegressor;
+    /// Yd ϕ̂d.
+    fn dynamic_regressor_times(
+        &self,
+        yd: &Self::DynamicRegressor,
+        phi_d: &SMatrix<f64, DR, DC>,
+    ) -> SVector<f64, N>;
+    /// Ydᵀ s in the layout of ϕ̂d (the gradient of (25)).
+    fn dynamic_regressor_transpose_times(
+        &self,
+        yd: &Self::DynamicRegressor,
+        s: &SVector<f64, N>,
+    ) -> SMatrix<f64, DR, DC>;
+}
+
+/// The adapted parameters ϕ̂k (24), ϕ̂d (25), ϕ̂a (26) of an arm; the same type carries
+/// their time derivatives.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Estimates<
+    const N: usize,
+    const KR: usize,
+    const KC: usize,
+    const DR: usize,
+    const DC: usize,
+> {
+    /// Kinematic parameter estimate ϕ̂k.
+    pub phi_k: SMatrix<f64, KR, KC>,
+    /// Dynamic parameter estimate ϕ̂d.
+    pub phi_d: SMatrix<f64, DR, DC>,
+    /// Actuator parameter estimate ϕ̂a, one per joint.
+    pub phi_a: SVector<f64, N>,
+}
+
+impl<const N: usize, const KR: usize, const KC: usize, const DR: usize, const DC: usize>
+    Estimates<N, KR, KC, DR, DC>
+{
+    /// All zero (the rates while the current is limited: conditional integration).
+    #[inline]
+    pub fn zeros() -> Self {
+        Self {
+            phi_k: SMatrix::zeros(),
+            phi_d: SMatrix::zeros(),
+            phi_a: SVector::zeros(),
+        }
+    }
+
+    /// ϕ̂(t_k + h) = ϕ̂(t_k) + h ϕ̂̇(t_k): explicit Euler over one communication step with
+    /// the rates of the samples at t_k (sampled-data form of (24)-(26)).
+    #[inline]
+    pub fn advance(&mut self, rates: &Self, h: f64) {
+        self.phi_k += h * rates.phi_k;
+        self.phi_d += h * rates.phi_d;
+        self.phi_a += h * rates.phi_a;
+    }
+}
+
+/// Controller gains (Sec. 3.3), diagonal matrices by their diagonals; Γk, Γd in the
+/// layouts of ϕ̂k, ϕ̂d.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Gains<const N: usize, const KR: usize, const KC: usize, const DR: usize, const DC: usize>
+{
+    /// α in (7): task-space position-error gain, α > 0, 1/s.
+    pub alpha: f64,
+    /// φ in (24): weight of Δẋ in the kinematic adaptation, φ ≥ 0, αφ ≤ 1, s.
+    pub phi: f64,
+    /// Diagonal of Kr in (22), (23).
+    pub kr: SVector<f64, N>,
+    /// Diagonal of K in (22), (41), (42): the controller's approximation of KT.
+    pub k: SVector<f64, N>,
+    /// Diagonal of Kv in (41) (used by [`Law::TransposeJacobian`] only).
+    pub kv: SVector<f64, N>,
+    /// Diagonal of Kp in (41) (used by [`Law::TransposeJacobian`] only).
+    pub kp: SVector<f64, N>,
+    /// Diagonal of Γk in (24), in the layout of ϕ̂k.
+    pub gamma_k: SMatrix<f64, KR, KC>,
+    /// Diagonal of Γd in (25), in the layout of ϕ̂d.
+    pub gamma_d: SMatrix<f64, DR, DC>,
+    /// Diagonal of Γa in (26); 0 switches actuator adaptation off.
+    pub gamma_a: SVector<f64, N>,
+}
+
+/// Sampled measurements: joint angles and velocities, and the task-space position and
+/// velocity (the paper's camera; ẋ is measured, not computed from Ĵ).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurement<const N: usize> {
+    /// Joint coordinates θ (rad, m for a prismatic joint).
+    pub theta: SVector<f64, N>,
+    /// Joint velocities θ̇.
+    pub theta_dot: SVector<f64, N>,
+    /// Task position x, m.
+    pub x: SVector<f64, N>,
+    /// Task velocity ẋ, m/s.
+    pub x_dot: SVector<f64, N>,
+}
+
+/// The robust options (crate::robust) the law applies: the current limit |u_i| ≤ u_max,i
+/// (conditional integration while limited) and the box [ϕk,min, ϕk,max] that the rate of
+/// ϕ̂k is projected onto. ±∞ switch them off.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limits<const N: usize, const KR: usize, const KC: usize> {
+    pub u_max: SVector<f64, N>,
+    pub phi_k_min: SMatrix<f64, KR, KC>,
+    pub phi_k_max: SMatrix<f64, KR, KC>,
+}
+
+/// Everything [`evaluate`] computes at one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Output<
+    const N: usize,
+    const KR: usize,
+    const KC: usize,
+    const DR: usize,
+    const DC: usize,
+> {
+    /// Motor current u, (22) / (41) / (42).
+    pub u: SVector<f64, N>,
+    /// Δx = x - xd (6).
+    pub task_error: SVector<f64, N>,
+    /// Δẋ = ẋ - ẋd (6).
+    pub task_velocity_error: SVector<f64, N>,
+    /// s = θ̇ - θ̇r (9).
+    pub sliding: SVector<f64, N>,
+    /// θ̇r = Ĵ⁻¹ ẋr (16).
+    pub theta_dot_r: SVector<f64, N>,
+    /// θ̈r = Ĵ⁻¹(ẍr - (dĴ/dt) θ̇r) (17).
+    pub theta_ddot_r: SVector<f64, N>,
+    /// δo = Kr s - Yd ϕ̂d (23).
+    pub delta_o: SVector<f64, N>,
+    /// Rates of the estimates (24)-(26); all 0 while u is limited.
+    pub rates: Estimates<N, KR, KC, DR, DC>,
+    /// The damped inverse of Ĵ was used.
+    pub jacobian_damped: bool,
+    /// u was limited to u_max (the rates are then 0).
+    pub saturated: bool,
+    /// Ĵ of this sample.
+    pub j_hat: SMatrix<f64, N, N>,
+    /// Ĵ⁻¹ (possibly damped) as used in (16), (17).
+    pub j_hat_inv: SMatrix<f64, N, N>,
+}
+
+/// Evaluates the controller at one sample (all estimates at the sample, ϕ̂(t_k)).
+///
+/// Order of computation: Ĵ = J(θ; ϕ̂k); Δx, Δẋ (6); ẋr, ẍr (7); Ĵ⁻¹ (16);
+/// dϕ̂k/dt = Γk Ykᵀ(θ, θ̇r)(φΔẋ + Δx) (24), projected onto the box
+/// ([`crate::robust::project_rate_onto_box`]); θ̈r = Ĵ⁻¹(ẍr - (dĴ/dt)θ̇r) (17) with the
+/// total derivative of Ĵ; s = θ̇ - θ̇r (9); Yd(θ, θ̇, θ̇r, θ̈r); δo = Kr s - Yd ϕ̂d (23);
+/// u from (22), (41) or (42), limited ([`crate::robust::saturate`]);
+/// dϕ̂d/dt = -Γd Ydᵀ s (25); dϕ̂a/dt = -Γa diag(δo) s (26) for all three laws (the
+/// comparison laws keep the same adaptation laws, control-law.md); all rates 0 while u is
+/// limited (conditional integration). Returns the arm's per-sample kinematics too.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn evaluate<
+    A,
+    const N: usize,
+    const KR: usize,
+    const KC: usize,
+    const DR: usize,
+    const DC: usize,
+>(
+    arm: &A,
+    law: Law,
+    gains: &Gains<N, KR, KC, DR, DC>,
+    limits: &Limits<N, KR, KC>,
+    est: &Estimates<N, KR, KC, DR, DC>,
+    meas: &Measurement<N>,
+    desired: &Desired<N>,
+    singularity_threshold: f64,
+) -> (Output<N, KR, KC, DR, DC>, A::Kinematics)
+where
+    A: AdaptiveArm<N, KR, KC, DR, DC>,
+{
+    let theta_dot = &meas.theta_dot;
+    let kin = arm.kinematics(&meas.theta, &est.phi_k);
+    let j_hat = arm.jacobian(&kin, &est.phi_k);
+
+    // (6) task-space errors.
+    let dx = meas.x - desired.x;
+    let dx_dot = meas.x_dot - desired.x_dot;
+    // (7) task-space reference velocity and acceleration.
+    let xr_dot = desired.x_dot - gains.alpha * dx;
+    let xr_ddot = desired.x_ddot - gains.alpha * dx_dot;
+
+    // (16) joint reference velocity.
+    let (j_inv, jacobian_damped) = arm.inverse_or_damped(&j_hat, singularity_threshold);
+    let theta_dot_r = j_inv * xr_dot;
+
+    // (24) kinematic adaptation law, projected; its rate enters dĴ/dt in (17).
+    let yk = arm.kinematic_regressor(&kin, &theta_dot_r);
+    let gradient = arm.kinematic_regressor_transpose_times(&yk, &(gains.phi * dx_dot + dx));
+    let mut phi_k_rate = crate::robust::project_rate_onto_box(
+        &gains.gamma_k.component_mul(&gradient),
+        &est.phi_k,
+        &limits.phi_k_min,
+        &limits.phi_k_max,
+    );
+    arm.mask_kinematic_rate(&mut phi_k_rate);
+
+    // (17) joint reference acceleration with the total derivative of Ĵ.
+    let j_hat_dot_theta_dot_r = arm.jacobian_time_derivative_times(
+        &kin,
+        &yk,
+        theta_dot,
+        &est.phi_k,
+        &phi_k_rate,
+        &theta_dot_r,
+    );
+    let theta_ddot_r = j_inv * (xr_ddot - j_hat_dot_theta_dot_r);
+
+    // (9) sliding vector.
+    let s = theta_dot - theta_dot_r;
+
+    // (4), (21) dynamic regressor at ξ = θ̇r; (23) δo.
+    let yd = arm.dynamic_regressor(&kin, theta_dot, &theta_dot_r, &theta_ddot_r);
+    let yd_phi_d = arm.dynamic_regressor_times(&yd, &est.phi_d);
+    let kr_s = gains.kr.component_mul(&s);
+    let delta_o = kr_s - yd_phi_d;
+    // Ya(δo) ϕ̂a = diag(δo) ϕ̂a.
+    let actuator_term = delta_o.component_mul(&est.phi_a);
+
+    let k_u = match law {
+        // (22)
+        Law::Proposed => -kr_s + yd_phi_d + actuator_term,
+        // (41)
+        Law::TransposeJacobian => {
+            let feedback = gains.kv.component_mul(&dx_dot) + gains.kp.component_mul(&dx);
+            -(j_hat.transpose() * feedback) + yd_phi_d + actuator_term
+        }
+        // (42)
+        Law::NoActuatorAdaptation => -kr_s + yd_phi_d,
+    };
+    let (u, saturated) = crate::robust::saturate(&k_u.component_div(&gains.k), &limits.u_max);
+
+    let rates = if saturated {
+        // Conditional integration (anti-windup): no adaptation while u is limited.
+        Estimates::zeros()
+    } else {
+        Estimates {
+            phi_k: phi_k_rate,
+            // (25) dynamic adaptation law.
+            phi_d: -gains
+                .gamma_d
+                .component_mul(&arm.dynamic_regressor_transpose_times(&yd, &s)),
+            // (26) actuator adaptation law: Ya(δo)ᵀ s = diag(δo) s; (42) integrates it
+            // although u ignores ϕ̂a.
+            phi_a: -gains.gamma_a.component_mul(&delta_o.component_mul(&s)),
+        }
+    };
+
+    let out = Output {
+        u,
+        task_error: dx,
+        task_velocity_error: dx_dot,
+        sliding: s,
+        theta_dot_r,
+        theta_ddot_r,
+        delta_o,
+        rates,
+        jacobian_damped,
+        saturated,
+        j_hat,
+        j_hat_inv: j_inv,
+    };
+    (out, kin)
+}

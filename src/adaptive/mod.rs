@@ -182,11 +182,59 @@ pub struct Measurement<const N: usize> {
 /// The robust options (crate::robust) the law applies: the current limit |u_i| ≤ u_max,i
 /// (conditional integration while limited) and the box [ϕk,min, ϕk,max] that the rate of
 /// ϕ̂k is projected onto. ±∞ switch them off.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Limits<const N: usize, const KR: usize, const KC: usize> {
+    /// |u_i| ≤ u_max,i, A.
+    #[serde(with = "matrix_bits")]
     pub u_max: SVector<f64, N>,
+    /// Lower corner of the box for ϕ̂k (entries not adapted: -∞).
+    #[serde(with = "matrix_bits")]
     pub phi_k_min: SMatrix<f64, KR, KC>,
+    /// Upper corner of the box for ϕ̂k (entries not adapted: +∞).
+    #[serde(with = "matrix_bits")]
     pub phi_k_max: SMatrix<f64, KR, KC>,
+}
+
+impl<const N: usize, const KR: usize, const KC: usize> Limits<N, KR, KC> {
+    /// Every option off.
+    pub fn off() -> Self {
+        Self {
+            u_max: SVector::repeat(f64::INFINITY),
+            phi_k_min: SMatrix::repeat(f64::NEG_INFINITY),
+            phi_k_max: SMatrix::repeat(f64::INFINITY),
+        }
+    }
+}
+
+/// Serde helper: a fixed-size f64 matrix as the bit patterns of its entries, so that ±∞
+/// (the "off" value of the robust options) survive JSON.
+pub mod matrix_bits {
+    use nalgebra::SMatrix;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer, const R: usize, const C: usize>(
+        m: &SMatrix<f64, R, C>,
+        s: S,
+    ) -> Result<S::Ok, S::Error> {
+        m.iter()
+            .map(|v| v.to_bits())
+            .collect::<Vec<u64>>()
+            .serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>, const R: usize, const C: usize>(
+        d: D,
+    ) -> Result<SMatrix<f64, R, C>, D::Error> {
+        let bits = Vec::<u64>::deserialize(d)?;
+        if bits.len() != R * C {
+            return Err(serde::de::Error::custom(format!(
+                "expected {} values, got {}",
+                R * C,
+                bits.len()
+            )));
+        }
+        Ok(SMatrix::from_iterator(bits.into_iter().map(f64::from_bits)))
+    }
 }
 
 /// Everything [`evaluate`] computes at one sample.

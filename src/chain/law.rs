@@ -39,17 +39,11 @@ pub type Offsets<const N: usize> = SMatrix<f64, 3, N>;
 /// Inertial parameters of the N bodies as the columns of a 10 x N matrix.
 pub type Inertials<const N: usize> = SMatrix<f64, 10, N>;
 
-/// The estimates of the general law: ϕ̂k (in the full offset matrix), ϕ̂d, ϕ̂a. The same type
-/// carries their rates in [`RobotOutput::rates`].
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RobotEstimates<const N: usize> {
-    /// d̂: column k-1 is the offset d_k (inactive entries 0).
-    pub phi_k: Offsets<N>,
-    /// ϕ̂d: column b is body b's 10 inertial parameters.
-    pub phi_d: Inertials<N>,
-    /// ϕ̂a, one per joint.
-    pub phi_a: SVector<f64, N>,
-}
+/// The estimates of the general law ([`crate::adaptive::Estimates`]): ϕ̂k in the full
+/// offset matrix d̂ (3 x N, column k-1 the offset d_k, inactive entries 0), ϕ̂d the 10 x N
+/// inertial parameters (column b body b's), ϕ̂a one per joint. The same type carries their
+/// rates in [`RobotOutput::rates`].
+pub type RobotEstimates<const N: usize> = crate::adaptive::Estimates<N, 3, N, 10, N>;
 
 impl<const N: usize> RobotEstimates<N> {
     /// The nominal model of a description: its offsets, its inertial parameters and
@@ -142,29 +136,10 @@ pub fn dynamic_structure<const N: usize>(chain: &Chain<N>, samples: usize) -> Dy
     }
 }
 
-/// Gains of the general law (Sec. 3.3), diagonal matrices by their diagonals. Entries of
-/// Γk, Γd for inactive parameters are 0 (they are never adapted).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RobotGains<const N: usize> {
-    /// α in (7), 1/s.
-    pub alpha: f64,
-    /// φ in (24), s.
-    pub phi: f64,
-    /// Kr of (22), (23), N m s/rad (N s/m for a prismatic joint).
-    pub kr: SVector<f64, N>,
-    /// K of (22): the controller's nominal motor constants, N m/A.
-    pub k: SVector<f64, N>,
-    /// Kv of (41), per task coordinate.
-    pub kv: SVector<f64, N>,
-    /// Kp of (41), per task coordinate.
-    pub kp: SVector<f64, N>,
-    /// Γk of (24) in the layout of d̂.
-    pub gamma_k: Offsets<N>,
-    /// Γd of (25) in the layout of ϕ̂d.
-    pub gamma_d: Inertials<N>,
-    /// Γa of (26).
-    pub gamma_a: SVector<f64, N>,
-}
+/// Gains of the general law (Sec. 3.3, [`crate::adaptive::Gains`]), diagonal matrices by
+/// their diagonals; Γk in the layout of d̂, Γd in that of ϕ̂d. Entries of Γk, Γd for
+/// inactive parameters are 0 (they are never adapted).
+pub type RobotGains<const N: usize> = crate::adaptive::Gains<N, 3, N, 10, N>;
 
 /// Scalars from which [`RobotGains::for_chain`] derives the default gains of a robot
 /// (docs/robots.md, "Choosing the gains").
@@ -447,79 +422,18 @@ impl<const N: usize> RobotGains<N> {
     }
 }
 
-/// Serde helper: a fixed-size f64 matrix as the bit patterns of its entries, so that ±∞
-/// (the "off" value of the robust options) survive JSON.
-pub mod matrix_bits {
-    use nalgebra::SMatrix;
-    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+pub use crate::adaptive::matrix_bits;
 
-    pub fn serialize<S: Serializer, const R: usize, const C: usize>(
-        m: &SMatrix<f64, R, C>,
-        s: S,
-    ) -> Result<S::Ok, S::Error> {
-        m.iter()
-            .map(|v| v.to_bits())
-            .collect::<Vec<u64>>()
-            .serialize(s)
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>, const R: usize, const C: usize>(
-        d: D,
-    ) -> Result<SMatrix<f64, R, C>, D::Error> {
-        let bits = Vec::<u64>::deserialize(d)?;
-        if bits.len() != R * C {
-            return Err(serde::de::Error::custom(format!(
-                "expected {} values, got {}",
-                R * C,
-                bits.len()
-            )));
-        }
-        Ok(SMatrix::from_iterator(bits.into_iter().map(f64::from_bits)))
-    }
-}
-
-/// The robust options of `crate::robust` for any arm: current limit (anti-windup by
-/// conditional integration) and a box for the kinematic estimate. ±∞ switch them off.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RobotRobustness<const N: usize> {
-    /// |u_i| ≤ u_max,i, A.
-    #[serde(with = "matrix_bits")]
-    pub u_max: SVector<f64, N>,
-    /// Lower corner of the box for d̂ (inactive entries: -∞).
-    #[serde(with = "matrix_bits")]
-    pub phi_k_min: Offsets<N>,
-    /// Upper corner of the box for d̂ (inactive entries: +∞).
-    #[serde(with = "matrix_bits")]
-    pub phi_k_max: Offsets<N>,
-}
-
-impl<const N: usize> RobotRobustness<N> {
-    /// Every option off.
-    pub fn off() -> Self {
-        Self {
-            u_max: SVector::repeat(f64::INFINITY),
-            phi_k_min: Offsets::repeat(f64::NEG_INFINITY),
-            phi_k_max: Offsets::repeat(f64::INFINITY),
-        }
-    }
-}
+/// The robust options of `crate::robust` for any arm ([`crate::adaptive::Limits`]):
+/// current limit (anti-windup by conditional integration) and a box for the kinematic
+/// estimate d̂ (inactive entries ±∞). ±∞ switch them off.
+pub type RobotRobustness<const N: usize> = crate::adaptive::Limits<N, 3, N>;
 
 /// Sampled measurements θ, θ̇, x, ẋ (the task coordinates of the tip).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RobotMeasurement<const N: usize> {
-    pub theta: SVector<f64, N>,
-    pub theta_dot: SVector<f64, N>,
-    pub x: SVector<f64, N>,
-    pub x_dot: SVector<f64, N>,
-}
+pub type RobotMeasurement<const N: usize> = crate::adaptive::Measurement<N>;
 
 /// The desired task state xd, ẋd, ẍd.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TaskDesired<const N: usize> {
-    pub x: SVector<f64, N>,
-    pub x_dot: SVector<f64, N>,
-    pub x_ddot: SVector<f64, N>,
-}
+pub type TaskDesired<const N: usize> = crate::trajectory::Desired<N>;
 
 /// The built-in reference for m = 2 or 3: xd(t) = c + r (sin(ϕ0 + ω t) a + cos(ϕ0 + ω t) b).
 /// With a = e1, b = e2 and m = 2 it is the paper's circle; orthonormal a, b give a circle of
@@ -858,125 +772,158 @@ impl<const N: usize> RobotLaw<N> {
         desired: &TaskDesired<N>,
         singularity_threshold: f64,
     ) -> RobotOutput<N> {
-        let chain = &self.nominal;
+        let (out, _) = crate::adaptive::evaluate(
+            self,
+            law,
+            gains,
+            robust,
+            est,
+            meas,
+            desired,
+            singularity_threshold,
+        );
+        RobotOutput {
+            u: out.u,
+            task_error: out.task_error,
+            task_velocity_error: out.task_velocity_error,
+            sliding: out.sliding,
+            theta_dot_r: out.theta_dot_r,
+            theta_ddot_r: out.theta_ddot_r,
+            delta_o: out.delta_o,
+            rates: out.rates,
+            jacobian_damped: out.jacobian_damped,
+            sigma_min_j_hat: sigma_min(&out.j_hat),
+            saturated: out.saturated,
+        }
+    }
+}
+
+/// What [`RobotLaw`] computes once per sample: the placements of the nominal chain at θ
+/// (for Yd, which uses the description's geometry) and those of the chain whose offsets
+/// are d̂ (for Ĵ, Yk and dĴ/dt).
+#[derive(Clone, Copy, Debug)]
+pub struct ChainSample<const N: usize> {
+    pub nominal: ChainData<N>,
+    pub placed: ChainData<N>,
+}
+
+/// The general form for any chain: Ĵ is affine in d̂, Ykᵀ and the d̂-part of dĴ/dt come
+/// from the offset regressor blocks [ω_{k-1}(ζ)×] W_{k-1} (docs/chain.md); Yd is the
+/// Slotine-Li regressor of the nominal chain in blocks of 10 columns per body.
+impl<const N: usize> crate::adaptive::AdaptiveArm<N, 3, N, 10, N> for RobotLaw<N> {
+    type Kinematics = ChainSample<N>;
+    type KinematicRegressor = [Matrix3<f64>; N];
+    type DynamicRegressor = [SMatrix<f64, N, 10>; N];
+
+    #[inline]
+    fn kinematics(&self, theta: &SVector<f64, N>, phi_k: &Offsets<N>) -> ChainSample<N> {
         let mut nominal = ChainData::<N>::default();
-        forward_kinematics(chain, &mut nominal, &meas.theta);
-        let placed = with_offsets(chain, &nominal, &est.phi_k);
-        let j_hat = jacobian(&placed);
-
-        // (6), (7).
-        let dx = meas.x - desired.x;
-        let dx_dot = meas.x_dot - desired.x_dot;
-        let xr_dot = desired.x_dot - gains.alpha * dx;
-        let xr_ddot = desired.x_ddot - gains.alpha * dx_dot;
-
-        // (16).
-        let (j_inv, jacobian_damped) = inverse_or_damped(&j_hat, singularity_threshold);
-        let theta_dot_r = j_inv * xr_dot;
-
-        // (24): Ykᵀ(θ, θ̇r) e per offset block: block_kᵀ e (e padded to 3 rows).
-        let blocks = offset_regressor_blocks(&placed, &theta_dot_r);
-        let e = gains.phi * dx_dot + dx;
+        forward_kinematics(&self.nominal, &mut nominal, theta);
+        let placed = with_offsets(&self.nominal, &nominal, phi_k);
+        ChainSample { nominal, placed }
+    }
+    #[inline]
+    fn jacobian(&self, kin: &ChainSample<N>, _phi_k: &Offsets<N>) -> SMatrix<f64, N, N> {
+        jacobian(&kin.placed)
+    }
+    #[inline]
+    fn inverse_or_damped(
+        &self,
+        j: &SMatrix<f64, N, N>,
+        threshold: f64,
+    ) -> (SMatrix<f64, N, N>, bool) {
+        inverse_or_damped(j, threshold)
+    }
+    #[inline]
+    fn kinematic_regressor(
+        &self,
+        kin: &ChainSample<N>,
+        zeta: &SVector<f64, N>,
+    ) -> [Matrix3<f64>; N] {
+        offset_regressor_blocks(&kin.placed, zeta)
+    }
+    /// Ykᵀ(θ, θ̇r) e per offset block: block_kᵀ e (e padded to 3 rows).
+    #[inline]
+    fn kinematic_regressor_transpose_times(
+        &self,
+        blocks: &[Matrix3<f64>; N],
+        e: &SVector<f64, N>,
+    ) -> Offsets<N> {
         let e3 = Vector3::from_fn(|r, _| if r < N { e[r] } else { 0.0 });
-        let mut phi_k_rate = Offsets::<N>::zeros();
+        let mut out = Offsets::<N>::zeros();
         for k in 0..N {
-            let g = blocks[k].transpose() * e3;
-            for c in 0..3 {
-                let mut rate = gains.gamma_k[(c, k)] * g[c];
-                let v = est.phi_k[(c, k)];
-                // Projection onto the box (crate::robust::project_rate).
-                if (v >= robust.phi_k_max[(c, k)] && rate > 0.0)
-                    || (v <= robust.phi_k_min[(c, k)] && rate < 0.0)
-                    || !self.kinematic[(c, k)]
-                {
-                    rate = 0.0;
-                }
-                phi_k_rate[(c, k)] = rate;
+            out.set_column(k, &(blocks[k].transpose() * e3));
+        }
+        out
+    }
+    #[inline]
+    fn mask_kinematic_rate(&self, rate: &mut Offsets<N>) {
+        for (r, active) in rate.iter_mut().zip(self.kinematic.iter()) {
+            if !active {
+                *r = 0.0;
             }
         }
-
-        // (17): dĴ/dt θ̇r = (∂Ĵ/∂θ)θ̇ θ̇r + Σ_k block_k(θ̇r) dd̂_k/dt.
-        let mut j_dot_theta_dot_r =
-            jacobian_time_derivative(&placed, &meas.theta_dot) * theta_dot_r;
+    }
+    /// dĴ/dt θ̇r = (∂Ĵ/∂θ)θ̇ θ̇r + Σ_k block_k(θ̇r) dd̂_k/dt.
+    #[inline]
+    fn jacobian_time_derivative_times(
+        &self,
+        kin: &ChainSample<N>,
+        blocks: &[Matrix3<f64>; N],
+        theta_dot: &SVector<f64, N>,
+        _phi_k: &Offsets<N>,
+        phi_k_rate: &Offsets<N>,
+        theta_dot_r: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        let mut out = jacobian_time_derivative(&kin.placed, theta_dot) * theta_dot_r;
         for k in 0..N {
             let col: Vector3<f64> = phi_k_rate.column(k).into();
             let v = blocks[k] * col;
             for r in 0..N {
-                j_dot_theta_dot_r[r] += v[r];
+                out[r] += v[r];
             }
         }
-        let theta_ddot_r = j_inv * (xr_ddot - j_dot_theta_dot_r);
-
-        // (9), (23).
-        let s = meas.theta_dot - theta_dot_r;
-        let yd = dynamic_regressor_fast(
-            chain,
-            &nominal,
-            &meas.theta_dot,
-            &theta_dot_r,
-            &theta_ddot_r,
-        );
-        let mut yd_phi_d = SVector::<f64, N>::zeros();
-        for b in 0..N {
-            yd_phi_d += yd[b] * est.phi_d.column(b);
-        }
-        let kr_s = gains.kr.component_mul(&s);
-        let delta_o = kr_s - yd_phi_d;
-        let actuator_term = delta_o.component_mul(&est.phi_a);
-        let k_u = match law {
-            Law::Proposed => -kr_s + yd_phi_d + actuator_term,
-            Law::TransposeJacobian => {
-                let feedback = gains.kv.component_mul(&dx_dot) + gains.kp.component_mul(&dx);
-                -(j_hat.transpose() * feedback) + yd_phi_d + actuator_term
-            }
-            Law::NoActuatorAdaptation => -kr_s + yd_phi_d,
-        };
-        let mut u = k_u.component_div(&gains.k);
-        let mut saturated = false;
-        for i in 0..N {
-            if u[i] > robust.u_max[i] {
-                u[i] = robust.u_max[i];
-                saturated = true;
-            } else if u[i] < -robust.u_max[i] {
-                u[i] = -robust.u_max[i];
-                saturated = true;
-            }
-        }
-
-        let rates = if saturated {
-            RobotEstimates {
-                phi_k: Offsets::zeros(),
-                phi_d: Inertials::zeros(),
-                phi_a: SVector::zeros(),
-            }
-        } else {
-            // (25) (zero gains on inactive entries), (26).
-            let mut phi_d_rate = Inertials::<N>::zeros();
-            for b in 0..N {
-                let g = yd[b].transpose() * s;
-                for c in 0..10 {
-                    phi_d_rate[(c, b)] = -gains.gamma_d[(c, b)] * g[c];
-                }
-            }
-            RobotEstimates {
-                phi_k: phi_k_rate,
-                phi_d: phi_d_rate,
-                phi_a: -gains.gamma_a.component_mul(&delta_o.component_mul(&s)),
-            }
-        };
-        RobotOutput {
-            u,
-            task_error: dx,
-            task_velocity_error: dx_dot,
-            sliding: s,
+        out
+    }
+    #[inline]
+    fn dynamic_regressor(
+        &self,
+        kin: &ChainSample<N>,
+        theta_dot: &SVector<f64, N>,
+        theta_dot_r: &SVector<f64, N>,
+        theta_ddot_r: &SVector<f64, N>,
+    ) -> [SMatrix<f64, N, 10>; N] {
+        dynamic_regressor_fast(
+            &self.nominal,
+            &kin.nominal,
+            theta_dot,
             theta_dot_r,
             theta_ddot_r,
-            delta_o,
-            rates,
-            jacobian_damped,
-            sigma_min_j_hat: sigma_min(&j_hat),
-            saturated,
+        )
+    }
+    #[inline]
+    fn dynamic_regressor_times(
+        &self,
+        yd: &[SMatrix<f64, N, 10>; N],
+        phi_d: &Inertials<N>,
+    ) -> SVector<f64, N> {
+        let mut out = SVector::<f64, N>::zeros();
+        for b in 0..N {
+            out += yd[b] * phi_d.column(b);
         }
+        out
+    }
+    #[inline]
+    fn dynamic_regressor_transpose_times(
+        &self,
+        yd: &[SMatrix<f64, N, 10>; N],
+        s: &SVector<f64, N>,
+    ) -> Inertials<N> {
+        let mut out = Inertials::<N>::zeros();
+        for b in 0..N {
+            out.set_column(b, &(yd[b].transpose() * s));
+        }
+        out
     }
 }
 
@@ -989,9 +936,7 @@ pub fn advance_estimates<const N: usize>(
     h: f64,
     robust: &RobotRobustness<N>,
 ) {
-    est.phi_k += h * rates.phi_k;
-    est.phi_d += h * rates.phi_d;
-    est.phi_a += h * rates.phi_a;
+    est.advance(rates, h);
     for (v, (lo, hi)) in est
         .phi_k
         .iter_mut()

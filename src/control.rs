@@ -18,7 +18,6 @@ use crate::math;
 use crate::robot::{
     dynamic_regressor_at, jacobian_at, jacobian_time_derivative_at, kinematic_regressor_at, Trig,
 };
-use crate::robust::Robustness;
 use crate::trajectory::DesiredState;
 
 /// A suggested value for the `singularity_threshold` of [`evaluate`] and
@@ -29,21 +28,7 @@ pub const DEFAULT_SINGULARITY_THRESHOLD: f64 = 1e-6;
 /// Damping λ² used when the caller's threshold is ≤ 0 (or NaN) and the exact inverse fails.
 const FALLBACK_DAMPING: f64 = 1e-12;
 
-/// Which control law [`evaluate`] computes. All three share (6)-(17), (23) and the
-/// adaptation laws (24), (25); see the variants for u and (26).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub enum Law {
-    /// The proposed inverse-Jacobian law (22): u = K⁻¹(-Kr s + Yd ϕ̂d + diag(δo) ϕ̂a),
-    /// with actuator adaptation (26).
-    Proposed,
-    /// Transpose-Jacobian feedback (41):
-    /// u = K⁻¹(-Ĵᵀ(Kv Δẋ + Kp Δx) + Yd ϕ̂d + diag(δo) ϕ̂a), with actuator adaptation (26).
-    TransposeJacobian,
-    /// No actuator adaptation (42): u = K⁻¹(-Kr s + Yd ϕ̂d). ϕ̂a does not enter u; it is
-    /// still integrated by (26), as control-law.md says the comparison laws keep the same
-    /// adaptation laws (it only shows in the `phi_a_hat` output).
-    NoActuatorAdaptation,
-}
+pub use crate::adaptive::Law;
 
 /// Controller gains (Sec. 3.3, 4.2) of the paper's arm: Γk 3 x 1, Γd 4 x 1
 /// ([`crate::adaptive::Gains`]).
@@ -378,7 +363,7 @@ pub fn evaluate(
     evaluate_robust(
         law,
         gains,
-        &Robustness::off(),
+        &Limits::off(),
         est,
         meas,
         desired,
@@ -386,34 +371,30 @@ pub fn evaluate(
     )
 }
 
-/// [`evaluate`] with the robust options of [`Robustness`] (issue 9; docs/design.md,
-/// "Robust options"):
+/// [`evaluate`] with the robust options of `crate::robust::Robustness` (= [`Limits`];
+/// issue 9; docs/design.md, "Robust options"), through the one law of every arm,
+/// [`crate::adaptive::evaluate`] (this module does not import crate::robust: no cycle):
 ///
-/// * the rate (24) of ϕ̂k is projected ([`crate::robust::project_rate`]) before it enters
+/// * the rate (24) of ϕ̂k is projected ([`crate::adaptive::project_rate_onto_box`]) before it enters
 ///   dĴ/dt in (17) and the update, so that ϕ̂k stays in its box;
 /// * u is saturated to |u_i| ≤ u_max,i; while any channel is saturated, all rates
 ///   (24)-(26) are 0 (conditional integration: the estimates are frozen, no wind-up).
 ///
-/// With [`Robustness::off`] the result is [`evaluate`]'s, bit for bit.
+/// With [`Limits::off`] the result is [`evaluate`]'s, bit for bit.
 pub fn evaluate_robust(
     law: Law,
     gains: &Gains,
-    robust: &Robustness,
+    robust: &Limits<2, 3, 1>,
     est: &Estimates,
     meas: &Measurement,
     desired: &DesiredState,
     singularity_threshold: f64,
 ) -> ControlOutput {
-    let limits = Limits {
-        u_max: robust.u_max,
-        phi_k_min: robust.phi_k_min,
-        phi_k_max: robust.phi_k_max,
-    };
     let (out, trig) = crate::adaptive::evaluate(
         &PaperArm,
         law,
         gains,
-        &limits,
+        robust,
         est,
         meas,
         desired,

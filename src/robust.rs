@@ -8,63 +8,18 @@
 //!
 //! See docs/design.md, "Robust options", for the schemes and the derivation.
 
-use nalgebra::{Complex, Matrix2, SMatrix, SVector, Vector2, Vector3, Vector4};
+use nalgebra::{Complex, Matrix2, Vector2, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
+pub use crate::adaptive::{project_rate_onto_box, saturate, Limits};
 use crate::control::{DesignRuleViolation, Estimates, Gains, Law};
 use crate::robot::{inertia, jacobian};
 
-/// Current limit and parameter box. Infinite bounds switch an option off.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(into = "RobustnessBits", from = "RobustnessBits")]
-pub struct Robustness {
-    /// |u_i| ≤ u_max,i, A; +∞: no limit.
-    pub u_max: Vector2<f64>,
-    /// Lower corner of the box for ϕ̂k, m; -∞: unbounded.
-    pub phi_k_min: Vector3<f64>,
-    /// Upper corner of the box for ϕ̂k, m; +∞: unbounded.
-    pub phi_k_max: Vector3<f64>,
-}
+/// Current limit and parameter box of the paper's arm ([`Limits`] with ϕk 3 x 1):
+/// |u_i| ≤ u_max,i, A (+∞: no limit); the box [ϕk,min, ϕk,max] for ϕ̂k, m (∓∞: unbounded).
+/// Serialized as the bit patterns of its entries, so that ±∞ survive JSON.
+pub type Robustness = Limits<2, 3, 1>;
 
-/// Serialized form of [`Robustness`]: bit patterns, so that ±∞ survive JSON.
-#[derive(Clone, Copy, Serialize, Deserialize)]
-struct RobustnessBits {
-    u_max: [u64; 2],
-    phi_k_min: [u64; 3],
-    phi_k_max: [u64; 3],
-}
-
-fn bits<const N: usize>(v: &[f64]) -> [u64; N] {
-    core::array::from_fn(|i| v[i].to_bits())
-}
-
-impl From<Robustness> for RobustnessBits {
-    fn from(r: Robustness) -> Self {
-        RobustnessBits {
-            u_max: bits(r.u_max.as_slice()),
-            phi_k_min: bits(r.phi_k_min.as_slice()),
-            phi_k_max: bits(r.phi_k_max.as_slice()),
-        }
-    }
-}
-
-impl From<RobustnessBits> for Robustness {
-    fn from(b: RobustnessBits) -> Self {
-        Robustness {
-            u_max: Vector2::from(b.u_max.map(f64::from_bits)),
-            phi_k_min: Vector3::from(b.phi_k_min.map(f64::from_bits)),
-            phi_k_max: Vector3::from(b.phi_k_max.map(f64::from_bits)),
-        }
-    }
-}
-
-impl Default for Robustness {
-    fn default() -> Self {
-        Self::off()
-    }
-}
-
-/// The model description's text of `u_max` (both controllers).
 pub const U_MAX_DESCRIPTION: &str = "Current limit: |u_i| <= u_max_i; while a channel is \
     limited the adaptation (24)-(26) stops (anti-windup); > 0, or 0 (the default) = no limit";
 /// The model description's text of `phi_k_min` (both controllers).
@@ -118,15 +73,6 @@ impl Robustness {
         r
     }
 
-    /// Every option off: no current limit, no box (the paper's controller).
-    pub fn off() -> Self {
-        Robustness {
-            u_max: Vector2::repeat(f64::INFINITY),
-            phi_k_min: Vector3::repeat(f64::NEG_INFINITY),
-            phi_k_max: Vector3::repeat(f64::INFINITY),
-        }
-    }
-
     /// u_max > 0 (NaN refused, +∞ allowed); ϕk,min < ϕk,max elementwise (no NaN).
     /// Indices in the violation are 1-based.
     pub fn validate(&self) -> Result<(), DesignRuleViolation> {
@@ -165,28 +111,6 @@ impl Robustness {
     }
 }
 
-/// Saturates u componentwise to [-u_max, u_max]; returns whether any channel was
-/// limited. With u_max = +∞ the current is returned unchanged, bit for bit. For any
-/// number of joints (crate::adaptive::evaluate).
-#[inline]
-pub fn saturate<const N: usize>(
-    u: &SVector<f64, N>,
-    u_max: &SVector<f64, N>,
-) -> (SVector<f64, N>, bool) {
-    let mut out = *u;
-    let mut saturated = false;
-    for i in 0..N {
-        if out[i] > u_max[i] {
-            out[i] = u_max[i];
-            saturated = true;
-        } else if out[i] < -u_max[i] {
-            out[i] = -u_max[i];
-            saturated = true;
-        }
-    }
-    (out, saturated)
-}
-
 /// The projection operator for a box and a diagonal adaptation gain (Ioannou & Sun,
 /// Robust Adaptive Control, 1996, the gradient projection onto a convex set): a component
 /// of the rate that points out of the box from its boundary is set to 0, every other
@@ -198,24 +122,6 @@ pub fn project_rate(
     robust: &Robustness,
 ) -> Vector3<f64> {
     project_rate_onto_box(rate, phi_k, &robust.phi_k_min, &robust.phi_k_max)
-}
-
-/// [`project_rate`] for an estimate of any layout (crate::adaptive::evaluate): the box
-/// [`lo`, `hi`] entry by entry.
-#[inline]
-pub fn project_rate_onto_box<const R: usize, const C: usize>(
-    rate: &SMatrix<f64, R, C>,
-    phi_k: &SMatrix<f64, R, C>,
-    lo: &SMatrix<f64, R, C>,
-    hi: &SMatrix<f64, R, C>,
-) -> SMatrix<f64, R, C> {
-    let mut out = *rate;
-    for i in 0..R * C {
-        if (phi_k[i] >= hi[i] && out[i] > 0.0) || (phi_k[i] <= lo[i] && out[i] < 0.0) {
-            out[i] = 0.0;
-        }
-    }
-    out
 }
 
 /// The sampled-data form of the projection: after the Euler step of (24), ϕ̂k is put back

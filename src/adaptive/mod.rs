@@ -18,8 +18,24 @@
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
-use crate::control::Law;
 use crate::trajectory::Desired;
+
+/// Which control law [`evaluate`] computes (re-exported as `crate::control::Law`). All
+/// three share (6)-(17), (23) and the adaptation laws (24), (25); see the variants for u
+/// and (26).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Law {
+    /// The proposed inverse-Jacobian law (22): u = K⁻¹(-Kr s + Yd ϕ̂d + diag(δo) ϕ̂a),
+    /// with actuator adaptation (26).
+    Proposed,
+    /// Transpose-Jacobian feedback (41):
+    /// u = K⁻¹(-Ĵᵀ(Kv Δẋ + Kp Δx) + Yd ϕ̂d + diag(δo) ϕ̂a), with actuator adaptation (26).
+    TransposeJacobian,
+    /// No actuator adaptation (42): u = K⁻¹(-Kr s + Yd ϕ̂d). ϕ̂a does not enter u; it is
+    /// still integrated by (26), as control-law.md says the comparison laws keep the same
+    /// adaptation laws (it only shows in the `phi_a_hat` output).
+    NoActuatorAdaptation,
+}
 
 /// What differs between arms. `N` joints (= task coordinates), ϕk of shape `KR` x `KC`,
 /// ϕd of shape `DR` x `DC`.
@@ -195,8 +211,14 @@ pub struct Limits<const N: usize, const KR: usize, const KC: usize> {
     pub phi_k_max: SMatrix<f64, KR, KC>,
 }
 
+impl<const N: usize, const KR: usize, const KC: usize> Default for Limits<N, KR, KC> {
+    fn default() -> Self {
+        Self::off()
+    }
+}
+
 impl<const N: usize, const KR: usize, const KC: usize> Limits<N, KR, KC> {
-    /// Every option off.
+    /// Every option off: no current limit, no box (the paper's controller).
     pub fn off() -> Self {
         Self {
             u_max: SVector::repeat(f64::INFINITY),
@@ -235,6 +257,49 @@ pub mod matrix_bits {
         }
         Ok(SMatrix::from_iterator(bits.into_iter().map(f64::from_bits)))
     }
+}
+
+/// Saturates u componentwise to [-u_max, u_max]; returns whether any channel was
+/// limited. With u_max = +∞ the current is returned unchanged, bit for bit. For any
+/// number of joints. The robust layer (crate::robust) re-exports it.
+#[inline]
+pub fn saturate<const N: usize>(
+    u: &SVector<f64, N>,
+    u_max: &SVector<f64, N>,
+) -> (SVector<f64, N>, bool) {
+    let mut out = *u;
+    let mut saturated = false;
+    for i in 0..N {
+        if out[i] > u_max[i] {
+            out[i] = u_max[i];
+            saturated = true;
+        } else if out[i] < -u_max[i] {
+            out[i] = -u_max[i];
+            saturated = true;
+        }
+    }
+    (out, saturated)
+}
+
+/// The projection operator for a box and a diagonal adaptation gain (Ioannou & Sun,
+/// Robust Adaptive Control, 1996, the gradient projection onto a convex set), for an
+/// estimate of any layout: a component of the rate that points out of the box [`lo`, `hi`]
+/// from its boundary is set to 0, every other component is left as it is (bit for bit
+/// inside the box). The robust layer (crate::robust) re-exports it.
+#[inline]
+pub fn project_rate_onto_box<const R: usize, const C: usize>(
+    rate: &SMatrix<f64, R, C>,
+    phi_k: &SMatrix<f64, R, C>,
+    lo: &SMatrix<f64, R, C>,
+    hi: &SMatrix<f64, R, C>,
+) -> SMatrix<f64, R, C> {
+    let mut out = *rate;
+    for i in 0..R * C {
+        if (phi_k[i] >= hi[i] && out[i] > 0.0) || (phi_k[i] <= lo[i] && out[i] < 0.0) {
+            out[i] = 0.0;
+        }
+    }
+    out
 }
 
 /// Everything [`evaluate`] computes at one sample.
@@ -276,9 +341,9 @@ pub struct Output<
 ///
 /// Order of computation: Ĵ = J(θ; ϕ̂k); Δx, Δẋ (6); ẋr, ẍr (7); Ĵ⁻¹ (16);
 /// dϕ̂k/dt = Γk Ykᵀ(θ, θ̇r)(φΔẋ + Δx) (24), projected onto the box
-/// ([`crate::robust::project_rate_onto_box`]); θ̈r = Ĵ⁻¹(ẍr - (dĴ/dt)θ̇r) (17) with the
+/// ([`project_rate_onto_box`]); θ̈r = Ĵ⁻¹(ẍr - (dĴ/dt)θ̇r) (17) with the
 /// total derivative of Ĵ; s = θ̇ - θ̇r (9); Yd(θ, θ̇, θ̇r, θ̈r); δo = Kr s - Yd ϕ̂d (23);
-/// u from (22), (41) or (42), limited ([`crate::robust::saturate`]);
+/// u from (22), (41) or (42), limited ([`saturate`]);
 /// dϕ̂d/dt = -Γd Ydᵀ s (25); dϕ̂a/dt = -Γa diag(δo) s (26) for all three laws (the
 /// comparison laws keep the same adaptation laws, control-law.md); all rates 0 while u is
 /// limited (conditional integration). Returns the arm's per-sample kinematics too.
@@ -322,7 +387,7 @@ where
     // (24) kinematic adaptation law, projected; its rate enters dĴ/dt in (17).
     let yk = arm.kinematic_regressor(&kin, &theta_dot_r);
     let gradient = arm.kinematic_regressor_transpose_times(&yk, &(gains.phi * dx_dot + dx));
-    let mut phi_k_rate = crate::robust::project_rate_onto_box(
+    let mut phi_k_rate = project_rate_onto_box(
         &gains.gamma_k.component_mul(&gradient),
         &est.phi_k,
         &limits.phi_k_min,
@@ -363,7 +428,7 @@ where
         // (42)
         Law::NoActuatorAdaptation => -kr_s + yd_phi_d,
     };
-    let (u, saturated) = crate::robust::saturate(&k_u.component_div(&gains.k), &limits.u_max);
+    let (u, saturated) = saturate(&k_u.component_div(&gains.k), &limits.u_max);
 
     let rates = if saturated {
         // Conditional integration (anti-windup): no adaptation while u is limited.

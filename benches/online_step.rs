@@ -108,7 +108,7 @@ fn bench(c: &mut Criterion) {
                     &out,
                     Some(&nominal.phi_k),
                 );
-                let plant = plant_factor(&out.trig, &nominal, &gains.k);
+                let plant = plant_factor(&out.kinematics, &nominal, &gains.k);
                 acc += out.u[0] + bound(&parts, &plant);
             }
             acc

@@ -218,36 +218,10 @@ impl Estimates {
 /// Sampled measurements θ, θ̇, x, ẋ of the paper's arm ([`crate::adaptive::Measurement`]).
 pub type Measurement = crate::adaptive::Measurement<2>;
 
-/// Everything [`evaluate`] computes at one sample.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ControlOutput {
-    /// Motor current u, (22) / (41) / (42).
-    pub u: Vector2<f64>,
-    /// Task-space position error Δx = x - xd (6).
-    pub task_error: Vector2<f64>,
-    /// Task-space velocity error Δẋ = ẋ - ẋd (6).
-    pub task_velocity_error: Vector2<f64>,
-    /// Sliding vector s = θ̇ - θ̇r (9).
-    pub sliding: Vector2<f64>,
-    /// Joint reference velocity θ̇r = Ĵ⁻¹ ẋr (16).
-    pub theta_dot_r: Vector2<f64>,
-    /// Joint reference acceleration θ̈r = Ĵ⁻¹(ẍr - (dĴ/dt) θ̇r) (17).
-    pub theta_ddot_r: Vector2<f64>,
-    /// δo = Kr s - Yd ϕ̂d (23).
-    pub delta_o: Vector2<f64>,
-    /// Time derivatives of the estimates, (24)-(26).
-    pub rates: Estimates,
-    /// True when the damped inverse of Ĵ was used (see [`inverse_or_damped`]).
-    pub jacobian_damped: bool,
-    /// True when u was limited to the current limit ([`evaluate_robust`]); the rates
-    /// are then 0 (conditional integration).
-    pub saturated: bool,
-    /// The sin/cos terms of θ and the (possibly damped) Ĵ⁻¹ of this sample, for the
-    /// online step-size check (src/online_step.rs), which linearises this law.
-    pub trig: Trig,
-    /// Ĵ⁻¹ as used in (16), (17).
-    pub j_hat_inv: Matrix2<f64>,
-}
+/// Everything [`evaluate`] computes at one sample ([`crate::adaptive::Output`]); its
+/// `kinematics` are the sin/cos terms of θ, which the online step-size check
+/// (src/online_step.rs) uses with `j_hat_inv`.
+pub type ControlOutput = crate::adaptive::Output<2, 3, 1, 4, 1, Trig>;
 
 /// Inverse of a 2x2 Jacobian, or a damped least-squares inverse near a singularity.
 ///
@@ -390,7 +364,7 @@ pub fn evaluate_robust(
     desired: &DesiredState,
     singularity_threshold: f64,
 ) -> ControlOutput {
-    let (out, trig) = crate::adaptive::evaluate(
+    crate::adaptive::evaluate(
         &PaperArm,
         law,
         gains,
@@ -399,21 +373,7 @@ pub fn evaluate_robust(
         meas,
         desired,
         singularity_threshold,
-    );
-    ControlOutput {
-        u: out.u,
-        task_error: out.task_error,
-        task_velocity_error: out.task_velocity_error,
-        sliding: out.sliding,
-        theta_dot_r: out.theta_dot_r,
-        theta_ddot_r: out.theta_ddot_r,
-        delta_o: out.delta_o,
-        rates: out.rates,
-        jacobian_damped: out.jacobian_damped,
-        saturated: out.saturated,
-        trig,
-        j_hat_inv: out.j_hat_inv,
-    }
+    )
 }
 
 /// The paper's 2-DOF arm (Sec. 4.1) for [`crate::adaptive::evaluate`]: its closed forms

@@ -117,7 +117,7 @@ pub fn feedback_parts(
     out: &ControlOutput,
     nominal_phi_k: Option<&Vector3<f64>>,
 ) -> FeedbackParts {
-    let trig = &out.trig;
+    let trig = &out.kinematics;
     let j_hat = jacobian_at(trig, &est.phi_k);
     let j_inv = out.j_hat_inv;
     let p = match nominal_phi_k {

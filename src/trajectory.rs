@@ -65,21 +65,25 @@ impl Circle {
 ///     xd = x0 + σ (c - x0),  ẋd = σ̇ (c - x0) + σ ċ,  ẍd = σ̈ (c - x0) + 2 σ̇ ċ + σ c̈,
 /// where c(t) is the target. σ(0) = σ̇(0) = σ̈(0) = 0 and σ(1) = 1, σ̇(1) = σ̈(1) = 0, so
 /// xd starts at x0 with zero velocity and acceleration and joins c(t) with continuous
-/// position, velocity and acceleration. `duration` ≤ 0 means no blend.
+/// position, velocity and acceleration. `duration` ≤ 0 means no blend. For m task
+/// coordinates (one type for every arm).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct SmoothStart {
+pub struct TaskSmoothStart<const M: usize> {
     /// x0: the measured position at the start time, m.
-    pub start: Vector2<f64>,
+    pub start: SVector<f64, M>,
     /// t0, s.
     pub start_time: f64,
     /// Blend duration, s.
     pub duration: f64,
 }
 
-impl SmoothStart {
+/// The smooth start of the paper's planar task (m = 2).
+pub type SmoothStart = TaskSmoothStart<2>;
+
+impl<const M: usize> TaskSmoothStart<M> {
     /// The blended desired state at `t`, given the target's state `target` at `t`.
     #[inline]
-    pub fn apply(&self, t: f64, target: DesiredState) -> DesiredState {
+    pub fn apply(&self, t: f64, target: Desired<M>) -> Desired<M> {
         if self.duration.is_nan() || self.duration <= 0.0 || t >= self.start_time + self.duration {
             return target;
         }
@@ -89,7 +93,7 @@ impl SmoothStart {
         let sigma_dot = 30.0 * tau * tau * one * one / self.duration;
         let sigma_ddot = 60.0 * tau * one * (1.0 - 2.0 * tau) / (self.duration * self.duration);
         let offset = target.x - self.start;
-        DesiredState {
+        Desired {
             x: self.start + sigma * offset,
             x_dot: sigma_dot * offset + sigma * target.x_dot,
             x_ddot: sigma_ddot * offset + 2.0 * sigma_dot * target.x_dot + sigma * target.x_ddot,

@@ -302,7 +302,8 @@ pub fn project_rate_onto_box<const R: usize, const C: usize>(
     out
 }
 
-/// Everything [`evaluate`] computes at one sample.
+/// Everything [`evaluate`] computes at one sample; `K` is the arm's per-sample
+/// kinematics ([`AdaptiveArm::Kinematics`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Output<
     const N: usize,
@@ -310,6 +311,7 @@ pub struct Output<
     const KC: usize,
     const DR: usize,
     const DC: usize,
+    K,
 > {
     /// Motor current u, (22) / (41) / (42).
     pub u: SVector<f64, N>,
@@ -335,6 +337,9 @@ pub struct Output<
     pub j_hat: SMatrix<f64, N, N>,
     /// Ĵ⁻¹ (possibly damped) as used in (16), (17).
     pub j_hat_inv: SMatrix<f64, N, N>,
+    /// The arm's kinematics of this sample (the paper's sin/cos terms, for the online
+    /// step-size check of src/online_step.rs, which linearises this law).
+    pub kinematics: K,
 }
 
 /// Evaluates the controller at one sample (all estimates at the sample, ϕ̂(t_k)).
@@ -346,7 +351,7 @@ pub struct Output<
 /// u from (22), (41) or (42), limited ([`saturate`]);
 /// dϕ̂d/dt = -Γd Ydᵀ s (25); dϕ̂a/dt = -Γa diag(δo) s (26) for all three laws (the
 /// comparison laws keep the same adaptation laws, control-law.md); all rates 0 while u is
-/// limited (conditional integration). Returns the arm's per-sample kinematics too.
+/// limited (conditional integration).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn evaluate<
@@ -365,7 +370,7 @@ pub fn evaluate<
     meas: &Measurement<N>,
     desired: &Desired<N>,
     singularity_threshold: f64,
-) -> (Output<N, KR, KC, DR, DC>, A::Kinematics)
+) -> Output<N, KR, KC, DR, DC, A::Kinematics>
 where
     A: AdaptiveArm<N, KR, KC, DR, DC>,
 {
@@ -446,7 +451,7 @@ where
         }
     };
 
-    let out = Output {
+    Output {
         u,
         task_error: dx,
         task_velocity_error: dx_dot,
@@ -459,6 +464,6 @@ where
         saturated,
         j_hat,
         j_hat_inv: j_inv,
-    };
-    (out, kin)
+        kinematics: kin,
+    }
 }

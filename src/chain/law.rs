@@ -463,62 +463,12 @@ impl<const N: usize> TaskCircle<N> {
     }
 }
 
-/// The smooth start of `crate::trajectory::SmoothStart` for m coordinates: a quintic blend
-/// from `start` (at rest at `start_time`) into the target over `duration`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TaskSmoothStart<const N: usize> {
-    pub start: SVector<f64, N>,
-    pub start_time: f64,
-    pub duration: f64,
-}
+pub use crate::trajectory::TaskSmoothStart;
 
-impl<const N: usize> TaskSmoothStart<N> {
-    /// The blended state at `t` (the same formulas as `SmoothStart::apply`).
-    #[inline]
-    pub fn apply(&self, t: f64, target: TaskDesired<N>) -> TaskDesired<N> {
-        if self.duration.is_nan() || self.duration <= 0.0 || t >= self.start_time + self.duration {
-            return target;
-        }
-        let tau = ((t - self.start_time) / self.duration).max(0.0);
-        let one = 1.0 - tau;
-        let sigma = tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau);
-        let sigma_dot = 30.0 * tau * tau * one * one / self.duration;
-        let sigma_ddot = 60.0 * tau * one * (1.0 - 2.0 * tau) / (self.duration * self.duration);
-        let offset = target.x - self.start;
-        TaskDesired {
-            x: self.start + sigma * offset,
-            x_dot: sigma_dot * offset + sigma * target.x_dot,
-            x_ddot: sigma_ddot * offset + 2.0 * sigma_dot * target.x_dot + sigma * target.x_ddot,
-        }
-    }
-}
-
-/// Everything [`evaluate`] computes at one sample (as `crate::control::ControlOutput`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RobotOutput<const N: usize> {
-    /// Motor currents u, (22) / (41) / (42).
-    pub u: SVector<f64, N>,
-    /// Δx = x - xd (6).
-    pub task_error: SVector<f64, N>,
-    /// Δẋ = ẋ - ẋd (6).
-    pub task_velocity_error: SVector<f64, N>,
-    /// s = θ̇ - θ̇r (9).
-    pub sliding: SVector<f64, N>,
-    /// θ̇r = Ĵ⁻¹ ẋr (16).
-    pub theta_dot_r: SVector<f64, N>,
-    /// θ̈r = Ĵ⁻¹ (ẍr - dĴ/dt θ̇r) (17).
-    pub theta_ddot_r: SVector<f64, N>,
-    /// δo = Kr s - Yd ϕ̂d (23).
-    pub delta_o: SVector<f64, N>,
-    /// Rates of the estimates (24)-(26) (0 where inactive, and all 0 while saturated).
-    pub rates: RobotEstimates<N>,
-    /// The damped inverse of Ĵ was used.
-    pub jacobian_damped: bool,
-    /// The smallest singular value of Ĵ ([`sigma_min`]), a diagnostic for the master.
-    pub sigma_min_j_hat: f64,
-    /// u was limited to u_max.
-    pub saturated: bool,
-}
+/// Everything [`RobotLaw::evaluate`] computes at one sample ([`crate::adaptive::Output`],
+/// as `crate::control::ControlOutput`); [`sigma_min`] of `j_hat` is the diagnostic the
+/// generated controller reports.
+pub type RobotOutput<const N: usize> = crate::adaptive::Output<N, 3, N, 10, N, ChainSample<N>>;
 
 /// The determinant of a small square matrix (closed forms for N ≤ 3, no allocation).
 pub fn determinant<const N: usize>(m: &SMatrix<f64, N, N>) -> f64 {
@@ -772,7 +722,7 @@ impl<const N: usize> RobotLaw<N> {
         desired: &TaskDesired<N>,
         singularity_threshold: f64,
     ) -> RobotOutput<N> {
-        let (out, _) = crate::adaptive::evaluate(
+        crate::adaptive::evaluate(
             self,
             law,
             gains,
@@ -781,20 +731,7 @@ impl<const N: usize> RobotLaw<N> {
             meas,
             desired,
             singularity_threshold,
-        );
-        RobotOutput {
-            u: out.u,
-            task_error: out.task_error,
-            task_velocity_error: out.task_velocity_error,
-            sliding: out.sliding,
-            theta_dot_r: out.theta_dot_r,
-            theta_ddot_r: out.theta_ddot_r,
-            delta_o: out.delta_o,
-            rates: out.rates,
-            jacobian_damped: out.jacobian_damped,
-            sigma_min_j_hat: sigma_min(&out.j_hat),
-            saturated: out.saturated,
-        }
+        )
     }
 }
 

@@ -336,7 +336,7 @@ impl Controller {
             kt: store.vector(vars().step_check_kt.vr),
             ..config.nominal
         };
-        let plant = online_step::plant_factor(&out.trig, &nominal, &config.gains.k);
+        let plant = online_step::plant_factor(&out.kinematics, &nominal, &config.gains.k);
         (parts, plant)
     }
 

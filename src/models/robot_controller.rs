@@ -24,9 +24,9 @@ use super::robot_resources::RobotResources;
 use crate::chain::defaults::{self, DEFAULT_BLEND_TIME};
 use crate::chain::kinematics::{forward_kinematics, task_position};
 use crate::chain::law::{
-    advance_estimates, dynamic_structure, home_configuration, nominal_inertials, Inertials,
-    Offsets, RobotEstimates, RobotGains, RobotLaw, RobotMeasurement, RobotOutput, RobotRobustness,
-    TaskCircle, TaskDesired, TaskSmoothStart,
+    advance_estimates, dynamic_structure, home_configuration, nominal_inertials, sigma_min,
+    Inertials, Offsets, RobotEstimates, RobotGains, RobotLaw, RobotMeasurement, RobotOutput,
+    RobotRobustness, TaskCircle, TaskDesired, TaskSmoothStart,
 };
 use crate::chain::{Chain, ChainData, JointKind, INERTIAL_PARAMETER_NAMES};
 use crate::control::{Law, DEFAULT_SINGULARITY_THRESHOLD};
@@ -1007,7 +1007,7 @@ impl<const N: usize> RobotController<N> {
         store.set_vector(v.u.vr, &out.u);
         store.set_vector(v.e.vr, &out.task_error);
         store.set_vector(v.s.vr, &out.sliding);
-        store.set_vector(v.sigma_min_j_hat.vr, &Vector1::new(out.sigma_min_j_hat));
+        store.set_vector(v.sigma_min_j_hat.vr, &Vector1::new(sigma_min(&out.j_hat)));
     }
 
     /// Estimates at their initial values, the filter at rest at x, u, e, s from the

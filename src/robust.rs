@@ -8,75 +8,19 @@
 //!
 //! See docs/design.md, "Robust options", for the schemes and the derivation.
 
-use nalgebra::{Complex, Matrix2, SMatrix, SVector, Vector2, Vector3, Vector4};
+use nalgebra::{Complex, Matrix2, Vector2, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
-use crate::chain::kinematics::offset_regressor_blocks;
-use crate::chain::law::Offsets;
-use crate::chain::ChainData;
+pub use crate::adaptive::{
+    adjugate, keep_det_above, normalisation_factor, project_rate_onto_box, saturate, Limits,
+};
 use crate::control::{DesignRuleViolation, Estimates, Gains, Law};
-use crate::robot::{inertia, jacobian, kinematic_regressor_at, Trig};
+use crate::robot::{inertia, jacobian};
 
-/// Current limit and parameter box. Infinite bounds switch an option off.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(into = "RobustnessBits", from = "RobustnessBits")]
-pub struct Robustness {
-    /// |u_i| ≤ u_max,i, A; +∞: no limit.
-    pub u_max: Vector2<f64>,
-    /// Lower corner of the box for ϕ̂k, m; -∞: unbounded.
-    pub phi_k_min: Vector3<f64>,
-    /// Upper corner of the box for ϕ̂k, m; +∞: unbounded.
-    pub phi_k_max: Vector3<f64>,
-    /// Floor of |det Ĵ| kept by [`keep_det_above`], m²; 0: off (issue 18).
-    pub det_j_hat_min: f64,
-    /// c of the normalised kinematic adaptation ([`normalisation_factor`]), s²/rad² (the
-    /// units of 1/|Yk|², Yk(θ, θ̇r) in rad/s); 0: off (issue 18).
-    pub kinematic_normalisation: f64,
-}
-
-/// Serialized form of [`Robustness`]: bit patterns, so that ±∞ survive JSON.
-#[derive(Clone, Copy, Serialize, Deserialize)]
-struct RobustnessBits {
-    u_max: [u64; 2],
-    phi_k_min: [u64; 3],
-    phi_k_max: [u64; 3],
-    det_j_hat_min: u64,
-    kinematic_normalisation: u64,
-}
-
-fn bits<const N: usize>(v: &[f64]) -> [u64; N] {
-    core::array::from_fn(|i| v[i].to_bits())
-}
-
-impl From<Robustness> for RobustnessBits {
-    fn from(r: Robustness) -> Self {
-        RobustnessBits {
-            u_max: bits(r.u_max.as_slice()),
-            phi_k_min: bits(r.phi_k_min.as_slice()),
-            phi_k_max: bits(r.phi_k_max.as_slice()),
-            det_j_hat_min: r.det_j_hat_min.to_bits(),
-            kinematic_normalisation: r.kinematic_normalisation.to_bits(),
-        }
-    }
-}
-
-impl From<RobustnessBits> for Robustness {
-    fn from(b: RobustnessBits) -> Self {
-        Robustness {
-            u_max: Vector2::from(b.u_max.map(f64::from_bits)),
-            phi_k_min: Vector3::from(b.phi_k_min.map(f64::from_bits)),
-            phi_k_max: Vector3::from(b.phi_k_max.map(f64::from_bits)),
-            det_j_hat_min: f64::from_bits(b.det_j_hat_min),
-            kinematic_normalisation: f64::from_bits(b.kinematic_normalisation),
-        }
-    }
-}
-
-impl Default for Robustness {
-    fn default() -> Self {
-        Self::off()
-    }
-}
+/// Current limit and parameter box of the paper's arm ([`Limits`] with ϕk 3 x 1):
+/// |u_i| ≤ u_max,i, A (+∞: no limit); the box [ϕk,min, ϕk,max] for ϕ̂k, m (∓∞: unbounded).
+/// Serialized as the bit patterns of its entries, so that ±∞ survive JSON.
+pub type Robustness = Limits<2, 3, 1>;
 
 /// The model description's text of `u_max` (both controllers).
 pub const U_MAX_DESCRIPTION: &str = "Current limit: |u_i| <= u_max_i; while a channel is \
@@ -131,27 +75,6 @@ impl Robustness {
             (r.phi_k_min[i], r.phi_k_max[i]) = box_side(phi_k_min[i], phi_k_max[i]);
         }
         r
-    }
-
-    /// Every option off: no current limit, no box (the paper's controller).
-    pub fn off() -> Self {
-        Robustness {
-            u_max: Vector2::repeat(f64::INFINITY),
-            phi_k_min: Vector3::repeat(f64::NEG_INFINITY),
-            phi_k_max: Vector3::repeat(f64::INFINITY),
-            det_j_hat_min: 0.0,
-            kinematic_normalisation: 0.0,
-        }
-    }
-
-    /// With the remedies of the kinematic adaptation (issue 18): the floor of |det Ĵ| and
-    /// the normalisation c, both 0 = off.
-    pub fn with_kinematic_remedies(self, det_j_hat_min: f64, kinematic_normalisation: f64) -> Self {
-        Robustness {
-            det_j_hat_min,
-            kinematic_normalisation,
-            ..self
-        }
     }
 
     /// u_max > 0 (NaN refused, +∞ allowed); ϕk,min < ϕk,max elementwise (no NaN).
@@ -214,24 +137,6 @@ pub fn check_remedies(
     Ok(())
 }
 
-/// Saturates u componentwise to [-u_max, u_max]; returns whether any channel was
-/// limited. With u_max = +∞ the current is returned unchanged, bit for bit.
-#[inline]
-pub fn saturate(u: &Vector2<f64>, u_max: &Vector2<f64>) -> (Vector2<f64>, bool) {
-    let mut out = *u;
-    let mut saturated = false;
-    for i in 0..2 {
-        if out[i] > u_max[i] {
-            out[i] = u_max[i];
-            saturated = true;
-        } else if out[i] < -u_max[i] {
-            out[i] = -u_max[i];
-            saturated = true;
-        }
-    }
-    (out, saturated)
-}
-
 /// The projection operator for a box and a diagonal adaptation gain (Ioannou & Sun,
 /// Robust Adaptive Control, 1996, the gradient projection onto a convex set): a component
 /// of the rate that points out of the box from its boundary is set to 0, every other
@@ -242,15 +147,7 @@ pub fn project_rate(
     phi_k: &Vector3<f64>,
     robust: &Robustness,
 ) -> Vector3<f64> {
-    let mut out = *rate;
-    for i in 0..3 {
-        if (phi_k[i] >= robust.phi_k_max[i] && out[i] > 0.0)
-            || (phi_k[i] <= robust.phi_k_min[i] && out[i] < 0.0)
-        {
-            out[i] = 0.0;
-        }
-    }
-    out
+    project_rate_onto_box(rate, phi_k, &robust.phi_k_min, &robust.phi_k_max)
 }
 
 /// The sampled-data form of the projection: after the Euler step of (24), ϕ̂k is put back
@@ -286,126 +183,6 @@ pub const KINEMATIC_NORMALISATION_DESCRIPTION: &str = "Normalisation c of the ki
     adaptation (24): d(phi_k_hat)/dt = Gamma_k Yk^T (phi dx_dot + dx) / (1 + c |Yk|^2), |Yk| \
     the Frobenius norm of the kinematic regressor Yk(theta, theta_dot_r) (Ioannou & Sun \
     1996, ch. 4 normalised gradient); >= 0, 0 (the default) = off";
-
-/// The divisor 1/m² of the normalised adaptation law, m² = 1 + c |Yk|² (Ioannou & Sun,
-/// Robust Adaptive Control, 1996, Sec. 4.3-4.5: the normalised gradient law
-/// θ̇ = Γ ε φ / m², m² = 1 + n_s², n_s² = c φᵀφ): the rate of ϕ̂k then stays bounded by
-/// |Γk| |e| / (2 √c) however large the regressor grows (a fast transient, θ̇r large near a
-/// folded pose), while for |Yk|² ≪ 1/c the law is (24). 1 when `c` is 0 (off).
-#[inline]
-pub fn normalisation_factor(c: f64, regressor_norm_sq: f64) -> f64 {
-    1.0 / (1.0 + c * regressor_norm_sq)
-}
-
-/// The adjugate adj(M) (M adj(M) = det(M) I) of a small square matrix: closed forms for
-/// N ≤ 3 (finite and exact at a singular M, unlike det(M) M⁻¹); det(M) M⁻¹ above.
-pub fn adjugate<const N: usize>(m: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
-    match N {
-        1 => SMatrix::identity(),
-        2 => SMatrix::from_fn(|r, c| match (r, c) {
-            (0, 0) => m[(1, 1)],
-            (1, 1) => m[(0, 0)],
-            _ => -m[(r, c)],
-        }),
-        3 => SMatrix::from_fn(|r, c| {
-            // adj(M)_rc = cofactor_cr.
-            let (r1, r2) = ((c + 1) % 3, (c + 2) % 3);
-            let (c1, c2) = ((r + 1) % 3, (r + 2) % 3);
-            m[(r1, c1)] * m[(r2, c2)] - m[(r1, c2)] * m[(r2, c1)]
-        }),
-        _ => match m.try_inverse() {
-            Some(inv) => inv * crate::chain::law::determinant(m),
-            None => SMatrix::zeros(),
-        },
-    }
-}
-
-/// The projection that keeps |det Ĵ| above a floor (the gradient projection of Ioannou &
-/// Sun 1996, Sec. 4.4, onto {ϕ̂k : g(ϕ̂k) = floor - |det Ĵ(θ, ϕ̂k)| ≤ 0}, at the current θ):
-/// on or beyond the boundary, |det Ĵ| ≤ `floor`, a rate that would decrease |det Ĵ|
-/// (∇|det|ᵀ ϕ̂̇k < 0) loses its component along Γk ∇|det|,
-///
-///   ϕ̂̇k ← ϕ̂̇k - Γf ∇ (∇ᵀ ϕ̂̇k) / (∇ᵀ Γf ∇),   ∇ = sign(det Ĵ) ∂det Ĵ/∂ϕ̂k,
-///
-/// so that |det Ĵ| stays constant to first order; every other rate is returned as it is,
-/// bit for bit. Adaptive Jacobian control needs Ĵ invertible along the run (Cheah, Liu &
-/// Slotine, IEEE TAC 51(6), 2006, assume a projection that keeps it so): near det Ĵ = 0,
-/// Ĵ⁻¹ in (16), (17) and the fast loop's gain grow without bound.
-///
-/// `boxed` is the rate after the box projection ([`project_rate`]) and `raw` before it:
-/// an entry the box has stopped (raw ≠ 0, boxed = 0) and an entry with zero gain stay 0
-/// (Γf is Γk with those entries 0). `floor` ≤ 0 is off.
-pub fn keep_det_above<const R: usize, const C: usize>(
-    raw: &SMatrix<f64, R, C>,
-    boxed: &SMatrix<f64, R, C>,
-    gamma: &SMatrix<f64, R, C>,
-    det: f64,
-    det_gradient: &SMatrix<f64, R, C>,
-    floor: f64,
-) -> SMatrix<f64, R, C> {
-    if !(floor > 0.0 && det.abs() <= floor) {
-        return *boxed;
-    }
-    let grad = if det < 0.0 {
-        -det_gradient
-    } else {
-        *det_gradient
-    };
-    let descent = grad.dot(boxed);
-    if descent >= 0.0 || descent.is_nan() {
-        return *boxed;
-    }
-    let free_gain = SMatrix::<f64, R, C>::from_fn(|r, c| {
-        if raw[(r, c)] != 0.0 && boxed[(r, c)] == 0.0 {
-            0.0
-        } else {
-            gamma[(r, c)]
-        }
-    });
-    let w = free_gain.component_mul(&grad);
-    let denom = grad.dot(&w);
-    if denom > 0.0 {
-        boxed - w * (descent / denom)
-    } else {
-        SMatrix::zeros()
-    }
-}
-
-/// det Ĵ(θ, ϕ̂k) and its gradient ∂det Ĵ/∂ϕ̂k for the paper's arm: Ĵ = J(θ; ϕ̂k) is
-/// linear in ϕ̂k, Ĵ e_j = Yk(θ, e_j) ϕ̂k, so ∂det/∂ϕ̂k = Σ_j Yk(θ, e_j)ᵀ adj(Ĵ)_j,: (from
-/// d det = tr(adj(Ĵ) dĴ)).
-pub fn paper_det_gradient(trig: &Trig, j_hat: &Matrix2<f64>) -> (f64, Vector3<f64>) {
-    let adj = adjugate(j_hat);
-    let mut grad = Vector3::zeros();
-    for j in 0..2 {
-        let yk = kinematic_regressor_at(trig, &Vector2::from_fn(|r, _| f64::from(r == j)));
-        grad += yk.transpose() * adj.row(j).transpose();
-    }
-    (j_hat.determinant(), grad)
-}
-
-/// det Ĵ and ∂det Ĵ/∂d̂ (3 x N, as the offsets d̂) for a generated chain at the placements
-/// `placed` (with the estimated offsets): Ĵ is affine in d̂ and ∂(Ĵ ζ)/∂d̂_k is the block
-/// k of `offset_regressor_blocks(placed, ζ)` (its first N rows), so ∂det/∂d̂_k =
-/// Σ_j block_k(e_j)ᵀ adj(Ĵ)_j,: as for the paper's arm.
-pub fn chain_det_gradient<const N: usize>(
-    placed: &ChainData<N>,
-    j_hat: &SMatrix<f64, N, N>,
-) -> (f64, Offsets<N>) {
-    let adj = adjugate(j_hat);
-    let mut grad = Offsets::<N>::zeros();
-    for j in 0..N {
-        let blocks = offset_regressor_blocks(placed, &SVector::from_fn(|r, _| f64::from(r == j)));
-        let a = Vector3::from_fn(|r, _| if r < N { adj[(j, r)] } else { 0.0 });
-        for (k, block) in blocks.iter().enumerate() {
-            let col = block.transpose() * a;
-            for c in 0..3 {
-                grad[(c, k)] += col[c];
-            }
-        }
-    }
-    (crate::chain::law::determinant(j_hat), grad)
-}
 
 /// What the step-size check needs of the plant: the largest motor gains KT expected, a
 /// nominal dynamic parameter vector ϕd (for M(θ)) and, for the online check
@@ -507,7 +284,11 @@ pub fn largest_stable_step(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::robot::{PAPER_PHI_D, PAPER_PHI_K};
+    use crate::chain::law::{chain_det_gradient, Offsets};
+    use crate::chain::ChainData;
+    use crate::control::paper_det_gradient;
+    use crate::robot::{Trig, PAPER_PHI_D, PAPER_PHI_K};
+    use nalgebra::{SMatrix, SVector};
 
     #[test]
     fn the_finite_off_values_stand_for_the_infinities_of_off() {

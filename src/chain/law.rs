@@ -39,17 +39,11 @@ pub type Offsets<const N: usize> = SMatrix<f64, 3, N>;
 /// Inertial parameters of the N bodies as the columns of a 10 x N matrix.
 pub type Inertials<const N: usize> = SMatrix<f64, 10, N>;
 
-/// The estimates of the general law: ϕ̂k (in the full offset matrix), ϕ̂d, ϕ̂a. The same type
-/// carries their rates in [`RobotOutput::rates`].
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RobotEstimates<const N: usize> {
-    /// d̂: column k-1 is the offset d_k (inactive entries 0).
-    pub phi_k: Offsets<N>,
-    /// ϕ̂d: column b is body b's 10 inertial parameters.
-    pub phi_d: Inertials<N>,
-    /// ϕ̂a, one per joint.
-    pub phi_a: SVector<f64, N>,
-}
+/// The estimates of the general law ([`crate::adaptive::Estimates`]): ϕ̂k in the full
+/// offset matrix d̂ (3 x N, column k-1 the offset d_k, inactive entries 0), ϕ̂d the 10 x N
+/// inertial parameters (column b body b's), ϕ̂a one per joint. The same type carries their
+/// rates in [`RobotOutput::rates`].
+pub type RobotEstimates<const N: usize> = crate::adaptive::Estimates<N, 3, N, 10, N>;
 
 impl<const N: usize> RobotEstimates<N> {
     /// The nominal model of a description: its offsets, its inertial parameters and
@@ -142,29 +136,10 @@ pub fn dynamic_structure<const N: usize>(chain: &Chain<N>, samples: usize) -> Dy
     }
 }
 
-/// Gains of the general law (Sec. 3.3), diagonal matrices by their diagonals. Entries of
-/// Γk, Γd for inactive parameters are 0 (they are never adapted).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RobotGains<const N: usize> {
-    /// α in (7), 1/s.
-    pub alpha: f64,
-    /// φ in (24), s.
-    pub phi: f64,
-    /// Kr of (22), (23), N m s/rad (N s/m for a prismatic joint).
-    pub kr: SVector<f64, N>,
-    /// K of (22): the controller's nominal motor constants, N m/A.
-    pub k: SVector<f64, N>,
-    /// Kv of (41), per task coordinate.
-    pub kv: SVector<f64, N>,
-    /// Kp of (41), per task coordinate.
-    pub kp: SVector<f64, N>,
-    /// Γk of (24) in the layout of d̂.
-    pub gamma_k: Offsets<N>,
-    /// Γd of (25) in the layout of ϕ̂d.
-    pub gamma_d: Inertials<N>,
-    /// Γa of (26).
-    pub gamma_a: SVector<f64, N>,
-}
+/// Gains of the general law (Sec. 3.3, [`crate::adaptive::Gains`]), diagonal matrices by
+/// their diagonals; Γk in the layout of d̂, Γd in that of ϕ̂d. Entries of Γk, Γd for
+/// inactive parameters are 0 (they are never adapted).
+pub type RobotGains<const N: usize> = crate::adaptive::Gains<N, 3, N, 10, N>;
 
 /// Scalars from which [`RobotGains::for_chain`] derives the default gains of a robot
 /// (docs/robots.md, "Choosing the gains").
@@ -447,85 +422,18 @@ impl<const N: usize> RobotGains<N> {
     }
 }
 
-/// Serde helper: a fixed-size f64 matrix as the bit patterns of its entries, so that ±∞
-/// (the "off" value of the robust options) survive JSON.
-pub mod matrix_bits {
-    use nalgebra::SMatrix;
-    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+pub use crate::adaptive::matrix_bits;
 
-    pub fn serialize<S: Serializer, const R: usize, const C: usize>(
-        m: &SMatrix<f64, R, C>,
-        s: S,
-    ) -> Result<S::Ok, S::Error> {
-        m.iter()
-            .map(|v| v.to_bits())
-            .collect::<Vec<u64>>()
-            .serialize(s)
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>, const R: usize, const C: usize>(
-        d: D,
-    ) -> Result<SMatrix<f64, R, C>, D::Error> {
-        let bits = Vec::<u64>::deserialize(d)?;
-        if bits.len() != R * C {
-            return Err(serde::de::Error::custom(format!(
-                "expected {} values, got {}",
-                R * C,
-                bits.len()
-            )));
-        }
-        Ok(SMatrix::from_iterator(bits.into_iter().map(f64::from_bits)))
-    }
-}
-
-/// The robust options of `crate::robust` for any arm: current limit (anti-windup by
-/// conditional integration) and a box for the kinematic estimate. ±∞ switch them off.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RobotRobustness<const N: usize> {
-    /// |u_i| ≤ u_max,i, A.
-    #[serde(with = "matrix_bits")]
-    pub u_max: SVector<f64, N>,
-    /// Lower corner of the box for d̂ (inactive entries: -∞).
-    #[serde(with = "matrix_bits")]
-    pub phi_k_min: Offsets<N>,
-    /// Upper corner of the box for d̂ (inactive entries: +∞).
-    #[serde(with = "matrix_bits")]
-    pub phi_k_max: Offsets<N>,
-    /// Floor of |det Ĵ| (`crate::robust::keep_det_above`); 0: off (issue 18).
-    pub det_j_hat_min: f64,
-    /// c of the normalised (24) (`crate::robust::normalisation_factor`); 0: off.
-    pub kinematic_normalisation: f64,
-}
-
-impl<const N: usize> RobotRobustness<N> {
-    /// Every option off.
-    pub fn off() -> Self {
-        Self {
-            u_max: SVector::repeat(f64::INFINITY),
-            phi_k_min: Offsets::repeat(f64::NEG_INFINITY),
-            phi_k_max: Offsets::repeat(f64::INFINITY),
-            det_j_hat_min: 0.0,
-            kinematic_normalisation: 0.0,
-        }
-    }
-}
+/// The robust options of `crate::robust` for any arm ([`crate::adaptive::Limits`]):
+/// current limit (anti-windup by conditional integration) and a box for the kinematic
+/// estimate d̂ (inactive entries ±∞). ±∞ switch them off.
+pub type RobotRobustness<const N: usize> = crate::adaptive::Limits<N, 3, N>;
 
 /// Sampled measurements θ, θ̇, x, ẋ (the task coordinates of the tip).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RobotMeasurement<const N: usize> {
-    pub theta: SVector<f64, N>,
-    pub theta_dot: SVector<f64, N>,
-    pub x: SVector<f64, N>,
-    pub x_dot: SVector<f64, N>,
-}
+pub type RobotMeasurement<const N: usize> = crate::adaptive::Measurement<N>;
 
 /// The desired task state xd, ẋd, ẍd.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TaskDesired<const N: usize> {
-    pub x: SVector<f64, N>,
-    pub x_dot: SVector<f64, N>,
-    pub x_ddot: SVector<f64, N>,
-}
+pub type TaskDesired<const N: usize> = crate::trajectory::Desired<N>;
 
 /// The built-in reference for m = 2 or 3: xd(t) = c + r (sin(ϕ0 + ω t) a + cos(ϕ0 + ω t) b).
 /// With a = e1, b = e2 and m = 2 it is the paper's circle; orthonormal a, b give a circle of
@@ -555,61 +463,34 @@ impl<const N: usize> TaskCircle<N> {
     }
 }
 
-/// The smooth start of `crate::trajectory::SmoothStart` for m coordinates: a quintic blend
-/// from `start` (at rest at `start_time`) into the target over `duration`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TaskSmoothStart<const N: usize> {
-    pub start: SVector<f64, N>,
-    pub start_time: f64,
-    pub duration: f64,
-}
+pub use crate::trajectory::TaskSmoothStart;
 
-impl<const N: usize> TaskSmoothStart<N> {
-    /// The blended state at `t` (the same formulas as `SmoothStart::apply`).
-    #[inline]
-    pub fn apply(&self, t: f64, target: TaskDesired<N>) -> TaskDesired<N> {
-        if self.duration.is_nan() || self.duration <= 0.0 || t >= self.start_time + self.duration {
-            return target;
-        }
-        let tau = ((t - self.start_time) / self.duration).max(0.0);
-        let one = 1.0 - tau;
-        let sigma = tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau);
-        let sigma_dot = 30.0 * tau * tau * one * one / self.duration;
-        let sigma_ddot = 60.0 * tau * one * (1.0 - 2.0 * tau) / (self.duration * self.duration);
-        let offset = target.x - self.start;
-        TaskDesired {
-            x: self.start + sigma * offset,
-            x_dot: sigma_dot * offset + sigma * target.x_dot,
-            x_ddot: sigma_ddot * offset + 2.0 * sigma_dot * target.x_dot + sigma * target.x_ddot,
+/// Everything [`RobotLaw::evaluate`] computes at one sample ([`crate::adaptive::Output`],
+/// as `crate::control::ControlOutput`); [`sigma_min`] of `j_hat` is the diagnostic the
+/// generated controller reports.
+pub type RobotOutput<const N: usize> = crate::adaptive::Output<N, 3, N, 10, N, ChainSample<N>>;
+
+/// det Ĵ and ∂det Ĵ/∂d̂ (3 x N, as the offsets d̂) for a generated chain at the placements
+/// `placed` (with the estimated offsets): Ĵ is affine in d̂ and ∂(Ĵ ζ)/∂d̂_k is the block
+/// k of `offset_regressor_blocks(placed, ζ)` (its first N rows), so ∂det/∂d̂_k =
+/// Σ_j block_k(e_j)ᵀ adj(Ĵ)_j,: as for the paper's arm.
+pub fn chain_det_gradient<const N: usize>(
+    placed: &ChainData<N>,
+    j_hat: &SMatrix<f64, N, N>,
+) -> (f64, Offsets<N>) {
+    let adj = crate::adaptive::adjugate(j_hat);
+    let mut grad = Offsets::<N>::zeros();
+    for j in 0..N {
+        let blocks = offset_regressor_blocks(placed, &SVector::from_fn(|r, _| f64::from(r == j)));
+        let a = Vector3::from_fn(|r, _| if r < N { adj[(j, r)] } else { 0.0 });
+        for (k, block) in blocks.iter().enumerate() {
+            let col = block.transpose() * a;
+            for c in 0..3 {
+                grad[(c, k)] += col[c];
+            }
         }
     }
-}
-
-/// Everything [`evaluate`] computes at one sample (as `crate::control::ControlOutput`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RobotOutput<const N: usize> {
-    /// Motor currents u, (22) / (41) / (42).
-    pub u: SVector<f64, N>,
-    /// Δx = x - xd (6).
-    pub task_error: SVector<f64, N>,
-    /// Δẋ = ẋ - ẋd (6).
-    pub task_velocity_error: SVector<f64, N>,
-    /// s = θ̇ - θ̇r (9).
-    pub sliding: SVector<f64, N>,
-    /// θ̇r = Ĵ⁻¹ ẋr (16).
-    pub theta_dot_r: SVector<f64, N>,
-    /// θ̈r = Ĵ⁻¹ (ẍr - dĴ/dt θ̇r) (17).
-    pub theta_ddot_r: SVector<f64, N>,
-    /// δo = Kr s - Yd ϕ̂d (23).
-    pub delta_o: SVector<f64, N>,
-    /// Rates of the estimates (24)-(26) (0 where inactive, and all 0 while saturated).
-    pub rates: RobotEstimates<N>,
-    /// The damped inverse of Ĵ was used.
-    pub jacobian_damped: bool,
-    /// The smallest singular value of Ĵ ([`sigma_min`]), a diagnostic for the master.
-    pub sigma_min_j_hat: f64,
-    /// u was limited to u_max.
-    pub saturated: bool,
+    (determinant(j_hat), grad)
 }
 
 /// The determinant of a small square matrix (closed forms for N ≤ 3, no allocation).
@@ -848,7 +729,7 @@ impl<const N: usize> RobotLaw<N> {
 
     /// |Yk(θ, θ̇r)|² over the adapted entries of d̂, from the blocks of
     /// `offset_regressor_blocks` (their first N rows), for the normalised (24).
-    fn kinematic_regressor_norm_sq(&self, blocks: &[Matrix3<f64>; N]) -> f64 {
+    fn adapted_regressor_norm_sq(&self, blocks: &[Matrix3<f64>; N]) -> f64 {
         let mut sum = 0.0;
         for (k, block) in blocks.iter().enumerate() {
             for c in 0..3 {
@@ -880,151 +761,157 @@ impl<const N: usize> RobotLaw<N> {
         desired: &TaskDesired<N>,
         singularity_threshold: f64,
     ) -> RobotOutput<N> {
-        let chain = &self.nominal;
+        crate::adaptive::evaluate(
+            self,
+            law,
+            gains,
+            robust,
+            est,
+            meas,
+            desired,
+            singularity_threshold,
+        )
+    }
+}
+
+/// What [`RobotLaw`] computes once per sample: the placements of the nominal chain at θ
+/// (for Yd, which uses the description's geometry) and those of the chain whose offsets
+/// are d̂ (for Ĵ, Yk and dĴ/dt).
+#[derive(Clone, Copy, Debug)]
+pub struct ChainSample<const N: usize> {
+    pub nominal: ChainData<N>,
+    pub placed: ChainData<N>,
+}
+
+/// The general form for any chain: Ĵ is affine in d̂, Ykᵀ and the d̂-part of dĴ/dt come
+/// from the offset regressor blocks [ω_{k-1}(ζ)×] W_{k-1} (docs/chain.md); Yd is the
+/// Slotine-Li regressor of the nominal chain in blocks of 10 columns per body.
+impl<const N: usize> crate::adaptive::AdaptiveArm<N, 3, N, 10, N> for RobotLaw<N> {
+    type Kinematics = ChainSample<N>;
+    type KinematicRegressor = [Matrix3<f64>; N];
+    type DynamicRegressor = [SMatrix<f64, N, 10>; N];
+
+    #[inline]
+    fn kinematics(&self, theta: &SVector<f64, N>, phi_k: &Offsets<N>) -> ChainSample<N> {
         let mut nominal = ChainData::<N>::default();
-        forward_kinematics(chain, &mut nominal, &meas.theta);
-        let placed = with_offsets(chain, &nominal, &est.phi_k);
-        let j_hat = jacobian(&placed);
-
-        // (6), (7).
-        let dx = meas.x - desired.x;
-        let dx_dot = meas.x_dot - desired.x_dot;
-        let xr_dot = desired.x_dot - gains.alpha * dx;
-        let xr_ddot = desired.x_ddot - gains.alpha * dx_dot;
-
-        // (16).
-        let (j_inv, jacobian_damped) = inverse_or_damped(&j_hat, singularity_threshold);
-        let theta_dot_r = j_inv * xr_dot;
-
-        // (24): Ykᵀ(θ, θ̇r) e per offset block: block_kᵀ e (e padded to 3 rows).
-        let blocks = offset_regressor_blocks(&placed, &theta_dot_r);
-        let e = gains.phi * dx_dot + dx;
+        forward_kinematics(&self.nominal, &mut nominal, theta);
+        let placed = with_offsets(&self.nominal, &nominal, phi_k);
+        ChainSample { nominal, placed }
+    }
+    #[inline]
+    fn jacobian(&self, kin: &ChainSample<N>, _phi_k: &Offsets<N>) -> SMatrix<f64, N, N> {
+        jacobian(&kin.placed)
+    }
+    #[inline]
+    fn inverse_or_damped(
+        &self,
+        j: &SMatrix<f64, N, N>,
+        threshold: f64,
+    ) -> (SMatrix<f64, N, N>, bool) {
+        inverse_or_damped(j, threshold)
+    }
+    #[inline]
+    fn kinematic_regressor(
+        &self,
+        kin: &ChainSample<N>,
+        zeta: &SVector<f64, N>,
+    ) -> [Matrix3<f64>; N] {
+        offset_regressor_blocks(&kin.placed, zeta)
+    }
+    /// Ykᵀ(θ, θ̇r) e per offset block: block_kᵀ e (e padded to 3 rows).
+    #[inline]
+    fn kinematic_regressor_transpose_times(
+        &self,
+        blocks: &[Matrix3<f64>; N],
+        e: &SVector<f64, N>,
+    ) -> Offsets<N> {
         let e3 = Vector3::from_fn(|r, _| if r < N { e[r] } else { 0.0 });
-        let mut phi_k_rate = Offsets::<N>::zeros();
-        let mut phi_k_raw = Offsets::<N>::zeros();
-        // Normalised (24) (issue 18, crate::robust::normalisation_factor); 1 when off.
-        let normalisation = if robust.kinematic_normalisation > 0.0 {
-            crate::robust::normalisation_factor(
-                robust.kinematic_normalisation,
-                self.kinematic_regressor_norm_sq(&blocks),
-            )
-        } else {
-            1.0
-        };
+        let mut out = Offsets::<N>::zeros();
         for k in 0..N {
-            let g = blocks[k].transpose() * e3;
-            for c in 0..3 {
-                let mut rate = gains.gamma_k[(c, k)] * g[c];
-                if robust.kinematic_normalisation > 0.0 {
-                    rate *= normalisation;
-                }
-                phi_k_raw[(c, k)] = rate;
-                let v = est.phi_k[(c, k)];
-                // Projection onto the box (crate::robust::project_rate).
-                if (v >= robust.phi_k_max[(c, k)] && rate > 0.0)
-                    || (v <= robust.phi_k_min[(c, k)] && rate < 0.0)
-                    || !self.kinematic[(c, k)]
-                {
-                    rate = 0.0;
-                }
-                phi_k_rate[(c, k)] = rate;
+            out.set_column(k, &(blocks[k].transpose() * e3));
+        }
+        out
+    }
+    #[inline]
+    fn kinematic_regressor_norm_sq(&self, blocks: &[Matrix3<f64>; N]) -> f64 {
+        self.adapted_regressor_norm_sq(blocks)
+    }
+    #[inline]
+    fn det_and_gradient(
+        &self,
+        kin: &ChainSample<N>,
+        j_hat: &SMatrix<f64, N, N>,
+    ) -> (f64, Offsets<N>) {
+        chain_det_gradient(&kin.placed, j_hat)
+    }
+    #[inline]
+    fn mask_kinematic_rate(&self, rate: &mut Offsets<N>) {
+        for (r, active) in rate.iter_mut().zip(self.kinematic.iter()) {
+            if !active {
+                *r = 0.0;
             }
         }
-        if robust.det_j_hat_min > 0.0 {
-            // |det Ĵ| kept above its floor (issue 18, crate::robust::keep_det_above).
-            let (det, grad) = crate::robust::chain_det_gradient(&placed, &j_hat);
-            phi_k_rate = crate::robust::keep_det_above(
-                &phi_k_raw,
-                &phi_k_rate,
-                &gains.gamma_k,
-                det,
-                &grad,
-                robust.det_j_hat_min,
-            );
-        }
-
-        // (17): dĴ/dt θ̇r = (∂Ĵ/∂θ)θ̇ θ̇r + Σ_k block_k(θ̇r) dd̂_k/dt.
-        let mut j_dot_theta_dot_r =
-            jacobian_time_derivative(&placed, &meas.theta_dot) * theta_dot_r;
+    }
+    /// dĴ/dt θ̇r = (∂Ĵ/∂θ)θ̇ θ̇r + Σ_k block_k(θ̇r) dd̂_k/dt.
+    #[inline]
+    fn jacobian_time_derivative_times(
+        &self,
+        kin: &ChainSample<N>,
+        blocks: &[Matrix3<f64>; N],
+        theta_dot: &SVector<f64, N>,
+        _phi_k: &Offsets<N>,
+        phi_k_rate: &Offsets<N>,
+        theta_dot_r: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        let mut out = jacobian_time_derivative(&kin.placed, theta_dot) * theta_dot_r;
         for k in 0..N {
             let col: Vector3<f64> = phi_k_rate.column(k).into();
             let v = blocks[k] * col;
             for r in 0..N {
-                j_dot_theta_dot_r[r] += v[r];
+                out[r] += v[r];
             }
         }
-        let theta_ddot_r = j_inv * (xr_ddot - j_dot_theta_dot_r);
-
-        // (9), (23).
-        let s = meas.theta_dot - theta_dot_r;
-        let yd = dynamic_regressor_fast(
-            chain,
-            &nominal,
-            &meas.theta_dot,
-            &theta_dot_r,
-            &theta_ddot_r,
-        );
-        let mut yd_phi_d = SVector::<f64, N>::zeros();
-        for b in 0..N {
-            yd_phi_d += yd[b] * est.phi_d.column(b);
-        }
-        let kr_s = gains.kr.component_mul(&s);
-        let delta_o = kr_s - yd_phi_d;
-        let actuator_term = delta_o.component_mul(&est.phi_a);
-        let k_u = match law {
-            Law::Proposed => -kr_s + yd_phi_d + actuator_term,
-            Law::TransposeJacobian => {
-                let feedback = gains.kv.component_mul(&dx_dot) + gains.kp.component_mul(&dx);
-                -(j_hat.transpose() * feedback) + yd_phi_d + actuator_term
-            }
-            Law::NoActuatorAdaptation => -kr_s + yd_phi_d,
-        };
-        let mut u = k_u.component_div(&gains.k);
-        let mut saturated = false;
-        for i in 0..N {
-            if u[i] > robust.u_max[i] {
-                u[i] = robust.u_max[i];
-                saturated = true;
-            } else if u[i] < -robust.u_max[i] {
-                u[i] = -robust.u_max[i];
-                saturated = true;
-            }
-        }
-
-        let rates = if saturated {
-            RobotEstimates {
-                phi_k: Offsets::zeros(),
-                phi_d: Inertials::zeros(),
-                phi_a: SVector::zeros(),
-            }
-        } else {
-            // (25) (zero gains on inactive entries), (26).
-            let mut phi_d_rate = Inertials::<N>::zeros();
-            for b in 0..N {
-                let g = yd[b].transpose() * s;
-                for c in 0..10 {
-                    phi_d_rate[(c, b)] = -gains.gamma_d[(c, b)] * g[c];
-                }
-            }
-            RobotEstimates {
-                phi_k: phi_k_rate,
-                phi_d: phi_d_rate,
-                phi_a: -gains.gamma_a.component_mul(&delta_o.component_mul(&s)),
-            }
-        };
-        RobotOutput {
-            u,
-            task_error: dx,
-            task_velocity_error: dx_dot,
-            sliding: s,
+        out
+    }
+    #[inline]
+    fn dynamic_regressor(
+        &self,
+        kin: &ChainSample<N>,
+        theta_dot: &SVector<f64, N>,
+        theta_dot_r: &SVector<f64, N>,
+        theta_ddot_r: &SVector<f64, N>,
+    ) -> [SMatrix<f64, N, 10>; N] {
+        dynamic_regressor_fast(
+            &self.nominal,
+            &kin.nominal,
+            theta_dot,
             theta_dot_r,
             theta_ddot_r,
-            delta_o,
-            rates,
-            jacobian_damped,
-            sigma_min_j_hat: sigma_min(&j_hat),
-            saturated,
+        )
+    }
+    #[inline]
+    fn dynamic_regressor_times(
+        &self,
+        yd: &[SMatrix<f64, N, 10>; N],
+        phi_d: &Inertials<N>,
+    ) -> SVector<f64, N> {
+        let mut out = SVector::<f64, N>::zeros();
+        for b in 0..N {
+            out += yd[b] * phi_d.column(b);
         }
+        out
+    }
+    #[inline]
+    fn dynamic_regressor_transpose_times(
+        &self,
+        yd: &[SMatrix<f64, N, 10>; N],
+        s: &SVector<f64, N>,
+    ) -> Inertials<N> {
+        let mut out = Inertials::<N>::zeros();
+        for b in 0..N {
+            out.set_column(b, &(yd[b].transpose() * s));
+        }
+        out
     }
 }
 
@@ -1037,9 +924,7 @@ pub fn advance_estimates<const N: usize>(
     h: f64,
     robust: &RobotRobustness<N>,
 ) {
-    est.phi_k += h * rates.phi_k;
-    est.phi_d += h * rates.phi_d;
-    est.phi_a += h * rates.phi_a;
+    est.advance(rates, h);
     for (v, (lo, hi)) in est
         .phi_k
         .iter_mut()

@@ -298,7 +298,8 @@ RECORDED = {  # name -> number of columns
 
 
 def simulate(controller, plant, h=cases.H_CANONICAL, t_end=cases.T_END, t0=0.0,
-             record_dt=1e-3, circle=None, shadow=None, scheme="gauss-seidel"):
+             record_dt=1e-3, circle=None, shadow=None, scheme="gauss-seidel",
+             progress=None):
     """Run the closed loop from t0 to t_end with communication step h.
 
     `controller` and `plant` are fresh components (constructed, not initialized); they are
@@ -319,6 +320,9 @@ def simulate(controller, plant, h=cases.H_CANONICAL, t_end=cases.T_END, t0=0.0,
     the step, so the plant is driven by the u of the previous controller step (by the u of
     initialization in the first step), and the communication points are libcosim's,
     t_k = (t0_ns + k h_ns) / 1e9 with integer nanoseconds, each step t_(k+1) - t_k.
+
+    `progress`: a label for a progress bar (tqdm, on stderr) of the communication steps,
+    advanced at each recorded sample; none without it.
     """
     if scheme not in ("gauss-seidel", "jacobi"):
         raise ValueError(f"scheme {scheme!r}: use 'gauss-seidel' or 'jacobi'")
@@ -338,6 +342,11 @@ def simulate(controller, plant, h=cases.H_CANONICAL, t_end=cases.T_END, t0=0.0,
                                    controller.get_u)
     plant_set, plant_step, plant_out = plant.set_u, plant.do_step, plant.outputs
     max_abs = max_rel = 0.0
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n_steps + 1, desc=progress, unit="step", unit_scale=True)
 
     wall = time.perf_counter()
     plant.initialize(t0)
@@ -367,6 +376,8 @@ def simulate(controller, plant, h=cases.H_CANONICAL, t_end=cases.T_END, t0=0.0,
                 u = out[0:2]
                 rows.append((t, *y, *circle_reference(t, center, radius, rate, phase)[0],
                              *out, *est))
+                if bar is not None:
+                    bar.update(min(every, n_steps + 1 - k))
             else:
                 ctrl_step(t, h_k)
                 u = ctrl_u()
@@ -386,6 +397,9 @@ def simulate(controller, plant, h=cases.H_CANONICAL, t_end=cases.T_END, t0=0.0,
         exc.partial = _to_arrays(rows)
         exc.partial["h"] = h
         raise
+    finally:
+        if bar is not None:
+            bar.close()
     result = _to_arrays(rows)
     result.update(h=h, steps=n_steps, wall_time=time.perf_counter() - wall)
     if shadow is not None:
@@ -431,8 +445,10 @@ def error_norm_at_end(result):
 
 def run_case(law, case, controller="fmu", plant="fmu", h=cases.H_CANONICAL,
              t_end=cases.T_END, controller_overrides=None, plant_overrides=None,
-             controller_path=CONTROLLER_FMU, plant_path=PLANT_FMU, scheme="gauss-seidel"):
+             controller_path=CONTROLLER_FMU, plant_path=PLANT_FMU, scheme="gauss-seidel",
+             progress=None):
     """Build the components for (law, case), run, close them, return the result.
+    `progress`: a label for simulate's progress bar.
 
     A top-level function so that it can run in a worker process. If the run diverges the
     result holds the samples so far and "diverged_at" (the time of the refused step).
@@ -446,7 +462,7 @@ def run_case(law, case, controller="fmu", plant="fmu", h=cases.H_CANONICAL,
         try:
             try:
                 result = simulate(ctrl, pl, h=h, t_end=t_end, circle=cases.circle_from(csv),
-                                  scheme=scheme)
+                                  scheme=scheme, progress=progress)
                 result.update(diverged_at=None, diverged_because=None)
             except SimulationDiverged as exc:
                 result = exc.partial
@@ -518,7 +534,7 @@ def main(argv=None):
     ap.add_argument("--csv", help="write t, x1, x2, xd1, xd2, u1, u2 to this file")
     a = ap.parse_args(argv)
     r = run_case(a.law, a.case, controller=a.controller, plant=a.plant, h=a.h,
-                 t_end=a.t_end)
+                 t_end=a.t_end, progress=f"law {a.law} case {a.case}")
     if r["diverged_at"] is not None:
         print(f"diverged at t = {r['diverged_at']:.4f} s: {r['diverged_because']}")
         return 1

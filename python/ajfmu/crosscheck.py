@@ -117,7 +117,12 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=OUT_DIR)
     args = parser.parse_args(argv)
+    from tqdm import tqdm
+
+    # One unit per run of the FMUs: the closed loop, then each model's replay.
+    bar = tqdm(total=1 + len(INPUTS), desc="cross-check", unit="run")
     inputs = closed_loop_inputs()
+    bar.update()
     for model, rows in inputs.items():
         d = args.out / model
         d.mkdir(parents=True, exist_ok=True)
@@ -126,7 +131,9 @@ def main(argv=None):
         write_csv(d / f"{model}_ref.csv", outputs, ref)
         (d / f"{model}_ref.opt").write_text(
             f"StartTime, 0.0\nStopTime, {STOP_TIME}\nStepSize, {STEP}\nRelTol, 1e-09\n")
-        print(f"wrote {d}/{model}_{{in.csv,ref.csv,ref.opt}} ({len(rows)} rows)")
+        bar.update()
+        tqdm.write(f"wrote {d}/{model}_{{in.csv,ref.csv,ref.opt}} ({len(rows)} rows)")
+    bar.close()
 
 
 if __name__ == "__main__":

@@ -71,12 +71,14 @@ def main(argv=None):
     import argparse
 
     argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args(argv)
-    for law, case, h in (("42", 2, 1e-4), ("42", 2, 5e-4), ("42", 1, 1e-4), ("42", 1, 4e-4),
-                         ("proposed", 1, 1e-4)):
+    from tqdm import tqdm
+
+    runs = (("42", 2, 1e-4), ("42", 2, 5e-4), ("42", 1, 1e-4), ("42", 1, 4e-4),
+            ("proposed", 1, 1e-4))
+    for law, case, h in tqdm(runs, desc="online-twin", unit="run"):
         r = transient_bounds(law, case, h)
-        print(f"law {law} case {case} h = {h * 1e3:g} ms: min over the first 0.1 s with "
-              f"P = J: {r['J'] * 1e3:.3f} ms, with P = J_hat: {r['J_hat'] * 1e3:.3f} ms",
-              flush=True)
+        tqdm.write(f"law {law} case {case} h = {h * 1e3:g} ms: min over the first 0.1 s "
+                   f"with P = J: {r['J'] * 1e3:.3f} ms, with P = J_hat: {r['J_hat'] * 1e3:.3f} ms")
 
 
 if __name__ == "__main__":

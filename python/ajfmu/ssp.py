@@ -481,7 +481,12 @@ def main(argv=None):
         description="Runs target/ssp/PlanarArmTracking.ssp in libcosim (both cases, 20 s), "
                     "ecos and fmpy and prints the RMSE beside Table 1 (the numbers of "
                     "docs/ssp.md).").parse_args(argv)
-    print(f"{SSP.relative_to(REPO)} in libcosim, 20 s, h = {H} s, and in fmpy")
+    from tqdm import tqdm
+
+    # One unit per engine run: libcosim and ecos for each case (each beside our driver),
+    # then fmpy's simulate_ssp.
+    bar = tqdm(total=5, desc="ssp", unit="run")
+    tqdm.write(f"{SSP.relative_to(REPO)} in libcosim, 20 s, h = {H} s, and in fmpy")
     for case in (1, 2):
         values = parameter_set(SSP, case)
         wall = time.perf_counter()
@@ -493,7 +498,8 @@ def main(argv=None):
         dx = max_relative_difference(x[::10], ours["x"])
         du = max_relative_difference(u[1::10], ours["u"][:-1])
         how = "the SSD's default set" if case == 1 else "case2.ssv as initial values"
-        print(f"case {case} ({how}): libcosim RMSE x1 {r[0]:.5f} m, x2 {r[1]:.5f} m; "
+        bar.update()
+        tqdm.write(f"case {case} ({how}): libcosim RMSE x1 {r[0]:.5f} m, x2 {r[1]:.5f} m; "
               f"Table 1 (Gauss-Seidel) {ref[0]:.5f}, {ref[1]:.5f}: "
               f"{100 * (r[0] / ref[0] - 1):+.2f} %, {100 * (r[1] / ref[1] - 1):+.2f} %; "
               f"vs our Jacobi driver: x {dx:.1e}, u {du:.1e}; libcosim wall {wall:.1f} s")
@@ -505,7 +511,8 @@ def main(argv=None):
         r = rmse(t, x, values, every=1)
         ref = table1(f"proposed case {case}")
         ours = run_our_jacobi(SSP, case)
-        print(f"case {case}: ecos RMSE x1 {r[0]:.5f} m, x2 {r[1]:.5f} m: "
+        bar.update()
+        tqdm.write(f"case {case}: ecos RMSE x1 {r[0]:.5f} m, x2 {r[1]:.5f} m: "
               f"{100 * (r[0] / ref[0] - 1):+.2f} %, {100 * (r[1] / ref[1] - 1):+.2f} % from "
               f"Table 1; vs our Jacobi driver: x {max_relative_difference(x, ours['x']):.1e} "
               f"(t differs by up to {np.max(np.abs(t - ours['t'])):.1e} s); "
@@ -515,6 +522,8 @@ def main(argv=None):
     got = run_fmpy(SSP, 1, stop)
     wall = time.perf_counter() - wall
     d = max_relative_difference(got, fmpy_sequence(SSP, 1, stop))
+    bar.update()
+    bar.close()
     print(f"fmpy simulate_ssp, case 1, {stop} s: {1e3 * wall / len(got):.2f} ms per step; "
           f"vs its sequence through our wrappers: {d:.1e}")
 

@@ -109,7 +109,11 @@ def along_run_boundary(law, case, steps):
     return h_ok, b_ok, None
 
 
-def robust_gamma_k(law="22", case=2, multipliers=(1, 4, 8, 16, 32), t_end=4.0):
+# The multipliers of the robust setting's Γk that `ajfmu step-modes robust` runs.
+ROBUST_MULTIPLIERS = (1, 4, 8, 16, 32)
+
+
+def robust_gamma_k(law="22", case=2, multipliers=ROBUST_MULTIPLIERS, t_end=4.0):
     """The along-run bound of the study's robust setting (h = 1 ms, smooth start) at the
     paper's start pose with Γk multiplied by each of `multipliers`: [(multiplier, b)]."""
     from ajfmu import robust_settings as robustness
@@ -130,11 +134,14 @@ def main(argv=None):
         print("usage: ajfmu step-modes [robust [LAW CASE] | LAW CASE [H [T_END]]]\n\n"
               + __doc__.splitlines()[0])
         return
+    from tqdm import tqdm
+
     if argv[:1] == ["robust"]:
         law, case = (argv[1], int(argv[2])) if len(argv) > 2 else ("22", 2)
-        for m, b in robust_gamma_k(law, case):
-            print(f"robust setting, law ({law}) case {case}, Γk x {m}: along-run bound over "
-                  f"the first 4 s at h = 1 ms: {b * 1e3:.2f} ms")
+        for m in tqdm(ROBUST_MULTIPLIERS, desc="step-modes robust", unit="run"):
+            ((_, b),) = robust_gamma_k(law, case, (m,))
+            tqdm.write(f"robust setting, law ({law}) case {case}, Γk x {m}: along-run bound "
+                       f"over the first 4 s at h = 1 ms: {b * 1e3:.2f} ms")
         return
     runs = [(law, case) for law in ("proposed", "41", "42") for case in (1, 2)]
     h, t_end = 1e-4, 0.1
@@ -143,11 +150,11 @@ def main(argv=None):
         h = float(argv[2]) if len(argv) > 2 else h
         t_end = float(argv[3]) if len(argv) > 3 else t_end
     print(f"h = {h:g} s, first {t_end:g} s of each run")
-    for law, case in runs:
+    for law, case in tqdm(runs, desc="step-modes", unit="run"):
         bound, t, lam, w, w_max = min_velocity_step_bound(law, case, h, t_end)
-        print(f"law {law} case {case}: min 2Reλ/|λ|² = {bound * 1e3:.3f} ms at t = {t:.4f} s "
-              f"(λ = {np.round(lam, 0)}, θ̇ = {np.round(w, 1)} rad/s); max |θ̇| = {w_max:.0f} rad/s",
-              flush=True)
+        tqdm.write(f"law {law} case {case}: min 2Reλ/|λ|² = {bound * 1e3:.3f} ms at "
+                   f"t = {t:.4f} s (λ = {np.round(lam, 0)}, θ̇ = {np.round(w, 1)} rad/s); "
+                   f"max |θ̇| = {w_max:.0f} rad/s")
 
 
 if __name__ == "__main__":

@@ -146,7 +146,7 @@ def summaries(runs, driver, models, jobs, scheduler=None):
         return run_sweep(runs, scheduler, jobs)
     specs = [dict(law=r["law"], case=r["case"], h=r["h"], controller=models, plant=models,
                   controller_overrides=r.get("controller_overrides") or {}) for r in runs]
-    return [summary(r) for r in cosim.run_many(specs, jobs)]
+    return [summary(r) for r in cosim.run_many(specs, jobs, progress="studies")]
 
 
 def summary(result):

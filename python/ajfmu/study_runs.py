@@ -110,7 +110,7 @@ def run_study(runs, controller_fmu, plant_fmu, out_dir, jobs=2, use_sweep=True,
     if use_sweep:
         from ajfmu import sweep
 
-        sweep.sweep(spec_path, out, workers=jobs, runner=runner, progress=False,
+        sweep.sweep(spec_path, out, workers=jobs, runner=runner, progress=True,
                     log=lambda *a: None)
     else:
         assert Path(runner).is_file(), f"{runner} is missing: build it with scripts/build-fmus"

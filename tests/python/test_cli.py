@@ -1,8 +1,11 @@
 """The `ajfmu` command (python/ajfmu/cli.py, issue 16): every tool of the package is a
-subcommand with --help, the console script is installed, and the package has no import
-cycle (robustness, step_modes and gamma_k_probe imported each other)."""
+subcommand with --help, the console script is installed, the package has no import
+cycle (robustness, step_modes and gamma_k_probe imported each other), and a long run shows
+its progress."""
 import ast
+import os
 import subprocess
+import sys
 
 import pytest
 
@@ -81,3 +84,18 @@ def test_ajfmu_run_prints_the_rmse_of_a_short_loop(capsys):
     r = cosim.run_case("proposed", 1, controller="python", plant="python", t_end=0.05)
     e1, e2 = cosim.rmse(r)
     assert f"RMSE x1 {e1:.6f} m, x2 {e2:.6f} m" in printed, printed
+
+
+def test_a_long_run_shows_a_progress_bar_on_stderr():
+    """`ajfmu run` (here for 0.05 s with the Python models: 500 communication steps and the
+    sample at the end, 501 controller steps) draws a tqdm bar on stderr, to its end; stdout
+    holds only the result."""
+    env = {**os.environ, "PYTHONPATH": str(REPO / "python")}
+    r = subprocess.run([sys.executable, "-m", "ajfmu", "run", "proposed", "1", "--controller",
+                        "python", "--plant", "python", "--t-end", "0.05"],
+                       capture_output=True, text=True, env=env, cwd=REPO, timeout=120)
+    assert r.returncode == 0, r.stderr
+    last = r.stderr.replace("\r", "\n").strip().splitlines()[-1]
+    assert last.startswith("law proposed case 1: 100%") and "501/501" in last, r.stderr
+    assert r.stdout.startswith("law proposed, case 1,") and "RMSE x1" in r.stdout, r.stdout
+    assert "%|" not in r.stdout, r.stdout

@@ -4,13 +4,16 @@
 //! here they are modules, so that the win64 build links one test binary with the FMUs'
 //! profile (fat LTO, one codegen unit: std is built once for the DLLs and the tests)
 //! instead of one per suite. A suite added under tests/ that loads the FMUs
-//! (`mod common;` or `mod fresh;`) gets a line here; scripts/test-win64 fails, naming it,
-//! if one is missing.
+//! (`mod common;`, `mod fresh;`, or it names target/fmu*) gets a line here;
+//! scripts/test-win64 fails, naming it, if one is missing.
 //!
 //! Not built by `cargo test` (`test = false` in Cargo.toml: on linux64 the suites run
 //! as their own binaries); `cargo test --release --test win64` runs it on linux64 too.
 //! The no-allocation tests (tests/no_alloc*.rs) are not here: they link the models into
 //! the test binary and load no FMU binary (and each has its own global allocator).
+
+// Each suite includes tests/common as its own module: the same file several times here.
+#![allow(clippy::duplicate_mod)]
 
 #[path = "../conformance_arguments.rs"]
 mod conformance_arguments;

@@ -1,5 +1,9 @@
 //! Instantiate / set up / initialize / step / get-set-serialize FMU state / free, over
-//! and over, for both packaged FMUs (target/fmu/*.fmu, through the C ABI): the workload
+//! and over, for every packaged FMU (target/fmu/*.fmu, tests/common `fmus`, through the
+//! C ABI): CYCLES for each of the paper's controller and plant, CYCLES / 20 (at least 20)
+//! for NullController and each generated FMU (the same FMI layer, src/fmi2, with their
+//! own instantiate, resource and restore paths; the check's time grows little with the
+//! number of robots). The workload
 //! `scripts/leak-check` runs under valgrind to show that nothing leaks and no memory
 //! error happens. Every cycle also takes one of the less common paths (a refused call,
 //! a discarded step and fmi2Reset, an invalid parameter and the Error state, a refused
@@ -44,12 +48,8 @@ fn cycle(fmu: &'static Fmu, i: usize, steps: usize) -> u32 {
         refused += 1;
     }
     let inst = Instance::new(fmu, "leak", i.is_multiple_of(3));
-    if i.is_multiple_of(11) {
+    if let Some((vr, _, bad)) = fmu.invalid_parameter().filter(|_| i.is_multiple_of(11)) {
         // An invalid parameter: exit -> Error, then fmi2Reset.
-        let (vr, bad) = match fmu.which {
-            Which::Controller => (controller::vars().alpha.vr, -1.0),
-            Which::Plant => (plant::vars().max_substep.vr, 0.0),
-        };
         assert_eq!(inst.setup(0.0, None), OK);
         assert_eq!(inst.set_real(vr, bad), OK);
         assert_eq!(inst.enter(), OK);
@@ -80,12 +80,9 @@ fn cycle(fmu: &'static Fmu, i: usize, steps: usize) -> u32 {
       // A refused call (logged although loggingOn may be false).
     assert_eq!(inst.step(t + 1.0, h), ERROR);
     refused += 1;
-    if i.is_multiple_of(7) {
+    if i.is_multiple_of(7) && fmu.discards_non_finite_inputs() {
         // A discarded step, then fmi2Reset.
-        let vr = match fmu.which {
-            Which::Controller => controller::vars().theta.vr,
-            Which::Plant => plant::vars().u.vr,
-        };
+        let (vr, _) = fmu.probe_input();
         assert_eq!(inst.set_real(vr, f64::NAN), OK);
         assert_eq!(inst.step(t, h), DISCARD);
         assert_eq!(inst.reset(), OK);
@@ -103,11 +100,7 @@ fn cycle(fmu: &'static Fmu, i: usize, steps: usize) -> u32 {
 /// Calls every function with a freed component, a component of the other FMU and an FMU
 /// state of `inst` passed as a component; all refused. Returns the number of calls.
 fn stale_pointers(fmu: &'static Fmu, inst: &Instance) -> u32 {
-    let other = match fmu.which {
-        Which::Controller => plant_fmu(),
-        Which::Plant => controller_fmu(),
-    };
-    let foreign = Instance::new(other, "foreign", false);
+    let foreign = Instance::new(fmu.other(), "foreign", false);
     let mut state = inst.get_state();
     // Freed last: an allocation after it could reuse its address.
     let freed = Instance::new(fmu, "freed", true);
@@ -135,14 +128,23 @@ fn main() {
     let steps: usize = args.next().map_or(3, |a| a.parse().expect("STEPS"));
     let start = std::time::Instant::now();
     let mut refused = 0;
+    let mut total = 0;
     for fmu in fmus() {
-        for i in 0..cycles {
+        let n = if fmu.robot.is_none() && fmu.kind != Kind::Null {
+            cycles
+        } else {
+            (cycles / 20).max(20)
+        };
+        for i in 0..n {
             refused += cycle(fmu, i, steps);
         }
+        total += n;
     }
     println!(
-        "leak_cycles: {cycles} cycles x 2 FMUs ({steps} steps each, {refused} refused calls) \
-         in {:.1} s",
+        "leak_cycles: {total} cycles over {} FMUs ({cycles} for each paper controller and \
+         plant, {} for each other; {steps} steps each, {refused} refused calls) in {:.1} s",
+        fmus().len(),
+        (cycles / 20).max(20),
         start.elapsed().as_secs_f64()
     );
 }

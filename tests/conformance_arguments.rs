@@ -1,4 +1,4 @@
-//! Argument checks of both FMUs through the C ABI (FMI 2.0.5 §2.1, §4.2; checklist
+//! Argument checks of every FMU (tests/common `fmus`) through the C ABI (FMI 2.0.5 §2.1, §4.2; checklist
 //! items 4-7, 10-12, 15). Design decisions checked here (issue 4):
 //! - a refused call (bad argument, unknown value reference, non-settable variable, bad
 //!   communication point, h <= 0, a step past the stop time) returns fmi2Error, logs
@@ -15,6 +15,7 @@ mod common;
 use std::ffi::{c_char, CString};
 use std::ptr::{null, null_mut};
 
+use adaptive_jacobian_fmu::fmi2::variables::{BaseType, Causality};
 use common::*;
 use sys::{fmi2CallbackFunctions, fmi2Component, fmi2FMUstate};
 
@@ -30,7 +31,17 @@ fn instantiate(
     let cb = callbacks(&log);
     let functions: *const fmi2CallbackFunctions = if with_callbacks { &cb } else { null() };
     // SAFETY: strings are NULL or NUL-terminated; the callbacks NULL or valid.
-    let c = unsafe { (fmu.api.fmi2Instantiate)(name, kind, guid, null(), functions, 0, 0) };
+    let c = unsafe {
+        (fmu.api.fmi2Instantiate)(
+            name,
+            kind,
+            guid,
+            fmu.resource_location_ptr(),
+            functions,
+            0,
+            0,
+        )
+    };
     let messages = log.messages();
     if !c.is_null() {
         // SAFETY: just instantiated.
@@ -47,10 +58,7 @@ fn instantiate_refuses_bad_arguments_with_null() {
     let name = CString::new("args").unwrap();
     let wrong = CString::new("{00000000-0000-0000-0000-000000000000}").unwrap();
     for fmu in fmus() {
-        let other = match fmu.which {
-            Which::Controller => plant_fmu(),
-            Which::Plant => controller_fmu(),
-        };
+        let other = fmu.other();
         // The valid call works.
         let (c, m) = instantiate(fmu, name.as_ptr(), CO_SIMULATION, fmu.guid.as_ptr(), true);
         assert!(!c.is_null(), "{m:?}");
@@ -99,7 +107,15 @@ fn instantiate_refuses_bad_arguments_with_null() {
         for (guid, ok) in [(fmu.guid.as_ptr(), true), (wrong.as_ptr(), false)] {
             // SAFETY: valid arguments.
             let c = unsafe {
-                (fmu.api.fmi2Instantiate)(name.as_ptr(), CO_SIMULATION, guid, null(), &cb, 0, 1)
+                (fmu.api.fmi2Instantiate)(
+                    name.as_ptr(),
+                    CO_SIMULATION,
+                    guid,
+                    fmu.resource_location_ptr(),
+                    &cb,
+                    0,
+                    1,
+                )
             };
             assert_eq!(!c.is_null(), ok);
             // SAFETY: NULL or just instantiated; a refused call with no logger must not crash.
@@ -109,6 +125,54 @@ fn instantiate_refuses_bad_arguments_with_null() {
                 }
                 (fmu.api.fmi2FreeInstance)(c);
             }
+        }
+    }
+}
+
+/// A generated FMU reads its robot (robot.json, robot.urdf) from its resources/ folder at
+/// fmi2Instantiate (src/models/robot_resources.rs): without a fmuResourceLocation, or
+/// with one where those files are not, it returns NULL and logs why. The paper's FMUs
+/// have no resources and accept a NULL location (every other test here passes one).
+#[test]
+fn generated_fmus_refuse_to_instantiate_without_their_resources() {
+    let name = CString::new("res").unwrap();
+    let empty = tempfile::tempdir().unwrap();
+    let elsewhere = CString::new(adaptive_jacobian_fmu::fmi2::resources::file_uri(
+        empty.path(),
+    ))
+    .unwrap();
+    for fmu in fmus().iter().filter(|f| f.robot.is_some()) {
+        for (location, words) in [
+            (null(), ["resources", "fmuResourceLocation"]),
+            (elsewhere.as_ptr(), ["robot.json", ""]),
+        ] {
+            let log = LogSink::default();
+            let cb = callbacks(&log);
+            // SAFETY: valid arguments but the location.
+            let c = unsafe {
+                (fmu.api.fmi2Instantiate)(
+                    name.as_ptr(),
+                    CO_SIMULATION,
+                    fmu.guid.as_ptr(),
+                    location,
+                    &cb,
+                    0,
+                    0,
+                )
+            };
+            let m = log.messages();
+            assert!(
+                c.is_null(),
+                "{}: instantiated without its robot",
+                fmu.identifier
+            );
+            assert!(
+                m.iter().any(|m| m.status == ERROR
+                    && m.category == "logStatusError"
+                    && words.iter().all(|w| m.text.contains(w))),
+                "{}: no error naming {words:?}: {m:?}",
+                fmu.identifier
+            );
         }
     }
 }
@@ -144,11 +208,7 @@ fn null_component_is_an_error_for_every_function() {
 #[test]
 fn freed_and_foreign_components_are_errors_for_every_function() {
     for fmu in fmus() {
-        let other = match fmu.which {
-            Which::Controller => plant_fmu(),
-            Which::Plant => controller_fmu(),
-        };
-        let foreign = Instance::new(other, "foreign", false);
+        let foreign = Instance::new(fmu.other(), "foreign", false);
         let owner = stepped(fmu);
         let state = owner.get_state();
         // Freed last: a component allocated after it could get its address (and then be
@@ -407,10 +467,10 @@ fn unknown_value_references_are_errors_and_nothing_is_written() {
         let nr = real_count(fmu);
         let ni = integer_count(fmu);
         // An input, settable now; an Integer read back.
-        let input = match fmu.which {
-            Which::Controller => controller::vars().x_dot.vr,
-            Which::Plant => plant::vars().u.vr,
-        };
+        let input = fmu.vr(match fmu.kind {
+            Kind::Controller | Kind::Null => "x_dot[1]",
+            Kind::Plant => "u[1]",
+        });
         let input_value = inst.get_real(input);
         for bad in [nr, nr + 1, 1000, u32::MAX] {
             // Get: nothing written, not even for the valid reference before the bad one.
@@ -422,15 +482,18 @@ fn unknown_value_references_are_errors_and_nothing_is_written() {
             assert_refused(&inst, s, &["fmi2SetReal", &bad.to_string()], "unknown vr");
             assert_eq!(inst.get_real(input).to_bits(), input_value.to_bits());
         }
+        // A valid Integer before the bad one (NullController has none).
+        let valid: &[u32] = if ni > 0 { &[0] } else { &[] };
         for bad in [ni, ni + 5, u32::MAX] {
-            let (s, v) = inst.get_integers_status(&[0, bad]);
+            let vrs = [valid, &[bad]].concat();
+            let (s, v) = inst.get_integers_status(&vrs);
             assert_refused(
                 &inst,
                 s,
                 &["fmi2GetInteger", &bad.to_string()],
                 "unknown vr",
             );
-            assert_eq!(v, [i32::MIN, i32::MIN], "fmi2GetInteger wrote");
+            assert!(v.iter().all(|&x| x == i32::MIN), "fmi2GetInteger wrote");
             let s = inst.set_integers(&[bad], &[1]);
             assert_refused(
                 &inst,
@@ -477,85 +540,88 @@ fn unknown_value_references_are_errors_and_nothing_is_written() {
 #[test]
 fn variables_are_settable_only_as_the_standard_says() {
     for fmu in fmus() {
-        let (param, input, output, enum_vr, enum_items) = match fmu.which {
-            Which::Controller => (
-                controller::vars().alpha.vr,
-                controller::vars().x.vr,
-                controller::vars().u.vr,
-                controller::vars().law.vr,
-                3,
-            ),
-            Which::Plant => (
-                plant::vars().l1.vr,
-                plant::vars().u.vr,
-                plant::vars().x.vr,
-                plant::vars().kt_source.vr,
-                2,
-            ),
-        };
+        let input = fmu.vr(match fmu.kind {
+            Kind::Controller | Kind::Null => "x[1]",
+            Kind::Plant => "u[1]",
+        });
+        let output = fmu.vr(match fmu.kind {
+            Kind::Controller | Kind::Null => "u[1]",
+            Kind::Plant => "x[1]",
+        });
+        // NullController has no parameter: only the input and output checks apply.
+        let param = fmu.invalid_parameter().map(|(vr, _, _)| vr);
+        let enumeration = fmu
+            .variables
+            .iter()
+            .find(|v| v.causality == Causality::Parameter && v.items.is_some())
+            .map(|v| (v.vr, v.items.unwrap()));
+        assert_eq!(param.is_some(), enumeration.is_some(), "{}", fmu.identifier);
         let inst = Instance::new(fmu, "args", false);
         // instantiated: parameters yes (condition 1); inputs also, deliberately (fmpy's
         // simulate_fmu sets input start values here; docs/design.md); outputs no.
-        assert_eq!(inst.set_real(param, 0.3), OK);
+        if let Some(param) = param {
+            assert_eq!(inst.set_real(param, 0.3), OK);
+        }
         assert_eq!(inst.set_real(input, 0.1), OK);
         let s = inst.set_real(output, 0.1);
         assert_refused(&inst, s, &["fmi2SetReal", "calculated"], "an output");
         // An Enumeration takes one of its items only; all or nothing.
-        for bad in [0, -1, enum_items + 1, 7, i32::MIN, i32::MAX] {
-            let s = inst.set_integers(&[enum_vr], &[bad]);
-            assert_refused(
-                &inst,
-                s,
-                &["fmi2SetInteger", &bad.to_string()],
-                "not an item",
-            );
+        if let Some((enum_vr, enum_items)) = enumeration {
+            for bad in [0, -1, enum_items + 1, 7, i32::MIN, i32::MAX] {
+                let s = inst.set_integers(&[enum_vr], &[bad]);
+                assert_refused(
+                    &inst,
+                    s,
+                    &["fmi2SetInteger", &bad.to_string()],
+                    "not an item",
+                );
+            }
+            assert_eq!(inst.set_integers(&[enum_vr], &[enum_items]), OK);
+            assert_eq!(inst.set_integers(&[enum_vr], &[1]), OK);
+            let s = inst.set_integers(&[enum_vr, enum_vr], &[2, 7]);
+            assert_eq!(s, ERROR);
+            inst.clear_log();
         }
-        assert_eq!(inst.set_integers(&[enum_vr], &[enum_items]), OK);
-        assert_eq!(inst.set_integers(&[enum_vr], &[1]), OK);
-        let s = inst.set_integers(&[enum_vr, enum_vr], &[2, 7]);
-        assert_eq!(s, ERROR);
-        inst.clear_log();
         // initialization mode: parameters and inputs yes, outputs no.
         assert_eq!(inst.setup(0.0, None), OK);
         assert_eq!(inst.enter(), OK);
-        assert_eq!(
-            inst.get_integers(&[enum_vr]),
-            [1],
-            "the refused set wrote nothing"
-        );
-        assert_eq!(inst.get_real(param), 0.3);
-        assert_eq!(inst.set_real(param, 0.31), OK);
+        if let Some((enum_vr, _)) = enumeration {
+            assert_eq!(
+                inst.get_integers(&[enum_vr]),
+                [1],
+                "the refused set wrote nothing"
+            );
+        }
+        let start = param.map(|param| {
+            assert_eq!(inst.get_real(param), 0.3);
+            assert_eq!(inst.set_real(param, 0.31), OK);
+            fmu.real_scalar(param).start.expect("a start value")
+        });
         assert_eq!(inst.set_real(input, 0.0), OK);
         let s = inst.set_real(output, 0.1);
         assert_refused(&inst, s, &["fmi2SetReal", "calculated"], "an output");
         // Back to the start value before initializing.
-        let start = inst
-            .parameters()
-            .into_iter()
-            .find(|(_, vr, _)| *vr == param)
-            .unwrap()
-            .2;
-        assert_eq!(inst.set_real(param, start), OK);
+        if let (Some(param), Some(start)) = (param, start) {
+            assert_eq!(inst.set_real(param, start), OK);
+        }
         assert_eq!(inst.exit(), OK, "{:?}", inst.texts());
-        // stepComplete: inputs yes; every parameter is fixed but the controller's tunable
-        // step_check_KT (the online step-size check's KT, issue 9); outputs no.
+        // stepComplete: inputs yes; every parameter is fixed but the tunable ones (the
+        // paper controller's step_check_KT, the online step-size check's KT, issue 9);
+        // outputs no.
         let out_before = inst.get_real(output);
         assert_eq!(inst.set_real(input, 0.0), OK);
-        let tunable = match fmu.which {
-            Which::Controller => vec![
-                controller::vars().step_check_kt.vr,
-                controller::vars().step_check_kt.vr + 1,
-            ],
-            Which::Plant => vec![],
-        };
-        for (base, vr, _) in inst.parameters() {
-            if tunable.contains(&vr) {
-                assert_eq!(inst.set_real(vr, 1.0), OK, "tunable parameter {vr}");
+        for v in fmu
+            .variables
+            .iter()
+            .filter(|v| v.causality == Causality::Parameter)
+        {
+            if v.variability == "tunable" {
+                assert_eq!(inst.set_real(v.vr, 1.0), OK, "tunable parameter {}", v.name);
                 continue;
             }
-            let s = match base {
-                adaptive_jacobian_fmu::fmi2::variables::BaseType::Real => inst.set_real(vr, 1.0),
-                _ => inst.set_integers(&[vr], &[1]),
+            let s = match v.base {
+                BaseType::Real => inst.set_real(v.vr, 1.0),
+                _ => inst.set_integers(&[v.vr], &[1]),
             };
             assert_refused(
                 &inst,
@@ -564,7 +630,9 @@ fn variables_are_settable_only_as_the_standard_says() {
                 "a parameter",
             );
         }
-        assert_eq!(inst.get_real(param), start);
+        if let (Some(param), Some(start)) = (param, start) {
+            assert_eq!(inst.get_real(param), start);
+        }
         let s = inst.set_real(output, 0.1);
         assert_refused(&inst, s, &["fmi2SetReal", "calculated"], "an output");
         assert_eq!(inst.get_real(output).to_bits(), out_before.to_bits());
@@ -609,7 +677,21 @@ fn setup_experiment_checks_its_arguments() {
         assert_eq!(inst.exit(), OK);
         assert_eq!(inst.get_real_status(LAST_SUCCESSFUL_TIME), (OK, 2.0));
         // 0.5 s is far beyond the controller's step-size bound: fmi2Warning, done anyway.
-        assert!(matches!(inst.step(2.0, 0.5), OK | WARNING));
+        // A plant with gravity (Puma3Plant, UR5Plant, ...) held at u = 0 falls for 0.5 s
+        // past its max_joint_rate: fmi2Discard, the log saying it diverges.
+        assert_eq!(inst.set_debug_logging(true, &["logStatusDiscard"]), OK);
+        inst.clear_log();
+        let s = inst.step(2.0, 0.5);
+        let diverged = fmu.kind == Kind::Plant
+            && s == DISCARD
+            && inst.texts().iter().any(|t| t.contains("diverges"));
+        assert!(
+            matches!(s, OK | WARNING) || diverged,
+            "{}: {} {:?}",
+            fmu.identifier,
+            status_name(s),
+            inst.texts()
+        );
     }
 }
 
@@ -739,24 +821,24 @@ fn set_debug_logging_honours_categories() {
         assert_eq!(inst.exit(), OK);
         assert!(inst.messages().iter().all(|m| m.category != "logCalls"));
 
-        // logStatusDiscard: a discarded step is reported only when enabled.
-        let (in_vr, _) = match fmu.which {
-            Which::Controller => (controller::vars().theta.vr, 0),
-            Which::Plant => (plant::vars().u.vr, 0),
-        };
-        assert_eq!(inst.set_real(in_vr, f64::NAN), OK);
-        let state = inst.get_state();
-        assert_eq!(inst.step(0.0, 1e-3), DISCARD);
-        assert!(inst.messages().is_empty(), "discard logged while disabled");
-        assert_eq!(inst.set_state(state), OK);
-        assert_eq!(inst.set_debug_logging(true, &["logStatusDiscard"]), OK);
-        assert_eq!(inst.step(0.0, 1e-3), DISCARD);
-        let m = inst.messages();
-        assert!(
-            m.len() == 1 && m[0].category == "logStatusDiscard" && m[0].status == DISCARD,
-            "{m:?}"
-        );
-        inst.assert_log_well_formed();
+        // logStatusDiscard: a discarded step is reported only when enabled. (NullController
+        // never discards.)
+        if fmu.discards_non_finite_inputs() {
+            let (in_vr, _) = fmu.probe_input();
+            assert_eq!(inst.set_real(in_vr, f64::NAN), OK);
+            let state = inst.get_state();
+            assert_eq!(inst.step(0.0, 1e-3), DISCARD);
+            assert!(inst.messages().is_empty(), "discard logged while disabled");
+            assert_eq!(inst.set_state(state), OK);
+            assert_eq!(inst.set_debug_logging(true, &["logStatusDiscard"]), OK);
+            assert_eq!(inst.step(0.0, 1e-3), DISCARD);
+            let m = inst.messages();
+            assert!(
+                m.len() == 1 && m[0].category == "logStatusDiscard" && m[0].status == DISCARD,
+                "{m:?}"
+            );
+            inst.assert_log_well_formed();
+        }
 
         // nCategories = 0 switches every category, logCalls included (§2.1.5).
         let inst = Instance::new(fmu, "log", false);

@@ -1,7 +1,8 @@
 //! Many instances in one process, on several threads (checklist 8: no global or static
 //! mutable state; FMI 2.0.5 §2.1.5: instances are independent). 64 instances (32
-//! controller + plant pairs of the case 1 loop, each pair with its own alpha and
-//! circle radius) are created together and stepped on 8 threads, each thread taking its
+//! controller + plant loops, taken in turn from every pair of tests/common `pairs`: the
+//! paper's case 1 and each robot's; each loop with its own circle radius, and the paper's
+//! with its own alpha) are created together and stepped on 8 threads, each thread taking its
 //! pairs in turn step by step; every output at every step must be bit-identical to the
 //! same 32 runs done one after another.
 
@@ -16,9 +17,17 @@ const THREADS: usize = 8;
 const STEPS: usize = 2000;
 
 fn lp(i: usize) -> ClosedLoop {
-    let mut lp = ClosedLoop::new(&format!("pair{i}"), 2.0 + 0.05 * i as f64);
+    let pairs = pairs();
+    let (ctrl, plant) = pairs[i % pairs.len()];
+    let name = format!("pair{i}");
+    let mut lp = if ctrl.robot.is_none() {
+        ClosedLoop::new(&name, 2.0 + 0.05 * i as f64)
+    } else {
+        ClosedLoop::of(ctrl, plant, &name)
+    };
+    let radius = ctrl.scalar("circle_radius");
     lp.ctrl_parameters
-        .push((controller::vars().circle_radius.vr, 0.05 + 0.002 * i as f64));
+        .push((radius.vr, radius.start.unwrap() * (0.5 + 0.01 * i as f64)));
     lp
 }
 
@@ -97,10 +106,14 @@ fn instances_move_between_threads() {
         let moved: Vec<(ClosedLoop, Vec<Sample>)> = std::thread::scope(|scope| {
             let handles: Vec<_> = loops
                 .drain(..)
-                .map(|mut l| {
+                .enumerate()
+                .map(|(i, mut l)| {
                     scope.spawn(move || {
-                        // Churn: other instances come and go meanwhile.
-                        let scratch = Instance::new(controller_fmu(), "scratch", false);
+                        // Churn: other instances (of every FMU in turn) come and go
+                        // meanwhile.
+                        let fmus = fmus();
+                        let scratch =
+                            Instance::new(&fmus[(8 * round + i) % fmus.len()], "scratch", false);
                         scratch.initialize(0.0);
                         drop(scratch);
                         let samples = l.run(100);

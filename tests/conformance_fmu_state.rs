@@ -1,6 +1,7 @@
 //! fmi2Reset and the FMU state functions (FMI 2.0.5 §2.1.8, §2.1.6; checklist 13, 20)
-//! through the C ABI of the real packaged FMUs, on the paper's case 1 closed loop
-//! (controller + plant coupled in Rust, h = 1e-4):
+//! through the C ABI of the real packaged FMUs, on the closed loop of every controller
+//! and plant pair (tests/common `pairs`: the paper's case 1 and each robot's, coupled in
+//! Rust, h = 1e-4) and on every FMU alone (tests/common `fmus`):
 //! - fmi2Reset restores every start value; a reset instance (from stepComplete, error
 //!   and stepFailed) initializes and runs again bit for bit like a fresh one;
 //! - fmi2GetFMUstate / fmi2SetFMUstate rewind bit for bit; serialized states
@@ -20,8 +21,19 @@ use sys::fmi2FMUstate;
 
 const ALPHA: f64 = 3.2;
 
-fn reference(n: usize) -> Vec<Sample> {
-    let mut fresh = ClosedLoop::new("fresh", ALPHA);
+type Pair = (&'static Fmu, &'static Fmu);
+
+/// The loop of `pair`: the paper's with alpha = [`ALPHA`], a robot's at its defaults.
+fn closed_loop((ctrl, plant): Pair, name: &str) -> ClosedLoop {
+    if ctrl.robot.is_none() {
+        ClosedLoop::new(name, ALPHA)
+    } else {
+        ClosedLoop::of(ctrl, plant, name)
+    }
+}
+
+fn reference(pair: Pair, n: usize) -> Vec<Sample> {
+    let mut fresh = closed_loop(pair, "fresh");
     fresh.initialize();
     fresh.run(n)
 }
@@ -30,7 +42,7 @@ fn reference(n: usize) -> Vec<Sample> {
 /// bit for bit.
 fn assert_start_values(inst: &Instance) {
     for causality in [Causality::Parameter, Causality::Input] {
-        for (base, vr, start) in scalars(inst.fmu.variables, causality) {
+        for (base, vr, start) in inst.fmu.scalars(causality) {
             let value = match base {
                 BaseType::Real => inst.get_real(vr),
                 BaseType::Integer => inst.get_integers(&[vr])[0] as f64,
@@ -48,24 +60,38 @@ fn assert_start_values(inst: &Instance) {
 
 #[test]
 fn reset_restores_start_values_and_reruns_like_a_fresh_instance() {
+    for pair in pairs() {
+        reset_reruns(pair);
+    }
+}
+
+fn reset_reruns(pair: Pair) {
     let n = 1000;
-    let reference = reference(n);
-    let mut lp = ClosedLoop::new("reset", ALPHA);
+    let reference = reference(pair, n);
+    let mut lp = closed_loop(pair, "reset");
+    let (ctrl, plant) = pair;
+    let (nc, np) = (lp.ctrl_parameters.len(), lp.plant_parameters.len());
     // Some parameters away from their start values, on top of the loop's own
     // (max_substep = h differs from the plant's start value).
+    let radius = ctrl.scalar("circle_radius");
     lp.ctrl_parameters
-        .push((controller::vars().circle_radius.vr, 0.12));
-    lp.ctrl_parameters
-        .push((controller::vars().gamma_k.vr, 2.5));
-    lp.plant_parameters.push((plant::vars().l1.vr, 0.32));
+        .push((radius.vr, 0.9 * radius.start.unwrap()));
+    lp.ctrl_parameters.push((ctrl.vr("Gamma_k[1]"), 2.5));
+    if plant.robot.is_none() {
+        lp.plant_parameters.push((plant::vars().l1.vr, 0.32));
+    }
     lp.initialize();
     assert_eq!(
-        lp.ctrl.set_integers(&[controller::vars().law.vr], &[2]),
+        lp.ctrl.set_integers(&[ctrl.scalar("law").vr], &[2]),
         ERROR,
         "fixed after initialization"
     );
     let first = lp.run(n);
-    assert_ne!(first, reference, "the changed parameters matter");
+    assert_ne!(
+        first, reference,
+        "{}: the changed parameters matter",
+        ctrl.identifier
+    );
     for inst in [&lp.ctrl, &lp.plant] {
         assert_eq!(inst.reset(), OK);
         // Start values can be read from initialization mode on.
@@ -74,13 +100,14 @@ fn reset_restores_start_values_and_reruns_like_a_fresh_instance() {
         assert_start_values(inst);
         assert_eq!(inst.reset(), OK, "reset from initialization mode");
     }
-    lp.ctrl_parameters.truncate(1);
-    lp.plant_parameters.truncate(1);
+    lp.ctrl_parameters.truncate(nc);
+    lp.plant_parameters.truncate(np);
     lp.initialize();
     let again = lp.run(n);
     assert!(
         again == reference,
-        "reset + rerun differs from a fresh instance"
+        "{}: reset + rerun differs from a fresh instance",
+        ctrl.identifier
     );
     // And once more (reset from stepComplete straight into the next run).
     for inst in [&lp.ctrl, &lp.plant] {
@@ -92,15 +119,25 @@ fn reset_restores_start_values_and_reruns_like_a_fresh_instance() {
 
 #[test]
 fn reset_from_error_and_step_failed_reruns_like_a_fresh_instance() {
+    for pair in pairs() {
+        reset_from_error_reruns(pair);
+    }
+}
+
+fn reset_from_error_reruns(pair: Pair) {
     let n = 200;
-    let reference = reference(n);
+    let reference = reference(pair, n);
     // Error: a parameter that breaks a design rule, then fmi2ExitInitializationMode.
-    let ctrl = Instance::new(controller_fmu(), "err.controller", false);
-    let plant = Instance::new(plant_fmu(), "err.plant", false);
-    for (inst, vr, bad) in [
-        (&ctrl, controller::vars().alpha.vr, -1.0),
-        (&plant, plant::vars().max_substep.vr, 0.0),
-    ] {
+    let template = closed_loop(pair, "template");
+    let (ctrl_parameters, plant_parameters) = (
+        template.ctrl_parameters.clone(),
+        template.plant_parameters.clone(),
+    );
+    drop(template);
+    let ctrl = Instance::new(pair.0, "err.controller", false);
+    let plant = Instance::new(pair.1, "err.plant", false);
+    for inst in [&ctrl, &plant] {
+        let (vr, _, bad) = inst.fmu.invalid_parameter().unwrap();
         assert_eq!(inst.setup(0.0, None), OK);
         assert_eq!(inst.set_real(vr, bad), OK);
         assert_eq!(inst.enter(), OK);
@@ -112,7 +149,9 @@ fn reset_from_error_and_step_failed_reruns_like_a_fresh_instance() {
         );
         assert_eq!(inst.reset(), OK);
     }
-    let mut lp = ClosedLoop::with(ctrl, plant, ALPHA);
+    let mut lp = ClosedLoop::with(ctrl, plant);
+    lp.ctrl_parameters = ctrl_parameters;
+    lp.plant_parameters = plant_parameters;
     lp.initialize();
     assert!(
         lp.run(n) == reference,
@@ -121,8 +160,8 @@ fn reset_from_error_and_step_failed_reruns_like_a_fresh_instance() {
 
     // stepFailed: a NaN input, then fmi2DoStep -> fmi2Discard.
     for (inst, vr) in [
-        (&lp.ctrl, controller::vars().x.vr),
-        (&lp.plant, plant::vars().u.vr),
+        (&lp.ctrl, pair.0.vr("x[1]")),
+        (&lp.plant, pair.1.vr("u[1]")),
     ] {
         assert_eq!(inst.set_real(vr, f64::NAN), OK);
         assert_eq!(inst.step(lp.time(), lp.h), DISCARD);
@@ -143,13 +182,22 @@ fn capability_flags_promise_fmu_state() {
         let cs = &cs[..cs.find('>').unwrap()];
         assert_eq!(attribute(cs, "canGetAndSetFMUstate"), Some("true"), "{cs}");
         assert_eq!(attribute(cs, "canSerializeFMUstate"), Some("true"), "{cs}");
-        assert_eq!(attribute(cs, "modelIdentifier"), Some(fmu.identifier));
+        assert_eq!(
+            attribute(cs, "modelIdentifier"),
+            Some(fmu.identifier.as_str())
+        );
     }
 }
 
 #[test]
 fn fmu_state_rewinds_bit_for_bit() {
-    let mut lp = ClosedLoop::new("rewind", ALPHA);
+    for pair in pairs() {
+        rewinds(pair);
+    }
+}
+
+fn rewinds(pair: Pair) {
+    let mut lp = closed_loop(pair, "rewind");
     lp.initialize();
     lp.run(500);
     let mut sc = lp.ctrl.get_state();
@@ -188,7 +236,13 @@ fn fmu_state_rewinds_bit_for_bit() {
 
 #[test]
 fn serialized_fmu_state_continues_identically_here_and_in_a_fresh_instance() {
-    let mut lp = ClosedLoop::new("serialize", ALPHA);
+    for pair in pairs() {
+        continues(pair);
+    }
+}
+
+fn continues(pair: Pair) {
+    let mut lp = closed_loop(pair, "serialize");
     lp.initialize();
     lp.run(500);
     let mut sc = lp.ctrl.get_state();
@@ -216,7 +270,7 @@ fn serialized_fmu_state_continues_identically_here_and_in_a_fresh_instance() {
     );
 
     // Deserialized in fresh instances that were never initialized.
-    let mut fresh = ClosedLoop::new("fresh", ALPHA);
+    let mut fresh = closed_loop(pair, "fresh");
     let fc = fresh
         .ctrl
         .deserialize(&bc)
@@ -261,13 +315,19 @@ fn assert_refused(inst: &Instance, bytes: &[u8], what: &str) {
 
 #[test]
 fn broken_serialized_states_are_errors() {
-    let controller_bytes = serialized(controller_fmu());
-    let plant_bytes = serialized(plant_fmu());
     let mut rng = Rng::new(0x5eed_f0fa);
-    for (fmu, own, foreign) in [
-        (controller_fmu(), &controller_bytes, &plant_bytes),
-        (plant_fmu(), &plant_bytes, &controller_bytes),
-    ] {
+    for fmu in fmus() {
+        let own = &serialized(fmu);
+        let foreign = &serialized(fmu.other());
+        // Every truncation and flipped byte of the paper's FMUs' states; about 400 of
+        // each, evenly spaced, and fewer random mutations for the others (their states
+        // are longer and their deserialization is the same code, src/fmi2/instance):
+        // the suite's time grows little with the number of robots.
+        let (stride, mutations) = if fmu.robot.is_none() {
+            (1, 2000)
+        } else {
+            (own.len().div_ceil(400), 300)
+        };
         let inst = Instance::new(fmu, "broken", false);
         inst.initialize(0.0);
         assert_eq!(inst.step(0.0, 1e-4), OK);
@@ -277,11 +337,11 @@ fn broken_serialized_states_are_errors() {
         assert_eq!(inst.free_state(&mut s), OK);
 
         // Every truncation.
-        for len in 0..own.len() {
+        for len in (0..own.len()).step_by(stride) {
             assert_refused(&inst, &own[..len], &format!("a buffer truncated to {len}"));
         }
         // Every byte flipped (x ^ 0xff is never valid UTF-8 JSON).
-        for at in 0..own.len() {
+        for at in (0..own.len()).step_by(stride) {
             let mut b = own.clone();
             b[at] ^= 0xff;
             assert_refused(&inst, &b, &format!("byte {at} flipped"));
@@ -289,7 +349,7 @@ fn broken_serialized_states_are_errors() {
         // Random bytes replaced at random places: refused, or (if it still parses as a
         // state of this FMU) a state that can be set and stepped without crashing.
         let mut parsed = 0;
-        for _ in 0..2000 {
+        for _ in 0..mutations {
             let mut b = own.clone();
             for _ in 0..1 + rng.below(3) {
                 let at = rng.below(b.len() as u64) as usize;
@@ -311,7 +371,7 @@ fn broken_serialized_states_are_errors() {
             }
         }
         println!(
-            "{}: state of {} bytes; {parsed} of 2000 random mutations still parse",
+            "{}: state of {} bytes; {parsed} of {mutations} random mutations still parse",
             fmu.identifier,
             own.len()
         );
@@ -363,10 +423,7 @@ fn foreign_state_pointers_are_errors() {
     for fmu in fmus() {
         let a = Instance::new(fmu, "a", false);
         let b = Instance::new(fmu, "b", false);
-        let other = match fmu.which {
-            Which::Controller => Instance::new(plant_fmu(), "other", false),
-            Which::Plant => Instance::new(controller_fmu(), "other", false),
-        };
+        let other = Instance::new(fmu.other(), "other", false);
         a.initialize(0.0);
         b.initialize(0.0);
         let mut sa = a.get_state();

@@ -1,5 +1,5 @@
 //! The state machine of FMI 2.0.5 §4.2.4, table-driven, through the C ABI of the real
-//! packaged FMUs (controller and plant): every exported function is called, with valid
+//! packaged FMUs (every FMU scripts/build-fmus builds: tests/common `fmus`): every exported function is called, with valid
 //! arguments, in every state an instance of these FMUs can reach (instantiated,
 //! initializationMode, stepComplete, stepFailed, terminated, error), each pair on a
 //! freshly prepared instance, and the result is checked against the standard's table
@@ -101,28 +101,24 @@ fn allowed(row: &str, state: S) -> bool {
 /// Communication step used to prepare and probe.
 const H: f64 = 1e-4; // below the controller's step-size bound: steps return fmi2OK
 
-/// A Real input of the model and its start value.
-fn input(fmu: &Fmu) -> (u32, f64) {
-    match fmu.which {
-        Which::Controller => (controller::vars().theta.vr, std::f64::consts::FRAC_PI_2),
-        Which::Plant => (plant::vars().u.vr, 0.0),
-    }
+/// The states of the table an instance of `fmu` can be put in (NullController: no
+/// stepFailed and no Error, [`Fmu::invalid_parameter`], [`Fmu::discards_non_finite_inputs`]).
+fn states(fmu: &Fmu) -> Vec<S> {
+    STATES
+        .into_iter()
+        .filter(|s| match s {
+            S::StepFailed => fmu.discards_non_finite_inputs(),
+            S::Error => fmu.invalid_parameter().is_some(),
+            _ => true,
+        })
+        .collect()
 }
 
-/// A Real output of the model.
-fn output(fmu: &Fmu) -> u32 {
-    match fmu.which {
-        Which::Controller => controller::vars().u.vr,
-        Which::Plant => plant::vars().theta.vr,
-    }
-}
-
-/// A fixed Real parameter, its start value, and a value that breaks a design rule.
-fn parameter(fmu: &Fmu) -> (u32, f64, f64) {
-    match fmu.which {
-        Which::Controller => (controller::vars().alpha.vr, 3.2, -1.0),
-        Which::Plant => (plant::vars().max_substep.vr, 2.5e-5, 0.0),
-    }
+/// A Real that may be set in `instantiated` and its start value: the parameter of
+/// [`Fmu::invalid_parameter`], else (NullController) the probe input.
+fn settable(fmu: &Fmu) -> (u32, f64) {
+    fmu.invalid_parameter()
+        .map_or(fmu.probe_input(), |(vr, start, _)| (vr, start))
 }
 
 /// An instance in a given state, with one FMU state taken in it (the valid FMU state
@@ -137,8 +133,7 @@ struct Prepared {
 fn prepare(fmu: &'static Fmu, state: S) -> Prepared {
     let inst = Instance::new(fmu, "table", false);
     let mut time = 0.0;
-    let (in_vr, _) = input(fmu);
-    let (p_vr, _, bad) = parameter(fmu);
+    let (in_vr, _) = fmu.probe_input();
     match state {
         S::Instantiated => {}
         S::InitializationMode => {
@@ -161,6 +156,7 @@ fn prepare(fmu: &'static Fmu, state: S) -> Prepared {
             }
         }
         S::Error => {
+            let (p_vr, _, bad) = fmu.invalid_parameter().expect("a parameter with a rule");
             assert_eq!(inst.setup(0.0, None), OK);
             assert_eq!(inst.set_real(p_vr, bad), OK);
             assert_eq!(inst.enter(), OK);
@@ -182,8 +178,8 @@ fn prepare(fmu: &'static Fmu, state: S) -> Prepared {
 /// nothing) or harmless, and finally by fmi2Terminate (destructive: the instance is
 /// not used afterwards).
 fn probe(inst: &Instance) -> S {
-    let (in_vr, in_start) = input(inst.fmu);
-    let get = inst.get_reals_status(&[output(inst.fmu)]).0 == OK;
+    let (in_vr, in_start) = inst.fmu.probe_input();
+    let get = inst.get_reals_status(&[inst.fmu.probe_output()]).0 == OK;
     let status = inst.get_real_status(LAST_SUCCESSFUL_TIME).0 == OK;
     let set = inst.set_real(in_vr, in_start) == OK;
     let terminate = inst.terminate() == OK;
@@ -224,9 +220,11 @@ fn call(p: &mut Prepared, function: &str, state: S) -> u32 {
     let api = inst.api();
     let c = inst.c;
     let fmu = inst.fmu;
-    let (in_vr, in_start) = input(fmu);
-    let out_vr = output(fmu);
-    let (p_vr, p_start, _) = parameter(fmu);
+    let (in_vr, in_start) = fmu.probe_input();
+    let out_vr = fmu.probe_output();
+    let (p_vr, p_start) = settable(fmu);
+    // Integer vr 0 is a choice with item 1 in every FMU that has Integers.
+    let n_int = (integer_count(fmu) > 0) as usize;
     let mut real = [0.0f64; 1];
     let mut int = [0i32; 1];
     let mut string: [*const c_char; 1] = [std::ptr::null()];
@@ -266,7 +264,8 @@ fn call(p: &mut Prepared, function: &str, state: S) -> u32 {
             "fmi2GetReal" => (api.fmi2GetReal)(c, &out_vr, 1, real.as_mut_ptr()),
             // No Integer outputs: the first Enumeration parameter (gets are allowed under
             // any numbered condition).
-            "fmi2GetInteger" => (api.fmi2GetInteger)(c, &0, 1, int.as_mut_ptr()),
+            // NullController has no Integer: nvr = 0 is its valid call.
+            "fmi2GetInteger" => (api.fmi2GetInteger)(c, &0, n_int, int.as_mut_ptr()),
             // No Boolean or String variables: nvr = 0 is the valid call.
             "fmi2GetBoolean" => (api.fmi2GetBoolean)(c, &0, 0, int.as_mut_ptr()),
             "fmi2GetString" => (api.fmi2GetString)(c, &0, 0, string.as_mut_ptr()),
@@ -279,7 +278,7 @@ fn call(p: &mut Prepared, function: &str, state: S) -> u32 {
             // in stepComplete (6) no Integer is an input or tunable: nvr = 0.
             "fmi2SetInteger" => match state {
                 S::StepComplete => (api.fmi2SetInteger)(c, &0, 0, &1),
-                _ => inst.set_integers(&[0], &[1]),
+                _ => (api.fmi2SetInteger)(c, &0, n_int, &1),
             },
             "fmi2SetBoolean" => (api.fmi2SetBoolean)(c, &0, 0, &1),
             "fmi2SetString" => (api.fmi2SetString)(c, &0, 0, string.as_ptr()),
@@ -517,9 +516,12 @@ fn table_covers_every_exported_function() {
 fn every_function_in_every_state_follows_the_standards_table() {
     let mut pairs = 0;
     let mut failures = Vec::new();
+    let mut per_fmu = Vec::new();
     for fmu in fmus() {
+        let states = states(fmu);
+        per_fmu.push(format!("{} {}", fmu.identifier, states.len()));
         for &(function, row) in TABLE {
-            for state in STATES {
+            for &state in &states {
                 pairs += 1;
                 if let Err(e) = check_pair(fmu, function, state, row) {
                     failures.push(e);
@@ -528,9 +530,10 @@ fn every_function_in_every_state_follows_the_standards_table() {
         }
     }
     println!(
-        "covered {pairs} (function, state) pairs ({} functions x {} states x 2 FMUs)",
+        "covered {pairs} (function, state) pairs ({} functions x the states of {} FMUs: {})",
         TABLE.len(),
-        STATES.len()
+        fmus().len(),
+        per_fmu.join(", ")
     );
     assert!(
         failures.is_empty(),
@@ -538,7 +541,12 @@ fn every_function_in_every_state_follows_the_standards_table() {
         failures.len(),
         failures.join("\n")
     );
-    assert_eq!(pairs, 396, "the README quotes this count");
+    // 6 states for every FMU but NullController's 4 (see `states`).
+    assert_eq!(
+        pairs,
+        TABLE.len() * (6 * (fmus().len() - 1) + 4),
+        "the README quotes this count"
+    );
 }
 
 /// The probe itself tells the prepared states apart (else the table test would prove
@@ -546,7 +554,7 @@ fn every_function_in_every_state_follows_the_standards_table() {
 #[test]
 fn probe_recognises_every_prepared_state() {
     for fmu in fmus() {
-        for state in STATES {
+        for state in states(fmu) {
             let p = prepare(fmu, state);
             assert_eq!(probe(&p.inst), state, "{}", fmu.identifier);
         }
@@ -561,7 +569,7 @@ fn probe_recognises_every_prepared_state() {
 #[test]
 fn status_after_discard() {
     let h = 1e-4;
-    for fmu in fmus() {
+    for fmu in fmus().iter().filter(|f| f.discards_non_finite_inputs()) {
         let inst = Instance::new(fmu, "discard", true);
         inst.initialize(0.0);
         let mut t = 0.0;
@@ -570,7 +578,7 @@ fn status_after_discard() {
             t += h;
         }
         let good = inst.get_state();
-        let (in_vr, _) = input(fmu);
+        let (in_vr, _) = fmu.probe_input();
         for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
             assert_eq!(inst.set_state(good), OK);
             let outputs = inst.get_range(0, real_count(fmu));
@@ -602,42 +610,46 @@ fn status_after_discard() {
         inst.assert_log_well_formed();
     }
 
-    // The plant driven with 1e9 A diverges: Discard, Terminated = true, a log line.
-    let plant = Instance::new(plant_fmu(), "diverge", true);
-    plant.initialize(0.0);
-    assert_eq!(plant.step(0.0, h), OK);
-    assert_eq!(
-        plant.set_reals(&[plant::vars().u.vr, plant::vars().u.vr + 1], &[1e9, -1e9]),
-        OK
-    );
-    plant.clear_log();
-    assert_eq!(plant.step(h, h), DISCARD);
-    assert_eq!(plant.get_real_status(LAST_SUCCESSFUL_TIME), (OK, h));
-    assert_eq!(plant.get_boolean_status(TERMINATED), (OK, 1));
-    let m = plant.messages();
-    assert!(
-        m.iter().any(|m| m.status == DISCARD
-            && m.category == "logStatusDiscard"
-            && m.text.contains("diverges")),
-        "{m:?}"
-    );
-    // GetStatus (fmi2DoStepStatus) has nothing to say: fmi2Discard, no crash.
-    let mut s = 0;
-    // SAFETY: our component, a writable status.
-    assert_eq!(
-        unsafe { (plant.api().fmi2GetStatus)(plant.c, DO_STEP_STATUS, &mut s) },
-        DISCARD
-    );
-    assert_eq!(plant.terminate(), OK);
-    assert_eq!(plant.get_real_status(LAST_SUCCESSFUL_TIME), (OK, h));
-    plant.assert_log_well_formed();
+    for plant_fmu in fmus().iter().filter(|f| f.kind == Kind::Plant) {
+        let id = &plant_fmu.identifier;
+        // The plant driven with 1e9 A diverges: Discard, Terminated = true, a log line.
+        let plant = Instance::new(plant_fmu, "diverge", true);
+        plant.initialize(0.0);
+        assert_eq!(plant.step(0.0, h), OK);
+        let u = plant_fmu.vrs("u");
+        let huge: Vec<f64> = (0..u.len())
+            .map(|i| if i % 2 == 0 { 1e9 } else { -1e9 })
+            .collect();
+        assert_eq!(plant.set_reals(&u, &huge), OK);
+        plant.clear_log();
+        assert_eq!(plant.step(h, h), DISCARD, "{id}");
+        assert_eq!(plant.get_real_status(LAST_SUCCESSFUL_TIME), (OK, h), "{id}");
+        assert_eq!(plant.get_boolean_status(TERMINATED), (OK, 1), "{id}");
+        let m = plant.messages();
+        assert!(
+            m.iter().any(|m| m.status == DISCARD
+                && m.category == "logStatusDiscard"
+                && m.text.contains("diverges")),
+            "{id}: {m:?}"
+        );
+        // GetStatus (fmi2DoStepStatus) has nothing to say: fmi2Discard, no crash.
+        let mut s = 0;
+        // SAFETY: our component, a writable status.
+        assert_eq!(
+            unsafe { (plant.api().fmi2GetStatus)(plant.c, DO_STEP_STATUS, &mut s) },
+            DISCARD
+        );
+        assert_eq!(plant.terminate(), OK);
+        assert_eq!(plant.get_real_status(LAST_SUCCESSFUL_TIME), (OK, h));
+        plant.assert_log_well_formed();
 
-    // A step needing more sub-steps than the plant allows: Discard, may go on.
-    let plant = Instance::new(plant_fmu(), "huge", false);
-    plant.initialize(0.0);
-    assert_eq!(plant.step(0.0, 1e3), DISCARD);
-    assert_eq!(plant.get_real_status(LAST_SUCCESSFUL_TIME), (OK, 0.0));
-    assert_eq!(plant.get_boolean_status(TERMINATED), (OK, 0));
+        // A step needing more sub-steps than the plant allows: Discard, may go on.
+        let plant = Instance::new(plant_fmu, "huge", false);
+        plant.initialize(0.0);
+        assert_eq!(plant.step(0.0, 1e3), DISCARD, "{id}");
+        assert_eq!(plant.get_real_status(LAST_SUCCESSFUL_TIME), (OK, 0.0));
+        assert_eq!(plant.get_boolean_status(TERMINATED), (OK, 0));
+    }
 }
 
 /// [`probe`] without destroying the instance: on a copy made through the FMU state.

@@ -1,5 +1,5 @@
-//! Property test: random call sequences with random arguments through the C ABI of both
-//! real FMUs, bounded by wall time (FUZZ_SECONDS, default 45; FUZZ_SEED to replay a
+//! Property test: random call sequences with random arguments through the C ABI of every
+//! real FMU (tests/common `fmus`, taken in turn, sequence by sequence), bounded by wall time (FUZZ_SECONDS, default 45; FUZZ_SEED to replay a
 //! run: the sequences are a function of the seed alone, only how many run depends on
 //! the time). The properties:
 //! - nothing crashes (a crash aborts the test binary; the seed is printed first,
@@ -97,11 +97,7 @@ fn mix(mut z: u64) -> u64 {
 
 impl World {
     fn new(fmu: &'static Fmu, seed: u64) -> World {
-        let other = match fmu.which {
-            Which::Controller => plant_fmu(),
-            Which::Plant => controller_fmu(),
-        };
-        let foreign = Instance::new(other, "foreign", false);
+        let foreign = Instance::new(fmu.other(), "foreign", false);
         foreign.initialize(0.0);
         let fs = foreign.get_state();
         let fb = foreign.serialize(fs);
@@ -308,18 +304,20 @@ impl World {
             &no_logger as *const _,
             null(),
         ]);
+        // A generated FMU needs its resources (tests/common `Fmu::resource_location`):
+        // mostly given, sometimes NULL (refused).
+        let location = *self.rng.pick(&[
+            self.fmu.resource_location_ptr(),
+            self.fmu.resource_location_ptr(),
+            self.fmu.resource_location_ptr(),
+            null(),
+        ]);
         let visible = self.rng.below(3) as i32;
         let logging = self.rng.below(3) as i32 - 1;
         // SAFETY: strings NULL or NUL-terminated, callbacks NULL or valid.
         let c = unsafe {
             (self.fmu.api.fmi2Instantiate)(
-                name_ptr,
-                kind,
-                guid,
-                null(),
-                functions,
-                visible,
-                logging,
+                name_ptr, kind, guid, location, functions, visible, logging,
             )
         };
         self.calls += 1;
@@ -785,7 +783,7 @@ fn random_call_sequences_never_crash() {
     let mut calls = 0u64;
     let mut stats: BTreeMap<(&'static str, u32), u64> = BTreeMap::new();
     while start.elapsed() < budget {
-        let fmu = fmus[(sequences % 2) as usize];
+        let fmu = &fmus[(sequences % fmus.len() as u64) as usize];
         let sequence_seed = mix(seed.wrapping_add(sequences));
         let mut world = World::new(fmu, sequence_seed);
         for _ in 0..OPS_PER_SEQUENCE {
@@ -828,5 +826,9 @@ fn random_call_sequences_never_crash() {
         "fuzz: {sequences} sequences, {calls} calls in {:.1} s, no crash",
         start.elapsed().as_secs_f64()
     );
-    assert!(sequences >= 2, "both FMUs were fuzzed");
+    assert!(
+        sequences >= fmus.len() as u64,
+        "every FMU was fuzzed ({sequences} sequences for {} FMUs)",
+        fmus.len()
+    );
 }

@@ -9,7 +9,7 @@
 //! Also included by `examples/leak_cycles.rs` (`#[path]`), which `scripts/leak-check`
 //! runs under valgrind.
 
-#![allow(dead_code, non_snake_case, clippy::missing_safety_doc)]
+#![allow(dead_code, unused_imports, non_snake_case, clippy::missing_safety_doc)]
 
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::io::Read;
@@ -20,7 +20,7 @@ use std::sync::{Mutex, OnceLock};
 pub mod fresh;
 
 pub use adaptive_jacobian_fmu::fmi2::abi::sys;
-use adaptive_jacobian_fmu::fmi2::variables::{BaseType, Causality, VarSpec};
+use adaptive_jacobian_fmu::fmi2::variables::{BaseType, Causality};
 pub use adaptive_jacobian_fmu::models::controller::{self, Controller};
 pub use adaptive_jacobian_fmu::models::plant::{self, Plant};
 use libloading::Library;
@@ -132,23 +132,126 @@ api! {
     fmi2GetStringStatus: fmi2GetStringStatusTYPE,
 }
 
-/// Which of the project's FMUs.
+/// What an FMU is, for the suites: what it is for decides which of its variables the
+/// suites use as "an input", "an output" and "a parameter with a design rule".
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Which {
+pub enum Kind {
+    /// A controller (the paper's, or one generated from a URDF): inputs theta..., output u.
     Controller,
+    /// A plant: input u, outputs theta, theta_dot, x, x_dot, tau.
     Plant,
+    /// NullController: the controller's interface, no parameters, u = 0 whatever the
+    /// inputs (the floor of the step benchmark). It checks nothing, so it never fails a
+    /// step and never reaches the Error state (see [`Fmu::invalid_parameter`]).
+    Null,
+}
+
+/// One `<ScalarVariable>` of a packaged `modelDescription.xml`.
+#[derive(Clone, Debug)]
+pub struct Scalar {
+    pub name: String,
+    pub vr: u32,
+    pub base: BaseType,
+    pub causality: Causality,
+    /// The `start` attribute, if any (an Enumeration's as its integer value).
+    pub start: Option<f64>,
+    /// The `variability` attribute ("continuous" if absent, as the standard says).
+    pub variability: String,
+    /// The number n of items of a choice (an Enumeration, or an Integer of min 1 and
+    /// max n): its valid values are 1..=n; None otherwise.
+    pub items: Option<i32>,
+}
+
+/// The scalars of a model description (panics with a message if it is not well formed).
+pub fn parse_scalars(model_description: &str) -> Vec<Scalar> {
+    let doc = roxmltree::Document::parse(model_description).expect("well-formed XML");
+    let mut out = Vec::new();
+    for v in doc
+        .descendants()
+        .filter(|n| n.has_tag_name("ScalarVariable"))
+    {
+        let name = v.attribute("name").expect("name").to_string();
+        let vr = v
+            .attribute("valueReference")
+            .and_then(|s| s.parse().ok())
+            .expect("valueReference");
+        let causality = match v.attribute("causality").unwrap_or("local") {
+            "input" => Causality::Input,
+            "output" => Causality::Output,
+            "parameter" => Causality::Parameter,
+            "local" => Causality::Local,
+            other => panic!("{name}: causality {other} is not used by the project's FMUs"),
+        };
+        let ty = v
+            .children()
+            .find(|n| n.is_element())
+            .expect("a type element");
+        let base = match ty.tag_name().name() {
+            "Real" => BaseType::Real,
+            "Integer" | "Enumeration" => BaseType::Integer,
+            "Boolean" => BaseType::Boolean,
+            other => panic!("{name}: type {other} is not used by the project's FMUs"),
+        };
+        // The project declares its choices (law, kt_source, ...) as Integers with
+        // min = 1 and max = the number of items (src/fmi2/variables.rs `Choice`).
+        let items = match ty.tag_name().name() {
+            "Enumeration" => {
+                let declared = ty.attribute("declaredType").expect("declaredType");
+                Some(
+                    doc.descendants()
+                        .find(|n| {
+                            n.has_tag_name("SimpleType") && n.attribute("name") == Some(declared)
+                        })
+                        .unwrap_or_else(|| panic!("{name}: no SimpleType {declared}"))
+                        .descendants()
+                        .filter(|n| n.has_tag_name("Item"))
+                        .count() as i32,
+                )
+            }
+            "Integer" if ty.attribute("min") == Some("1") => {
+                ty.attribute("max").and_then(|m| m.parse().ok())
+            }
+            _ => None,
+        };
+        let variability = v
+            .attribute("variability")
+            .unwrap_or("continuous")
+            .to_string();
+        let start = ty.attribute("start").map(|s| match s {
+            "true" => 1.0,
+            "false" => 0.0,
+            _ => s.parse().unwrap_or_else(|_| panic!("{name}: start {s:?}")),
+        });
+        out.push(Scalar {
+            name,
+            vr,
+            base,
+            causality,
+            start,
+            variability,
+            items,
+        });
+    }
+    out
 }
 
 /// One packaged FMU, unpacked and loaded (once per process).
 pub struct Fmu {
-    pub which: Which,
-    pub identifier: &'static str,
+    pub kind: Kind,
+    /// The robot of robots/robots.txt it was generated from; None for the paper's FMUs.
+    pub robot: Option<String>,
+    pub identifier: String,
     /// The `guid` attribute of the packaged `modelDescription.xml`.
     pub guid: CString,
     pub model_description: String,
     pub api: Api,
-    /// The variable table of the model (what `modelDescription.xml` was generated from).
-    pub variables: &'static [VarSpec],
+    /// Every scalar of the packaged `modelDescription.xml`, in document order.
+    pub variables: Vec<Scalar>,
+    /// The fmuResourceLocation the harness passes to fmi2Instantiate: NULL for the paper's
+    /// FMUs (they have no `resources/`), the `file://` URI of the unpacked `resources/`
+    /// for a generated FMU, which reads its robot (robot.json, robot.urdf) from there at
+    /// fmi2Instantiate (src/models/robot_resources.rs) and refuses to instantiate without.
+    pub resource_location: Option<CString>,
     _lib: Library,
     _dir: tempfile::TempDir,
 }
@@ -181,6 +284,8 @@ pub struct Loaded {
     pub model_description: String,
     /// `file://` URI of the unpacked `resources/` folder (for fmuResourceLocation).
     pub resources: CString,
+    /// Whether the archive has a `resources/` folder.
+    pub has_resources: bool,
     /// Name and value reference of every `<ScalarVariable>`, in document order.
     pub scalars: Vec<(String, u32)>,
     pub api: Api,
@@ -247,12 +352,14 @@ pub fn load_archive(path: &Path) -> Loaded {
         .unwrap_or_else(|e| panic!("dlopen of {}: {e}", binary.display()));
     // SAFETY: it is an FMI 2.0 FMU.
     let api = unsafe { Api::load(&lib) };
+    let has_resources = dir.path().join("resources").is_dir();
     let resources = adaptive_jacobian_fmu::fmi2::resources::file_uri(&dir.path().join("resources"));
     Loaded {
         identifier,
         guid: CString::new(guid).unwrap(),
         model_description,
         resources: CString::new(resources).unwrap(),
+        has_resources,
         scalars,
         api,
         lib,
@@ -260,52 +367,217 @@ pub fn load_archive(path: &Path) -> Loaded {
     }
 }
 
-fn load(which: Which) -> Fmu {
-    let (identifier, variables) = match which {
-        Which::Controller => (
-            Controller::MODEL_IDENTIFIER,
-            &Controller::interface().variables,
+/// The name and kind of every FMU `scripts/build-fmus` builds, and the robot of
+/// robots/robots.txt each generated one comes from: the three paper FMUs, then
+/// `<name>Controller` and `<name>Plant` for each robot, in the file's order.
+pub fn catalogue() -> Vec<(String, Kind, Option<String>)> {
+    let mut out = vec![
+        (
+            Controller::MODEL_IDENTIFIER.to_string(),
+            Kind::Controller,
+            None,
         ),
-        Which::Plant => (Plant::MODEL_IDENTIFIER, &Plant::interface().variables),
-    };
+        (Plant::MODEL_IDENTIFIER.to_string(), Kind::Plant, None),
+        ("NullController".to_string(), Kind::Null, None),
+    ];
+    for robot in robot_names() {
+        out.push((
+            format!("{robot}Controller"),
+            Kind::Controller,
+            Some(robot.clone()),
+        ));
+        out.push((format!("{robot}Plant"), Kind::Plant, Some(robot)));
+    }
+    out
+}
+
+/// The robots of robots/robots.txt (its first column; the format is in its header).
+pub fn robot_names() -> Vec<String> {
+    let path = repo_root().join("robots/robots.txt");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    text.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .map(|l| l.split_whitespace().next().unwrap().to_string())
+        .collect()
+}
+
+fn load(identifier: &str, kind: Kind, robot: Option<String>) -> Fmu {
     let path = repo_root()
         .join("target/fmu")
         .join(format!("{identifier}.fmu"));
     let loaded = load_archive(&path);
     assert_eq!(loaded.identifier, identifier, "{}", path.display());
+    // The harness relies on this: the paper's FMUs have no resources, generated ones do.
+    assert_eq!(
+        loaded.has_resources,
+        robot.is_some(),
+        "{identifier}: resources/ folder"
+    );
+    let variables = parse_scalars(&loaded.model_description);
     Fmu {
-        which,
-        identifier,
+        kind,
+        robot,
+        identifier: loaded.identifier,
         guid: loaded.guid,
+        resource_location: loaded.has_resources.then_some(loaded.resources),
+        variables,
         model_description: loaded.model_description,
         api: loaded.api,
-        variables,
         _lib: loaded.lib,
         _dir: loaded.dir,
     }
 }
 
-/// The controller FMU, loaded once per process.
+/// Every FMU of [`catalogue`], loaded once per process (a missing one fails the load,
+/// naming it).
+pub fn fmus() -> &'static [Fmu] {
+    static FMUS: OnceLock<Vec<Fmu>> = OnceLock::new();
+    FMUS.get_or_init(|| {
+        catalogue()
+            .into_iter()
+            .map(|(id, kind, robot)| load(&id, kind, robot))
+            .collect()
+    })
+}
+
+/// The FMU whose modelIdentifier is `identifier`.
+pub fn fmu_named(identifier: &str) -> &'static Fmu {
+    fmus()
+        .iter()
+        .find(|f| f.identifier == identifier)
+        .unwrap_or_else(|| panic!("{identifier} is not an FMU scripts/build-fmus builds"))
+}
+
+/// The paper's controller FMU.
 pub fn controller_fmu() -> &'static Fmu {
-    static FMU: OnceLock<Fmu> = OnceLock::new();
-    FMU.get_or_init(|| load(Which::Controller))
+    fmu_named(Controller::MODEL_IDENTIFIER)
 }
 
-/// The plant FMU, loaded once per process.
+/// The paper's plant FMU.
 pub fn plant_fmu() -> &'static Fmu {
-    static FMU: OnceLock<Fmu> = OnceLock::new();
-    FMU.get_or_init(|| load(Which::Plant))
+    fmu_named(Plant::MODEL_IDENTIFIER)
 }
 
-/// Both FMUs.
-pub fn fmus() -> [&'static Fmu; 2] {
-    [controller_fmu(), plant_fmu()]
+/// The controller and plant pairs that close a loop: the paper's, then each robot's.
+pub fn pairs() -> Vec<(&'static Fmu, &'static Fmu)> {
+    let mut out = vec![(controller_fmu(), plant_fmu())];
+    for robot in robot_names() {
+        out.push((
+            fmu_named(&format!("{robot}Controller")),
+            fmu_named(&format!("{robot}Plant")),
+        ));
+    }
+    out
 }
 
-pub fn fmu(which: Which) -> &'static Fmu {
-    match which {
-        Which::Controller => controller_fmu(),
-        Which::Plant => plant_fmu(),
+impl Fmu {
+    /// The value reference of the scalar `name` (e.g. "theta[1]", "alpha").
+    pub fn vr(&self, name: &str) -> u32 {
+        self.scalar(name).vr
+    }
+
+    pub fn scalar(&self, name: &str) -> &Scalar {
+        self.variables
+            .iter()
+            .find(|v| v.name == name)
+            .unwrap_or_else(|| panic!("{} has no variable {name}", self.identifier))
+    }
+
+    /// The Real scalar of value reference `vr`.
+    pub fn real_scalar(&self, vr: u32) -> &Scalar {
+        self.variables
+            .iter()
+            .find(|v| v.vr == vr && v.base == BaseType::Real)
+            .unwrap_or_else(|| panic!("{} has no Real of vr {vr}", self.identifier))
+    }
+
+    /// Value references of `name[1]`, `name[2]`, ... (or of `name` if it is a scalar).
+    pub fn vrs(&self, name: &str) -> Vec<u32> {
+        let prefix = format!("{name}[");
+        let v: Vec<u32> = self
+            .variables
+            .iter()
+            .filter(|v| v.name == name || v.name.starts_with(&prefix))
+            .map(|v| v.vr)
+            .collect();
+        assert!(!v.is_empty(), "{} has no variable {name}", self.identifier);
+        v
+    }
+
+    /// Scalars of `causality`: (base type, vr, start value as f64, 0 if none).
+    pub fn scalars(&self, causality: Causality) -> Vec<(BaseType, u32, f64)> {
+        self.variables
+            .iter()
+            .filter(|v| v.causality == causality)
+            .map(|v| (v.base, v.vr, v.start.unwrap_or(0.0)))
+            .collect()
+    }
+
+    /// Real value references of `causality`, in document order.
+    pub fn reals(&self, causality: Causality) -> Vec<u32> {
+        self.variables
+            .iter()
+            .filter(|v| v.causality == causality && v.base == BaseType::Real)
+            .map(|v| v.vr)
+            .collect()
+    }
+
+    /// A Real input and its start value (what a refused fmi2SetReal probes with, and what
+    /// a NaN is written to for a discarded step): theta[1] of a controller, u[1] of a plant.
+    pub fn probe_input(&self) -> (u32, f64) {
+        let s = self.scalar(match self.kind {
+            Kind::Controller | Kind::Null => "theta[1]",
+            Kind::Plant => "u[1]",
+        });
+        (s.vr, s.start.unwrap_or(0.0))
+    }
+
+    /// A Real output: u[1] of a controller, theta[1] of a plant.
+    pub fn probe_output(&self) -> u32 {
+        self.vr(match self.kind {
+            Kind::Controller | Kind::Null => "u[1]",
+            Kind::Plant => "theta[1]",
+        })
+    }
+
+    /// A fixed Real parameter, its start value, and a value that breaks a design rule
+    /// (fmi2ExitInitializationMode then returns fmi2Error): alpha > 0 of a controller,
+    /// max_substep > 0 of a plant. None for NullController: it has no parameters, so
+    /// nothing a master does puts it in the Error state.
+    pub fn invalid_parameter(&self) -> Option<(u32, f64, f64)> {
+        let (name, bad) = match self.kind {
+            Kind::Controller => ("alpha", -1.0),
+            Kind::Plant => ("max_substep", 0.0),
+            Kind::Null => return None,
+        };
+        let s = self.scalar(name);
+        Some((s.vr, s.start.expect("a parameter has a start"), bad))
+    }
+
+    /// Whether a non-finite input makes fmi2DoStep return fmi2Discard (stepFailed):
+    /// every FMU but NullController, which reads no input.
+    pub fn discards_non_finite_inputs(&self) -> bool {
+        self.kind != Kind::Null
+    }
+
+    /// Another FMU of the project (its GUID, components and FMU states must be refused):
+    /// the partner of the same loop, the paper controller for NullController.
+    pub fn other(&self) -> &'static Fmu {
+        let name = match (self.kind, &self.robot) {
+            (Kind::Controller, None) => Plant::MODEL_IDENTIFIER.to_string(),
+            (Kind::Plant, None) | (Kind::Null, _) => Controller::MODEL_IDENTIFIER.to_string(),
+            (Kind::Controller, Some(r)) => format!("{r}Plant"),
+            (Kind::Plant, Some(r)) => format!("{r}Controller"),
+        };
+        fmu_named(&name)
+    }
+
+    /// The fmuResourceLocation argument for fmi2Instantiate (see `resource_location`).
+    pub fn resource_location_ptr(&self) -> *const c_char {
+        self.resource_location
+            .as_ref()
+            .map_or(std::ptr::null(), |c| c.as_ptr())
     }
 }
 
@@ -455,7 +727,7 @@ impl Instance {
                 cname.as_ptr(),
                 CO_SIMULATION,
                 fmu.guid.as_ptr(),
-                std::ptr::null(),
+                fmu.resource_location_ptr(),
                 &cb,
                 0,
                 logging_on as i32,
@@ -689,7 +961,7 @@ impl Instance {
 
     /// Parameters of the model: (base type, vr, start value as f64), scalar by scalar.
     pub fn parameters(&self) -> Vec<(BaseType, u32, f64)> {
-        scalars(self.fmu.variables, Causality::Parameter)
+        self.fmu.scalars(Causality::Parameter)
     }
 }
 
@@ -697,23 +969,6 @@ impl Drop for Instance {
     fn drop(&mut self) {
         self.free_now();
     }
-}
-
-/// Scalars of `causality` in `variables`: (base type, vr, start value as f64).
-pub fn scalars(variables: &[VarSpec], causality: Causality) -> Vec<(BaseType, u32, f64)> {
-    let mut out = Vec::new();
-    for v in variables.iter().filter(|v| v.causality == causality) {
-        for i in 0..v.len {
-            let base = v.kind.base_type();
-            let start = match base {
-                BaseType::Real => v.real_start(i).unwrap_or(0.0),
-                BaseType::Integer => v.integer_start(i).unwrap_or(0) as f64,
-                BaseType::Boolean => v.boolean_start(i).unwrap_or(false) as i32 as f64,
-            };
-            out.push((base, v.vr + i as u32, start));
-        }
-    }
-    out
 }
 
 /// Number of Real value references of an FMU (one past the largest).
@@ -727,8 +982,8 @@ pub fn integer_count(fmu: &Fmu) -> u32 {
 fn count(fmu: &Fmu, base: BaseType) -> u32 {
     fmu.variables
         .iter()
-        .filter(|v| v.kind.base_type() == base)
-        .map(|v| v.vr + v.len as u32)
+        .filter(|v| v.base == base)
+        .map(|v| v.vr + 1)
         .max()
         .unwrap_or(0)
 }
@@ -747,13 +1002,11 @@ pub fn declared_categories(fmu: &Fmu) -> Vec<String> {
         .collect()
 }
 
-/// Controller Real value references of the plant measurements, in plant output order.
-pub const MEASUREMENTS: u32 = 8; // theta[2], theta_dot[2], x[2], x_dot[2]
-
-/// The paper's case 1 closed loop: the controller FMU (defaults = case 1) driving the
-/// plant FMU (defaults, with `max_substep = h`), coupled here in Rust the same way as
-/// `python/ajfmu/cosim.py`: at each step the controller samples the plant outputs,
-/// steps, and its `u` is held by the plant over the step.
+/// A closed loop of a controller FMU and a plant FMU, coupled here in Rust the same way
+/// as `python/ajfmu/cosim.py`: at each step the controller samples the plant outputs
+/// its inputs are named after (theta, theta_dot, x, x_dot), steps, and its `u` is held
+/// by the plant over the step. [`ClosedLoop::new`] is the paper's case 1 (the
+/// controller's defaults) with `max_substep = h` on the plant.
 pub struct ClosedLoop {
     pub ctrl: Instance,
     pub plant: Instance,
@@ -762,6 +1015,12 @@ pub struct ClosedLoop {
     /// Controller parameters set before initialization, beyond the defaults.
     pub ctrl_parameters: Vec<(u32, f64)>,
     pub plant_parameters: Vec<(u32, f64)>,
+    /// (plant output vr, controller input vr) of the measurements.
+    measured: Vec<(u32, u32)>,
+    /// (controller output vr, plant input vr) of u.
+    actuated: Vec<(u32, u32)>,
+    ctrl_outputs: Vec<u32>,
+    plant_outputs: Vec<u32>,
 }
 
 /// What one closed-loop step produces: every output of both FMUs, as bit patterns.
@@ -770,22 +1029,79 @@ pub type Sample = Vec<u64>;
 impl ClosedLoop {
     pub const H: f64 = 1e-4;
 
-    /// Fresh instances (instantiated, not initialized).
+    /// Fresh instances of the paper's pair (instantiated, not initialized), with the
+    /// controller's `alpha` set.
     pub fn new(name: &str, alpha: f64) -> ClosedLoop {
-        let ctrl = Instance::new(controller_fmu(), &format!("{name}.controller"), false);
-        let plant = Instance::new(plant_fmu(), &format!("{name}.plant"), false);
-        ClosedLoop::with(ctrl, plant, alpha)
+        let mut lp = ClosedLoop::of(controller_fmu(), plant_fmu(), name);
+        lp.ctrl_parameters
+            .push((controller::vars().alpha.vr, alpha));
+        lp
+    }
+
+    /// Fresh instances of any controller and plant pair, at their defaults.
+    pub fn of(ctrl: &'static Fmu, plant: &'static Fmu, name: &str) -> ClosedLoop {
+        let c = Instance::new(ctrl, &format!("{name}.controller"), false);
+        let p = Instance::new(plant, &format!("{name}.plant"), false);
+        ClosedLoop::with(c, p)
     }
 
     /// The loop over existing instances (in state instantiated).
-    pub fn with(ctrl: Instance, plant: Instance, alpha: f64) -> ClosedLoop {
+    pub fn with(ctrl: Instance, plant: Instance) -> ClosedLoop {
+        let inputs = |f: &Fmu| -> Vec<(String, u32)> {
+            f.variables
+                .iter()
+                .filter(|v| v.causality == Causality::Input && v.base == BaseType::Real)
+                .map(|v| (v.name.clone(), v.vr))
+                .collect()
+        };
+        let (c, p) = (ctrl.fmu, plant.fmu);
+        let matched = |from: &Fmu, to: &Fmu, names: &[&str]| -> Vec<(u32, u32)> {
+            let to_inputs = inputs(to);
+            let pairs: Vec<(u32, u32)> = from
+                .variables
+                .iter()
+                .filter(|v| v.causality == Causality::Output)
+                .filter(|v| names.iter().any(|n| v.name.starts_with(&format!("{n}["))))
+                .filter_map(|v| {
+                    to_inputs
+                        .iter()
+                        .find(|(n, _)| *n == v.name)
+                        .map(|&(_, vr)| (v.vr, vr))
+                })
+                .collect();
+            assert!(
+                !pairs.is_empty(),
+                "{} -> {}: nothing to connect",
+                from.identifier,
+                to.identifier
+            );
+            pairs
+        };
+        let measured = matched(p, c, &["theta", "theta_dot", "x", "x_dot"]);
+        let actuated = matched(c, p, &["u"]);
+        // Every measured input of the controller and every current of the plant is wired.
+        let wired = |f: &Fmu, names: &[&str]| {
+            inputs(f)
+                .iter()
+                .filter(|(n, _)| names.iter().any(|p| n.starts_with(&format!("{p}["))))
+                .count()
+        };
+        assert_eq!(
+            measured.len(),
+            wired(c, &["theta", "theta_dot", "x", "x_dot"])
+        );
+        assert_eq!(actuated.len(), wired(p, &["u"]));
         ClosedLoop {
-            ctrl,
-            plant,
             h: Self::H,
             k: 0,
-            ctrl_parameters: vec![(controller::vars().alpha.vr, alpha)],
-            plant_parameters: vec![(plant::vars().max_substep.vr, Self::H)],
+            ctrl_parameters: Vec::new(),
+            plant_parameters: vec![(p.vr("max_substep"), Self::H)],
+            measured,
+            actuated,
+            ctrl_outputs: c.reals(Causality::Output),
+            plant_outputs: p.reals(Causality::Output),
+            ctrl,
+            plant,
         }
     }
 
@@ -804,13 +1120,15 @@ impl ClosedLoop {
             assert_eq!(inst.enter(), OK);
         }
         assert_eq!(self.plant.exit(), OK, "{:?}", self.plant.texts());
-        let y = self.plant.get_range(plant::vars().theta.vr, MEASUREMENTS);
-        assert_eq!(
-            self.ctrl
-                .set_reals(&(0..MEASUREMENTS).collect::<Vec<_>>(), &y),
-            OK
-        );
+        self.measure();
         assert_eq!(self.ctrl.exit(), OK, "{:?}", self.ctrl.texts());
+    }
+
+    /// The plant's measurements to the controller's inputs.
+    fn measure(&self) {
+        let (from, to): (Vec<u32>, Vec<u32>) = self.measured.iter().copied().unzip();
+        let y = self.plant.get_reals(&from);
+        assert_eq!(self.ctrl.set_reals(&to, &y), OK, "{:?}", self.ctrl.texts());
     }
 
     pub fn time(&self) -> f64 {
@@ -820,27 +1138,25 @@ impl ClosedLoop {
     /// One communication step of both; returns every output after it.
     pub fn step(&mut self) -> Sample {
         let t = self.time();
-        let y = self.plant.get_range(plant::vars().theta.vr, MEASUREMENTS);
-        let vrs: Vec<u32> =
-            (controller::vars().theta.vr..controller::vars().theta.vr + MEASUREMENTS).collect();
-        assert_eq!(self.ctrl.set_reals(&vrs, &y), OK);
+        self.measure();
         let s = self.ctrl.step(t, self.h);
         assert!(
             s == OK || s == WARNING,
-            "controller step at {t}: {}",
-            status_name(s)
+            "{} step at {t}: {} {:?}",
+            self.ctrl.fmu.identifier,
+            status_name(s),
+            self.ctrl.texts()
         );
-        let u = self.ctrl.get_range(controller::vars().u.vr, 2);
-        assert_eq!(
-            self.plant
-                .set_reals(&[plant::vars().u.vr, plant::vars().u.vr + 1], &u),
-            OK
-        );
+        let (from, to): (Vec<u32>, Vec<u32>) = self.actuated.iter().copied().unzip();
+        let u = self.ctrl.get_reals(&from);
+        assert_eq!(self.plant.set_reals(&to, &u), OK);
         let s = self.plant.step(t, self.h);
         assert!(
             s == OK || s == WARNING,
-            "plant step at {t}: {}",
-            status_name(s)
+            "{} step at {t}: {} {:?}",
+            self.plant.fmu.identifier,
+            status_name(s),
+            self.plant.texts()
         );
         self.k += 1;
         self.outputs()
@@ -848,14 +1164,8 @@ impl ClosedLoop {
 
     /// Every output of both FMUs now (bit patterns).
     pub fn outputs(&self) -> Sample {
-        let c = self.ctrl.get_range(
-            controller::vars().u.vr,
-            controller::vars().alpha.vr - controller::vars().u.vr,
-        );
-        let p = self.plant.get_range(
-            plant::vars().theta.vr,
-            plant::vars().phi_d.vr - plant::vars().theta.vr,
-        );
+        let c = self.ctrl.get_reals(&self.ctrl_outputs);
+        let p = self.plant.get_reals(&self.plant_outputs);
         c.iter().chain(p.iter()).map(|v| v.to_bits()).collect()
     }
 

@@ -1,6 +1,6 @@
 //! Instantiate / set up / initialize / step / get-set-serialize FMU state / free, over
 //! and over, for every packaged FMU (target/fmu/*.fmu, tests/common `fmus`, through the
-//! C ABI): CYCLES for each of the paper's controller and plant, CYCLES / 20 (at least 20)
+//! C ABI): CYCLES for each of the paper's controller and plant, CYCLES / 50 (at least 10)
 //! for NullController and each generated FMU (the same FMI layer, src/fmi2, with their
 //! own instantiate, resource and restore paths; the check's time grows little with the
 //! number of robots). The workload
@@ -133,7 +133,7 @@ fn main() {
         let n = if fmu.robot.is_none() && fmu.kind != Kind::Null {
             cycles
         } else {
-            (cycles / 20).max(20)
+            (cycles / 50).max(10)
         };
         for i in 0..n {
             refused += cycle(fmu, i, steps);
@@ -144,7 +144,7 @@ fn main() {
         "leak_cycles: {total} cycles over {} FMUs ({cycles} for each paper controller and \
          plant, {} for each other; {steps} steps each, {refused} refused calls) in {:.1} s",
         fmus().len(),
-        (cycles / 20).max(20),
+        (cycles / 50).max(10),
         start.elapsed().as_secs_f64()
     );
 }

@@ -1,6 +1,6 @@
 //! Instantiate / set up / initialize / step / get-set-serialize FMU state / free, over
-//! and over, for every packaged FMU (target/fmu/*.fmu, tests/common `fmus`, through the
-//! C ABI): CYCLES for each of the paper's controller and plant, CYCLES / 50 (at least 10)
+//! and over, for every packaged FMU (target/fmu/*.fmu, harness `fmus`, through the
+//! C ABI): CYCLES for each of the paper's controller and plant, CYCLES / 500 (at least 10; cycle 0 takes every rare path)
 //! for NullController and each generated FMU (the same FMI layer, src/fmi2, with their
 //! own instantiate, resource and restore paths; the check's time grows little with the
 //! number of robots). The workload
@@ -15,13 +15,10 @@
 //!
 //! Usage: leak_cycles [CYCLES (default 10000)] [STEPS per cycle (default 3)]
 
-#[path = "../tests/common/mod.rs"]
-mod common;
-
 use std::ffi::CString;
 use std::ptr::null;
 
-use common::*;
+use harness::*;
 
 fn cycle(fmu: &'static Fmu, i: usize, steps: usize) -> u32 {
     let h = 1e-4; // below the controller's step-size bound: steps return fmi2OK
@@ -133,7 +130,7 @@ fn main() {
         let n = if fmu.robot.is_none() && fmu.kind != Kind::Null {
             cycles
         } else {
-            (cycles / 50).max(10)
+            (cycles / 500).max(10)
         };
         for i in 0..n {
             refused += cycle(fmu, i, steps);
@@ -144,7 +141,7 @@ fn main() {
         "leak_cycles: {total} cycles over {} FMUs ({cycles} for each paper controller and \
          plant, {} for each other; {steps} steps each, {refused} refused calls) in {:.1} s",
         fmus().len(),
-        (cycles / 50).max(10),
+        (cycles / 500).max(10),
         start.elapsed().as_secs_f64()
     );
 }

@@ -15,8 +15,7 @@
 //! The plants run with their default sub-step (2.5e-5 s: 4 RK4 steps per communication
 //! step) and with the canonical runs' 1e-4 s (one).
 
-#[path = "../benches/fmu_step/fmu.rs"]
-mod fmu;
+use harness::bench as fmu;
 
 use fmu::{record, repo, Fmu, Parameters, Replay, CURRENTS, MEASUREMENTS, STEPS};
 

@@ -24,8 +24,7 @@
 //! FMUs of an earlier commit), to the same interleaved rounds: a change of the shared
 //! layer measured side by side with what it changes (docs/design.md, "Live components").
 
-#[path = "../benches/fmu_step/fmu.rs"]
-mod fmu;
+use harness::bench as fmu;
 
 use fmu::{record, record_with, repo, Fmu, Parameters, Replay, CURRENTS, MEASUREMENTS, STEPS};
 

@@ -1,4 +1,4 @@
-//! Argument checks of every FMU (tests/common `fmus`) through the C ABI (FMI 2.0.5 §2.1, §4.2; checklist
+//! Argument checks of every FMU (harness `fmus`) through the C ABI (FMI 2.0.5 §2.1, §4.2; checklist
 //! items 4-7, 10-12, 15). Design decisions checked here (issue 4):
 //! - a refused call (bad argument, unknown value reference, non-settable variable, bad
 //!   communication point, h <= 0, a step past the stop time) returns fmi2Error, logs
@@ -10,13 +10,11 @@
 //!   category but logCalls; fmi2SetDebugLogging honours the declared categories;
 //! - every message is passed to the logger as format "%s" plus one string.
 
-mod common;
-
 use std::ffi::{c_char, CString};
 use std::ptr::{null, null_mut};
 
 use adaptive_jacobian_fmu::fmi2::variables::{BaseType, Causality};
-use common::*;
+use harness::*;
 use sys::{fmi2CallbackFunctions, fmi2Component, fmi2FMUstate};
 
 /// fmi2Instantiate with raw arguments; the component (NULL or not) and the messages.

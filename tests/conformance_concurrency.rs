@@ -1,16 +1,14 @@
 //! Many instances in one process, on several threads (checklist 8: no global or static
 //! mutable state; FMI 2.0.5 §2.1.5: instances are independent). 64 instances (32
-//! controller + plant loops, taken in turn from every pair of tests/common `pairs`: the
+//! controller + plant loops, taken in turn from every pair of harness `pairs`: the
 //! paper's case 1 and each robot's; each loop with its own circle radius, and the paper's
 //! with its own alpha) are created together and stepped on 8 threads, each thread taking its
 //! pairs in turn step by step; every output at every step must be bit-identical to the
 //! same 32 runs done one after another.
 
-mod common;
-
 use std::collections::HashSet;
 
-use common::*;
+use harness::*;
 
 const PAIRS: usize = 32;
 const THREADS: usize = 8;

@@ -1,7 +1,7 @@
 //! fmi2Reset and the FMU state functions (FMI 2.0.5 §2.1.8, §2.1.6; checklist 13, 20)
 //! through the C ABI of the real packaged FMUs, on the closed loop of every controller
-//! and plant pair (tests/common `pairs`: the paper's case 1 and each robot's, coupled in
-//! Rust, h = 1e-4) and on every FMU alone (tests/common `fmus`):
+//! and plant pair (harness `pairs`: the paper's case 1 and each robot's, coupled in
+//! Rust, h = 1e-4) and on every FMU alone (harness `fmus`):
 //! - fmi2Reset restores every start value; a reset instance (from stepComplete, error
 //!   and stepFailed) initializes and runs again bit for bit like a fresh one;
 //! - fmi2GetFMUstate / fmi2SetFMUstate rewind bit for bit; serialized states
@@ -9,14 +9,12 @@
 //! - truncated, corrupted, foreign, random or empty buffers and foreign state pointers
 //!   are fmi2Error (never undefined behaviour) and change nothing.
 
-mod common;
-
 use std::ffi::c_char;
 use std::ptr::{null, null_mut};
 
 use adaptive_jacobian_fmu::fmi2::instance::STATE_FORMAT_VERSION;
 use adaptive_jacobian_fmu::fmi2::variables::{BaseType, Causality};
-use common::*;
+use harness::*;
 use sys::fmi2FMUstate;
 
 const ALPHA: f64 = 3.2;

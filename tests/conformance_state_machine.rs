@@ -1,5 +1,5 @@
 //! The state machine of FMI 2.0.5 §4.2.4, table-driven, through the C ABI of the real
-//! packaged FMUs (every FMU scripts/build-fmus builds: tests/common `fmus`): every exported function is called, with valid
+//! packaged FMUs (every FMU scripts/build-fmus builds: harness `fmus`): every exported function is called, with valid
 //! arguments, in every state an instance of these FMUs can reach (instantiated,
 //! initializationMode, stepComplete, stepFailed, terminated, error), each pair on a
 //! freshly prepared instance, and the result is checked against the standard's table
@@ -22,11 +22,9 @@
 //!   fmi2CancelStep is refused everywhere; `fatal` is only reached through an internal
 //!   panic and is not part of the table test.
 
-mod common;
-
 use std::ffi::{c_char, CStr};
 
-use common::*;
+use harness::*;
 use sys::fmi2FMUstate;
 
 /// The states of the table that instances of these FMUs can be in.

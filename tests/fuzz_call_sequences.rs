@@ -1,5 +1,5 @@
 //! Property test: random call sequences with random arguments through the C ABI of every
-//! real FMU (tests/common `fmus`, taken in turn, sequence by sequence), bounded by wall time (FUZZ_SECONDS, default 45; FUZZ_SEED to replay a
+//! real FMU (harness `fmus`, taken in turn, sequence by sequence), bounded by wall time (FUZZ_SECONDS, default 45; FUZZ_SEED to replay a
 //! run: the sequences are a function of the seed alone, only how many run depends on
 //! the time). The properties:
 //! - nothing crashes (a crash aborts the test binary; the seed is printed first,
@@ -16,15 +16,13 @@
 //! against its own live list, so any address is safe there. Arrays are always at least
 //! as long as the count passed with them.
 
-mod common;
-
 use std::collections::BTreeMap;
 use std::ffi::{c_char, CString};
 use std::io::Write;
 use std::ptr::{null, null_mut};
 use std::time::{Duration, Instant};
 
-use common::*;
+use harness::*;
 use sys::{fmi2CallbackFunctions, fmi2Component, fmi2FMUstate};
 
 const OPS_PER_SEQUENCE: usize = 300;
@@ -304,7 +302,7 @@ impl World {
             &no_logger as *const _,
             null(),
         ]);
-        // A generated FMU needs its resources (tests/common `Fmu::resource_location`):
+        // A generated FMU needs its resources (harness `Fmu::resource_location`):
         // mostly given, sometimes NULL (refused).
         let location = *self.rng.pick(&[
             self.fmu.resource_location_ptr(),

@@ -26,11 +26,8 @@ use case::{Ports, Scheme, Slave};
 /// Relative agreement required: |Δu| <= TOLERANCE max(|u|, 1).
 const TOLERANCE: f64 = 1e-12;
 
-#[path = "common/fresh.rs"]
-mod fresh;
-
 fn fmu_dir() -> PathBuf {
-    fresh::ensure_fmus_built();
+    harness::fresh::ensure_fmus_built();
     Path::new(env!("CARGO_MANIFEST_DIR")).join("target/fmu")
 }
 

@@ -1,6 +1,7 @@
 //! Issues 12 and 17: after initialization, a communication step of every generated FMU
 //! (the controller and the plant of each robot of robots/robots.txt, read from their
-//! packaged target/fmu/<name>{Controller,Plant}.fmu: their resources/ folder and GUID)
+//! packaged <name>{Controller,Plant}.fmu, `harness::unpack_archive`: their resources/
+//! folder and GUID)
 //! makes no heap allocation, for each law. The pair runs its own closed loop in process:
 //! the plant's θ, θ̇, x, ẋ set as the controller's inputs, `do_step` of both, u set as the
 //! plant's input; every one of those calls is counted.
@@ -12,7 +13,6 @@
 //! model. tests/no_alloc.rs and tests/no_alloc_plant.rs count the paper's FMUs through
 //! the exported functions themselves.
 
-mod common;
 #[path = "no_alloc_support/mod.rs"]
 mod support;
 
@@ -32,33 +32,27 @@ const H: f64 = 1e-3;
 /// 1 s of the loop per law (the default circle's smooth start is over by then).
 const STEPS: usize = 1000;
 
-/// One packaged FMU, unpacked: its resources/ folder, GUID and scalars.
-struct Packaged {
-    loaded: common::Loaded,
-    scalars: Vec<common::Scalar>,
-}
+/// One packaged FMU, unpacked (its binary not loaded): resources/, GUID, scalars.
+struct Packaged(harness::Unpacked);
 
 impl Packaged {
     fn load(identifier: &str) -> Packaged {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("target/fmu")
-            .join(format!("{identifier}.fmu"));
-        let loaded = common::load_archive(&path);
-        let scalars = common::parse_scalars(&loaded.model_description);
-        Packaged { loaded, scalars }
+        harness::fresh::ensure_fmus_built();
+        Packaged(harness::unpack_archive(&harness::fmu_path(identifier)))
     }
 
     fn resources(&self) -> std::path::PathBuf {
-        self.loaded.dir.path().join("resources")
+        self.0.resources()
     }
 
     fn guid(&self) -> &str {
-        self.loaded.guid.to_str().unwrap()
+        self.0.guid.to_str().unwrap()
     }
 
     /// Real vrs of the scalars of `causality` named `prefix[i]`, in order.
     fn reals(&self, causality: Causality, prefix: &str) -> Vec<u32> {
-        self.scalars
+        self.0
+            .variables
             .iter()
             .filter(|s| s.causality == causality && s.name.starts_with(&format!("{prefix}[")))
             .map(|s| s.vr)
@@ -66,7 +60,8 @@ impl Packaged {
     }
 
     fn vr(&self, name: &str) -> u32 {
-        self.scalars
+        self.0
+            .variables
             .iter()
             .find(|s| s.name == name)
             .unwrap_or_else(|| panic!("no variable {name}"))
@@ -143,7 +138,7 @@ fn allocations_per_run<const N: usize>(ctrl: &Packaged, plant: &Packaged, law: i
 
 #[test]
 fn every_generated_pair_steps_without_allocating() {
-    for robot in common::robot_names() {
+    for robot in harness::robot_names() {
         let ctrl = Packaged::load(&format!("{robot}Controller"));
         let plant = Packaged::load(&format!("{robot}Plant"));
         let joints = ctrl.reals(Causality::Input, "theta").len();

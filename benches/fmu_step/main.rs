@@ -31,8 +31,8 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
-mod fmu;
 mod robots;
+use harness::bench as fmu;
 
 use fmu::{record, record_with, repo, Fmu, Parameters, Replay, CURRENTS, MEASUREMENTS, STEPS};
 

@@ -1,5 +1,5 @@
-//! The packaged FMUs the tests load (`target/fmu/*.fmu`) are never stale: the first test
-//! of a process that needs them runs `scripts/build-fmus --dev` (cargo's incremental build
+//! The packaged FMUs the tests load (`target/fmu/*.fmu`) are never stale: the first call
+//! of a process to [`crate::fmus`] (or to [`ensure_fmus_built`]) runs `scripts/build-fmus --dev` (cargo's incremental build
 //! of the FMU crates and the packer for the host, linux64; it repacks only what changed),
 //! so that an edit to src/ is always picked up and `cargo test` works on a fresh clone.
 //! Cargo holds no lock while tests run, so the nested cargo build does not wait.
@@ -7,9 +7,9 @@
 //! `AJFMU_FMUS_FRESH=1` skips the build: scripts/test sets it after building the FMUs
 //! itself (the shipped ones of `scripts/build-fmus`, fat LTO, zig, both platforms, which
 //! the tests must then test, not rebuilt others over them), and scripts/test-win64 does
-//! (under wine the tests cannot run the build).
+//! (under wine the tests cannot run the build), and scripts/leak-check does (it checks
+//! the FMUs that are there, the shipped ones if scripts/build-fmus built them).
 
-use std::path::Path;
 use std::process::Command;
 use std::sync::OnceLock;
 
@@ -21,7 +21,8 @@ pub fn ensure_fmus_built() {
         if std::env::var_os("AJFMU_FMUS_FRESH").is_some_and(|v| !v.is_empty() && v != "0") {
             return;
         }
-        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let root = crate::repo_root();
+        let root = root.as_path();
         let how = "scripts/build-fmus --dev (or scripts/build-fmus, then AJFMU_FMUS_FRESH=1)";
         if cfg!(windows) {
             panic!("the FMUs cannot be built from a Windows test process: build them with {how}");

@@ -1,13 +1,21 @@
-//! Shared helpers of the conformance tests: they load the REAL packaged FMUs
-//! (`target/fmu/*.fmu`, built on demand by [`fresh::ensure_fmus_built`] in tests, by
-//! `scripts/build-fmus` otherwise) and drive them through the C ABI
-//! only, as a master would. [`load_archive`] is the one FMU loader of the project's
-//! tests, benchmark and examples (benches/fmu_step/fmu.rs builds on it). Nothing here links the models' Rust code into the test: the
-//! library crate is used only for value-reference constants and the variable table
-//! (the single source `modelDescription.xml` is generated from).
+//! The project's one test harness (issue 17): it loads the REAL packaged FMUs
+//! (`target/fmu/*.fmu`) and drives them through their C ABI only, as a master would.
+//! - [`load_archive`] is the one FMU loader of the tests, the benchmark
+//!   (benches/fmu_step) and the examples (examples/leak_cycles.rs, which
+//!   `scripts/leak-check` runs under valgrind);
+//! - [`fmus`] is every FMU `scripts/build-fmus` builds ([`catalogue`]: the paper's three,
+//!   then each robot of robots/robots.txt's controller and plant), each with its [`Kind`]
+//!   and its variables read from its `modelDescription.xml`; what the suites need to
+//!   treat an FMU differently (its resources, no parameter, no discard) is here, said
+//!   once ([`Fmu`]'s methods). [`fmus`] builds the FMUs first if they are stale
+//!   ([`fresh::ensure_fmus_built`]; `AJFMU_FMUS_FRESH=1` skips that);
+//! - [`Instance`] is one instance with a recording logger, [`ClosedLoop`] the tests'
+//!   closed-loop master (a controller and a plant coupled by variable names);
+//!   [`bench`] drives FMUs with the least overhead, for the benchmark and the cost
+//!   examples.
 //!
-//! Also included by `examples/leak_cycles.rs` (`#[path]`), which `scripts/leak-check`
-//! runs under valgrind.
+//! Nothing here links the models' Rust code: the library crate is used for the FMI
+//! bindings and the paper FMUs' value-reference constants only.
 
 #![allow(dead_code, unused_imports, non_snake_case, clippy::missing_safety_doc)]
 
@@ -16,7 +24,7 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
-#[cfg(test)]
+pub mod bench;
 pub mod fresh;
 
 pub use adaptive_jacobian_fmu::fmi2::abi::sys;
@@ -261,8 +269,12 @@ pub struct Fmu {
 unsafe impl Sync for Fmu {}
 unsafe impl Send for Fmu {}
 
-fn repo_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+/// The repository's root (this crate is its `harness/` folder).
+pub fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("harness/ is a folder of the repository")
+        .to_path_buf()
 }
 
 /// The `name="value"` attribute in `xml` (first occurrence).
@@ -293,10 +305,36 @@ pub struct Loaded {
     pub dir: tempfile::TempDir,
 }
 
-/// Unpacks and loads the FMU at `path` (panics with a message naming it if it cannot).
-pub fn load_archive(path: &Path) -> Loaded {
-    #[cfg(test)]
-    fresh::ensure_fmus_built();
+/// An FMU archive unpacked into a temporary directory (kept while this lives), its
+/// binary not loaded: what a test that links the model itself needs (the resources/
+/// folder, the GUID, the variables).
+pub struct Unpacked {
+    /// The `modelIdentifier` of `<CoSimulation>`.
+    pub identifier: String,
+    /// The `guid` attribute of `modelDescription.xml`.
+    pub guid: CString,
+    pub model_description: String,
+    /// Every scalar of `modelDescription.xml`, in document order.
+    pub variables: Vec<Scalar>,
+    pub dir: tempfile::TempDir,
+}
+
+impl Unpacked {
+    /// The unpacked `resources/` folder.
+    pub fn resources(&self) -> PathBuf {
+        self.dir.path().join("resources")
+    }
+}
+
+/// `target/fmu/<identifier>.fmu`, where scripts/build-fmus writes the FMUs.
+pub fn fmu_path(identifier: &str) -> PathBuf {
+    repo_root()
+        .join("target/fmu")
+        .join(format!("{identifier}.fmu"))
+}
+
+/// Unpacks the FMU at `path` (panics with a message naming it if it cannot).
+pub fn unpack_archive(path: &Path) -> Unpacked {
     let file = std::fs::File::open(path).unwrap_or_else(|e| {
         panic!(
             "{}: {e}; build the FMUs with scripts/build-fmus (or scripts/build-fmus --dev)",
@@ -326,15 +364,26 @@ pub fn load_archive(path: &Path) -> Loaded {
     let identifier = attribute(cs, "modelIdentifier")
         .expect("modelIdentifier")
         .to_string();
-    let mut scalars = Vec::new();
-    for chunk in model_description.split("<ScalarVariable").skip(1) {
-        let tag = format!(" {}", &chunk[..chunk.find('>').expect("a closed tag")]);
-        let name = attribute(&tag, "name").expect("name").to_string();
-        let vr = attribute(&tag, "valueReference")
-            .and_then(|v| v.parse().ok())
-            .expect("valueReference");
-        scalars.push((name, vr));
+    let variables = parse_scalars(&model_description);
+    Unpacked {
+        identifier,
+        guid: CString::new(guid).unwrap(),
+        model_description,
+        variables,
+        dir,
     }
+}
+
+/// Unpacks and loads the FMU at `path` (panics with a message naming it if it cannot).
+pub fn load_archive(path: &Path) -> Loaded {
+    let unpacked = unpack_archive(path);
+    let dir = unpacked.dir;
+    let identifier = unpacked.identifier;
+    let scalars = unpacked
+        .variables
+        .iter()
+        .map(|v| (v.name.clone(), v.vr))
+        .collect();
     // The binary of the platform the program runs on (scripts/test-win64 runs the tests
     // under wine against the win64 DLLs).
     let (platform, suffix) = if cfg!(windows) {
@@ -356,8 +405,8 @@ pub fn load_archive(path: &Path) -> Loaded {
     let resources = adaptive_jacobian_fmu::fmi2::resources::file_uri(&dir.path().join("resources"));
     Loaded {
         identifier,
-        guid: CString::new(guid).unwrap(),
-        model_description,
+        guid: unpacked.guid,
+        model_description: unpacked.model_description,
         resources: CString::new(resources).unwrap(),
         has_resources,
         scalars,
@@ -403,9 +452,7 @@ pub fn robot_names() -> Vec<String> {
 }
 
 fn load(identifier: &str, kind: Kind, robot: Option<String>) -> Fmu {
-    let path = repo_root()
-        .join("target/fmu")
-        .join(format!("{identifier}.fmu"));
+    let path = fmu_path(identifier);
     let loaded = load_archive(&path);
     assert_eq!(loaded.identifier, identifier, "{}", path.display());
     // The harness relies on this: the paper's FMUs have no resources, generated ones do.
@@ -429,11 +476,12 @@ fn load(identifier: &str, kind: Kind, robot: Option<String>) -> Fmu {
     }
 }
 
-/// Every FMU of [`catalogue`], loaded once per process (a missing one fails the load,
-/// naming it).
+/// Every FMU of [`catalogue`], built if stale ([`fresh::ensure_fmus_built`]) and loaded
+/// once per process (a missing one fails the load, naming it).
 pub fn fmus() -> &'static [Fmu] {
     static FMUS: OnceLock<Vec<Fmu>> = OnceLock::new();
     FMUS.get_or_init(|| {
+        fresh::ensure_fmus_built();
         catalogue()
             .into_iter()
             .map(|(id, kind, robot)| load(&id, kind, robot))

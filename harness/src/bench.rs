@@ -1,6 +1,7 @@
-//! Driving packaged FMUs through their C ABI, for the step benchmark
-//! (benches/fmu_step/main.rs) and the profile driver (examples/step_profile.rs). Loading
-//! is the tests' loader (tests/common/mod.rs, `load_archive`).
+//! Driving packaged FMUs through their C ABI with the least overhead, for the step
+//! benchmark (benches/fmu_step/main.rs) and the cost examples (examples/step_profile.rs,
+//! examples/robot_plant_cost.rs): no recording logger, a recorded closed loop replayed
+//! step by step. Loading is the harness's one loader ([`crate::load_archive`]).
 
 #![allow(dead_code)]
 
@@ -19,11 +20,10 @@ pub const OK: u32 = sys::fmi2Status_fmi2OK;
 pub use adaptive_jacobian_fmu::models::{CURRENTS, MEASUREMENTS};
 
 pub fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    crate::repo_root()
 }
 
-#[path = "../../tests/common/mod.rs"]
-mod common;
+use crate as common;
 
 /// A packaged FMU, unzipped and loaded.
 pub struct Fmu {

@@ -1,9 +1,10 @@
 //! Instantiate / set up / initialize / step / get-set-serialize FMU state / free, over
 //! and over, for every packaged FMU (target/fmu/*.fmu, harness `fmus`, through the
-//! C ABI): CYCLES for each of the paper's controller and plant, CYCLES / 500 (at least 10; cycle 0 takes every rare path)
-//! for NullController and each generated FMU (the same FMI layer, src/fmi2, with their
-//! own instantiate, resource and restore paths; the check's time grows little with the
-//! number of robots). The workload
+//! C ABI): CYCLES for each of the paper's controller and plant, CYCLES / 500 (at least
+//! 10; cycle 0 takes every rare path) for NullController and each generated FMU (the same
+//! FMI layer, src/fmi2, with their own instantiate, resource and restore paths; under
+//! valgrind a generated FMU's cycle costs about 25 paper cycles, its instantiation
+//! building the chain from the URDF). The workload
 //! `scripts/leak-check` runs under valgrind to show that nothing leaks and no memory
 //! error happens. Every cycle also takes one of the less common paths (a refused call,
 //! a discarded step and fmi2Reset, an invalid parameter and the Error state, a refused

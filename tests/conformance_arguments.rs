@@ -1,5 +1,5 @@
-//! Argument checks of every FMU (harness `fmus`) through the C ABI (FMI 2.0.5 §2.1, §4.2; checklist
-//! items 4-7, 10-12, 15). Design decisions checked here (issue 4):
+//! Argument checks of every FMU (harness `fmus`) through the C ABI (FMI 2.0.5 §2.1,
+//! §4.2; checklist items 4-7, 10-12, 15). Design decisions checked here (issue 4):
 //! - a refused call (bad argument, unknown value reference, non-settable variable, bad
 //!   communication point, h <= 0, a step past the stop time) returns fmi2Error, logs
 //!   why, and changes nothing, not even the state;

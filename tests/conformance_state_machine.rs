@@ -1,6 +1,7 @@
 //! The state machine of FMI 2.0.5 §4.2.4, table-driven, through the C ABI of the real
-//! packaged FMUs (every FMU scripts/build-fmus builds: harness `fmus`): every exported function is called, with valid
-//! arguments, in every state an instance of these FMUs can reach (instantiated,
+//! packaged FMUs (every FMU scripts/build-fmus builds: harness `fmus`): every exported
+//! function is called, with valid arguments, in every state an instance of these FMUs can
+//! reach (instantiated,
 //! initializationMode, stepComplete, stepFailed, terminated, error), each pair on a
 //! freshly prepared instance, and the result is checked against the standard's table
 //! transcribed below (not against the FMU's own `allowed` sets).
@@ -543,7 +544,7 @@ fn every_function_in_every_state_follows_the_standards_table() {
     assert_eq!(
         pairs,
         TABLE.len() * (6 * (fmus().len() - 1) + 4),
-        "the README quotes this count"
+        "docs/conformance.md quotes this count"
     );
 }
 

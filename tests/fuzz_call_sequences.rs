@@ -1,7 +1,7 @@
 //! Property test: random call sequences with random arguments through the C ABI of every
-//! real FMU (harness `fmus`, taken in turn, sequence by sequence), bounded by wall time (FUZZ_SECONDS, default 45; FUZZ_SEED to replay a
-//! run: the sequences are a function of the seed alone, only how many run depends on
-//! the time). The properties:
+//! real FMU (harness `fmus`, taken in turn, sequence by sequence), bounded by wall time
+//! (FUZZ_SECONDS, default 45, split over the FMUs; FUZZ_SEED to replay a run: the
+//! sequences are a function of the seed alone, only how many run depends on the time). The properties:
 //! - nothing crashes (a crash aborts the test binary; the seed is printed first,
 //!   straight to stderr so that it survives the abort);
 //! - every call returns a valid fmi2Status, and never fmi2Fatal (only an internal

@@ -1,5 +1,6 @@
 //! The packaged FMUs the tests load (`target/fmu/*.fmu`) are never stale: the first call
-//! of a process to [`crate::fmus`] (or to [`ensure_fmus_built`]) runs `scripts/build-fmus --dev` (cargo's incremental build
+//! of a process to [`crate::fmus`] (or to [`ensure_fmus_built`]) runs
+//! `scripts/build-fmus --dev` (cargo's incremental build
 //! of the FMU crates and the packer for the host, linux64; it repacks only what changed),
 //! so that an edit to src/ is always picked up and `cargo test` works on a fresh clone.
 //! Cargo holds no lock while tests run, so the nested cargo build does not wait.

@@ -17,7 +17,11 @@
 //! Nothing here links the models' Rust code: the library crate is used for the FMI
 //! bindings and the paper FMUs' value-reference constants only.
 
-#![allow(dead_code, unused_imports, non_snake_case, clippy::missing_safety_doc)]
+#![allow(non_snake_case, clippy::missing_safety_doc)]
+// The FMU state pointers the instance methods pass on are the FMU's to check (it compares
+// them against its own live list, never dereferencing a foreign one): passing any pointer
+// is what the suites test.
+#![allow(clippy::not_unsafe_ptr_arg_deref)]
 
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::io::Read;
@@ -659,6 +663,9 @@ impl LogSink {
             .lock()
             .unwrap_or_else(|e| e.into_inner())
             .clear();
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
     pub fn len(&self) -> usize {
         self.messages

@@ -1,7 +1,7 @@
-//! Property test: random call sequences with random arguments through the C ABI of both
-//! real FMUs, bounded by wall time (FUZZ_SECONDS, default 45; FUZZ_SEED to replay a
-//! run: the sequences are a function of the seed alone, only how many run depends on
-//! the time). The properties:
+//! Property test: random call sequences with random arguments through the C ABI of every
+//! real FMU (harness `fmus`, taken in turn, sequence by sequence), bounded by wall time
+//! (FUZZ_SECONDS, default 45, split over the FMUs; FUZZ_SEED to replay a run: the
+//! sequences are a function of the seed alone, only how many run depends on the time). The properties:
 //! - nothing crashes (a crash aborts the test binary; the seed is printed first,
 //!   straight to stderr so that it survives the abort);
 //! - every call returns a valid fmi2Status, and never fmi2Fatal (only an internal
@@ -16,15 +16,13 @@
 //! against its own live list, so any address is safe there. Arrays are always at least
 //! as long as the count passed with them.
 
-mod common;
-
 use std::collections::BTreeMap;
 use std::ffi::{c_char, CString};
 use std::io::Write;
 use std::ptr::{null, null_mut};
 use std::time::{Duration, Instant};
 
-use common::*;
+use harness::*;
 use sys::{fmi2CallbackFunctions, fmi2Component, fmi2FMUstate};
 
 const OPS_PER_SEQUENCE: usize = 300;
@@ -97,11 +95,7 @@ fn mix(mut z: u64) -> u64 {
 
 impl World {
     fn new(fmu: &'static Fmu, seed: u64) -> World {
-        let other = match fmu.which {
-            Which::Controller => plant_fmu(),
-            Which::Plant => controller_fmu(),
-        };
-        let foreign = Instance::new(other, "foreign", false);
+        let foreign = Instance::new(fmu.other(), "foreign", false);
         foreign.initialize(0.0);
         let fs = foreign.get_state();
         let fb = foreign.serialize(fs);
@@ -308,18 +302,20 @@ impl World {
             &no_logger as *const _,
             null(),
         ]);
+        // A generated FMU needs its resources (harness `Fmu::resource_location`):
+        // mostly given, sometimes NULL (refused).
+        let location = *self.rng.pick(&[
+            self.fmu.resource_location_ptr(),
+            self.fmu.resource_location_ptr(),
+            self.fmu.resource_location_ptr(),
+            null(),
+        ]);
         let visible = self.rng.below(3) as i32;
         let logging = self.rng.below(3) as i32 - 1;
         // SAFETY: strings NULL or NUL-terminated, callbacks NULL or valid.
         let c = unsafe {
             (self.fmu.api.fmi2Instantiate)(
-                name_ptr,
-                kind,
-                guid,
-                null(),
-                functions,
-                visible,
-                logging,
+                name_ptr, kind, guid, location, functions, visible, logging,
             )
         };
         self.calls += 1;
@@ -785,7 +781,7 @@ fn random_call_sequences_never_crash() {
     let mut calls = 0u64;
     let mut stats: BTreeMap<(&'static str, u32), u64> = BTreeMap::new();
     while start.elapsed() < budget {
-        let fmu = fmus[(sequences % 2) as usize];
+        let fmu = &fmus[(sequences % fmus.len() as u64) as usize];
         let sequence_seed = mix(seed.wrapping_add(sequences));
         let mut world = World::new(fmu, sequence_seed);
         for _ in 0..OPS_PER_SEQUENCE {
@@ -828,5 +824,9 @@ fn random_call_sequences_never_crash() {
         "fuzz: {sequences} sequences, {calls} calls in {:.1} s, no crash",
         start.elapsed().as_secs_f64()
     );
-    assert!(sequences >= 2, "both FMUs were fuzzed");
+    assert!(
+        sequences >= fmus.len() as u64,
+        "every FMU was fuzzed ({sequences} sequences for {} FMUs)",
+        fmus.len()
+    );
 }

@@ -4,7 +4,7 @@
 //! here they are modules, so that the win64 build links one test binary with the FMUs'
 //! profile (fat LTO, one codegen unit: std is built once for the DLLs and the tests)
 //! instead of one per suite. A suite added under tests/ that loads the FMUs
-//! (`mod common;`, `mod fresh;`, or it names target/fmu*) gets a line here;
+//! (`use harness::...`, `mod common;`, `mod fresh;`, or it names target/fmu*) gets a line here;
 //! scripts/test-win64 fails, naming it, if one is missing.
 //!
 //! Not built by `cargo test` (`test = false` in Cargo.toml: on linux64 the suites run
@@ -12,7 +12,7 @@
 //! The no-allocation tests (tests/no_alloc*.rs) are not here: they link the models into
 //! the test binary and load no FMU binary (and each has its own global allocator).
 
-// Each suite includes tests/common as its own module: the same file several times here.
+// A suite may include a shared file as its own module: the same file several times here.
 #![allow(clippy::duplicate_mod)]
 
 #[path = "../conformance_arguments.rs"]

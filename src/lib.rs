@@ -16,6 +16,7 @@
 pub mod chain;
 pub mod control;
 pub mod fmi2;
+pub mod fmi3;
 pub mod math;
 pub mod models;
 pub mod online_step;

@@ -16,6 +16,12 @@
 //! `docs/fmu/<id>.html`; `documentation/licenses/` gets LICENSE-MIT, LICENSE-APACHE and
 //! THIRD-PARTY.txt (the crates linked into the binaries, from `cargo tree`).
 //!
+//! Every FMU is written twice from one binary (issue 21, docs/fmi3.md): the FMI 2.0
+//! archive to `--out` (default `target/fmu`) and the FMI 3.0 one, with its own
+//! `modelDescription.xml` and the binaries under `binaries/x86_64-linux/` and
+//! `binaries/x86_64-windows/`, to `--fmi3-out` (default `target/fmu3`, or `fmi3/` inside
+//! a `--out` folder given).
+//!
 //! `package-fmus --robot ROBOT.urdf --tip LINK [--task xy|xz|yz|xyz] --name NAME
 //! [--plant-robot TRUE.urdf] [--base LINK] [--joints A,B,C] [--lock NAME=VALUE,..]
 //! [--tip-offset x,y,z] [--phi-k-uncertainty U] [--ssp]` writes instead the two FMUs of one
@@ -48,6 +54,7 @@ use adaptive_jacobian_fmu::fmi2::description::model_description;
 use adaptive_jacobian_fmu::fmi2::documentation::{index_html, LICENSE_FILES};
 use adaptive_jacobian_fmu::fmi2::model::ModelInfo;
 use adaptive_jacobian_fmu::fmi2::package::{write_fmu, ArchiveFile};
+use adaptive_jacobian_fmu::fmi3;
 use adaptive_jacobian_fmu::models::robot_package::{self, PlannedFmu, RobotRequest};
 use adaptive_jacobian_fmu::models::{controller::Controller, null::NullController, plant::Plant};
 use adaptive_jacobian_fmu::ssp;
@@ -289,6 +296,29 @@ fn third_party(root: &Path) -> std::io::Result<String> {
     Ok(x)
 }
 
+/// The files of an FMI 3.0 archive from those of the FMI 2.0 one: the same binaries
+/// under the FMI 3 platform tuples (`binaries/x86_64-linux/`, `binaries/x86_64-windows/`),
+/// the same documentation and licences (issue 21: one binary serves both versions).
+fn fmi3_files(files: &[ArchiveFile]) -> Vec<ArchiveFile> {
+    files
+        .iter()
+        .map(|f| {
+            let mut path = f.path.clone();
+            if let Some(rest) = f.path.strip_prefix("binaries/") {
+                if let Some((platform, file)) = rest.split_once('/') {
+                    if let Some(tuple) = fmi3::platform_tuple(platform) {
+                        path = format!("binaries/{tuple}/{file}");
+                    }
+                }
+            }
+            ArchiveFile {
+                path,
+                contents: f.contents.clone(),
+            }
+        })
+        .collect()
+}
+
 #[allow(clippy::too_many_arguments)]
 fn pack(
     info: &ModelInfo,
@@ -296,11 +326,12 @@ fn pack(
     target: &Path,
     profile: &str,
     out: &Path,
+    out3: &Path,
     crate_name: &str,
     platforms: &[&Platform],
     licenses: &[ArchiveFile],
     write_descriptions: bool,
-) -> std::io::Result<PathBuf> {
+) -> std::io::Result<[PathBuf; 2]> {
     let id = &*info.identifier;
     let xml = model_description(info);
     if write_descriptions {
@@ -330,7 +361,13 @@ fn pack(
     }
     let fmu = out.join(format!("{id}.fmu"));
     write_fmu(&fmu, &xml, &files)?;
-    Ok(fmu)
+    let fmu3 = out3.join(format!("{id}.fmu"));
+    write_fmu(
+        &fmu3,
+        &fmi3::description::model_description(info),
+        &fmi3_files(&files),
+    )?;
+    Ok([fmu, fmu3])
 }
 
 /// Writes the FMUs of `plans` (`package-fmus --robot`): every file of every FMU is
@@ -341,6 +378,7 @@ fn pack_robot(
     target: &Path,
     profile: &str,
     out: &Path,
+    out3: &Path,
     platforms: &[&Platform],
     licenses: &[ArchiveFile],
 ) -> std::io::Result<Vec<PathBuf>> {
@@ -367,6 +405,11 @@ fn pack_robot(
                 contents: f.contents.clone(),
             });
         }
+        archives.push((
+            out3.join(format!("{id}.fmu")),
+            fmi3::description::model_description(&plan.info),
+            fmi3_files(&files),
+        ));
         archives.push((
             out.join(format!("{id}.fmu")),
             model_description(&plan.info),
@@ -438,6 +481,7 @@ fn main() {
     } else {
         root.join("target").join("ssp")
     };
+    let mut out3: Option<PathBuf> = None;
     let mut ssp_out: Option<PathBuf> = None;
     let mut robot_ssp = false;
     let mut stage_dir: Option<PathBuf> = None;
@@ -452,6 +496,11 @@ fn main() {
         match arg.as_str() {
             "--profile" => profile = args.next().expect("--profile needs a value"),
             "--out" => out = PathBuf::from(args.next().expect("--out needs a value")),
+            "--fmi3-out" => {
+                out3 = Some(PathBuf::from(
+                    args.next().expect("--fmi3-out needs a value"),
+                ))
+            }
             "--platforms" => platform_names = args.next().expect("--platforms needs a value"),
             "--ssp-out" => {
                 ssp_out = Some(PathBuf::from(args.next().expect("--ssp-out needs a value")))
@@ -585,8 +634,19 @@ fn main() {
         eprintln!("package-fmus: licences: {e}");
         std::process::exit(1);
     });
+    // The FMI 3.0 archives: target/fmu3 beside target/fmu, or fmi3/ inside any other
+    // --out folder (so that a packer writing elsewhere never touches target/).
+    let out3 = out3.unwrap_or_else(|| {
+        if out == root.join("target").join("fmu") {
+            root.join("target").join("fmu3")
+        } else {
+            out.join("fmi3")
+        }
+    });
     if let Some(plans) = robot_plans {
-        match pack_robot(&plans, &target, &profile, &out, &platforms, &licenses) {
+        match pack_robot(
+            &plans, &target, &profile, &out, &out3, &platforms, &licenses,
+        ) {
             Ok(written) => written
                 .iter()
                 .for_each(|f| println!("wrote {}", f.display())),
@@ -621,6 +681,7 @@ fn main() {
             &target,
             &profile,
             &out,
+            &out3,
             controller,
             &platforms,
             &licenses,
@@ -632,6 +693,7 @@ fn main() {
             &target,
             &profile,
             &out,
+            &out3,
             plant,
             &platforms,
             &licenses,
@@ -643,6 +705,7 @@ fn main() {
             &target,
             &profile,
             &out,
+            &out3,
             null,
             &platforms,
             &licenses,
@@ -652,7 +715,9 @@ fn main() {
     let mut failed = false;
     for r in results {
         match r {
-            Ok(path) => println!("wrote {}", path.display()),
+            Ok(paths) => paths
+                .iter()
+                .for_each(|path| println!("wrote {}", path.display())),
             Err(e) => {
                 eprintln!("package-fmus: {e}");
                 failed = true;

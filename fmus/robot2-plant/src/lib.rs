@@ -2,3 +2,4 @@
 //! it to each robot's modelIdentifier; the arm is read from the FMU's resources).
 use adaptive_jacobian_fmu::models::robot_plant::RobotPlant2;
 adaptive_jacobian_fmu::export_fmi2!(RobotPlant2);
+adaptive_jacobian_fmu::export_fmi3!(RobotPlant2);

@@ -18,13 +18,35 @@ use crate::fmi2::resources::resource_dir;
 
 /// What an `fmi2Component` points to.
 pub struct Component<M: Model> {
-    pub(super) instance: Instance<M>,
+    pub(crate) instance: Instance<M>,
     /// FMU states handed out by this instance and not freed yet: a pointer the master
     /// passes back is dereferenced only if it is in this list.
     pub(super) states: Vec<*mut Snapshot<M>>,
     /// The last serialization, reused by `fmi2SerializeFMUstate` after
     /// `fmi2SerializedFMUstateSize`.
     pub(super) serialized: Option<(*mut Snapshot<M>, Vec<u8>)>,
+    /// The value references of one get or set call, expanded from FMI 3 array variables
+    /// to the table's scalars (src/fmi3/abi.rs); sized once, so no call allocates.
+    pub(crate) scratch: Vec<u32>,
+}
+
+/// A new live component holding `instance`: boxed and recorded in the registry (both
+/// `fmi2Instantiate` and `fmi3InstantiateCoSimulation` end here).
+pub(crate) fn register<M: Model>(instance: Instance<M>) -> *mut std::ffi::c_void {
+    let scalars = instance
+        .info()
+        .variables
+        .iter()
+        .map(|v| v.len)
+        .sum::<usize>();
+    let c = Box::into_raw(Box::new(Component {
+        instance,
+        states: Vec::new(),
+        serialized: None,
+        scratch: Vec::with_capacity(scalars),
+    }));
+    registry::insert(c as usize, TypeId::of::<M>());
+    c as *mut std::ffi::c_void
 }
 
 /// Runs `f` with panics caught; a panic is logged through the instance (if any) and
@@ -67,7 +89,7 @@ unsafe fn component<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Component<
 }
 
 /// Runs `f` on the instance behind `c`; a NULL or foreign component is `fmi2Error`.
-pub(super) fn with_instance<M: Model>(
+pub(crate) fn with_instance<M: Model>(
     c: fmi2Component,
     function: &str,
     f: impl FnOnce(&mut Component<M>) -> Status,
@@ -154,15 +176,7 @@ pub unsafe fn instantiate<M: Model>(
         // SAFETY: NULL or NUL-terminated, per the standard.
         let resources = unsafe { string(fmu_resource_location) }.and_then(resource_dir);
         match Instance::<M>::new(name, guid, resources.as_deref(), logging_on != 0, sink) {
-            Ok(instance) => {
-                let c = Box::into_raw(Box::new(Component {
-                    instance,
-                    states: Vec::new(),
-                    serialized: None,
-                }));
-                registry::insert(c as usize, TypeId::of::<M>());
-                c as fmi2Component
-            }
+            Ok(instance) => register(instance) as fmi2Component,
             Err(_) => std::ptr::null_mut(),
         }
     }));

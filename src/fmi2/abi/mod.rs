@@ -33,12 +33,13 @@ mod registry;
 mod status;
 
 pub use component::{free_instance, instantiate, Component};
+pub(crate) use component::{register, with_instance};
 pub use fmu_state::*;
 pub use get_set::*;
 pub use lifecycle::*;
 pub use status::*;
 
-fn status(s: Status) -> fmi2Status {
+pub(crate) fn status(s: Status) -> fmi2Status {
     s as fmi2Status
 }
 
@@ -46,7 +47,7 @@ fn status(s: Status) -> fmi2Status {
 ///
 /// # Safety
 /// `s` must be NULL or point to a NUL-terminated string.
-unsafe fn string<'a>(s: fmi2String) -> Option<&'a str> {
+pub(crate) unsafe fn string<'a>(s: fmi2String) -> Option<&'a str> {
     if s.is_null() {
         None
     } else {
@@ -63,7 +64,7 @@ unsafe fn string<'a>(s: fmi2String) -> Option<&'a str> {
 ///
 /// # Safety
 /// `p` must be NULL or point to `n` valid elements.
-unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     if n == 0 {
         Some(&[])
     } else if p.is_null() {
@@ -78,7 +79,7 @@ unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
 ///
 /// # Safety
 /// `p` must be NULL or point to `n` writable elements.
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     if n == 0 {
         Some(&mut [])
     } else if p.is_null() {
@@ -89,7 +90,11 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     }
 }
 
-fn null_argument(instance: &mut Instance<impl Model>, function: &str, what: &str) -> Status {
+pub(crate) fn null_argument(
+    instance: &mut Instance<impl Model>,
+    function: &str,
+    what: &str,
+) -> Status {
     instance.error(&format!("{function}: {what} is NULL"))
 }
 

@@ -137,4 +137,20 @@ impl<M: Model> Instance<M> {
     pub fn time(&self) -> f64 {
         self.time
     }
+
+    /// The interface this instance was built with (its variable table).
+    pub fn info(&self) -> &std::sync::Arc<super::model::ModelInfo> {
+        &self.layout.info
+    }
+
+    /// The end of the last step that succeeded (FMI 3's `lastSuccessfulTime`).
+    pub fn last_successful_time(&self) -> f64 {
+        self.last_successful_time
+    }
+
+    /// Did the last discarded step say the model cannot go on (FMI 2's
+    /// `fmi2Terminated` status, FMI 3's `terminateSimulation`)?
+    pub fn terminate_requested(&self) -> bool {
+        self.terminate_requested
+    }
 }

@@ -1,0 +1,70 @@
+//! The shared instance layer names FMI 2 functions and states in its messages
+//! ("fmi2SetReal: cannot set ...", "in state StepComplete"). An FMI 3 instance runs the
+//! same code; its log sink says the same in FMI 3 words, so that the one implementation
+//! of every check serves both APIs and an FMI 3 master reads the names it called.
+
+/// FMI 2 words and their FMI 3 counterparts, longest first where one is a prefix of
+/// another; whatever `fmi2` prefix remains becomes `fmi3` (`fmi2DoStep`, `fmi2Reset`,
+/// `fmi2Error`: the same name in both versions).
+const WORDS: &[(&str, &str)] = &[
+    ("fmi2Instantiate", "fmi3InstantiateCoSimulation"),
+    ("fmuGUID", "instantiationToken"),
+    ("fmi2GetReal", "fmi3GetFloat64"),
+    ("fmi2SetReal", "fmi3SetFloat64"),
+    ("fmi2GetInteger", "fmi3GetInt32"),
+    ("fmi2SetInteger", "fmi3SetInt32"),
+    ("fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize"),
+    ("fmi2SerializeFMUstate", "fmi3SerializeFMUState"),
+    ("fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"),
+    ("FMUstate", "FMUState"),
+    ("fmi2SetupExperiment", "fmi3EnterInitializationMode"),
+    (
+        "fmi2GetBooleanStatus(fmi2Terminated)",
+        "terminateSimulation of fmi3DoStep",
+    ),
+    (
+        "FMI 2.0.5 §4.2.4",
+        "FMI 3.0 §4.2, the Co-Simulation state machine",
+    ),
+    ("state StepComplete", "state StepMode"),
+    ("state StepFailed", "state StepDiscarded"),
+    ("fmi2", "fmi3"),
+];
+
+/// `message` in FMI 3 words.
+pub fn to_fmi3(message: &str) -> String {
+    let mut out = message.to_string();
+    for (fmi2, fmi3) in WORDS {
+        if out.contains(fmi2) {
+            out = out.replace(fmi2, fmi3);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::to_fmi3;
+
+    #[test]
+    fn the_shared_messages_read_in_fmi3_words() {
+        assert_eq!(
+            to_fmi3("fmi2DoStep is not allowed in state StepFailed (FMI 2.0.5 §4.2.4)"),
+            "fmi3DoStep is not allowed in state StepDiscarded (FMI 3.0 §4.2, the \
+             Co-Simulation state machine)"
+        );
+        assert_eq!(
+            to_fmi3("fmi2SetReal: cannot set u[1]"),
+            "fmi3SetFloat64: cannot set u[1]"
+        );
+        assert_eq!(
+            to_fmi3("fmi2SerializedFMUstateSize and fmi2GetFMUstate"),
+            "fmi3SerializedFMUStateSize and fmi3GetFMUState"
+        );
+        assert_eq!(
+            to_fmi3("fmi2Instantiate: fmuGUID \"x\" does not match"),
+            "fmi3InstantiateCoSimulation: instantiationToken \"x\" does not match"
+        );
+        assert_eq!(to_fmi3("no FMI name here"), "no FMI name here");
+    }
+}

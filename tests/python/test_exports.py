@@ -1,5 +1,6 @@
 """Each packaged FMU's binaries (linux64 .so and win64 .dll) export exactly the FMI 2.0
-common and Co-Simulation API (checklist item 3): importers resolve symbols by name, and
+common and Co-Simulation API and the FMI 3.0 API (checklist item 3; one binary serves the
+FMI 2 and the FMI 3 archive, issue 21, docs/fmi3.md): importers resolve symbols by name, and
 anything else exported (Rust internals, C code of dependencies) could clash with the host's
 symbols. They also load where they are meant to: the .so needs no glibc symbol version newer
 than GLIBC_2.17 (manylinux2014) and only the C runtime; the .dll imports only Windows
@@ -23,6 +24,30 @@ fmi2SerializedFMUstateSize fmi2SerializeFMUstate fmi2DeSerializeFMUstate
 fmi2GetDirectionalDerivative fmi2SetRealInputDerivatives fmi2GetRealOutputDerivatives
 fmi2DoStep fmi2CancelStep fmi2GetStatus fmi2GetRealStatus fmi2GetIntegerStatus
 fmi2GetBooleanStatus fmi2GetStringStatus
+""".split()
+
+# FMI 3.0, fmi3Functions.h: every function (an FMU exports them all, those of the
+# interface types it does not support included: fmpy loads every one).
+FMI3_API = """
+fmi3GetVersion fmi3SetDebugLogging fmi3InstantiateModelExchange
+fmi3InstantiateCoSimulation fmi3InstantiateScheduledExecution fmi3FreeInstance
+fmi3EnterInitializationMode fmi3ExitInitializationMode fmi3EnterEventMode
+fmi3Terminate fmi3Reset fmi3GetFloat32 fmi3GetFloat64 fmi3GetInt8 fmi3GetUInt8
+fmi3GetInt16 fmi3GetUInt16 fmi3GetInt32 fmi3GetUInt32 fmi3GetInt64 fmi3GetUInt64
+fmi3GetBoolean fmi3GetString fmi3GetBinary fmi3GetClock fmi3SetFloat32 fmi3SetFloat64
+fmi3SetInt8 fmi3SetUInt8 fmi3SetInt16 fmi3SetUInt16 fmi3SetInt32 fmi3SetUInt32
+fmi3SetInt64 fmi3SetUInt64 fmi3SetBoolean fmi3SetString fmi3SetBinary fmi3SetClock
+fmi3GetNumberOfVariableDependencies fmi3GetVariableDependencies fmi3GetFMUState
+fmi3SetFMUState fmi3FreeFMUState fmi3SerializedFMUStateSize fmi3SerializeFMUState
+fmi3DeserializeFMUState fmi3GetDirectionalDerivative fmi3GetAdjointDerivative
+fmi3EnterConfigurationMode fmi3ExitConfigurationMode fmi3GetIntervalDecimal
+fmi3GetIntervalFraction fmi3GetShiftDecimal fmi3GetShiftFraction fmi3SetIntervalDecimal
+fmi3SetIntervalFraction fmi3SetShiftDecimal fmi3SetShiftFraction fmi3EvaluateDiscreteStates
+fmi3UpdateDiscreteStates fmi3EnterContinuousTimeMode fmi3CompletedIntegratorStep
+fmi3SetTime fmi3SetContinuousStates fmi3GetContinuousStateDerivatives
+fmi3GetEventIndicators fmi3GetContinuousStates fmi3GetNominalsOfContinuousStates
+fmi3GetNumberOfEventIndicators fmi3GetNumberOfContinuousStates fmi3EnterStepMode
+fmi3GetOutputDerivatives fmi3DoStep fmi3ActivateModelPartition
 """.split()
 
 pytestmark = pytest.mark.shipped  # win64 DLLs, glibc 2.17: the shipped FMUs
@@ -59,14 +84,14 @@ def extract(model, platform, tmp_path):
 
 
 def check_api(exported):
-    assert len(FMI2_CS_API) == 34
-    assert exported == set(FMI2_CS_API), (
-        f"missing: {sorted(set(FMI2_CS_API) - exported)}, "
-        f"extra: {sorted(exported - set(FMI2_CS_API))}")
+    assert len(FMI2_CS_API) == 34 and len(FMI3_API) == 75
+    api = set(FMI2_CS_API) | set(FMI3_API)
+    assert exported == api, (
+        f"missing: {sorted(api - exported)}, extra: {sorted(exported - api)}")
 
 
 @pytest.mark.parametrize("model", MODELS)
-def test_linux64_exports_exactly_the_fmi2_cs_api(model, tmp_path):
+def test_linux64_exports_exactly_the_fmi2_cs_and_fmi3_apis(model, tmp_path):
     so = extract(model, "linux64", tmp_path)
     out = subprocess.run(["nm", "-D", "--defined-only", str(so)],
                          capture_output=True, text=True, check=True).stdout
@@ -112,7 +137,7 @@ def dll_tables(dll):
 
 
 @pytest.mark.parametrize("model", MODELS)
-def test_win64_exports_exactly_the_fmi2_cs_api_and_imports_only_system_dlls(model, tmp_path):
+def test_win64_exports_exactly_the_fmi2_cs_and_fmi3_apis_and_imports_only_system_dlls(model, tmp_path):
     dll = extract(model, "win64", tmp_path)
     exports, imports = dll_tables(dll)
     check_api(exports)

@@ -341,3 +341,77 @@ def test_the_fmi3_state_moves_between_instances_and_reset_restarts(controller):
         assert steps(c, 20) == first
     finally:
         c.close()
+
+
+# ---- the generated pairs (package-fmus --robot) ----------------------------------------
+
+PAIRS = ["Planar2R", "Puma3"]  # a 2-joint planar and a 3-joint spatial arm (robots.txt)
+
+
+def pair_loop(version, name, n_steps):
+    """n_steps of the Gauss-Seidel loop (plant outputs -> controller inputs of the same
+    name, controller u -> plant u) of the generated pair, through fmpy's FMU2Slave or
+    FMU3Slave; the controller's u after every step."""
+    from fmpy.fmi2 import FMU2Slave
+
+    folder = cosim.FMU_DIR if version == 2 else FMU3_DIR
+    parts = {}
+    for role in ("Controller", "Plant"):
+        unzipdir, md = cosim.load_fmu(folder / f"{name}{role}.fmu")
+        cls = FMU2Slave if version == 2 else FMU3Slave
+        fmu = cls(guid=md.guid, unzipDirectory=unzipdir,
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName=role)
+        fmu.instantiate()
+        if version == 2:
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+        else:
+            fmu.enterInitializationMode(startTime=0.0)
+        parts[role] = (fmu, md)
+    (ctrl, cmd), (plant, pmd) = parts["Controller"], parts["Plant"]
+    h = float(cmd.defaultExperiment.stepSize)
+    outputs = {v.name: v for v in pmd.modelVariables if v.causality == "output"}
+    inputs = [v for v in cmd.modelVariables if v.causality == "input" and v.name in outputs]
+    assert len(inputs) >= 4, [v.name for v in inputs]
+    u_out = [v for v in cmd.modelVariables if v.causality == "output"
+             and v.name.split("[")[0] == "u"]
+    u_in = [v for v in pmd.modelVariables if v.causality == "input"
+            and v.name.split("[")[0] == "u"]
+    size = sum(int(v.dimensions[0].start) if v.dimensions else 1 for v in inputs)
+    n_u = sum(int(v.dimensions[0].start) if v.dimensions else 1 for v in u_out)
+    src = [outputs[v.name].valueReference for v in inputs]
+    dst = [v.valueReference for v in inputs]
+    uo, ui = [v.valueReference for v in u_out], [v.valueReference for v in u_in]
+    if version == 2:
+        get = lambda f, vrs, n: f.getReal(vrs)  # noqa: E731
+        put = lambda f, vrs, x: f.setReal(vrs, x)  # noqa: E731
+    else:
+        get = lambda f, vrs, n: f.getFloat64(vrs, n)  # noqa: E731
+        put = lambda f, vrs, x: f.setFloat64(vrs, x)  # noqa: E731
+    us = []
+    try:
+        plant.exitInitializationMode()
+        put(ctrl, dst, get(plant, src, size))
+        ctrl.exitInitializationMode()
+        for k in range(n_steps):
+            t = k * h
+            put(ctrl, dst, get(plant, src, size))
+            ctrl.doStep(t, h)
+            u = get(ctrl, uo, n_u)
+            us.append(u)
+            put(plant, ui, u)
+            plant.doStep(t, h)
+    finally:
+        for fmu in (ctrl, plant):
+            fmu.terminate()
+            fmu.freeInstance()
+    return np.array(us)
+
+
+@pytest.mark.parametrize("name", PAIRS)
+def test_a_generated_pair_is_valid_fmi3_and_steps_as_its_fmi2_twin(name):
+    for role in ("Controller", "Plant"):
+        assert validate_fmu(str(fmu3(name + role))) == [], role
+    fmi2, fmi3 = pair_loop(2, name, 500), pair_loop(3, name, 500)
+    assert fmi2.shape == fmi3.shape and np.abs(fmi2).max() > 0
+    assert fmi2.tobytes() == fmi3.tobytes(), "the same u, bit for bit"

@@ -472,3 +472,148 @@ pub fn unsupported<M: Model>(
 pub fn ok() -> fmi3Status {
     status(Status::Ok)
 }
+
+#[cfg(test)]
+mod tests {
+    use std::ffi::{c_void, CStr, CString};
+
+    use super::*;
+    use crate::fmi2::abi as abi2;
+    use crate::fmi3::variables::value_reference;
+    use crate::models::controller::Controller;
+
+    /// The log callback: each message appended to the `Vec<String>` the environment
+    /// points to (one per test, so parallel tests do not mix their messages).
+    unsafe extern "C" fn log(
+        env: fmi3InstanceEnvironment,
+        status: fmi3Status,
+        _category: fmi3String,
+        message: fmi3String,
+    ) {
+        // SAFETY: the environment is the test's Vec, the message a C string.
+        let messages = unsafe { &mut *(env as *mut Vec<String>) };
+        let text = unsafe { CStr::from_ptr(message) }.to_string_lossy();
+        messages.push(format!("{status}: {text}"));
+    }
+
+    fn vr_of(name: &str) -> (u32, usize) {
+        let info = Controller::interface();
+        let k = info.variables.iter().position(|v| v.name == name).unwrap();
+        (value_reference(k), info.variables[k].len)
+    }
+
+    #[test]
+    fn arrays_counts_and_step_outputs_through_the_c_functions() {
+        let mut messages: Vec<String> = Vec::new();
+        let env = &mut messages as *mut Vec<String> as *mut c_void;
+        let name = CString::new("c").unwrap();
+        let token = CString::new(crate::fmi2::guid(Controller::interface())).unwrap();
+        // SAFETY: valid C strings, a callback of the right type, the environment alive.
+        let c = unsafe {
+            instantiate_co_simulation::<Controller>(
+                name.as_ptr(),
+                token.as_ptr(),
+                std::ptr::null(),
+                false,
+                env,
+                Some(log),
+            )
+        };
+        assert!(!c.is_null());
+        assert_eq!(
+            enter_initialization_mode::<Controller>(c, false, 0.0, 0.0, false, 0.0),
+            0
+        );
+
+        let (phi, n) = vr_of("phi_d_hat0");
+        assert_eq!(n, 4);
+        let expected = Controller::interface().variables[phi as usize - 1].clone();
+        let mut values = [0.0; 5];
+        // SAFETY: the pointers cover the counts given.
+        let ok = unsafe { get_float64::<Controller>(c, &phi, 1, values.as_mut_ptr(), 4) };
+        assert_eq!(ok, 0);
+        for (i, v) in values[..4].iter().enumerate() {
+            assert_eq!(Some(*v), expected.real_start(i));
+        }
+        for wrong in [3, 5] {
+            // SAFETY: as above.
+            let s = unsafe { get_float64::<Controller>(c, &phi, 1, values.as_mut_ptr(), wrong) };
+            assert_eq!(s, 3);
+            assert!(messages.last().unwrap().contains(&format!(
+                "fmi3GetFloat64: nValues = {wrong}, but the 1 value references denote 4"
+            )));
+        }
+        let (law, _) = vr_of("law");
+        // SAFETY: as above.
+        let s = unsafe { set_float64::<Controller>(c, &law, 1, values.as_ptr(), 1) };
+        assert_eq!(s, 3);
+        assert!(messages
+            .last()
+            .unwrap()
+            .contains("Int32 variable, not a Float64 one"));
+
+        assert_eq!(abi2::exit_initialization_mode::<Controller>(c), 0);
+        let (mut event, mut terminate, mut early, mut last) = (true, true, true, -1.0);
+        // SAFETY: the four outputs are writable locals.
+        let s = unsafe {
+            do_step::<Controller>(
+                c,
+                0.0,
+                1e-4,
+                &mut event,
+                &mut terminate,
+                &mut early,
+                &mut last,
+            )
+        };
+        assert_eq!(
+            (s, event, terminate, early, last),
+            (0, false, false, false, 1e-4)
+        );
+        // SAFETY: NULL outputs are refused before anything is written.
+        let s = unsafe {
+            do_step::<Controller>(
+                c,
+                1e-4,
+                1e-4,
+                std::ptr::null_mut(),
+                &mut terminate,
+                &mut early,
+                &mut last,
+            )
+        };
+        assert_eq!(s, 3);
+        assert!(messages
+            .last()
+            .unwrap()
+            .contains("fmi3DoStep: eventHandlingNeeded"));
+        assert!(messages.iter().all(|m| !m.contains("fmi2")), "{messages:?}");
+        // SAFETY: a live instance, freed once.
+        unsafe { abi2::free_instance::<Controller>(c) };
+    }
+
+    #[test]
+    fn a_wrong_token_is_refused_with_the_fmi3_names() {
+        let mut messages: Vec<String> = Vec::new();
+        let env = &mut messages as *mut Vec<String> as *mut c_void;
+        let name = CString::new("c").unwrap();
+        let token = CString::new("{not-this-one}").unwrap();
+        // SAFETY: as above.
+        let c = unsafe {
+            instantiate_co_simulation::<Controller>(
+                name.as_ptr(),
+                token.as_ptr(),
+                std::ptr::null(),
+                false,
+                env,
+                Some(log),
+            )
+        };
+        assert!(c.is_null());
+        assert_eq!(messages.len(), 1);
+        assert!(
+            messages[0].starts_with("3: fmi3InstantiateCoSimulation: instantiationToken"),
+            "{messages:?}"
+        );
+    }
+}

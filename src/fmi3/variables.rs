@@ -92,3 +92,49 @@ pub fn expand(info: &ModelInfo, vrs: &[u32], out: &mut Vec<u32>) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::plant::Plant;
+
+    #[test]
+    fn a_request_counts_the_elements_of_its_arrays() {
+        let info = Plant::interface();
+        let vr = |name: &str| {
+            value_reference(info.variables.iter().position(|v| v.name == name).unwrap())
+        };
+        let (theta, l1) = (vr("theta"), vr("l1"));
+        let f = "fmi3GetFloat64";
+        assert_eq!(
+            check_request(info, f, BaseType::Real, &[theta, l1], 3, false),
+            Ok(())
+        );
+        assert_eq!(
+            check_request(info, f, BaseType::Real, &[TIME_VR, theta], 3, true),
+            Ok(())
+        );
+        assert!(
+            check_request(info, f, BaseType::Real, &[theta, l1], 2, false)
+                .unwrap_err()
+                .contains("nValues = 2, but the 2 value references denote 3 elements")
+        );
+        assert!(check_request(info, f, BaseType::Real, &[TIME_VR], 1, false)
+            .unwrap_err()
+            .contains("cannot be set"));
+        assert!(
+            check_request(info, f, BaseType::Integer, &[theta], 2, false)
+                .unwrap_err()
+                .contains("theta, a Float64 variable, not a Int32 one")
+        );
+        let past = value_reference(info.variables.len());
+        assert!(check_request(info, f, BaseType::Real, &[past], 1, false)
+            .unwrap_err()
+            .contains(&format!("unknown value reference {past}")));
+        let mut out = Vec::new();
+        expand(info, &[l1, TIME_VR, theta], &mut out);
+        let spec = variable(info, theta).unwrap();
+        let l1_spec = variable(info, l1).unwrap();
+        assert_eq!(out, vec![l1_spec.vr, spec.vr, spec.vr + 1]);
+    }
+}

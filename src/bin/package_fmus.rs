@@ -283,7 +283,7 @@ fn third_party(root: &Path) -> std::io::Result<String> {
          The binaries are built from the crates below (from `cargo tree -e normal`; not every\n\
          one of them ends up in the linked code), each under the licence named beside it, and\n\
          contain parts of the Rust standard library (MIT OR Apache-2.0). fmi-sys carries the\n\
-         FMI 2.0 headers of the Modelica Association (BSD 2-Clause). The win64 DLL also\n\
+         FMI 2.0 and 3.0 headers of the Modelica Association (BSD 2-Clause). The win64 DLL also\n\
          contains start-up code of the mingw-w64 runtime (ZPL 2.1 / public domain) and\n\
          parts of libgcc (GPL-3.0 with the GCC Runtime Library Exception). The licence texts\n\
          of MIT and Apache-2.0 are beside this file; the others are those of the named\n\

@@ -1,6 +1,6 @@
 """The FMI 3.0 Co-Simulation FMUs (target/fmu3, issue 21, docs/fmi3.md) through fmpy.
 
-- every FMI 3 archive passes `fmpy validate` (fmpy's schema and rule checks);
+- every FMI 3 archive (the paper's and the pairs of robots/robots.txt) passes `fmpy validate` (fmpy's schema and rule checks);
 - its variables are the FMI 2 description's scalars grouped into arrays, read from both
   descriptions by fmpy (names, start values, units, causalities);
 - the 20 s case-1 closed loop of the FMI 3 controller and plant gives the FMI 2 FMUs'
@@ -24,6 +24,10 @@ from ajfmu import cases, cosim
 
 FMU3_DIR = cosim.REPO / "target" / "fmu3"
 NAMES = ["AdaptiveJacobianController", "PlanarArmPlant", "NullController"]
+# Every FMU of scripts/build-fmus: the paper's and both of each robot in robots.txt.
+ROBOTS = [line.split()[0] for line in (cosim.REPO / "robots" / "robots.txt").read_text()
+          .splitlines() if line.strip() and not line.lstrip().startswith("#")]
+ALL = NAMES + [f"{r}{role}" for r in ROBOTS for role in ("Controller", "Plant")]
 OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3
 
 
@@ -153,12 +157,12 @@ class FMU3Plant(FMU3Component):
         self.outputs = self.real_getter(cosim.PLANT_OUTPUTS)
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", ALL)
 def test_fmpy_validates_the_fmi3_archive(name):
     assert validate_fmu(str(fmu3(name))) == []
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", ALL)
 def test_the_fmi3_arrays_are_the_fmi2_scalars(name):
     md2 = read_model_description(str(cosim.FMU_DIR / f"{name}.fmu"))
     md3 = read_model_description(str(fmu3(name)))

@@ -31,9 +31,24 @@ const WORDS: &[(&str, &str)] = &[
     ("fmi2", "fmi3"),
 ];
 
-/// `message` in FMI 3 words.
+/// `message` in FMI 3 words. The shared layer's " (vr N)" after a scalar's name is its
+/// FMI 2 value reference, which an FMI 3 master never sees: it is dropped (the name,
+/// `theta[1]`, says which element).
 pub fn to_fmi3(message: &str) -> String {
-    let mut out = message.to_string();
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some(at) = rest.find(" (vr ") {
+        let tail = &rest[at + 5..];
+        let digits = tail.bytes().take_while(u8::is_ascii_digit).count();
+        out.push_str(&rest[..at]);
+        if digits > 0 && tail[digits..].starts_with(')') {
+            rest = &tail[digits + 1..];
+        } else {
+            out.push_str(" (vr ");
+            rest = tail;
+        }
+    }
+    out.push_str(rest);
     for (fmi2, fmi3) in WORDS {
         if out.contains(fmi2) {
             out = out.replace(fmi2, fmi3);
@@ -66,5 +81,10 @@ mod tests {
             "fmi3InstantiateCoSimulation: instantiationToken \"x\" does not match"
         );
         assert_eq!(to_fmi3("no FMI name here"), "no FMI name here");
+        assert_eq!(
+            to_fmi3("fmi2SetReal: cannot set u[1] (vr 14) in state X; input theta[2] (vr 1) = NaN"),
+            "fmi3SetFloat64: cannot set u[1] in state X; input theta[2] = NaN"
+        );
+        assert_eq!(to_fmi3("a (vr x) b (vr 3"), "a (vr x) b (vr 3");
     }
 }

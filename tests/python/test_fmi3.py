@@ -274,7 +274,7 @@ def test_illegal_fmi3_sequences_are_refused_and_logged(controller):
     assert status_of(fmu.enterInitializationMode) == ERROR
     u = c.variables["u"]
     assert status_of(fmu.setFloat64, [u.valueReference], [1.0, 2.0]) == ERROR
-    assert "fmi3SetFloat64: cannot set u[1]" in last_error(c)
+    assert "fmi3SetFloat64: cannot set u[1] in state InitializationMode" in last_error(c)
     law = c.variables["law"]
     assert status_of(fmu.setInt32, [law.valueReference], [99]) == ERROR
     assert "fmi3SetInt32" in last_error(c) and "is not an item" in last_error(c)

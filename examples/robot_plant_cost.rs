@@ -3,7 +3,8 @@
 //! side by side with the paper plant (PlanarArmPlant) and the floor (NullController in the
 //! plant's shape: set 2 inputs, fmi2DoStep, get 8 outputs), interleaved in one run:
 //!
-//!     cargo run --release --example robot_plant_cost -- [--rounds R] [--chunk C] [--json F]
+//!     cargo run --release --example robot_plant_cost -- [--rounds R] [--chunk C] [--json F] \
+//!         [--only NAME]
 //!
 //! Each of R rounds (default 100) replays C steps (default 2000) of h = 1e-4 s into every
 //! FMU (the order alternating between rounds); the median ns/step and its ratio to the
@@ -13,7 +14,10 @@
 //! 1e-12), and for the 3-joint arms a fixed sequence of bounded currents with gravity off
 //! (the gravity term is computed all the same), so that the arm stays in a bounded region.
 //! The plants run with their default sub-step (2.5e-5 s: 4 RK4 steps per communication
-//! step) and with the canonical runs' 1e-4 s (one).
+//! step) and with the canonical runs' 1e-4 s (one). With `--only NAME` (e.g.
+//! `puma3_plant_canonical`) only that replay runs, for an instruction profile of one FMU
+//! (issue 17): `valgrind --tool=callgrind --toggle-collect=*Replay*run* ... --rounds 1`,
+//! Ir of the replay / C = Ir per step.
 
 #[path = "../benches/fmu_step/fmu.rs"]
 mod fmu;
@@ -41,12 +45,14 @@ fn main() {
     let mut rounds = 100;
     let mut chunk = 2000;
     let mut json: Option<String> = None;
+    let mut only: Option<String> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--rounds" => rounds = args.next().and_then(|v| v.parse().ok()).expect("a number"),
             "--chunk" => chunk = args.next().and_then(|v| v.parse().ok()).expect("a number"),
             "--json" => json = args.next(),
+            "--only" => only = args.next(),
             _ => panic!("unknown argument {a}"),
         }
     }
@@ -193,7 +199,11 @@ fn main() {
             (0..runners.len()).rev().collect()
         };
         for i in order {
-            results[i].push(runners[i]());
+            if only.as_ref().is_none_or(|o| *o == names[i]) {
+                results[i].push(runners[i]());
+            } else {
+                results[i].push(f64::NAN);
+            }
         }
     }
     let median = |v: &[f64]| {

@@ -23,9 +23,20 @@
 //! adds the controller (law 1) and NullController of another build, DIR/*.fmu (e.g. the
 //! FMUs of an earlier commit), to the same interleaved rounds: a change of the shared
 //! layer measured side by side with what it changes (docs/design.md, "Live components").
+//!
+//!     cargo run --release --example step_profile -- robots [--steps N] [--only NAME]
+//!
+//! replays N steps (default 2000) into the paper controller, NullController and the
+//! controller generated for each robot of the benchmark (benches/fmu_step/robots.rs), one
+//! after the other (only the FMU NAME, e.g. `Puma3Controller`, with --only), for an
+//! instruction profile of each (issue 17): `valgrind --tool=callgrind
+//! --toggle-collect=*Replay*run*` with `--only`, Ir of the replay / N = Ir per step.
 
 #[path = "../benches/fmu_step/fmu.rs"]
 mod fmu;
+#[path = "../benches/fmu_step/robots.rs"]
+#[allow(dead_code)]
+mod robots;
 
 use fmu::{record, record_with, repo, Fmu, Parameters, Replay, CURRENTS, MEASUREMENTS, STEPS};
 
@@ -38,6 +49,7 @@ fn main() {
     let mut rounds = 200;
     let mut json: Option<String> = None;
     let mut baseline: Option<String> = None;
+    let mut only: Option<String> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut value = || {
@@ -53,7 +65,8 @@ fn main() {
             "--rounds" => rounds = value(),
             "--json" => json = args.next(),
             "--baseline" => baseline = args.next(),
-            "controller" | "plant" | "null" | "ab" => which = a,
+            "--only" => only = args.next(),
+            "controller" | "plant" | "null" | "ab" | "robots" => which = a,
             _ => panic!("unknown argument {a}"),
         }
     }
@@ -82,6 +95,10 @@ fn main() {
     }
     let parameters = Parameters::law(law);
     let rec = record(&controller, &plant, &parameters);
+    if which == "robots" {
+        robot_controllers(&controller, &null, &rec, steps.min(2000), only.as_deref());
+        return;
+    }
 
     let report = |name: &str, times: Vec<(usize, std::time::Duration)>| {
         let total: std::time::Duration = times.iter().map(|(_, d)| *d).sum();
@@ -142,6 +159,69 @@ fn main() {
                 chunks(&mut r, steps, chunk, repeat),
             );
         }
+    }
+}
+
+/// The `robots` mode: `steps` steps of the paper controller (law 1), of NullController and
+/// of each generated controller, on fresh instances.
+fn robot_controllers(
+    controller: &Fmu,
+    null: &Fmu,
+    rec: &fmu::Recording,
+    steps: usize,
+    only: Option<&str>,
+) {
+    let wanted = |name: &str| only.is_none_or(|o| o == name);
+    for (fmu, name) in [
+        (controller, "AdaptiveJacobianController"),
+        (null, "NullController"),
+    ] {
+        if !wanted(name) {
+            continue;
+        }
+        let mut r = Replay {
+            fmu,
+            parameters: if name == "NullController" {
+                Parameters::default()
+            } else {
+                Parameters::law(1)
+            },
+            inputs_vr: fmu.vrs(MEASUREMENTS),
+            outputs_vr: fmu.vrs(CURRENTS),
+            inputs: rec.y[..steps].to_vec(),
+            expected: None,
+            instance: None,
+            k: 0,
+        };
+        r.restart();
+        let d = r.run(steps);
+        println!("{name}: {:.1} ns/step", d.as_nanos() as f64 / steps as f64);
+    }
+    let dir = repo().join("target/fmu");
+    for (name, urdf, tip, task, n) in robots::ROBOTS {
+        if !wanted(&format!("{name}Controller")) {
+            continue;
+        }
+        let Some(fmu) = robots::load(&dir, name) else {
+            continue;
+        };
+        let d = if n == 2 {
+            let mut inputs = robots::record::<2, 8>(urdf, tip, task);
+            inputs.truncate(steps);
+            let mut r = robots::replay::<2, 8>(&fmu, inputs);
+            r.restart();
+            r.run(steps)
+        } else {
+            let mut inputs = robots::record::<3, 12>(urdf, tip, task);
+            inputs.truncate(steps);
+            let mut r = robots::replay::<3, 12>(&fmu, inputs);
+            r.restart();
+            r.run(steps)
+        };
+        println!(
+            "{name}Controller: {:.1} ns/step",
+            d.as_nanos() as f64 / steps as f64
+        );
     }
 }
 

@@ -31,31 +31,115 @@ fn child_from_parent(r: &Matrix3<f64>, p: &Vector3<f64>) -> Matrix6<f64> {
     x
 }
 
-/// Body inertias in the root frame: I_b^w = Xᵀ I_b X with X the root-to-body motion
-/// transform.
-fn world_inertias<const N: usize>(chain: &Chain<N>, data: &ChainData<N>) -> [Matrix6<f64>; N] {
-    std::array::from_fn(|b| {
-        let x = child_from_parent(&data.rotation[b], &data.position[b]);
-        x.transpose() * chain.bodies[b].spatial() * x
-    })
+/// A body's inertia seen from the root frame, body frame at rotation `r` and origin `p`:
+/// m, h^w = R h + m p and, about the root origin (from Ī = -Σ m_k [r_k]×² with
+/// r_k^w = p + R r_k and [a]×[b]× = b aᵀ - (a·b) 1),
+/// Ī^w = R Ī Rᵀ + m (|p|² 1 - p pᵀ) + 2 (p·Rh) 1 - (p (Rh)ᵀ + Rh pᵀ):
+/// the same as Xᵀ I X with X the root-to-body motion transform, in some 60 products
+/// instead of two 6 x 6 matrix products (issue 17, item 4).
+#[inline]
+fn world_inertia(body: &BodyInertia, r: &Matrix3<f64>, p: &Vector3<f64>) -> BodyInertia {
+    let rh = r * body.first_moment;
+    let m = body.mass;
+    let rotated = r * body.inertia_origin * r.transpose();
+    let diagonal = m * p.norm_squared() + 2.0 * p.dot(&rh);
+    let mut inertia = rotated - m * p * p.transpose() - (p * rh.transpose() + rh * p.transpose());
+    for k in 0..3 {
+        inertia[(k, k)] += diagonal;
+    }
+    BodyInertia {
+        mass: m,
+        first_moment: rh + m * p,
+        inertia_origin: inertia,
+    }
+}
+
+/// The spatial inertia of `body` times the motion vector `u` (= `body.spatial() * u`):
+/// [Ī ω + h × v; m v - h × ω].
+#[inline]
+pub(crate) fn inertia_times(body: &BodyInertia, u: &Vector6<f64>) -> Vector6<f64> {
+    let (w, v) = (ang(u), lin(u));
+    let h = &body.first_moment;
+    join(
+        &(body.inertia_origin * w + h.cross(&v)),
+        &(body.mass * v - h.cross(&w)),
+    )
+}
+
+/// Body inertias in the root frame (I_b^w = Xᵀ I_b X with X the root-to-body motion
+/// transform), at the placements in `data`.
+fn world_inertias<const N: usize>(chain: &Chain<N>, data: &ChainData<N>) -> [BodyInertia; N] {
+    std::array::from_fn(|b| world_inertia(&chain.bodies[b], &data.rotation[b], &data.position[b]))
+}
+
+/// Composite inertias Ic_i = Σ_{b ≥ i} I_b^w from the root-frame body inertias.
+fn composite_from_world<const N: usize>(world: &[BodyInertia; N]) -> [BodyInertia; N] {
+    let mut ic = *world;
+    for i in (0..N.saturating_sub(1)).rev() {
+        let next = ic[i + 1];
+        ic[i] = ic[i].merged(&next);
+    }
+    ic
 }
 
 /// Composite inertias Ic_i = Σ_{b ≥ i} I_b^w in the root frame.
-fn composite_inertias<const N: usize>(chain: &Chain<N>, data: &ChainData<N>) -> [Matrix6<f64>; N] {
-    let mut ic = world_inertias(chain, data);
-    for i in (0..N.saturating_sub(1)).rev() {
-        let next = ic[i + 1];
-        ic[i] += next;
+fn composite_inertias<const N: usize>(chain: &Chain<N>, data: &ChainData<N>) -> [BodyInertia; N] {
+    composite_from_world(&world_inertias(chain, data))
+}
+
+/// M from composite inertias: M_ij = S_iᵀ Ic_j S_j for i ≤ j (Ic_max(i,j)), one inertia
+/// product per column.
+fn crba_from_composite<const N: usize>(
+    ic: &[BodyInertia; N],
+    s: &[Vector6<f64>; N],
+) -> SMatrix<f64, N, N> {
+    let mut m = SMatrix::<f64, N, N>::zeros();
+    for j in 0..N {
+        let f = inertia_times(&ic[j], &s[j]);
+        for i in 0..=j {
+            let v = s[i].dot(&f);
+            m[(i, j)] = v;
+            m[(j, i)] = v;
+        }
     }
-    ic
+    m
 }
 
 /// The joint-space inertia matrix M(θ) by the composite-rigid-body algorithm:
 /// M_ij = S_iᵀ Ic_max(i,j) S_j.
 pub fn crba<const N: usize>(chain: &Chain<N>, data: &ChainData<N>) -> SMatrix<f64, N, N> {
-    let ic = composite_inertias(chain, data);
+    crba_from_composite(&composite_inertias(chain, data), &data.motion_subspace)
+}
+
+/// Inverse dynamics M θ̈ + C θ̇ + g by Newton-Euler in the root frame, at the placements in
+/// `data` and with the root-frame body inertias `world` (Featherstone §5.3 in one frame):
+/// V_i = V_{i-1} + S_i θ̇_i, A_i = A_{i-1} + S_i θ̈_i + V_i × S_i θ̇_i (Ṡ_i = V_i × S_i),
+/// A_0 = [0; -gravity], f_i = I_i^w A_i + V_i ×* I_i^w V_i, τ_i = S_iᵀ Σ_{b ≥ i} f_b. No
+/// trigonometry: it reuses the placements of the forward kinematics.
+fn rnea_placed<const N: usize>(
+    chain: &Chain<N>,
+    data: &ChainData<N>,
+    world: &[BodyInertia; N],
+    qd: &SVector<f64, N>,
+    qdd: &SVector<f64, N>,
+) -> SVector<f64, N> {
     let s = &data.motion_subspace;
-    SMatrix::from_fn(|i, j| s[i].dot(&(ic[i.max(j)] * s[j])))
+    let mut force = [Vector6::zeros(); N];
+    let mut v = Vector6::zeros();
+    let mut a = join(&Vector3::zeros(), &(-chain.gravity));
+    for i in 0..N {
+        let vj = s[i] * qd[i];
+        v += vj;
+        a += s[i] * qdd[i] + cross_motion(&v, &vj);
+        force[i] = inertia_times(&world[i], &a) + cross_force(&v, &inertia_times(&world[i], &v));
+    }
+    let mut tau = SVector::<f64, N>::zeros();
+    let mut f = Vector6::zeros();
+    for i in (0..N).rev() {
+        f += force[i];
+        tau[i] = s[i].dot(&f);
+    }
+    tau
 }
 
 /// The Christoffel Coriolis matrix C(θ, θ̇) (see the module documentation).
@@ -74,10 +158,10 @@ pub fn coriolis_matrix<const N: usize>(
         let m = &ic[i.max(j).max(k)];
         let mut d = 0.0;
         if k > i {
-            d -= cross[k][i].dot(&(m * s[j]));
+            d -= cross[k][i].dot(&inertia_times(m, &s[j]));
         }
         if k > j {
-            d -= s[i].dot(&(m * cross[k][j]));
+            d -= s[i].dot(&inertia_times(m, &cross[k][j]));
         }
         d
     };
@@ -101,7 +185,7 @@ pub fn generalized_gravity<const N: usize>(
 ) -> SVector<f64, N> {
     let ic = composite_inertias(chain, data);
     let a0 = join(&Vector3::zeros(), &(-chain.gravity));
-    SVector::from_fn(|i, _| data.motion_subspace[i].dot(&(ic[i] * a0)))
+    SVector::from_fn(|i, _| data.motion_subspace[i].dot(&inertia_times(&ic[i], &a0)))
 }
 
 /// Inverse dynamics τ = M(θ) θ̈ + C(θ, θ̇) θ̇ + g(θ) by the recursive Newton-Euler algorithm
@@ -154,16 +238,19 @@ pub fn rnea<const N: usize>(
 }
 
 /// Forward dynamics θ̈ = M⁻¹ (τ - C θ̇ - g - D θ̇) with D = diag(damping) the joints' viscous
-/// friction, M by [`crba`] and the bias C θ̇ + g by [`rnea`] at θ̈ = 0, solved by Cholesky.
-/// `None` where M is not positive definite or the result is not finite.
+/// friction, M by the composite-rigid-body algorithm ([`crba`]) and the bias C θ̇ + g by
+/// Newton-Euler at θ̈ = 0, both in the root frame from the same body inertias and the
+/// placements in `data` (the same bias as [`rnea`], which a test checks), solved by
+/// Cholesky. `None` where M is not positive definite or the result is not finite.
 pub fn forward_dynamics<const N: usize>(
     chain: &Chain<N>,
     data: &ChainData<N>,
     qd: &SVector<f64, N>,
     tau: &SVector<f64, N>,
 ) -> Option<SVector<f64, N>> {
-    let m = crba(chain, data);
-    let bias = rnea(chain, &data.q, qd, &SVector::zeros());
+    let world = world_inertias(chain, data);
+    let m = crba_from_composite(&composite_from_world(&world), &data.motion_subspace);
+    let bias = rnea_placed(chain, data, &world, qd, &SVector::zeros());
     let friction = chain.damping().component_mul(qd);
     let qdd = m.cholesky()?.solve(&(tau - bias - friction));
     qdd.iter().all(|x| x.is_finite()).then_some(qdd)
@@ -248,6 +335,73 @@ pub fn dynamic_regressor<const N: usize>(
         }
     }
     blocks
+}
+
+/// The two products of the Slotine-Li regressor that the adaptive law needs, Yd ϕd (the
+/// feedforward of (22)) and Ydᵀ s (the adaptation (25)), without forming the N x 10N
+/// matrix Yd (issue 17, item 4): O(N) spatial operations instead of the O(N²) bilinear
+/// forms of the blocks. Columns of the second are the bodies (10 x N, [`InertialParameters`]
+/// order); `data` holds the placements at θ.
+///
+/// With V_b, Vr_b, A_b the sums of S_k θ̇_k, S_k θ̇r_k, S_k θ̈r_k over k ≤ b, P_b and Q_b the
+/// recursions P_b = P_{b-1} + S_b θ̇_b × Vr_{b-1}, Q_b = Q_{b-1} + S_b θ̇r_b × V_{b-1} and
+/// W_b = A_b + [0; -gravity] - ½ (P_b + Q_b), row i ≤ b of block b is
+/// K(S_i, W_b) - ½ K(Vr_b × S_i, V_b) - ½ K(V_b × S_i, Vr_b) (`dynamic_regressor_fast` in
+/// law.rs; K the [`bilinear_coefficients`], uᵀ I w = K(u, w) · φ, vectors in body b's
+/// frame). Both products follow from bilinearity:
+/// - (Yd ϕd)_i = Σ_{b ≥ i} S_iᵀ F_b with F_b = I_b W_b + ½ Vr_b ×* (I_b V_b) +
+///   ½ V_b ×* (I_b Vr_b) (I_b the spatial inertia of ϕd_b; (v × m)ᵀ f = -mᵀ (v ×* f)), a
+///   Newton-Euler-like backward sum;
+/// - (Ydᵀ s)_b = K(U_b, W_b) - ½ K(Vr_b × U_b, V_b) - ½ K(V_b × U_b, Vr_b) with
+///   U_b = Σ_{i ≤ b} s_i S_i.
+#[allow(clippy::too_many_arguments)]
+pub fn regressor_products<const N: usize>(
+    chain: &Chain<N>,
+    data: &ChainData<N>,
+    qd: &SVector<f64, N>,
+    qd_r: &SVector<f64, N>,
+    qdd_r: &SVector<f64, N>,
+    phi_d: &SMatrix<f64, 10, N>,
+    s: &SVector<f64, N>,
+) -> (SVector<f64, N>, SMatrix<f64, 10, N>) {
+    let sub = &data.motion_subspace;
+    let a0 = join(&Vector3::zeros(), &(-chain.gravity));
+    let mut yd_t_s = SMatrix::<f64, 10, N>::zeros();
+    let mut force = [Vector6::zeros(); N];
+    let (mut v, mut vr, mut acc) = (Vector6::zeros(), Vector6::zeros(), Vector6::zeros());
+    let (mut p, mut q, mut u) = (Vector6::zeros(), Vector6::zeros(), Vector6::zeros());
+    for b in 0..N {
+        p += cross_motion(&(sub[b] * qd[b]), &vr);
+        q += cross_motion(&(sub[b] * qd_r[b]), &v);
+        v += sub[b] * qd[b];
+        vr += sub[b] * qd_r[b];
+        acc += sub[b] * qdd_r[b];
+        u += sub[b] * s[b];
+        let (r, o) = (&data.rotation[b], &data.position[b]);
+        let vb = motion_to_child(r, o, &v);
+        let vrb = motion_to_child(r, o, &vr);
+        let wb = motion_to_child(r, o, &(acc + a0 - 0.5 * (p + q)));
+        let ub = motion_to_child(r, o, &u);
+        let k1 = bilinear_coefficients(&ub, &wb);
+        let k2 = bilinear_coefficients(&cross_motion(&vrb, &ub), &vb);
+        let k3 = bilinear_coefficients(&cross_motion(&vb, &ub), &vrb);
+        for c in 0..10 {
+            yd_t_s[(c, b)] = k1[c] - 0.5 * (k2[c] + k3[c]);
+        }
+        let body = BodyInertia::from_parameters(&std::array::from_fn(|c| phi_d[(c, b)]));
+        let f = inertia_times(&body, &wb)
+            + 0.5
+                * (cross_force(&vrb, &inertia_times(&body, &vb))
+                    + cross_force(&vb, &inertia_times(&body, &vrb)));
+        force[b] = force_to_parent(r, o, &f);
+    }
+    let mut yd_phi_d = SVector::<f64, N>::zeros();
+    let mut f = Vector6::zeros();
+    for i in (0..N).rev() {
+        f += force[i];
+        yd_phi_d[i] = sub[i].dot(&f);
+    }
+    (yd_phi_d, yd_t_s)
 }
 
 /// Σ_b Yd_b ϕd_b for regressor blocks and per-body parameters.

@@ -25,7 +25,7 @@
 use nalgebra::{DMatrix, Matrix2, Matrix3, SMatrix, SVector, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
-use super::dynamics::{bilinear_coefficients, crba, dynamic_regressor};
+use super::dynamics::{bilinear_coefficients, crba, dynamic_regressor, regressor_products};
 use super::kinematics::{
     forward_kinematics, jacobian, jacobian_time_derivative, offset_regressor_blocks,
 };
@@ -909,17 +909,16 @@ impl<const N: usize> RobotLaw<N> {
 
         // (9), (23).
         let s = meas.theta_dot - theta_dot_r;
-        let yd = dynamic_regressor_fast(
+        // Yd ϕ̂d and Ydᵀ s without forming Yd (issue 17).
+        let (yd_phi_d, yd_t_s) = regressor_products(
             chain,
             &nominal,
             &meas.theta_dot,
             &theta_dot_r,
             &theta_ddot_r,
+            &est.phi_d,
+            &s,
         );
-        let mut yd_phi_d = SVector::<f64, N>::zeros();
-        for b in 0..N {
-            yd_phi_d += yd[b] * est.phi_d.column(b);
-        }
         let kr_s = gains.kr.component_mul(&s);
         let delta_o = kr_s - yd_phi_d;
         let actuator_term = delta_o.component_mul(&est.phi_a);
@@ -953,9 +952,8 @@ impl<const N: usize> RobotLaw<N> {
             // (25) (zero gains on inactive entries), (26).
             let mut phi_d_rate = Inertials::<N>::zeros();
             for b in 0..N {
-                let g = yd[b].transpose() * s;
                 for c in 0..10 {
-                    phi_d_rate[(c, b)] = -gains.gamma_d[(c, b)] * g[c];
+                    phi_d_rate[(c, b)] = -gains.gamma_d[(c, b)] * yd_t_s[(c, b)];
                 }
             }
             RobotEstimates {

@@ -55,10 +55,24 @@ pub fn force_to_parent(r: &Matrix3<f64>, p: &Vector3<f64>, f: &Vector6<f64>) -> 
     join(&(r * ang(f) + p.cross(&fl)), &fl)
 }
 
-/// Rotation by `angle` about the unit `axis` (Rodrigues).
+/// Rotation by `angle` about the unit `axis` (Rodrigues):
+/// R = cos 1 + sin [a]× + (1 - cos) a aᵀ, written out entry by entry (no matrix product).
 #[inline]
 pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     let (s, c) = crate::math::sin_cos(angle);
-    let k = axis.cross_matrix();
-    Matrix3::identity() + s * k + (1.0 - c) * k * k
+    let t = 1.0 - c;
+    let (x, y, z) = (axis.x, axis.y, axis.z);
+    let (tx, ty, tz) = (t * x, t * y, t * z);
+    let (sx, sy, sz) = (s * x, s * y, s * z);
+    Matrix3::new(
+        tx * x + c,
+        tx * y - sz,
+        tx * z + sy,
+        tx * y + sz,
+        ty * y + c,
+        ty * z - sx,
+        tx * z - sy,
+        ty * z + sx,
+        tz * z + c,
+    )
 }

@@ -9,7 +9,7 @@ use nalgebra::{Matrix2, SMatrix, SVector, Vector2, Vector3, Vector4};
 
 use super::dynamics::{
     bilinear_coefficients, coriolis_matrix, crba, dynamic_regressor, forward_dynamics,
-    generalized_gravity, regressor_times_parameters, rnea, spatial_inertia,
+    generalized_gravity, regressor_products, regressor_times_parameters, rnea, spatial_inertia,
 };
 use super::kinematics::{
     forward_kinematics, jacobian, jacobian_constant_part, jacobian_from_parameters,
@@ -242,6 +242,23 @@ fn check_identities<const N: usize, const P: usize>(c: &Chain<N>, seed: u64) {
             1e-12,
             "Yd ϕd = RNEA",
         );
+
+        // The law's products without Yd (issue 17): Yd ϕ̂d and Ydᵀ s from the blocks, for
+        // parameters ϕ̂d other than the chain's and any s.
+        let phi_hat: SMatrix<f64, 10, N> =
+            SMatrix::from_fn(|k, b| phi_d[b][k] * rng.uniform(0.5, 1.5));
+        let sliding = vec::<N>(&mut rng, 1.0);
+        let (yd_phi_hat, yd_t_s) =
+            regressor_products(c, &d, &qd, &qd_r, &qdd_r, &phi_hat, &sliding);
+        let blocks_times_phi_hat: SVector<f64, N> = (0..N).map(|b| yd[b] * phi_hat.column(b)).sum();
+        close(
+            &yd_phi_hat,
+            &blocks_times_phi_hat,
+            1e-12,
+            "Yd ϕ̂d without Yd",
+        );
+        let blocks_t_s = SMatrix::<f64, 10, N>::from_fn(|k, b| yd[b].column(k).dot(&sliding));
+        close(&yd_t_s, &blocks_t_s, 1e-12, "Ydᵀ s without Yd");
 
         // Forward dynamics inverts RNEA + friction.
         let tau = rnea(c, &q, &qd, &qdd) + c.damping().component_mul(&qd);

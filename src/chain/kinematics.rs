@@ -31,7 +31,7 @@ pub fn forward_kinematics<const N: usize>(
         let j = &chain.joints[i];
         let (w, o) = match j.kind {
             JointKind::Revolute => (
-                w_prev * j.origin_rotation * axis_angle(&j.axis, q[i]),
+                rotated_about_axis(&joint_frame(&w_prev, &j.origin_rotation), &j.axis, q[i]),
                 o_prev + w_prev * j.origin_translation,
             ),
             JointKind::Prismatic => (
@@ -52,6 +52,35 @@ pub fn forward_kinematics<const N: usize>(
     data.q = *q;
     data.tip = o_prev + w_prev * chain.tip_offset;
     data.tip
+}
+
+/// W_{i-1} O_i, the joint frame's rotation at θ_i = 0: W_{i-1} itself where the URDF
+/// gives the joint no rotation (the common case; 9 comparisons instead of 27 products).
+#[inline]
+fn joint_frame(w_prev: &Matrix3<f64>, origin_rotation: &Matrix3<f64>) -> Matrix3<f64> {
+    if *origin_rotation == Matrix3::identity() {
+        *w_prev
+    } else {
+        w_prev * origin_rotation
+    }
+}
+
+/// A R(axis, angle): the frame `a` turned by `angle` about the unit `axis` of that frame.
+/// For a coordinate axis (most URDF joints) only two columns of `a` mix (12 products
+/// instead of the Rodrigues matrix and a 3 x 3 product).
+#[inline]
+fn rotated_about_axis(a: &Matrix3<f64>, axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
+    let (s, c) = crate::math::sin_cos(angle);
+    let (c0, c1, c2) = (a.column(0), a.column(1), a.column(2));
+    if *axis == Vector3::z() {
+        Matrix3::from_columns(&[c * c0 + s * c1, c * c1 - s * c0, c2.into()])
+    } else if *axis == Vector3::x() {
+        Matrix3::from_columns(&[c0.into(), c * c1 + s * c2, c * c2 - s * c1])
+    } else if *axis == Vector3::y() {
+        Matrix3::from_columns(&[c * c0 - s * c2, c1.into(), c * c2 + s * c0])
+    } else {
+        a * axis_angle(axis, angle)
+    }
 }
 
 /// The task coordinates x (the first m = N components of the tip position).
@@ -181,4 +210,35 @@ pub fn jacobian_from_parameters<const N: usize, const P: usize>(
 #[inline]
 fn point_velocity(s: &Vector6<f64>, p: &Vector3<f64>) -> Vector3<f64> {
     lin(s) + ang(s).cross(p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shortcuts for coordinate axes against the Rodrigues matrix, and the general
+    /// axis path, on a frame that is not the identity.
+    #[test]
+    fn rotation_about_an_axis_is_the_rodrigues_matrix() {
+        let a = axis_angle(&Vector3::new(0.3, -0.5, 0.8).normalize(), 0.7);
+        for axis in [
+            Vector3::x(),
+            Vector3::y(),
+            Vector3::z(),
+            -Vector3::y(),
+            Vector3::new(1.0, 2.0, -2.0) / 3.0,
+        ] {
+            for angle in [-2.5, -0.3, 0.0, 1.1, 3.0] {
+                let want = a * axis_angle(&axis, angle);
+                let got = rotated_about_axis(&a, &axis, angle);
+                assert!(
+                    (got - want).amax() <= 1e-15,
+                    "axis {axis:?}, angle {angle}: {got} vs {want}"
+                );
+            }
+        }
+        let o = axis_angle(&Vector3::x(), 0.4);
+        assert_eq!(joint_frame(&a, &Matrix3::identity()), a);
+        assert!((joint_frame(&a, &o) - a * o).amax() <= 1e-15);
+    }
 }

@@ -525,6 +525,34 @@ def main():
                   f"{v / med['paper_plant' + suffix]:.1f} |")
         w(f"| floor (NullController, plant shape) | - | {floor:.0f} | 1.0 | - |")
         w("")
+    instructions = REPO / "target" / "bench" / "instructions.json"
+    if instructions.exists():
+        ir = json.loads(instructions.read_text())["ir_per_step"]
+        w("## 9. Instruction counts per step (issue 17, `scripts/instruction-counts`)")
+        w("")
+        w("Instructions (Ir), not time: `valgrind --tool=callgrind` of each FMU alone, fresh "
+          "instance, counting the replay loop only (`--toggle-collect=*Replay*run*`: set the "
+          "inputs, fmi2DoStep, get the outputs), over 2000 steps; Ir per step. Repeatable on "
+          "a loaded machine, unlike the times above; the time ratios of §1 and §8 are the "
+          "targets' measure, these say where a change moved them. Controllers: "
+          "`step_profile robots --only NAME`; plants: `robot_plant_cost --only "
+          "NAME_canonical` (max_substep = 1e-4 s: one RK4 sub-step per step).")
+        w("")
+        w("| FMU | Ir per step | x paper FMU |")
+        w("|---|---|---|")
+        for key in ["AdaptiveJacobianController", "NullController", "Planar2RController",
+                    "Puma3Controller", "Scara3Controller"]:
+            if key in ir:
+                w(f"| {key} | {ir[key]:,} | {ir[key] / ir['AdaptiveJacobianController']:.2f} |")
+        for key, label in [("paper_plant_canonical", "PlanarArmPlant"),
+                           ("planar2r_plant_canonical", "Planar2RPlant"),
+                           ("puma3_plant_canonical", "Puma3Plant"),
+                           ("scara3_plant_canonical", "Scara3Plant"),
+                           ("floor_null_plant_shape", "NullController (plant shape)")]:
+            if key in ir:
+                w(f"| {label}{'' if 'Null' in label else ', 1 RK4 sub-step'} | {ir[key]:,} | "
+                  f"{ir[key] / ir['paper_plant_canonical']:.2f} |")
+        w("")
     w("## How to rerun")
     w("")
     w("```")

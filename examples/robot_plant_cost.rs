@@ -85,6 +85,14 @@ fn main() {
                 reals.push((format!("{kt}[1]"), 1.2));
                 reals.push((format!("{kt}[2]"), 1.0));
             }
+            // The paper plant's physics: no rate bound (the general plant's default is the
+            // URDF's <limit velocity>, 10 rad/s, which the case-1 start exceeds), no hard
+            // stops (theta_min = theta_max = 0).
+            for i in 1..=2 {
+                reals.push((format!("max_joint_rate[{i}]"), 1e4));
+                reals.push((format!("theta_min[{i}]"), 0.0));
+                reals.push((format!("theta_max[{i}]"), 0.0));
+            }
         }
         if three {
             for i in 1..=3 {

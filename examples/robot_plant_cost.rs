@@ -85,14 +85,6 @@ fn main() {
                 reals.push((format!("{kt}[1]"), 1.2));
                 reals.push((format!("{kt}[2]"), 1.0));
             }
-            // The paper plant's physics: no rate bound (the general plant's default is the
-            // URDF's <limit velocity>, 10 rad/s, which the case-1 start exceeds), no hard
-            // stops (theta_min = theta_max = 0).
-            for i in 1..=2 {
-                reals.push((format!("max_joint_rate[{i}]"), 1e4));
-                reals.push((format!("theta_min[{i}]"), 0.0));
-                reals.push((format!("theta_max[{i}]"), 0.0));
-            }
         }
         if three {
             for i in 1..=3 {
@@ -169,11 +161,26 @@ fn main() {
                 k: 0,
             }
         );
+        // The general plant of the paper's arm with the paper plant's physics: no rate
+        // bound (its default is the URDF's <limit velocity>, 10 rad/s, which these currents
+        // exceed) and no hard stops (theta_min = theta_max = 0).
+        let mut planar_parameters = parameters.clone();
+        for i in 1..=2 {
+            planar_parameters
+                .reals
+                .push((format!("max_joint_rate[{i}]"), 1e4));
+            planar_parameters
+                .reals
+                .push((format!("theta_min[{i}]"), 0.0));
+            planar_parameters
+                .reals
+                .push((format!("theta_max[{i}]"), 0.0));
+        }
         add!(
             format!("planar2r_plant{label}"),
             Replay {
                 fmu: &planar,
-                parameters: parameters.clone(),
+                parameters: planar_parameters,
                 inputs_vr: planar.vrs(CURRENTS),
                 outputs_vr: planar.vrs(MEASUREMENTS),
                 inputs: u2.clone(),

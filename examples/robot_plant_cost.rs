@@ -3,7 +3,8 @@
 //! side by side with the paper plant (PlanarArmPlant) and the floor (NullController in the
 //! plant's shape: set 2 inputs, fmi2DoStep, get 8 outputs), interleaved in one run:
 //!
-//!     cargo run --release --example robot_plant_cost -- [--rounds R] [--chunk C] [--json F]
+//!     cargo run --release --example robot_plant_cost -- [--rounds R] [--chunk C] [--json F] \
+//!         [--only NAME]
 //!
 //! Each of R rounds (default 100) replays C steps (default 2000) of h = 1e-4 s into every
 //! FMU (the order alternating between rounds); the median ns/step and its ratio to the
@@ -13,7 +14,10 @@
 //! 1e-12), and for the 3-joint arms a fixed sequence of bounded currents with gravity off
 //! (the gravity term is computed all the same), so that the arm stays in a bounded region.
 //! The plants run with their default sub-step (2.5e-5 s: 4 RK4 steps per communication
-//! step) and with the canonical runs' 1e-4 s (one).
+//! step) and with the canonical runs' 1e-4 s (one). With `--only NAME` (e.g.
+//! `puma3_plant_canonical`) only that replay runs, for an instruction profile of one FMU
+//! (issue 17): `valgrind --tool=callgrind --toggle-collect=*Replay*run* ... --rounds 1`,
+//! Ir of the replay / C = Ir per step.
 
 use harness::bench as fmu;
 
@@ -40,12 +44,14 @@ fn main() {
     let mut rounds = 100;
     let mut chunk = 2000;
     let mut json: Option<String> = None;
+    let mut only: Option<String> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--rounds" => rounds = args.next().and_then(|v| v.parse().ok()).expect("a number"),
             "--chunk" => chunk = args.next().and_then(|v| v.parse().ok()).expect("a number"),
             "--json" => json = args.next(),
+            "--only" => only = args.next(),
             _ => panic!("unknown argument {a}"),
         }
     }
@@ -154,11 +160,26 @@ fn main() {
                 k: 0,
             }
         );
+        // The general plant of the paper's arm with the paper plant's physics: no rate
+        // bound (its default is the URDF's <limit velocity>, 10 rad/s, which these currents
+        // exceed) and no hard stops (theta_min = theta_max = 0).
+        let mut planar_parameters = parameters.clone();
+        for i in 1..=2 {
+            planar_parameters
+                .reals
+                .push((format!("max_joint_rate[{i}]"), 1e4));
+            planar_parameters
+                .reals
+                .push((format!("theta_min[{i}]"), 0.0));
+            planar_parameters
+                .reals
+                .push((format!("theta_max[{i}]"), 0.0));
+        }
         add!(
             format!("planar2r_plant{label}"),
             Replay {
                 fmu: &planar,
-                parameters: parameters.clone(),
+                parameters: planar_parameters,
                 inputs_vr: planar.vrs(CURRENTS),
                 outputs_vr: planar.vrs(MEASUREMENTS),
                 inputs: u2.clone(),
@@ -192,7 +213,11 @@ fn main() {
             (0..runners.len()).rev().collect()
         };
         for i in order {
-            results[i].push(runners[i]());
+            if only.as_ref().is_none_or(|o| *o == names[i]) {
+                results[i].push(runners[i]());
+            } else {
+                results[i].push(f64::NAN);
+            }
         }
     }
     let median = |v: &[f64]| {

@@ -25,9 +25,8 @@ use crate::chain::defaults::{self, DEFAULT_BLEND_TIME};
 use crate::chain::kinematics::{forward_kinematics, task_position};
 use crate::chain::law::{
     advance_estimates, dynamic_structure, home_configuration, nominal_inertials, sigma_min,
-    with_offsets,
-    Inertials, Offsets, RobotEstimates, RobotGains, RobotLaw, RobotMeasurement, RobotOutput,
-    RobotRobustness, TaskCircle, TaskDesired, TaskSmoothStart,
+    with_offsets, Inertials, Offsets, RobotEstimates, RobotGains, RobotLaw, RobotMeasurement,
+    RobotOutput, RobotRobustness, TaskCircle, TaskDesired, TaskSmoothStart,
 };
 use crate::chain::{Chain, ChainData, JointKind, INERTIAL_PARAMETER_NAMES};
 use crate::control::{Law, DEFAULT_SINGULARITY_THRESHOLD};

@@ -66,7 +66,6 @@ def pinocchio_model(robot, urdf=None):
     URDF, or with --joints Pinocchio's buildReducedModel, every other joint locked at its
     --lock value or, by the packer's rule, at 0 or the middle of its limits where 0 lies
     outside them. Returns (model, data, id of the tip frame)."""
-    import numpy as np
     import pinocchio as pin
 
     model = pin.buildModelFromUrdf(str(urdf or robot.plant_urdf))
@@ -75,19 +74,30 @@ def pinocchio_model(robot, urdf=None):
         joints = joints.split(",")
         lock = dict((k, float(v)) for k, v in (item.split("=") for item in
                     (option(robot, "--lock") or "").split(",") if item))
-        q_ref = pin.neutral(model)
-        locked = []
-        for jid in range(1, model.njoints):
-            if model.names[jid] in joints:
-                continue
-            locked.append(jid)
-            i = model.joints[jid].idx_q
-            lo, hi = model.lowerPositionLimit[i], model.upperPositionLimit[i]
-            default = 0.5 * (lo + hi) if np.isfinite(lo + hi) and not lo <= 0 <= hi else 0.0
-            if model.joints[jid].nq == 1:
-                q_ref[i] = lock.get(model.names[jid], default)
-        model = pin.buildReducedModel(model, locked, q_ref)
+        model = reduced_model(model, joints, lock)
     return model, model.createData(), model.getFrameId(robot.tip)
+
+
+def reduced_model(model, joints, lock=None):
+    """Pinocchio's `model` with every joint but `joints` locked at `lock`'s value or the
+    packer's default (0, or the middle of the limits where 0 lies outside them), as
+    src/chain/urdf.rs merges them (`buildReducedModel`); `model` itself if none is locked."""
+    import numpy as np
+    import pinocchio as pin
+
+    lock = lock or {}
+    q_ref = pin.neutral(model)
+    locked = []
+    for jid in range(1, model.njoints):
+        if model.names[jid] in joints:
+            continue
+        locked.append(jid)
+        i = model.joints[jid].idx_q
+        lo, hi = model.lowerPositionLimit[i], model.upperPositionLimit[i]
+        default = 0.5 * (lo + hi) if np.isfinite(lo + hi) and not lo <= 0 <= hi else 0.0
+        if model.joints[jid].nq == 1:
+            q_ref[i] = lock.get(model.names[jid], default)
+    return pin.buildReducedModel(model, locked, q_ref) if locked else model
 
 
 def vector_names(name, n):

@@ -120,11 +120,14 @@ pub fn read_description_file_with(
     path: &std::path::Path,
     options: &ChainOptions,
 ) -> Result<ChainDescription, ChainError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ChainError::Io {
+    read_description_with(&read_file(path)?, options)
+}
+
+fn read_file(path: &std::path::Path) -> Result<String, ChainError> {
+    std::fs::read_to_string(path).map_err(|e| ChainError::Io {
         path: path.display().to_string(),
         message: e.to_string(),
-    })?;
-    read_description_with(&text, options)
+    })
 }
 
 /// Reads a URDF text into a chain description with tip `tip_link` and task `task`: the
@@ -232,11 +235,7 @@ pub fn read_description_file_any_dof(
     path: &std::path::Path,
     options: &ChainOptions,
 ) -> Result<ChainDescription, ChainError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ChainError::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
-    read(&text, options, false)
+    read(&read_file(path)?, options, false)
 }
 
 /// The description of the whole path from the root to `tip`, of any length (no n = m

@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ajfmu.robots import Robot, pinocchio_model
+from ajfmu.robots import Robot, pinocchio_model, reduced_model
 from conftest import REPO
 
 CHAIN_EVAL = REPO / "target" / "release" / "chain-eval"
@@ -52,6 +52,19 @@ def assert_close(ours, reference, what):
     err = np.max(np.abs(ours - reference))
     scale = max(1.0, np.max(np.abs(reference)))
     assert err <= TOL * scale, f"{what}: max error {err:.3e} (scale {scale:.3e})\n{ours}\n{reference}"
+
+
+def check_dynamics(model, data, ours, q, qd, qdd, tau, damping):
+    """M against crba, C, g, inverse dynamics and Yd phi_d against rnea, forward dynamics
+    against aba (the URDF's viscous friction taken off the torque)."""
+    mass = pin.crba(model, data, q)
+    assert_close(ours["M"], np.triu(mass) + np.triu(mass, 1).T, "M")
+    assert_close(ours["C"], pin.computeCoriolisMatrix(model, data, q, qd), "C")
+    assert_close(ours["g"], pin.computeGeneralizedGravity(model, data, q), "g")
+    tau_ref = pin.rnea(model, data, q, qd, qdd)
+    assert_close(ours["rnea"], tau_ref, "rnea")
+    assert_close(ours["Yd_phi_d"], tau_ref, "Yd phi_d")
+    assert_close(ours["aba"], pin.aba(model, data, q, qd, tau - damping * qd), "aba")
 
 
 @pytest.mark.parametrize("name", sorted(ROBOTS))
@@ -95,15 +108,7 @@ def test_chain_matches_pinocchio(name):
         pin.computeJointJacobiansTimeVariation(model, data, q, qd)
         dj_ref = pin.getFrameJacobianTimeVariation(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[:3]
         assert_close(ours["dJ_tip"], dj_ref, "dJ/dt")
-        mass = pin.crba(model, data, q)
-        mass = np.triu(mass) + np.triu(mass, 1).T
-        assert_close(ours["M"], mass, "M")
-        assert_close(ours["C"], pin.computeCoriolisMatrix(model, data, q, qd), "C")
-        assert_close(ours["g"], pin.computeGeneralizedGravity(model, data, q), "g")
-        tau_ref = pin.rnea(model, data, q, qd, qdd)
-        assert_close(ours["rnea"], tau_ref, "rnea")
-        assert_close(ours["Yd_phi_d"], tau_ref, "Yd phi_d")
-        assert_close(ours["aba"], pin.aba(model, data, q, qd, tau - damping * qd), "aba")
+        check_dynamics(model, data, ours, q, qd, qdd, tau, damping)
         assert_close(ours["Yk_phi_k_plus_J0_zeta"], j_ref[:m] @ qd, "Yk phi_k + J0 zeta")
 
 
@@ -145,20 +150,7 @@ def test_sub_chain_matches_pinocchios_reduced_model(case):
     the 10 parameters per body, tip, Jacobian rows of the task, M, g."""
     _, urdf, tip, task, joints, lock = case
     assert urdf.is_file(), f"{urdf}: pip install -r requirements.txt (example-robot-data)"
-    model = pin.buildModelFromUrdf(str(urdf))
-    q_ref = pin.neutral(model)
-    locked = []
-    for jid in range(1, model.njoints):
-        name = model.names[jid]
-        if name in joints:
-            continue
-        locked.append(jid)
-        i = model.joints[jid].idx_q
-        lo, hi = model.lowerPositionLimit[i], model.upperPositionLimit[i]
-        default = 0.5 * (lo + hi) if np.isfinite(lo + hi) and not lo <= 0 <= hi else 0.0
-        if model.joints[jid].nq == 1:
-            q_ref[i] = lock.get(name, default)
-    red = pin.buildReducedModel(model, locked, q_ref)
+    red = reduced_model(pin.buildModelFromUrdf(str(urdf)), joints, lock)
     data = red.createData()
     args = ["--joints", ",".join(joints)]
     if lock:
@@ -198,22 +190,6 @@ WHOLE_ARMS = {
 }
 
 
-def reduced_to(model, joints):
-    """Pinocchio's model with every joint but `joints` locked at the packer's default (0, or
-    the middle of the limits where 0 lies outside them), as src/chain/urdf.rs merges them."""
-    q_ref = pin.neutral(model)
-    locked = []
-    for jid in range(1, model.njoints):
-        if model.names[jid] in joints:
-            continue
-        locked.append(jid)
-        i = model.joints[jid].idx_q
-        lo, hi = model.lowerPositionLimit[i], model.upperPositionLimit[i]
-        if model.joints[jid].nq == 1:
-            q_ref[i] = 0.5 * (lo + hi) if np.isfinite(lo + hi) and not lo <= 0 <= hi else 0.0
-    return pin.buildReducedModel(model, locked, q_ref) if locked else model
-
-
 @pytest.mark.parametrize("arm", sorted(WHOLE_ARMS))
 def test_whole_six_and_seven_joint_arms_match_pinocchio(arm):
     name, tip = WHOLE_ARMS[arm]
@@ -221,7 +197,7 @@ def test_whole_six_and_seven_joint_arms_match_pinocchio(arm):
     full = pin.buildModelFromUrdf(urdf)
     rng = np.random.default_rng(20)
     probe = chain_eval(urdf, tip, "xyz", [], ("--any-dof",))
-    model = reduced_to(full, probe["joints"])
+    model = reduced_model(full, probe["joints"])
     data = model.createData()
     n = model.nv
     assert probe["n"] == n == {"ur5": 6, "panda": 7}[arm]
@@ -250,12 +226,5 @@ def test_whole_six_and_seven_joint_arms_match_pinocchio(arm):
         dj6 = pin.getFrameJacobianTimeVariation(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
         assert_close(ours["dJ_tip"], dj6[:3], "dJv/dt")
         assert_close(ours["dJ_omega"], dj6[3:], "dJw/dt")
-        mass = pin.crba(model, data, q)
-        assert_close(ours["M"], np.triu(mass) + np.triu(mass, 1).T, "M")
-        assert_close(ours["C"], pin.computeCoriolisMatrix(model, data, q, qd), "C")
-        assert_close(ours["g"], pin.computeGeneralizedGravity(model, data, q), "g")
-        tau_ref = pin.rnea(model, data, q, qd, qdd)
-        assert_close(ours["rnea"], tau_ref, "rnea")
-        assert_close(ours["Yd_phi_d"], tau_ref, "Yd phi_d")
-        assert_close(ours["aba"], pin.aba(model, data, q, qd, tau - damping * qd), "aba")
+        check_dynamics(model, data, ours, q, qd, qdd, tau, damping)
         assert_close(ours["Yk3_phi_k_plus_J0_zeta"], j6[:3] @ qd, "Yk phi_k + J0 zeta (3 rows)")

@@ -313,8 +313,24 @@ pub fn step_bound<const N: usize>(
         };
         let gain = SMatrix::<f64, N, N>::from_diagonal(&kt.component_div(&gains.k));
         let a = m_inv * gain * g;
+        // Parameters a master may set (gains, KT, estimates of any finite size) can make A
+        // overflow; the Schur iteration then never converges (nalgebra's unbounded
+        // `complex_eigenvalues` looped for ever at fmi2ExitInitializationMode in a fuzzed
+        // sequence). Non-finite A, or no convergence within a bounded number of sweeps, is
+        // "no step is known to be stable": 0, as the paper controller's check returns for a
+        // non-finite or non-decaying mode.
+        if a.iter().any(|v| !v.is_finite()) {
+            return 0.0;
+        }
         let a = DMatrix::<f64>::from_fn(N, N, |r, c| a[(r, c)]);
-        for l in a.complex_eigenvalues().iter() {
+        let Some(schur) = nalgebra::linalg::Schur::try_new(a, f64::EPSILON, SCHUR_MAX_SWEEPS)
+        else {
+            return 0.0;
+        };
+        for l in schur.complex_eigenvalues().iter() {
+            if l.re.is_nan() {
+                return 0.0;
+            }
             if l.re > 0.0 {
                 bound = bound.min(2.0 * l.re / l.norm_sqr());
             }
@@ -322,6 +338,10 @@ pub fn step_bound<const N: usize>(
     }
     bound
 }
+
+/// Iterations of the Schur decomposition in [`step_bound`] before it gives up (an N ≤ 3
+/// matrix converges in a few tens).
+const SCHUR_MAX_SWEEPS: usize = 10_000;
 
 #[cfg(test)]
 mod tests {
@@ -413,6 +433,37 @@ mod tests {
         check(robot::<2>("planar_2r_paper.urdf", "tool", Task::Xy));
         check(robot::<3>("puma560_3dof.urdf", "wrist", Task::Xyz));
         check(robot::<3>("scara_3dof.urdf", "tool", Task::Xyz));
+    }
+
+    /// Parameters that overflow A (a fuzzed sequence set them) give the bound 0 at once,
+    /// not an endless Schur iteration.
+    #[test]
+    fn step_bound_of_overflowing_parameters_is_zero_not_a_hang() {
+        let chain = robot::<3>("puma560_3dof.urdf", "wrist", Task::Xyz);
+        let structure = crate::chain::law::dynamic_structure(&chain, 8);
+        let gains = RobotGains::for_chain(
+            &chain,
+            &structure,
+            &crate::chain::law::GainRule::DEFAULT,
+            0.1,
+        );
+        let phi_k0 = crate::chain::law::nominal_offsets(&chain);
+        let zero = SVector::<f64, 3>::zeros();
+        // KT / K overflows A to ±∞ (and ∞ - ∞ = NaN): the bound is 0, at once.
+        let kt = SVector::<f64, 3>::repeat(1e300);
+        let mut tiny = gains;
+        tiny.k = SVector::repeat(1e-300);
+        for law in [
+            Law::Proposed,
+            Law::TransposeJacobian,
+            Law::NoActuatorAdaptation,
+        ] {
+            assert_eq!(step_bound(&chain, law, &tiny, &phi_k0, &zero, &kt), 0.0);
+        }
+        // Huge but finite: a number (or 0), never a hang.
+        let big = SVector::<f64, 3>::repeat(1e150);
+        let h = step_bound(&chain, Law::Proposed, &gains, &phi_k0, &zero, &big);
+        assert!(h >= 0.0);
     }
 
     /// For (42) and (22) with ϕ̂a(0) = 0, A = M⁻¹ diag(KT/K) Kr has real positive

@@ -23,6 +23,8 @@ COMMANDS = {
     "ssp": ("ssp", "the closed loop as an SSP in libcosim and ecos"),
     "gamma-k-rule": ("gamma_k_rule", "the rule for the kinematic adaptation gain"),
     "gamma-k-probe": ("gamma_k_probe", "the robustness study's side experiment on the gain"),
+    "remedy-study": ("remedy_study", "the remedies of the kinematic adaptation over the "
+                     "400-pose grid (docs/robustness.md, \"Remedies\")"),
     "online-twin": ("online_twin", "the numpy twin of the online step-size check"),
     "step-modes": ("step_modes", "the step-size bound along the paper's runs"),
 }

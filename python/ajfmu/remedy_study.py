@@ -72,7 +72,7 @@ HEADER = ["| setting | law | case | converged | target (≥ 99 %) | bounded, \\|
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="ajfmu.remedy_study", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="ajfmu remedy-study", description=__doc__.split("\n\n")[0])
     ap.add_argument("--cases", default="1,2")
     ap.add_argument("--settings", default="robust_gk_norm")
     ap.add_argument("--jobs", type=int, default=2)

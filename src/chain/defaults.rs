@@ -435,18 +435,23 @@ mod tests {
         check(robot::<3>("scara_3dof.urdf", "tool", Task::Xyz));
     }
 
+    /// The gains of the default rule (the packer's) for a chain of robots/.
+    fn default_gains<const N: usize>(chain: &Chain<N>) -> RobotGains<N> {
+        let structure = crate::chain::law::dynamic_structure(chain, 8);
+        RobotGains::for_chain(
+            chain,
+            &structure,
+            &crate::chain::law::GainRule::DEFAULT,
+            0.1,
+        )
+    }
+
     /// Parameters that overflow A (a fuzzed sequence set them) give the bound 0 at once,
     /// not an endless Schur iteration.
     #[test]
     fn step_bound_of_overflowing_parameters_is_zero_not_a_hang() {
         let chain = robot::<3>("puma560_3dof.urdf", "wrist", Task::Xyz);
-        let structure = crate::chain::law::dynamic_structure(&chain, 8);
-        let gains = RobotGains::for_chain(
-            &chain,
-            &structure,
-            &crate::chain::law::GainRule::DEFAULT,
-            0.1,
-        );
+        let gains = default_gains(&chain);
         let phi_k0 = crate::chain::law::nominal_offsets(&chain);
         let zero = SVector::<f64, 3>::zeros();
         // KT / K overflows A to ±∞ (and ∞ - ∞ = NaN): the bound is 0, at once.
@@ -473,13 +478,7 @@ mod tests {
     #[test]
     fn step_bound_is_two_over_the_largest_eigenvalue() {
         let chain = robot::<2>("planar_2r_paper.urdf", "tool", Task::Xy);
-        let structure = crate::chain::law::dynamic_structure(&chain, 8);
-        let gains = RobotGains::for_chain(
-            &chain,
-            &structure,
-            &crate::chain::law::GainRule::DEFAULT,
-            0.1,
-        );
+        let gains = default_gains(&chain);
         let kt = SVector::<f64, 2>::new(2.0, 2.0);
         let zero = SVector::<f64, 2>::zeros();
         let phi_k0 = crate::chain::law::nominal_offsets(&chain);

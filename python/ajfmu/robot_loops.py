@@ -106,6 +106,13 @@ def run(name, controller_sv, plant_sv, h, t_end=T_END, fmus=None, robot=None):
             result["circle_radius"] = ctrl.real_getter(["circle_radius"])()[0]
             result["step_bound"] = ctrl.real_getter(["step_bound"])()[0]
             result["u_max"] = np.array(ctrl.real_getter(vector_names("u_max", n))())
+            # The friction estimates of the joints with a declared damping (issue 22), if any.
+            damped = [v.name for v in ctrl.model_description.modelVariables
+                      if v.name.startswith("phi_d_hat_damping[")]
+            if damped:
+                result["friction_start"] = ctrl.real_getter(
+                    [name.replace("phi_d_hat_", "phi_d_hat0_") for name in damped])()
+                result["friction_end"] = ctrl.real_getter(damped)()
         finally:
             plant.close()
     finally:

@@ -9,12 +9,16 @@
 //!   others stay at 0 and are never adapted. Ĵ is the Jacobian of the chain whose offsets
 //!   are d̂ (= J0 + Σ ϕ̂k,i Ji, affine in ϕ̂k); Ykᵀ and the ϕ̂k-part of dĴ/dt come from the
 //!   offset regressor blocks [ω_{k-1}(ζ)×] W_{k-1};
-//! - the dynamic estimate ϕ̂d is the 10 x N matrix of the bodies' inertial parameters
-//!   (Pinocchio order) with an active mask: the entries whose regressor column is not
-//!   identically zero (checked numerically, [`dynamic_structure`]). The regressor Yd uses the
-//!   nominal geometry (the description's offsets) and the controller's gravity, as the
-//!   paper's Yd uses the known l1 in a3 = l1 (m cx)2: the kinematic uncertainty enters the
-//!   law through Ĵ only;
+//! - the dynamic estimate ϕ̂d is the 11 x N matrix [`DynamicParameters`]: rows 0-9 of
+//!   column b the inertial parameters of body b (Pinocchio order), row 10
+//!   ([`FRICTION_ROW`]) the viscous friction coefficient d_b of joint b (URDF
+//!   `<dynamics damping>`), with an active mask: the inertial entries whose regressor
+//!   column is not identically zero (checked numerically, [`dynamic_structure`]) and the
+//!   friction of every joint whose description declares a damping > 0. The regressor Yd
+//!   uses the nominal geometry (the description's offsets) and the controller's gravity, as
+//!   the paper's Yd uses the known l1 in a3 = l1 (m cx)2: the kinematic uncertainty enters
+//!   the law through Ĵ only. Its friction column of joint b is θ̇r_b in row b (the term
+//!   D̂ θ̇r of Yd ϕ̂d; docs/robot-controller.md, "Joint friction");
 //! - the actuator estimate ϕ̂a, one per joint, through diag(δo) ϕ̂a as in (22), (26).
 //!
 //! Fixed sizes: N is a const generic and every quantity on the step path is a fixed-size
@@ -38,20 +42,29 @@ use crate::math;
 pub type Offsets<const N: usize> = SMatrix<f64, 3, N>;
 /// Inertial parameters of the N bodies as the columns of a 10 x N matrix.
 pub type Inertials<const N: usize> = SMatrix<f64, 10, N>;
+/// The rows of ϕd per body: its 10 inertial parameters and its joint's viscous friction.
+pub const DYNAMIC_ROWS: usize = 11;
+/// The row of ϕd that holds joint b's viscous friction coefficient d_b (N m s/rad, or
+/// N s/m for a prismatic joint): the plant's friction torque is d_b θ̇_b
+/// ([`super::dynamics::forward_dynamics`]).
+pub const FRICTION_ROW: usize = 10;
+/// The dynamic parameters ϕd of the general law: column b holds body b's inertial
+/// parameters (rows 0-9, [`Inertials`]) and joint b's viscous friction ([`FRICTION_ROW`]).
+pub type DynamicParameters<const N: usize> = SMatrix<f64, DYNAMIC_ROWS, N>;
 
 /// The estimates of the general law ([`crate::adaptive::Estimates`]): ϕ̂k in the full
-/// offset matrix d̂ (3 x N, column k-1 the offset d_k, inactive entries 0), ϕ̂d the 10 x N
-/// inertial parameters (column b body b's), ϕ̂a one per joint. The same type carries their
-/// rates in [`RobotOutput::rates`].
-pub type RobotEstimates<const N: usize> = crate::adaptive::Estimates<N, 3, N, 10, N>;
+/// offset matrix d̂ (3 x N, column k-1 the offset d_k, inactive entries 0), ϕ̂d the 11 x N
+/// [`DynamicParameters`] (column b body b's inertial parameters and joint b's friction),
+/// ϕ̂a one per joint. The same type carries their rates in [`RobotOutput::rates`].
+pub type RobotEstimates<const N: usize> = crate::adaptive::Estimates<N, 3, N, DYNAMIC_ROWS, N>;
 
 impl<const N: usize> RobotEstimates<N> {
-    /// The nominal model of a description: its offsets, its inertial parameters and
-    /// ϕ̂a = 0 (K = KT assumed).
+    /// The nominal model of a description: its offsets, its inertial parameters and joint
+    /// damping, and ϕ̂a = 0 (K = KT assumed).
     pub fn nominal(chain: &Chain<N>) -> Self {
         Self {
             phi_k: nominal_offsets(chain),
-            phi_d: nominal_inertials(chain),
+            phi_d: nominal_dynamic_parameters(chain),
             phi_a: SVector::zeros(),
         }
     }
@@ -71,6 +84,26 @@ pub fn nominal_inertials<const N: usize>(chain: &Chain<N>) -> Inertials<N> {
     Inertials::<N>::from_fn(|r, b| chain.bodies[b].parameters()[r])
 }
 
+/// The dynamic parameters of a description: its bodies' inertial parameters and its
+/// joints' damping (row [`FRICTION_ROW`]).
+pub fn nominal_dynamic_parameters<const N: usize>(chain: &Chain<N>) -> DynamicParameters<N> {
+    let inertials = nominal_inertials(chain);
+    DynamicParameters::<N>::from_fn(|r, b| {
+        if r == FRICTION_ROW {
+            chain.joints[b].damping
+        } else {
+            inertials[(r, b)]
+        }
+    })
+}
+
+/// The joints whose friction the law adapts: those whose description declares a viscous
+/// friction `<dynamics damping>` > 0. A URDF without `<dynamics>` (or with damping 0, the
+/// URDF default) declares a frictionless joint, and its law is the paper's, bit for bit.
+pub fn friction_mask<const N: usize>(chain: &Chain<N>) -> SVector<bool, N> {
+    SVector::from_fn(|b, _| chain.joints[b].damping > 0.0)
+}
+
 /// The active entries of d̂: those that are ϕk ([`Chain::kinematic_parameters`]).
 pub fn kinematic_mask<const N: usize>(chain: &Chain<N>) -> SMatrix<bool, 3, N> {
     let mut mask = SMatrix::<bool, 3, N>::from_element(false);
@@ -83,8 +116,9 @@ pub fn kinematic_mask<const N: usize>(chain: &Chain<N>) -> SMatrix<bool, 3, N> {
 /// What the numerical analysis of the dynamic regressor found ([`dynamic_structure`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct DynamicStructure<const N: usize> {
-    /// Entries of ϕd whose regressor column is not identically zero: the adapted ones.
-    pub active: SMatrix<bool, 10, N>,
+    /// Entries of ϕd that are adapted: the inertial entries whose regressor column is not
+    /// identically zero and the friction of the joints of [`friction_mask`].
+    pub active: SMatrix<bool, DYNAMIC_ROWS, N>,
     /// The number of base parameters: the rank of the regressor stacked over random
     /// states (Gautier-Khalil), ≤ the number of active entries.
     pub base_parameters: usize,
@@ -92,7 +126,9 @@ pub struct DynamicStructure<const N: usize> {
 
 /// Stacks Yd(θ, θ̇, θ̇r, θ̈r) of the nominal chain over `samples` pseudo-random states
 /// (deterministic) and returns the non-zero columns and the numerical rank (singular values
-/// above 1e-9 of the largest). The rank is the number of base parameters; the remaining
+/// above 1e-9 of the largest). The inertial columns alone decide which inertial entries
+/// are active; the friction columns of [`friction_mask`] (θ̇r_b in row b) are active by
+/// declaration and enter the rank. The rank is the number of base parameters; the remaining
 /// linear dependencies among the active columns are harmless to the adaptation law (their
 /// null-space combination does not enter Yd ϕ̂d, hence not u, and the Lyapunov argument of
 /// the paper needs no identifiability), so the law adapts the active entries themselves,
@@ -106,7 +142,10 @@ pub fn dynamic_structure<const N: usize>(chain: &Chain<N>, samples: usize) -> Dy
         r * (2.0 * ((state >> 11) as f64 / (1u64 << 53) as f64) - 1.0)
     };
     let rows = samples * N;
+    let friction = friction_mask(chain);
+    let frictional: Vec<usize> = (0..N).filter(|&b| friction[b]).collect();
     let mut stacked = DMatrix::<f64>::zeros(rows, 10 * N);
+    let mut friction_columns = DMatrix::<f64>::zeros(rows, frictional.len());
     let mut data = ChainData::<N>::default();
     for s in 0..samples {
         let q = SVector::<f64, N>::from_fn(|_, _| uniform(3.0));
@@ -122,11 +161,27 @@ pub fn dynamic_structure<const N: usize>(chain: &Chain<N>, samples: usize) -> Dy
                 }
             }
         }
+        for (k, &b) in frictional.iter().enumerate() {
+            friction_columns[(s * N + b, k)] = qd_r[b];
+        }
     }
     let scale = stacked.amax().max(f64::MIN_POSITIVE);
-    let active = SMatrix::<bool, 10, N>::from_fn(|c, b| {
-        (0..rows).any(|r| stacked[(r, b * 10 + c)].abs() > 1e-12 * scale)
+    let active = SMatrix::<bool, DYNAMIC_ROWS, N>::from_fn(|c, b| {
+        if c == FRICTION_ROW {
+            friction[b]
+        } else {
+            (0..rows).any(|r| stacked[(r, b * 10 + c)].abs() > 1e-12 * scale)
+        }
     });
+    let stacked = if frictional.is_empty() {
+        stacked
+    } else {
+        let mut all = DMatrix::<f64>::zeros(rows, 10 * N + frictional.len());
+        all.columns_mut(0, 10 * N).copy_from(&stacked);
+        all.columns_mut(10 * N, frictional.len())
+            .copy_from(&friction_columns);
+        all
+    };
     let sv = stacked.singular_values();
     let smax = sv.max();
     let base_parameters = sv.iter().filter(|&&v| v > 1e-9 * smax).count();
@@ -137,9 +192,9 @@ pub fn dynamic_structure<const N: usize>(chain: &Chain<N>, samples: usize) -> Dy
 }
 
 /// Gains of the general law (Sec. 3.3, [`crate::adaptive::Gains`]), diagonal matrices by
-/// their diagonals; Γk in the layout of d̂, Γd in that of ϕ̂d. Entries of Γk, Γd for
-/// inactive parameters are 0 (they are never adapted).
-pub type RobotGains<const N: usize> = crate::adaptive::Gains<N, 3, N, 10, N>;
+/// their diagonals; Γk in the layout of d̂, Γd in that of ϕ̂d ([`DynamicParameters`]).
+/// Entries of Γk, Γd for inactive parameters are 0 (they are never adapted).
+pub type RobotGains<const N: usize> = crate::adaptive::Gains<N, 3, N, DYNAMIC_ROWS, N>;
 
 /// Scalars from which [`RobotGains::for_chain`] derives the default gains of a robot
 /// (docs/robots.md, "Choosing the gains").
@@ -265,7 +320,8 @@ impl<const N: usize> RobotGains<N> {
     /// (m/s) (docs/robots.md): Kr_i = κ max M_ii, K = 1 N m/A, Kv = κ M_ref / L² (task),
     /// Kp = α Kv, Γk = γk α (L / v)² on the active offsets,
     /// Γd_j = γd p_j² / M_ref with p_j = max(|ϕd,j|, 0.1 max |ϕd| of its kind (mass, first
-    /// moment, inertia)) on the active entries, Γa = γa / M_ref; M_ref = max_i max M_ii.
+    /// moment, inertia)) on the active inertial entries and p_j = the declared damping d_b
+    /// on an active friction entry, Γa = γa / M_ref; M_ref = max_i max M_ii.
     pub fn for_chain(
         chain: &Chain<N>,
         structure: &DynamicStructure<N>,
@@ -316,9 +372,15 @@ impl<const N: usize> RobotGains<N> {
                 kind_max[k] = fallback(k);
             }
         }
-        let gamma_d = Inertials::<N>::from_fn(|c, b| {
+        let gamma_d = DynamicParameters::<N>::from_fn(|c, b| {
             if !structure.active[(c, b)] {
                 return 0.0;
+            }
+            if c == FRICTION_ROW {
+                // Each friction coefficient relative to its own size, as the inertial
+                // entries: (25) moves d̂_b / d_b at the rate of the others' ϕ̂d,j / p_j.
+                let d = chain.joints[b].damping;
+                return rule.gamma_d * d * d / m_ref;
             }
             let p = phi_d[(c, b)].abs().max(0.1 * kind_max[kind(c)]);
             let p = if p > 0.0 { p } else { 1.0 };
@@ -343,7 +405,7 @@ impl<const N: usize> RobotGains<N> {
     pub fn validate(
         &self,
         kinematic: &SMatrix<bool, 3, N>,
-        dynamic: &SMatrix<bool, 10, N>,
+        dynamic: &SMatrix<bool, DYNAMIC_ROWS, N>,
     ) -> Result<(), DesignRuleViolation> {
         let fail = |parameter, index, rule, value| {
             Err(DesignRuleViolation {
@@ -468,7 +530,8 @@ pub use crate::trajectory::TaskSmoothStart;
 /// Everything [`RobotLaw::evaluate`] computes at one sample ([`crate::adaptive::Output`],
 /// as `crate::control::ControlOutput`); [`sigma_min`] of `j_hat` is the diagnostic the
 /// generated controller reports.
-pub type RobotOutput<const N: usize> = crate::adaptive::Output<N, 3, N, 10, N, ChainSample<N>>;
+pub type RobotOutput<const N: usize> =
+    crate::adaptive::Output<N, 3, N, DYNAMIC_ROWS, N, ChainSample<N>>;
 
 /// det Ĵ and ∂det Ĵ/∂d̂ (3 x N, as the offsets d̂) for a generated chain at the placements
 /// `placed` (with the estimated offsets): Ĵ is affine in d̂ and ∂(Ĵ ζ)/∂d̂_k is the block
@@ -711,13 +774,14 @@ pub struct RobotLaw<const N: usize> {
     pub nominal: Chain<N>,
     /// Active entries of d̂ (ϕk).
     pub kinematic: SMatrix<bool, 3, N>,
-    /// Active entries of ϕ̂d.
-    pub dynamic: SMatrix<bool, 10, N>,
+    /// Active entries of ϕ̂d (row [`FRICTION_ROW`]: the joints of [`friction_mask`]).
+    pub dynamic: SMatrix<bool, DYNAMIC_ROWS, N>,
 }
 
 impl<const N: usize> RobotLaw<N> {
     /// The law for a description: ϕk its non-zero offsets, ϕd the entries found active by
-    /// [`dynamic_structure`] (with the description's gravity).
+    /// [`dynamic_structure`] (with the description's gravity) and the friction of the
+    /// joints with a declared damping.
     pub fn new(chain: &Chain<N>) -> Self {
         let structure = dynamic_structure(chain, 24);
         Self {
@@ -783,13 +847,25 @@ pub struct ChainSample<const N: usize> {
     pub placed: ChainData<N>,
 }
 
+/// The dynamic regressor Yd of [`RobotLaw`] in the layout of ϕ̂d ([`DynamicParameters`]):
+/// per body b the N x 10 Slotine-Li block of its inertial parameters, and the friction
+/// column of joint b, θ̇r_b in row b (zero elsewhere), kept as θ̇r.
+#[derive(Clone, Copy, Debug)]
+pub struct ChainRegressor<const N: usize> {
+    /// The Slotine-Li blocks of [`dynamic_regressor_fast`].
+    pub inertial: [SMatrix<f64, N, 10>; N],
+    /// θ̇r: the friction column of joint b is θ̇r_b e_b.
+    pub theta_dot_r: SVector<f64, N>,
+}
+
 /// The general form for any chain: Ĵ is affine in d̂, Ykᵀ and the d̂-part of dĴ/dt come
 /// from the offset regressor blocks [ω_{k-1}(ζ)×] W_{k-1} (docs/chain.md); Yd is the
-/// Slotine-Li regressor of the nominal chain in blocks of 10 columns per body.
-impl<const N: usize> crate::adaptive::AdaptiveArm<N, 3, N, 10, N> for RobotLaw<N> {
+/// Slotine-Li regressor of the nominal chain in blocks of 10 columns per body, with a
+/// friction column per joint of [`friction_mask`].
+impl<const N: usize> crate::adaptive::AdaptiveArm<N, 3, N, DYNAMIC_ROWS, N> for RobotLaw<N> {
     type Kinematics = ChainSample<N>;
     type KinematicRegressor = [Matrix3<f64>; N];
-    type DynamicRegressor = [SMatrix<f64, N, 10>; N];
+    type DynamicRegressor = ChainRegressor<N>;
 
     #[inline]
     fn kinematics(&self, theta: &SVector<f64, N>, phi_k: &Offsets<N>) -> ChainSample<N> {
@@ -880,36 +956,51 @@ impl<const N: usize> crate::adaptive::AdaptiveArm<N, 3, N, 10, N> for RobotLaw<N
         theta_dot: &SVector<f64, N>,
         theta_dot_r: &SVector<f64, N>,
         theta_ddot_r: &SVector<f64, N>,
-    ) -> [SMatrix<f64, N, 10>; N] {
-        dynamic_regressor_fast(
-            &self.nominal,
-            &kin.nominal,
-            theta_dot,
-            theta_dot_r,
-            theta_ddot_r,
-        )
+    ) -> ChainRegressor<N> {
+        ChainRegressor {
+            inertial: dynamic_regressor_fast(
+                &self.nominal,
+                &kin.nominal,
+                theta_dot,
+                theta_dot_r,
+                theta_ddot_r,
+            ),
+            theta_dot_r: *theta_dot_r,
+        }
     }
+    /// Yd ϕ̂d = Σ_b Yd_b ϕ̂d_b + D̂ θ̇r (the friction term only for the joints of
+    /// [`friction_mask`]: a frictionless description computes the paper's sum, bit for bit).
     #[inline]
     fn dynamic_regressor_times(
         &self,
-        yd: &[SMatrix<f64, N, 10>; N],
-        phi_d: &Inertials<N>,
+        yd: &ChainRegressor<N>,
+        phi_d: &DynamicParameters<N>,
     ) -> SVector<f64, N> {
         let mut out = SVector::<f64, N>::zeros();
         for b in 0..N {
-            out += yd[b] * phi_d.column(b);
+            out += yd.inertial[b] * phi_d.fixed_view::<10, 1>(0, b);
+        }
+        for b in 0..N {
+            if self.dynamic[(FRICTION_ROW, b)] {
+                out[b] += phi_d[(FRICTION_ROW, b)] * yd.theta_dot_r[b];
+            }
         }
         out
     }
+    /// Ydᵀ s: per body the blocks' Yd_bᵀ s, and θ̇r_b s_b for an adapted friction (0 else).
     #[inline]
     fn dynamic_regressor_transpose_times(
         &self,
-        yd: &[SMatrix<f64, N, 10>; N],
+        yd: &ChainRegressor<N>,
         s: &SVector<f64, N>,
-    ) -> Inertials<N> {
-        let mut out = Inertials::<N>::zeros();
+    ) -> DynamicParameters<N> {
+        let mut out = DynamicParameters::<N>::zeros();
         for b in 0..N {
-            out.set_column(b, &(yd[b].transpose() * s));
+            out.fixed_view_mut::<10, 1>(0, b)
+                .copy_from(&(yd.inertial[b].transpose() * s));
+            if self.dynamic[(FRICTION_ROW, b)] {
+                out[(FRICTION_ROW, b)] = yd.theta_dot_r[b] * s[b];
+            }
         }
         out
     }

@@ -67,7 +67,7 @@ fn general_estimates(est: &Estimates) -> RobotEstimates<2> {
     phi_k[(0, 0)] = est.phi_k[0];
     phi_k[(0, 1)] = est.phi_k[1];
     phi_k[(1, 1)] = est.phi_k[2];
-    let mut phi_d = Inertials::<2>::zeros();
+    let mut phi_d = DynamicParameters::<2>::zeros();
     let a = est.phi_d;
     phi_d[(9, 0)] = a[0] - a[1];
     phi_d[(9, 1)] = a[1];
@@ -81,7 +81,7 @@ fn general_estimates(est: &Estimates) -> RobotEstimates<2> {
 }
 
 /// The 4 x 20 map T (docs/chain.md) as a function of the general ϕd (columns per body).
-fn paper_map(phi_d: &Inertials<2>) -> Vector4<f64> {
+fn paper_map(phi_d: &DynamicParameters<2>) -> Vector4<f64> {
     let l1 = 0.31;
     Vector4::new(
         phi_d[(9, 0)] + l1 * l1 * phi_d[(0, 1)] + phi_d[(9, 1)],
@@ -104,7 +104,7 @@ fn general_gains(g: &Gains, rng: &mut Rng) -> RobotGains<2> {
         kv: g.kv,
         kp: g.kp,
         gamma_k,
-        gamma_d: Inertials::<2>::from_fn(|_, _| rng.uniform(0.001, 0.1)),
+        gamma_d: DynamicParameters::<2>::from_fn(|_, _| rng.uniform(0.001, 0.1)),
         gamma_a: g.gamma_a,
     }
 }
@@ -243,7 +243,7 @@ fn paper_arm_equals_the_closed_forms() {
             // -Γd Tᵀ (Yd,paperᵀ s), and Yd,paperᵀ s = -(paper rate) / Γd,paper.
             let yp_s = -p.rates.phi_d.component_div(&gains.gamma_d);
             if !p.saturated {
-                let mut expected = Inertials::<2>::zeros();
+                let mut expected = DynamicParameters::<2>::zeros();
                 let l1 = 0.31;
                 expected[(9, 0)] = yp_s[0];
                 expected[(0, 1)] = l1 * l1 * yp_s[0];
@@ -257,7 +257,7 @@ fn paper_arm_equals_the_closed_forms() {
                     "ϕ̂d rate",
                 );
             } else {
-                assert_eq!(g.rates.phi_d, Inertials::<2>::zeros());
+                assert_eq!(g.rates.phi_d, DynamicParameters::<2>::zeros());
             }
         }
         // The map back: T of the general estimate is the paper's.
@@ -389,7 +389,15 @@ fn identities_3dof(c: &Chain<3>, seed: u64) {
         let m = crba(&c_d, &d);
         let cm = coriolis_matrix(&c_d, &d, &case.meas.theta_dot);
         let g = generalized_gravity(&c_d, &d);
-        let yd_phi = m * out.theta_ddot_r + cm * out.theta_dot_r + g;
+        // The friction term D̂ θ̇r of the joints with a declared damping (none on the PUMA).
+        let friction = SVector::<f64, 3>::from_fn(|b, _| {
+            if c.joints[b].damping > 0.0 {
+                case.est.phi_d[(FRICTION_ROW, b)] * out.theta_dot_r[b]
+            } else {
+                0.0
+            }
+        });
+        let yd_phi = m * out.theta_ddot_r + cm * out.theta_dot_r + g + friction;
         close(
             &out.delta_o,
             &(gains.kr.component_mul(&out.sliding) - yd_phi),
@@ -416,7 +424,7 @@ fn identities_3dof(c: &Chain<3>, seed: u64) {
         // (25) through a contraction: the rate is -Γd Ydᵀ s on the active entries, so
         // Σ_active (rate / -Γd) ϕ̂d = sᵀ Yd ϕ̂d (the inactive columns of Yd vanish).
         let contraction: f64 = (0..3)
-            .flat_map(|b| (0..10).map(move |r| (r, b)))
+            .flat_map(|b| (0..DYNAMIC_ROWS).map(move |r| (r, b)))
             .filter(|&(r, b)| gains.gamma_d[(r, b)] > 0.0)
             .map(|(r, b)| -out.rates.phi_d[(r, b)] / gains.gamma_d[(r, b)] * case.est.phi_d[(r, b)])
             .sum();
@@ -842,4 +850,145 @@ fn sigma_min_equals_the_svd() {
     check!(2, rng);
     check!(3, rng);
     assert_eq!(sigma_min(&SMatrix::<f64, 3, 3>::zeros()), 0.0);
+}
+
+/// The PUMA with a viscous friction declared on its second joint only (a subset: the
+/// friction column exists for that joint alone).
+fn puma_damped_shoulder() -> Chain<3> {
+    let mut c = puma();
+    c.joints[1].damping = 0.7;
+    c
+}
+
+#[test]
+fn friction_is_adapted_where_the_description_declares_it() {
+    let row = |law: &RobotLaw<3>| [0, 1, 2].map(|b| law.dynamic[(FRICTION_ROW, b)]);
+    assert_eq!(row(&RobotLaw::new(&puma())), [false; 3]);
+    assert_eq!(row(&RobotLaw::new(&scara())), [true; 3]);
+    assert_eq!(
+        row(&RobotLaw::new(&puma_damped_shoulder())),
+        [false, true, false]
+    );
+    let paper_law = RobotLaw::new(&paper());
+    assert!((0..2).all(|b| !paper_law.dynamic[(FRICTION_ROW, b)]));
+    // Its start is the declared damping; its gain the rule's γd d² / M_ref (> 0, valid).
+    let c = scara();
+    let s = dynamic_structure(&c, 24);
+    let g = RobotGains::for_chain(&c, &s, &GainRule::DEFAULT, 0.1);
+    g.validate(&RobotLaw::new(&c).kinematic, &s.active).unwrap();
+    let est = RobotEstimates::nominal(&c);
+    for b in 0..3 {
+        assert_eq!(est.phi_d[(FRICTION_ROW, b)], c.joints[b].damping);
+        assert!(g.gamma_d[(FRICTION_ROW, b)] > 0.0);
+    }
+    // The friction columns are independent of the inertial ones: each adds a base
+    // parameter.
+    assert_eq!(
+        dynamic_structure(&puma_damped_shoulder(), 24).base_parameters,
+        dynamic_structure(&puma(), 24).base_parameters + 1
+    );
+}
+
+/// Yd(θ, θ̇, θ̇, θ̈) ϕd = τ along the plant's own motion: θ̈ = forward_dynamics(τ) of the
+/// chain (CRBA, Newton-Euler bias, D θ̇, Cholesky), ϕd the description's dynamic
+/// parameters with its damping, the law's regressor (the Slotine-Li blocks and the
+/// friction columns) at θ̇r = θ̇, θ̈r = θ̈. Without the friction columns Yd ϕd would miss
+/// D θ̇. Also Ydᵀ s is the adjoint of Yd: sᵀ (Yd ϕ) = <Ydᵀ s, ϕ> for any ϕ.
+fn regressor_matches_the_plant_with_friction(c: &Chain<3>, seed: u64) {
+    use crate::adaptive::AdaptiveArm;
+    let law = RobotLaw::new(c);
+    let phi_d = RobotEstimates::nominal(c).phi_d;
+    let phi_k = nominal_offsets(c);
+    let mut rng = Rng(seed);
+    let v = |rng: &mut Rng, r: f64| SVector::<f64, 3>::from_fn(|_, _| rng.uniform(-r, r));
+    let mut friction_share = 0.0f64;
+    for _ in 0..SAMPLES {
+        let (theta, theta_dot, tau) = (v(&mut rng, 2.0), v(&mut rng, 2.0), v(&mut rng, 20.0));
+        let kin = law.kinematics(&theta, &phi_k);
+        let qdd = forward_dynamics(c, &kin.nominal, &theta_dot, &tau).unwrap();
+        let yd = law.dynamic_regressor(&kin, &theta_dot, &theta_dot, &qdd);
+        let yd_phi = law.dynamic_regressor_times(&yd, &phi_d);
+        close(&yd_phi, &tau, 1e-10, "Yd ϕd = τ");
+        let friction = c.damping().component_mul(&theta_dot);
+        friction_share = friction_share.max(friction.amax() / tau.amax());
+        let s = v(&mut rng, 1.0);
+        let any = DynamicParameters::<3>::from_fn(|_, _| rng.uniform(-1.0, 1.0));
+        let lhs = s.dot(&law.dynamic_regressor_times(&yd, &any));
+        let rhs = law
+            .dynamic_regressor_transpose_times(&yd, &s)
+            .component_mul(&any)
+            .sum();
+        assert!(
+            (lhs - rhs).abs() <= 1e-11 * (1.0 + lhs.abs()),
+            "{lhs} vs {rhs}"
+        );
+    }
+    // The check can fail: the friction is a visible part of τ.
+    assert!(friction_share > 0.01, "{friction_share}");
+}
+
+#[test]
+fn scara_regressor_with_friction_matches_the_plant() {
+    regressor_matches_the_plant_with_friction(&scara(), 81);
+}
+
+#[test]
+fn puma_regressor_with_friction_on_one_joint_matches_the_plant() {
+    regressor_matches_the_plant_with_friction(&puma_damped_shoulder(), 82);
+}
+
+/// The closed loop's reason for the friction column (docs/robot-controller.md, "Joint
+/// friction"): with exact estimates on the reference (s = 0, θ̇ = θ̇r), K u = M θ̈r + C θ̇r
+/// + g + D θ̇r, the torque that keeps a damped arm on it.
+#[test]
+fn exact_estimates_compensate_the_friction() {
+    let c = scara();
+    let law = RobotLaw::new(&c);
+    let structure = dynamic_structure(&c, 24);
+    let gains = RobotGains::for_chain(&c, &structure, &GainRule::DEFAULT, 0.1);
+    let home = home_configuration(&c);
+    let mut rng = Rng(83);
+    for _ in 0..SAMPLES {
+        let theta = home + SVector::<f64, 3>::from_fn(|_, _| rng.uniform(-0.3, 0.3));
+        let mut d = ChainData::default();
+        forward_kinematics(&c, &mut d, &theta);
+        let j = jacobian(&d);
+        if determinant(&j).abs() < 1e-3 {
+            continue;
+        }
+        let x = task_position(&d);
+        let des = TaskDesired {
+            x,
+            x_dot: SVector::<f64, 3>::from_fn(|_, _| rng.uniform(-0.3, 0.3)),
+            x_ddot: SVector::<f64, 3>::from_fn(|_, _| rng.uniform(-2.0, 2.0)),
+        };
+        let theta_dot = j.try_inverse().unwrap() * des.x_dot;
+        let meas = RobotMeasurement {
+            theta,
+            theta_dot,
+            x,
+            x_dot: j * theta_dot,
+        };
+        let est = RobotEstimates::nominal(&c);
+        let out = law.evaluate(
+            Law::Proposed,
+            &gains,
+            &RobotRobustness::off(),
+            &est,
+            &meas,
+            &des,
+            1e-9,
+        );
+        assert!(out.sliding.amax() < 1e-12);
+        let tau = crba(&c, &d) * out.theta_ddot_r
+            + coriolis_matrix(&c, &d, &theta_dot) * out.theta_dot_r
+            + generalized_gravity(&c, &d)
+            + c.damping().component_mul(&out.theta_dot_r);
+        close(
+            &gains.k.component_mul(&out.u),
+            &tau,
+            1e-12,
+            "K u = τ + D θ̇r",
+        );
+    }
 }

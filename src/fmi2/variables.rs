@@ -331,6 +331,9 @@ pub const UNITS: &[UnitDef] = &[
     unit("kg.m", 1, 1, 0, 0, 0),
     unit("kg.s2/(m2.rad2)", 1, -2, 2, 0, -2),
     unit("kg.s2/rad2", 1, 0, 2, 0, -2),
+    // The gain of (25) on a joint's viscous friction estimate (issue 22): revolute, prismatic.
+    unit("N.m.s2/rad3", 1, 2, 0, 0, -3),
+    unit("N.s2/m3", 1, -2, 0, 0, 0),
     // The normalisation c of the kinematic adaptation (src/robust.rs, issue 18).
     unit("s2/rad2", 0, 0, 2, 0, -2),
 ];

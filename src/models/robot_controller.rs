@@ -2,14 +2,15 @@
 //! the robot whose description is in the FMU's `resources/` (robot.json + robot.urdf,
 //! [`RobotResources`]). The interface is the paper controller's (src/models/controller.rs),
 //! sized by the robot: n = m joints and task coordinates, P active kinematic parameters,
-//! and the active dynamic parameters grouped by unit (mass, first moment, inertia).
+//! and the active dynamic parameters grouped by unit (mass, first moment, inertia, and the
+//! viscous friction of the joints whose URDF declares a damping).
 //! Each `fmi2DoStep(t, h)` samples the inputs, sets u from them with the estimates at t,
 //! then advances the estimates to t + h by explicit Euler (control-law.md,
 //! "Discretisation").
 //!
 //! One binary per N (the cdylib crates export [`RobotController2`], [`RobotController3`]);
 //! the number of ϕk and ϕd entries is the robot's, read at `fmi2Instantiate`: the step path
-//! keeps the full fixed-size offset (3 x N) and inertial (10 x N) matrices and copies the
+//! keeps the full fixed-size offset (3 x N) and dynamic (11 x N) matrices and copies the
 //! active entries from and to the store through index lists built once (docs/robot-controller.md).
 
 use std::borrow::Cow;
@@ -24,9 +25,10 @@ use super::robot_resources::RobotResources;
 use crate::chain::defaults::{self, DEFAULT_BLEND_TIME};
 use crate::chain::kinematics::{forward_kinematics, task_position};
 use crate::chain::law::{
-    advance_estimates, dynamic_structure, home_configuration, nominal_inertials, sigma_min,
-    with_offsets, Inertials, Offsets, RobotEstimates, RobotGains, RobotLaw, RobotMeasurement,
-    RobotOutput, RobotRobustness, TaskCircle, TaskDesired, TaskSmoothStart,
+    advance_estimates, dynamic_structure, home_configuration, nominal_dynamic_parameters,
+    sigma_min, with_offsets, DynamicParameters, Offsets, RobotEstimates, RobotGains, RobotLaw,
+    RobotMeasurement, RobotOutput, RobotRobustness, TaskCircle, TaskDesired, TaskSmoothStart,
+    FRICTION_ROW,
 };
 use crate::chain::{Chain, ChainData, JointKind, INERTIAL_PARAMETER_NAMES};
 use crate::control::{Law, DEFAULT_SINGULARITY_THRESHOLD};
@@ -108,10 +110,22 @@ const KINDS: [(&str, &str, &str, &str); 3] = [
     ),
 ];
 
+/// The kind of the friction entries (row [`FRICTION_ROW`] of ϕ̂d): its arrays carry each
+/// entry's unit (N.m.s/rad, N.s/m), so they are declared by [`declare_damping`].
+const DAMPING: usize = 3;
+/// The FMI names of the four kinds: `phi_d_hat_<kind>`, `Gamma_d_<kind>`,
+/// `phi_d_hat0_<kind>`.
+const KIND_NAMES: [&str; 4] = ["mass", "first_moment", "inertia", "damping"];
+/// Units of a friction coefficient d (revolute, prismatic) and of its gain in (25),
+/// dd̂/dt = -Γ θ̇r s.
+const DAMPING_UNITS: JointUnits = ("N.m.s/rad", "N.s/m");
+const DAMPING_GAIN_UNITS: JointUnits = ("N.m.s2/rad3", "N.s2/m3");
+
 fn kind_of(param: usize) -> usize {
     match param {
         0 => 0,
         1..=3 => 1,
+        FRICTION_ROW => DAMPING,
         _ => 2,
     }
 }
@@ -130,8 +144,9 @@ struct Vars {
     e: Reals,
     s: Reals,
     phi_k_hat: Reals,
-    /// Per kind (mass, first moment, inertia); `None` when the robot has no active entry.
-    phi_d_hat: [Option<Reals>; 3],
+    /// Per kind (mass, first moment, inertia, damping); `None` when the robot has no active
+    /// entry.
+    phi_d_hat: [Option<Reals>; 4],
     phi_a_hat: Reals,
     sigma_min_j_hat: Reals,
     alpha: Reals,
@@ -141,10 +156,10 @@ struct Vars {
     kv: Reals,
     kp: Reals,
     gamma_k: Reals,
-    gamma_d: [Option<Reals>; 3],
+    gamma_d: [Option<Reals>; 4],
     gamma_a: Reals,
     phi_k_hat0: Reals,
-    phi_d_hat0: [Option<Reals>; 3],
+    phi_d_hat0: [Option<Reals>; 4],
     phi_a_hat0: Reals,
     gravity: Reals,
     circle_center: Reals,
@@ -180,9 +195,9 @@ struct Robot<const N: usize> {
     /// (component, column of d̂) of each ϕk entry, in the order of `phi_k_hat`.
     k_index: Vec<(usize, usize)>,
     /// (parameter, body) of each active ϕd entry, per kind, in the order of the arrays.
-    d_index: [Vec<(usize, usize)>; 3],
-    /// The description's inertial parameters (the inactive entries of ϕ̂d keep them).
-    nominal_phi_d: Inertials<N>,
+    d_index: [Vec<(usize, usize)>; 4],
+    /// The description's dynamic parameters (the inactive entries of ϕ̂d keep them).
+    nominal_phi_d: DynamicParameters<N>,
 }
 
 fn list(names: &[String]) -> String {
@@ -201,6 +216,7 @@ type JointUnits = (&'static str, &'static str);
 enum Causal {
     Input,
     Output,
+    StateOutput,
     Parameter,
 }
 
@@ -223,6 +239,7 @@ fn joint_reals<const N: usize>(
     let mut declare = |name: String, len: usize, unit, start: Vec<f64>, d: String| match causal {
         Causal::Input => t.input(name, len, unit, start, d),
         Causal::Output => t.output(name, len, unit, d),
+        Causal::StateOutput => t.state_output(name, len, unit, d),
         Causal::Parameter => t.parameter(name, len, unit, start, d),
     };
     if (0..N).all(|i| unit(i) == unit(0)) {
@@ -252,6 +269,61 @@ fn joint_reals<const N: usize>(
     Reals {
         vr: first.vr,
         len: N,
+    }
+}
+
+/// Declares the friction entries `name` of the joints `joints` (the damped ones, in
+/// order): one array when they all have the same kind, else one scalar `name[i]` per entry
+/// (consecutive value references, the same FMI names) with its joint's unit, as
+/// [`joint_reals`] does for the joint-space arrays.
+#[allow(clippy::too_many_arguments)]
+fn declare_damping<const N: usize>(
+    t: &mut TableBuilder,
+    chain: &Chain<N>,
+    joints: &[usize],
+    causal: Causal,
+    name: &str,
+    units: JointUnits,
+    start: &[f64],
+    description: String,
+) -> Reals {
+    let unit = |b: usize| match chain.joints[b].kind {
+        JointKind::Revolute => units.0,
+        JointKind::Prismatic => units.1,
+    };
+    let mut declare = |name: String, len: usize, unit, start: Vec<f64>, d: String| match causal {
+        Causal::Input => t.input(name, len, unit, start, d),
+        Causal::Output => t.output(name, len, unit, d),
+        Causal::StateOutput => t.state_output(name, len, unit, d),
+        Causal::Parameter => t.parameter(name, len, unit, start, d),
+    };
+    if joints.iter().all(|&b| unit(b) == unit(joints[0])) {
+        return declare(
+            name.into(),
+            joints.len(),
+            unit(joints[0]),
+            start.to_vec(),
+            description,
+        );
+    }
+    let mut first = None;
+    for (i, &b) in joints.iter().enumerate() {
+        let r = declare(
+            format!("{name}[{}]", i + 1),
+            1,
+            unit(b),
+            start.get(i..i + 1).unwrap_or_default().to_vec(),
+            format!(
+                "{description} (entry {}: joint {})",
+                i + 1,
+                chain.joints[b].name
+            ),
+        );
+        first.get_or_insert(r);
+    }
+    Reals {
+        vr: first.expect("at least one damped joint").vr,
+        len: joints.len(),
     }
 }
 
@@ -299,8 +371,8 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
     if k_index.is_empty() {
         return Err("the robot has no non-zero joint offset: nothing to adapt in phi_k".into());
     }
-    let mut d_index: [Vec<(usize, usize)>; 3] = Default::default();
-    let mut d_names: [Vec<String>; 3] = Default::default();
+    let mut d_index: [Vec<(usize, usize)>; 4] = Default::default();
+    let mut d_names: [Vec<String>; 4] = Default::default();
     for b in 0..N {
         for c in 0..10 {
             if law.dynamic[(c, b)] {
@@ -312,8 +384,15 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
             }
         }
     }
+    for b in 0..N {
+        if law.dynamic[(FRICTION_ROW, b)] {
+            d_index[DAMPING].push((FRICTION_ROW, b));
+            d_names[DAMPING].push(chain.joints[b].name.clone());
+        }
+    }
+    let damped: Vec<usize> = d_index[DAMPING].iter().map(|&(_, b)| b).collect();
     let pick_k = |m: &Offsets<N>| -> Vec<f64> { k_index.iter().map(|&(r, c)| m[(r, c)]).collect() };
-    let pick_d = |m: &Inertials<N>, kind: usize| -> Vec<f64> {
+    let pick_d = |m: &DynamicParameters<N>, kind: usize| -> Vec<f64> {
         d_index[kind].iter().map(|&(r, c)| m[(r, c)]).collect()
     };
     let n = N;
@@ -406,7 +485,7 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
         "m",
         format!("Kinematic parameter estimate, (24): the non-zero joint-origin offsets of the description (docs/chain.md), {k_list}"),
     );
-    let mut phi_d_hat = [None; 3];
+    let mut phi_d_hat = [None; 4];
     for (kind, (name, unit, _, what)) in KINDS.iter().enumerate() {
         if !d_index[kind].is_empty() {
             phi_d_hat[kind] = Some(t.state_output(
@@ -420,6 +499,23 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
                 ),
             ));
         }
+    }
+    if !damped.is_empty() {
+        phi_d_hat[DAMPING] = Some(declare_damping(
+            &mut t,
+            &chain,
+            &damped,
+            Causal::StateOutput,
+            "phi_d_hat_damping",
+            DAMPING_UNITS,
+            &[],
+            format!(
+                "Dynamic parameter estimate, (25), the viscous friction coefficients d of the \
+                 joints whose URDF declares <dynamics damping> (the term d theta_dot_r of \
+                 Yd phi_d_hat; docs/robot-controller.md, \"Joint friction\"), {}",
+                list(&d_names[DAMPING])
+            ),
+        ));
     }
     let phi_a_hat = t.state_output("phi_a_hat", n, "1", "Actuator parameter estimate, (26)");
     let sigma_min_j_hat = t.local(
@@ -490,7 +586,7 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
         pick_k(&gains.gamma_k),
         "Diagonal of the kinematic adaptation gain of (24), entries as phi_k_hat; > 0 (default: 0.3/s alpha (reach / speed of the default circle)^2, docs/robot-controller.md)",
     );
-    let mut gamma_d = [None; 3];
+    let mut gamma_d = [None; 4];
     for (kind, (name, _, gunit, _)) in KINDS.iter().enumerate() {
         if !d_index[kind].is_empty() {
             gamma_d[kind] = Some(t.parameter(
@@ -501,6 +597,20 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
                 format!("Diagonal of the dynamic adaptation gain of (25), entries as phi_d_hat_{name}; > 0"),
             ));
         }
+    }
+    if !damped.is_empty() {
+        gamma_d[DAMPING] = Some(declare_damping(
+            &mut t,
+            &chain,
+            &damped,
+            Causal::Parameter,
+            "Gamma_d_damping",
+            DAMPING_GAIN_UNITS,
+            &pick_d(&gains.gamma_d, DAMPING),
+            "Diagonal of the dynamic adaptation gain of (25), entries as phi_d_hat_damping; > 0 \
+             (default: 30 d^2 / M_ref, d the URDF's damping, docs/robot-controller.md)"
+                .into(),
+        ));
     }
     let gamma_a = t.parameter(
         "Gamma_a",
@@ -516,7 +626,7 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
         pick_k(&nominal.phi_k),
         format!("Initial kinematic estimate (default: the description's offsets), {k_list}"),
     );
-    let mut phi_d_hat0 = [None; 3];
+    let mut phi_d_hat0 = [None; 4];
     for (kind, (name, unit, _, _)) in KINDS.iter().enumerate() {
         if !d_index[kind].is_empty() {
             phi_d_hat0[kind] = Some(t.parameter(
@@ -527,6 +637,20 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
                 format!("Initial dynamic estimate (default: the description's), entries as phi_d_hat_{name}"),
             ));
         }
+    }
+    if !damped.is_empty() {
+        phi_d_hat0[DAMPING] = Some(declare_damping(
+            &mut t,
+            &chain,
+            &damped,
+            Causal::Parameter,
+            "phi_d_hat0_damping",
+            DAMPING_UNITS,
+            &pick_d(&nominal.phi_d, DAMPING),
+            "Initial friction estimate (default: the URDF's <dynamics damping>), entries as \
+             phi_d_hat_damping"
+                .into(),
+        ));
     }
     let phi_a_hat0 = t.parameter(
         "phi_a_hat0",
@@ -762,7 +886,7 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
             circle_center_source,
             step_check,
         },
-        nominal_phi_d: nominal_inertials(&chain),
+        nominal_phi_d: nominal_dynamic_parameters(&chain),
         law,
         k_index,
         d_index,
@@ -884,7 +1008,7 @@ impl<const N: usize> RobotController<N> {
             phi_k[(r, c)] = store.real(v.phi_k_hat.at(i));
         }
         let mut phi_d = robot.nominal_phi_d;
-        for kind in 0..3 {
+        for kind in 0..4 {
             if let Some(h) = v.phi_d_hat[kind] {
                 for (i, &(r, c)) in robot.d_index[kind].iter().enumerate() {
                     phi_d[(r, c)] = store.real(h.at(i));
@@ -903,7 +1027,7 @@ impl<const N: usize> RobotController<N> {
         for (i, &(r, c)) in robot.k_index.iter().enumerate() {
             store.reals[v.phi_k_hat.at(i) as usize] = est.phi_k[(r, c)];
         }
-        for kind in 0..3 {
+        for kind in 0..4 {
             if let Some(h) = v.phi_d_hat[kind] {
                 for (i, &(r, c)) in robot.d_index[kind].iter().enumerate() {
                     store.reals[h.at(i) as usize] = est.phi_d[(r, c)];
@@ -980,8 +1104,8 @@ impl<const N: usize> RobotController<N> {
 
     fn config(robot: &Robot<N>, store: &Store, time: f64) -> Config<N> {
         let v = &robot.vars;
-        let mut gamma_d = Inertials::<N>::zeros();
-        for kind in 0..3 {
+        let mut gamma_d = DynamicParameters::<N>::zeros();
+        for kind in 0..4 {
             if let Some(h) = v.gamma_d[kind] {
                 for (i, &(r, c)) in robot.d_index[kind].iter().enumerate() {
                     gamma_d[(r, c)] = store.real(h.at(i));
@@ -1093,7 +1217,7 @@ impl<const N: usize> RobotController<N> {
         let v = &robot.vars;
         for (from, to) in [(v.phi_k_hat0, v.phi_k_hat), (v.phi_a_hat0, v.phi_a_hat)]
             .into_iter()
-            .chain((0..3).filter_map(|k| Some((v.phi_d_hat0[k]?, v.phi_d_hat[k]?))))
+            .chain((0..4).filter_map(|k| Some((v.phi_d_hat0[k]?, v.phi_d_hat[k]?))))
         {
             for i in 0..from.len {
                 store.reals[to.at(i) as usize] = store.real(from.at(i));
@@ -1285,7 +1409,7 @@ impl<const N: usize> RobotController<N> {
         let v = &robot.vars;
         let config = Self::config(robot, store, 0.0);
         // Γd per array first, so that the message names the FMI variable.
-        for (h, (name, ..)) in v.gamma_d.iter().zip(KINDS) {
+        for (h, name) in v.gamma_d.iter().zip(KIND_NAMES) {
             if let Some(h) = h {
                 for i in 0..h.len {
                     let g = store.real(h.at(i));
@@ -1304,7 +1428,7 @@ impl<const N: usize> RobotController<N> {
             .validate(&robot.law.kinematic, &robot.law.dynamic)
             .map_err(|e| e.to_string())?;
         check_finite(store, "phi_k_hat0", v.phi_k_hat0)?;
-        for (h, (name, ..)) in v.phi_d_hat0.iter().zip(KINDS) {
+        for (h, name) in v.phi_d_hat0.iter().zip(KIND_NAMES) {
             if let Some(h) = h {
                 check_finite(store, &format!("phi_d_hat0_{name}"), *h)?;
             }

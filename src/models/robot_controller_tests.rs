@@ -186,6 +186,78 @@ fn interface_is_sized_by_the_robot() {
     assert_eq!(*c.info(), model_info::<2>(&paper()).unwrap());
 }
 
+/// Issue 22: the joints whose URDF declares `<dynamics damping>` get a friction entry of ϕ̂d
+/// (the SCARA: every joint, the quill prismatic, so one scalar per entry with its unit; the
+/// PUMA and the paper's arm: none, their interface has no damping variable), started at the
+/// URDF's damping (read here from the URDF text), with a positive default gain; a zero
+/// gain is refused naming the variable; a run adapts it.
+#[test]
+fn declared_joint_friction_is_a_dynamic_parameter() {
+    for info in [
+        model_info::<2>(&paper()).unwrap(),
+        model_info::<3>(&puma()).unwrap(),
+    ] {
+        assert!(info.variables.iter().all(|v| !v.name.contains("damping")));
+    }
+    let urdf = scara().urdf;
+    let declared: Vec<f64> = urdf
+        .split("damping=\"")
+        .skip(1)
+        .map(|rest| rest.split('"').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(declared, [0.8, 0.5, 2.0]);
+    let mut c = RobotController3::from_resources(&scara()).unwrap();
+    let info = c.info();
+    check_table(&info.variables, &info.enumerations).unwrap();
+    for (name, units) in [
+        ("phi_d_hat_damping", ["N.m.s/rad", "N.m.s/rad", "N.s/m"]),
+        ("phi_d_hat0_damping", ["N.m.s/rad", "N.m.s/rad", "N.s/m"]),
+        ("Gamma_d_damping", ["N.m.s2/rad3", "N.m.s2/rad3", "N.s2/m3"]),
+    ] {
+        assert_eq!(len_of(&info, name), 3, "{name}");
+        for (i, unit) in units.iter().enumerate() {
+            let v = var(&info, &format!("{name}[{}]", i + 1));
+            assert_eq!(
+                v.kind,
+                crate::fmi2::variables::Kind::Real { unit },
+                "{name}"
+            );
+        }
+    }
+    assert!(var(&info, "phi_d_hat_damping[3]")
+        .description
+        .contains("[1] axis1, [2] axis2, [3] quill"));
+    let start = Store::from_start_values(&info.variables);
+    let scalars = |store: &Store, name: &str| -> Vec<f64> {
+        (1..=3)
+            .map(|i| store.real(var(&info, &format!("{name}[{i}]")).vr))
+            .collect()
+    };
+    assert_eq!(scalars(&start, "phi_d_hat0_damping"), declared);
+    assert!(scalars(&start, "Gamma_d_damping").iter().all(|&g| g > 0.0));
+    let mut log = NoLog(Vec::new());
+    let mut store = start.clone();
+    store.reals[var(&info, "Gamma_d_damping[2]").vr as usize] = 0.0;
+    let e = c
+        .clone()
+        .exit_initialization(&mut store, 0.0, &mut log)
+        .unwrap_err();
+    assert!(e.starts_with("Gamma_d_damping[2] = 0"), "{e}");
+    let mut store = start.clone();
+    c.exit_initialization(&mut store, 0.0, &mut log).unwrap();
+    assert_eq!(scalars(&store, "phi_d_hat_damping"), declared);
+    // A moving arm: θ̇ ≠ 0 (and θ̇r ≠ 0 once the circle starts) adapts d̂ by (25).
+    for (i, w) in [0.3, -0.2, 0.05].into_iter().enumerate() {
+        store.reals[var(&info, &format!("theta_dot[{}]", i + 1)).vr as usize] = w;
+    }
+    for k in 0..50 {
+        c.do_step(&mut store, k as f64 * 1e-3, 1e-3, &mut log);
+    }
+    let d_hat = scalars(&store, "phi_d_hat_damping");
+    assert!(d_hat.iter().all(|d| d.is_finite()));
+    assert_ne!(d_hat, declared);
+}
+
 #[test]
 fn wrong_descriptions_are_refused() {
     let e = model_info::<3>(&paper()).unwrap_err();

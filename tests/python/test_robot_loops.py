@@ -114,11 +114,11 @@ def test_docs_table_is_current(today, paper, spatial):
 # ---------------------------------------------------------------------------------------
 
 # Pendulum's URDF gives each joint <dynamics damping="0.05">, viscous friction the plant
-# applies and the law does not model (the paper's model (1) has no friction term); with
-# the small default Kr of so light an arm (0.046 on joint 2) it leaves a
-# steady error of about 5 % of the radius (docs/robot-loops.md, "Real arms"). The
-# converging run sets the plant's damping to 0; the run with the URDF's damping is
-# the known failure below (strict: it fails the suite once it converges).
+# applies; the generated law adapts it as a dynamic parameter (d theta_dot_r in Yd,
+# docs/robot-controller.md, "Joint friction"). Without that term the small default Kr of
+# so light an arm (0.046 on joint 2) left a steady error of 4.7 % of the radius
+# (docs/robot-loops.md, "Real arms"). Both runs must converge: with the URDF's friction,
+# and with the plant's damping set to 0 (the controller's d_hat then starts wrong).
 REAL_RUNS = {"KR16": ("KR16", {}), "Pendulum, no friction": ("Pendulum", "no friction"),
              "Pendulum": ("Pendulum", {})}
 
@@ -153,12 +153,17 @@ def test_real_arm_default_pair_converges(real, label):
     of rtb-data, the double pendulum of example-robot-data): the controller from the URDF
     as shipped, the plant from a copy perturbed as scripts/true-arms perturbs (offsets but
     the first / 1.2, masses and inertias / 1.5), KT 1 -> 1.6 -> 2.5, every other parameter
-    at its default, over the default experiment: within 1 % of the radius at the end."""
+    at its default, over the default experiment: within 1 % of the radius at the end. The
+    pendulum with its URDF's joint friction (issue 22's last gap) and without it."""
     check_real_arm(real[label])
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="unmodelled joint friction of the URDF (<dynamics "
-                   "damping>): the law has no friction term; docs/robot-loops.md")
 def test_pendulum_with_its_urdf_friction_converges(real):
-    check_real_arm(real["Pendulum"])
+    """The pendulum's controller adapts the URDF's joint friction (phi_d_hat_damping, started
+    at the URDF's 0.05) and converges within 1 % of the radius; the estimate moves (it is
+    adapted) and stays finite."""
+    r = real["Pendulum"]
+    check_real_arm(r)
+    assert r["friction_start"] == [0.05, 0.05]
+    assert np.isfinite(r["friction_end"]).all() and r["friction_end"] != r["friction_start"]

@@ -783,14 +783,20 @@ fn report_structure() {
             .filter(|&(r, b)| s.active[(r, b)])
             .map(|(r, b)| names[b * 10 + r].as_str())
             .collect();
+        let friction: Vec<&str> = (0..N)
+            .filter(|&b| s.active[(FRICTION_ROW, b)])
+            .map(|b| c.joints[b].name.as_str())
+            .collect();
         println!(
-            "{name}: phi_k {} entries, phi_d {} active of {} ({}), {} base parameters; home {:?}, \
+            "{name}: phi_k {} entries, phi_d {} active of {} ({}), friction of [{}], {} base \
+             parameters; home {:?}, \
              reach {:.4} m, circle r = {:.4} m at {} rad/s; Kr {:?}, Kv {:.3}, Gamma_k {:.3}, \
              Gamma_a {:.4}",
             c.kinematic_parameters.len(),
             active.len(),
             10 * N,
             active.join(", "),
+            friction.join(", "),
             s.base_parameters,
             home_configuration(c).as_slice(),
             reach(c),

@@ -607,9 +607,12 @@ fn build<const N: usize>(robot: &RobotResources) -> Result<Robot<N>, String> {
             "Gamma_d_damping",
             DAMPING_GAIN_UNITS,
             &pick_d(&gains.gamma_d, DAMPING),
-            "Diagonal of the dynamic adaptation gain of (25), entries as phi_d_hat_damping; > 0 \
-             (default: 30 d^2 / M_ref, d the URDF's damping, docs/robot-controller.md)"
-                .into(),
+            format!(
+                "Diagonal of the dynamic adaptation gain of (25), entries as \
+                 phi_d_hat_damping; > 0 (default: {} d^2 / M_ref, d the URDF's damping, \
+                 docs/robot-controller.md)",
+                defaults::GAIN_RULE.gamma_d
+            ),
         ));
     }
     let gamma_a = t.parameter(

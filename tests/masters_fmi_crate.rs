@@ -5,6 +5,11 @@
 //! 1e-12 (it agrees bit for bit); a difference means the FMUs in target/fmu are stale
 //! (scripts/build-fmus) or the ABI layer changes values.
 //!
+//! The crate's FMI 3.0 import (issue 21, docs/fmi3.md) drives the FMI 3 archives
+//! (target/fmu3: the same binaries through their fmi3* functions, the coupled vectors as
+//! arrays) in the same loop: the paper's case 1 and a generated pair (Puma3) give the FMI 2
+//! archives' u bit for bit, so the FMI 3 layer (array get/set, fmi3DoStep) changes no value.
+//!
 //! fmpy and DNV libcosim are compared with this master in tests/python/test_masters.py,
 //! which runs `examples/fmi_crate_case1` (the same case.rs). The u trace of the
 //! Gauss-Seidel run is also written to target/masters/fmi_crate_u.csv for inspection.
@@ -14,21 +19,23 @@
 mod case;
 
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use adaptive_jacobian_fmu::fmi2::guid;
 use adaptive_jacobian_fmu::fmi2::instance::{Instance, Status};
 use adaptive_jacobian_fmu::fmi2::model::Model;
 use adaptive_jacobian_fmu::models::controller::{self, Controller};
 use adaptive_jacobian_fmu::models::plant::{self, Plant};
+use adaptive_jacobian_fmu::models::{CURRENTS, MEASUREMENTS};
 
-use case::{Ports, Scheme, Slave};
+use case::{FmiVersion, Ports, Scheme, Slave};
 
 /// Relative agreement required: |Δu| <= TOLERANCE max(|u|, 1).
 const TOLERANCE: f64 = 1e-12;
 
-fn fmu_dir() -> PathBuf {
+fn fmu_dir(version: FmiVersion) -> PathBuf {
     harness::fresh::ensure_fmus_built();
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("target/fmu")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(version.default_fmu_dir())
 }
 
 /// A model driven in process through the shared layer's `Instance`.
@@ -85,48 +92,68 @@ impl<M: Model> Slave for InProcess<M> {
 }
 
 fn in_process_ports() -> Ports {
-    let four = |first: [u32; 4]| {
-        let mut vrs = [0; 8];
-        for (i, f) in first.iter().enumerate() {
-            vrs[2 * i] = *f;
-            vrs[2 * i + 1] = *f + 1;
-        }
-        vrs
-    };
+    let joints = |first: u32| [first, first + 1];
+    let c = controller::vars();
+    let p = plant::vars();
     Ports {
-        controller_inputs: four([
-            controller::vars().theta.vr,
-            controller::vars().theta_dot.vr,
-            controller::vars().x.vr,
-            controller::vars().x_dot.vr,
-        ]),
-        controller_u: [controller::vars().u.vr, controller::vars().u.vr + 1],
-        plant_u: [plant::vars().u.vr, plant::vars().u.vr + 1],
-        plant_outputs: four([
-            plant::vars().theta.vr,
-            plant::vars().theta_dot.vr,
-            plant::vars().x.vr,
-            plant::vars().x_dot.vr,
-        ]),
+        controller_inputs: [c.theta.vr, c.theta_dot.vr, c.x.vr, c.x_dot.vr]
+            .into_iter()
+            .flat_map(joints)
+            .collect(),
+        plant_outputs: [p.theta.vr, p.theta_dot.vr, p.x.vr, p.x_dot.vr]
+            .into_iter()
+            .flat_map(joints)
+            .collect(),
+        measured: MEASUREMENTS.len(),
+        controller_u: joints(c.u.vr).to_vec(),
+        plant_u: joints(p.u.vr).to_vec(),
+        currents: CURRENTS.len(),
     }
 }
 
-fn run_in_process(scheme: Scheme, steps: usize) -> Vec<[f64; 2]> {
+fn run_in_process(scheme: Scheme, steps: usize) -> Vec<Vec<f64>> {
     let mut c = InProcess::<Controller>::new("controller");
     let mut p = InProcess::<Plant>::new("plant");
-    case::run(scheme, steps, &mut c, &mut p, &in_process_ports())
+    case::run(scheme, steps, case::H, &mut c, &mut p, &in_process_ports())
 }
 
 /// The largest |Δu| / max(|u|, 1) over the traces.
-fn max_relative_difference(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+fn max_relative_difference(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
     assert_eq!(a.len(), b.len());
     a.iter()
         .zip(b)
-        .flat_map(|(x, y)| (0..2).map(move |i| (x[i] - y[i]).abs() / x[i].abs().max(1.0)))
+        .flat_map(|(x, y)| {
+            assert_eq!(x.len(), y.len());
+            x.iter()
+                .zip(y)
+                .map(|(x, y)| (x - y).abs() / x.abs().max(1.0))
+        })
         .fold(0.0, f64::max)
 }
 
-fn assert_finite(trace: &[[f64; 2]]) {
+/// The first step at which two traces differ in any bit, if any.
+fn first_difference(a: &[Vec<f64>], b: &[Vec<f64>]) -> Option<usize> {
+    assert_eq!(a.len(), b.len());
+    a.iter().zip(b).position(|(x, y)| {
+        x.len() != y.len() || x.iter().zip(y).any(|(x, y)| x.to_bits() != y.to_bits())
+    })
+}
+
+/// The FMI 2 archives' Gauss-Seidel trace of case 1 ([`case::DEFAULT_STEPS`] steps), run
+/// once per process and shared by the tests that compare with it.
+fn fmi2_gauss_seidel() -> &'static [Vec<f64>] {
+    static TRACE: OnceLock<Vec<Vec<f64>>> = OnceLock::new();
+    TRACE.get_or_init(|| {
+        case::run_fmi_crate(
+            FmiVersion::Fmi2,
+            &fmu_dir(FmiVersion::Fmi2),
+            Scheme::GaussSeidel,
+            case::DEFAULT_STEPS,
+        )
+    })
+}
+
+fn assert_finite(trace: &[Vec<f64>]) {
     assert!(
         trace.iter().flatten().all(|v| v.is_finite()),
         "non-finite u"
@@ -135,11 +162,11 @@ fn assert_finite(trace: &[[f64; 2]]) {
 
 #[test]
 fn fmi_crate_matches_the_in_process_models_gauss_seidel() {
-    let ours = case::run_fmi_crate(&fmu_dir(), Scheme::GaussSeidel, case::DEFAULT_STEPS);
+    let ours = fmi2_gauss_seidel();
     let reference = run_in_process(Scheme::GaussSeidel, case::DEFAULT_STEPS);
     assert_eq!(ours.len(), case::DEFAULT_STEPS);
-    assert_finite(&ours);
-    let d = max_relative_difference(&ours, &reference);
+    assert_finite(ours);
+    let d = max_relative_difference(ours, &reference);
     assert!(
         d <= TOLERANCE,
         "fmi crate vs in-process models, Gauss-Seidel: max |du|/max(|u|,1) = {d:e} \
@@ -147,13 +174,18 @@ fn fmi_crate_matches_the_in_process_models_gauss_seidel() {
     );
     let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/masters");
     std::fs::create_dir_all(&out).unwrap();
-    std::fs::write(out.join("fmi_crate_u.csv"), case::to_csv(&ours)).unwrap();
+    std::fs::write(out.join("fmi_crate_u.csv"), case::to_csv(ours)).unwrap();
 }
 
 #[test]
 fn fmi_crate_matches_the_in_process_models_jacobi() {
     let steps = 5_000;
-    let ours = case::run_fmi_crate(&fmu_dir(), Scheme::Jacobi, steps);
+    let ours = case::run_fmi_crate(
+        FmiVersion::Fmi2,
+        &fmu_dir(FmiVersion::Fmi2),
+        Scheme::Jacobi,
+        steps,
+    );
     let reference = run_in_process(Scheme::Jacobi, steps);
     assert_finite(&ours);
     let d = max_relative_difference(&ours, &reference);
@@ -165,4 +197,63 @@ fn fmi_crate_matches_the_in_process_models_jacobi() {
     // masters is only meaningful within one scheme.
     let gs = run_in_process(Scheme::GaussSeidel, steps);
     assert!(max_relative_difference(&ours, &gs) > 1e-3);
+}
+
+/// The whole 20 s of case 1 (200,000 steps, as tests/python/test_fmi3.py through fmpy).
+const CASE_1_STEPS: usize = 200_000;
+
+#[test]
+fn fmi3_import_gives_the_fmi2_u_bit_for_bit_case_1() {
+    let run = |version| {
+        case::run_fmi_crate(
+            version,
+            &fmu_dir(version),
+            Scheme::GaussSeidel,
+            CASE_1_STEPS,
+        )
+    };
+    let fmi3 = run(FmiVersion::Fmi3);
+    assert_eq!(fmi3.len(), CASE_1_STEPS);
+    assert!(fmi3.iter().all(|u| u.len() == CURRENTS.len()));
+    assert_finite(&fmi3);
+    // Not a trivially constant u: case 1 converges from its initial error.
+    assert!(fmi3.windows(2).filter(|w| w[0] != w[1]).count() > CASE_1_STEPS / 2);
+    // The FMI 3 import's first 2 s are the in-process models' (as the FMI 2 import's).
+    let reference = run_in_process(Scheme::GaussSeidel, case::DEFAULT_STEPS);
+    let d = max_relative_difference(&fmi3[..case::DEFAULT_STEPS], &reference);
+    assert!(d <= TOLERANCE, "FMI 3 vs in-process models: {d:e}");
+    assert_eq!(
+        first_difference(&fmi3, &run(FmiVersion::Fmi2)),
+        None,
+        "fmi crate, FMI 3 archives vs FMI 2 archives, Gauss-Seidel: first differing step \
+         (stale FMUs? run scripts/build-fmus)"
+    );
+}
+
+#[test]
+fn fmi3_import_gives_the_fmi2_u_bit_for_bit_generated_pair() {
+    // A 3-joint spatial arm of robots/robots.txt, whose plant reads its robot from the
+    // archive's resources (fmi3InstantiateCoSimulation's resourcePath, a native path).
+    let (controller, plant, steps) = ("Puma3Controller", "Puma3Plant", 500);
+    let run = |version| {
+        case::run_pair(
+            version,
+            &fmu_dir(version),
+            controller,
+            plant,
+            Scheme::GaussSeidel,
+            steps,
+            None,
+        )
+    };
+    let (fmi2, fmi3) = (run(FmiVersion::Fmi2), run(FmiVersion::Fmi3));
+    assert_eq!(fmi3.len(), steps);
+    assert!(fmi3.iter().all(|u| u.len() == 3), "three joints");
+    assert_finite(&fmi3);
+    assert!(fmi3.iter().flatten().any(|&u| u != 0.0));
+    assert_eq!(
+        first_difference(&fmi3, &fmi2),
+        None,
+        "{controller}, {plant}: FMI 3 vs FMI 2 archives through the fmi crate"
+    );
 }

@@ -18,6 +18,8 @@ COMMANDS = {
     "robot-loops": ("robot_loops", "the closed loops of the robots in robots/robots.txt "
                     "(scripts/robot-loops)"),
     "cross-check": ("crosscheck", "the fmi-standard cross-check files (scripts/cross-check)"),
+    "fmusim-replay": ("fmusim_replay", "the cross-check files through Reference-FMUs' fmusim, "
+                      "FMI 2 and 3 (scripts/fmusim-replay)"),
     "studies": ("studies", "the step-size and the other studies of docs/ (scripts/studies)"),
     "pose-map": ("pose_map", "the map of initial poses (scripts/pose-map)"),
     "ssp": ("ssp", "the closed loop as an SSP in libcosim and ecos"),

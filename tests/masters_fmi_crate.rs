@@ -257,3 +257,61 @@ fn fmi3_import_gives_the_fmi2_u_bit_for_bit_generated_pair() {
         "{controller}, {plant}: FMI 3 vs FMI 2 archives through the fmi crate"
     );
 }
+
+/// The master's rewrite of an FMI 3 description for fmi-schema 0.8.0 changes nothing but
+/// the three attributes it names (`case::fmi_schema_0_8_compatible`), in every FMI 3
+/// archive of scripts/build-fmus: element for element, the same tags, text and
+/// attributes, except `<BaseUnit A, K>` renamed `a`, `k` and `<Float64 unit>` dropped.
+#[test]
+fn the_fmi3_description_rewrite_changes_only_base_unit_a_k_and_float64_unit() {
+    harness::fresh::ensure_fmus_built();
+    let dir = fmu_dir(FmiVersion::Fmi3);
+    let (mut renamed, mut dropped) = (0, 0);
+    for (identifier, _, _) in harness::catalogue() {
+        let path = dir.join(format!("{identifier}.fmu"));
+        let mut archive = zip::ZipArchive::new(std::fs::File::open(&path).unwrap())
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let mut xml = String::new();
+        std::io::Read::read_to_string(
+            &mut archive.by_name("modelDescription.xml").unwrap(),
+            &mut xml,
+        )
+        .unwrap();
+        let rewritten = case::fmi_schema_0_8_compatible(&xml);
+        let (a, b) = (
+            roxmltree::Document::parse(&xml).unwrap(),
+            roxmltree::Document::parse(&rewritten).unwrap(),
+        );
+        let (ea, eb): (Vec<_>, Vec<_>) = (
+            a.descendants().filter(|n| n.is_element()).collect(),
+            b.descendants().filter(|n| n.is_element()).collect(),
+        );
+        assert_eq!(ea.len(), eb.len(), "{identifier}");
+        for (x, y) in ea.iter().zip(&eb) {
+            let tag = x.tag_name().name();
+            assert_eq!(tag, y.tag_name().name(), "{identifier}");
+            assert_eq!(x.text(), y.text(), "{identifier}: {tag}");
+            let expected: Vec<(String, &str)> = x
+                .attributes()
+                .filter(|at| !(tag == "Float64" && at.name() == "unit"))
+                .map(|at| match (tag, at.name()) {
+                    ("BaseUnit", "A") => ("a".to_string(), at.value()),
+                    ("BaseUnit", "K") => ("k".to_string(), at.value()),
+                    (_, name) => (name.to_string(), at.value()),
+                })
+                .collect();
+            let got: Vec<(String, &str)> = y
+                .attributes()
+                .map(|at| (at.name().to_string(), at.value()))
+                .collect();
+            assert_eq!(got, expected, "{identifier}: <{tag}>");
+            renamed += x
+                .attributes()
+                .filter(|at| tag == "BaseUnit" && matches!(at.name(), "A" | "K"))
+                .count();
+            dropped += usize::from(tag == "Float64" && x.attribute("unit").is_some());
+        }
+    }
+    // Every archive has a current (A) and units on its Float64 variables.
+    assert!(renamed >= harness::catalogue().len() && dropped > 100);
+}

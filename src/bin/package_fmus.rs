@@ -51,7 +51,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use adaptive_jacobian_fmu::fmi2::description::model_description;
-use adaptive_jacobian_fmu::fmi2::documentation::{index_html, LICENSE_FILES};
+use adaptive_jacobian_fmu::fmi2::documentation::{index_html, index_html_for, Api, LICENSE_FILES};
 use adaptive_jacobian_fmu::fmi2::model::ModelInfo;
 use adaptive_jacobian_fmu::fmi2::package::{write_fmu, ArchiveFile};
 use adaptive_jacobian_fmu::fmi3;
@@ -298,11 +298,24 @@ fn third_party(root: &Path) -> std::io::Result<String> {
 
 /// The files of an FMI 3.0 archive from those of the FMI 2.0 one: the same binaries
 /// under the FMI 3 platform tuples (`binaries/x86_64-linux/`, `binaries/x86_64-windows/`),
-/// the same documentation and licences (issue 21: one binary serves both versions).
-fn fmi3_files(files: &[ArchiveFile]) -> Vec<ArchiveFile> {
+/// the same licences and resources (issue 21: one binary serves both versions), and
+/// `documentation/index.html` generated for FMI 3 (its variables, value references and
+/// platform folders) from the same table and prose.
+fn fmi3_files(files: &[ArchiveFile], info: &ModelInfo, prose: &str) -> Vec<ArchiveFile> {
+    let tuples: Vec<&str> = files
+        .iter()
+        .filter_map(|f| f.path.strip_prefix("binaries/")?.split_once('/'))
+        .filter_map(|(platform, _)| fmi3::platform_tuple(platform))
+        .collect();
     files
         .iter()
         .map(|f| {
+            if f.path == "documentation/index.html" {
+                return ArchiveFile {
+                    path: f.path.clone(),
+                    contents: index_html_for(Api::Fmi3, info, prose, &tuples).into_bytes(),
+                };
+            }
             let mut path = f.path.clone();
             if let Some(rest) = f.path.strip_prefix("binaries/") {
                 if let Some((platform, file)) = rest.split_once('/') {
@@ -365,7 +378,7 @@ fn pack(
     write_fmu(
         &fmu3,
         &fmi3::description::model_description(info),
-        &fmi3_files(&files),
+        &fmi3_files(&files, info, prose),
     )?;
     Ok([fmu, fmu3])
 }
@@ -408,7 +421,7 @@ fn pack_robot(
         archives.push((
             out3.join(format!("{id}.fmu")),
             fmi3::description::model_description(&plan.info),
-            fmi3_files(&files),
+            fmi3_files(&files, &plan.info, &prose),
         ));
         archives.push((
             out.join(format!("{id}.fmu")),

@@ -39,9 +39,26 @@ fn start_text(start: &Start) -> String {
     }
 }
 
-/// The complete index.html of model `M`; `prose` is the HTML fragment of its docs, and
-/// `platforms` the `binaries/` folders the archive holds.
+/// Which archive a page is for: the interface table gives that version's variables,
+/// types and value references, the platform list its `binaries/` folders.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Api {
+    /// FMI 2.0: scalars `theta[1]` .., Real/Integer/Boolean, value references per base type.
+    Fmi2,
+    /// FMI 3.0 (docs/fmi3.md): one array per vector, Float64/Int32/Boolean, value
+    /// reference `k + 1` of table entry `k`, 0 for `time`.
+    Fmi3,
+}
+
+/// The complete index.html of model `M` in its FMI 2.0 archive; `prose` is the HTML
+/// fragment of its docs, and `platforms` the `binaries/` folders the archive holds.
 pub fn index_html(info: &ModelInfo, prose: &str, platforms: &[&str]) -> String {
+    index_html_for(Api::Fmi2, info, prose, platforms)
+}
+
+/// The index.html of the archive of `api`: the same page, the interface and platforms as
+/// that version's model description names them (`platforms`: its `binaries/` folders).
+pub fn index_html_for(api: Api, info: &ModelInfo, prose: &str, platforms: &[&str]) -> String {
     let id = &info.identifier;
     let mut x = String::new();
     let _ = writeln!(
@@ -58,8 +75,12 @@ pub fn index_html(info: &ModelInfo, prose: &str, platforms: &[&str]) -> String {
     let _ = writeln!(x, "<h1>{id}</h1>");
     let _ = writeln!(
         x,
-        "<p>{}. FMI 2.0 Co-Simulation FMU, version {}, made by adaptive-jacobian-fmu.</p>",
+        "<p>{}. FMI {} Co-Simulation FMU, version {}, made by adaptive-jacobian-fmu.</p>",
         escape(&info.description),
+        match api {
+            Api::Fmi2 => "2.0",
+            Api::Fmi3 => "3.0",
+        },
         env!("CARGO_PKG_VERSION")
     );
     x.push_str(prose.trim());
@@ -68,27 +89,48 @@ pub fn index_html(info: &ModelInfo, prose: &str, platforms: &[&str]) -> String {
     let _ = writeln!(x, "<h2>Interface</h2>");
     let _ = writeln!(
         x,
-        "<p>Generated from the same variable table as modelDescription.xml. Arrays are \
-         structured names: <code>theta[1]</code>, <code>theta[2]</code>, ...</p>"
+        "<p>Generated from the same variable table as modelDescription.xml. {}</p>",
+        match api {
+            Api::Fmi2 => {
+                "Arrays are structured names: <code>theta[1]</code>, <code>theta[2]</code>, ..."
+            }
+            Api::Fmi3 => {
+                "Vectors are arrays (<code>&lt;Dimension&gt;</code>), each with one value \
+                 reference: <code>theta[2]</code> is the array <code>theta</code> of 2 \
+                 elements, got and set whole. Value reference 0 is <code>time</code>."
+            }
+        }
     );
     let _ = writeln!(
         x,
         "<table>\n<tr><th>variable</th><th>causality</th><th>type</th><th>unit</th>\
          <th>start</th><th>value reference</th><th>description</th></tr>"
     );
-    for spec in info.variables.iter() {
-        let name = if spec.len == 1 {
-            spec.name.to_string()
-        } else {
-            format!("{}[1..{}]", spec.name, spec.len)
+    if api == Api::Fmi3 {
+        let _ = writeln!(
+            x,
+            "<tr><td><code>time</code></td><td>independent</td><td>Float64</td><td>s</td>\
+             <td></td><td>{}</td><td>Simulation time</td></tr>",
+            crate::fmi3::variables::TIME_VR
+        );
+    }
+    for (index, spec) in info.variables.iter().enumerate() {
+        let name = match (api, spec.len) {
+            (_, 1) => spec.name.to_string(),
+            (Api::Fmi2, n) => format!("{}[1..{n}]", spec.name),
+            (Api::Fmi3, n) => format!("{}[{n}]", spec.name),
+        };
+        let (real, integer) = match api {
+            Api::Fmi2 => ("Real", "Integer"),
+            Api::Fmi3 => ("Float64", "Int32"),
         };
         let (ty, unit) = match spec.kind {
-            Kind::Real { unit } => ("Real".to_string(), unit.to_string()),
+            Kind::Real { unit } => (real.to_string(), unit.to_string()),
             Kind::Enumeration { type_name } => {
                 let items = EnumerationType::find(&info.enumerations, type_name)
                     .map(EnumerationType::item_list)
                     .unwrap_or_default();
-                (format!("Integer ({items})"), String::new())
+                (format!("{integer} ({items})"), String::new())
             }
             Kind::Boolean => ("Boolean".to_string(), String::new()),
         };
@@ -99,10 +141,10 @@ pub fn index_html(info: &ModelInfo, prose: &str, platforms: &[&str]) -> String {
             (Causality::Output, _) => "output",
             (Causality::Local, _) => "local",
         };
-        let vr = if spec.len == 1 {
-            spec.vr.to_string()
-        } else {
-            format!("{}..{}", spec.vr, spec.vr as usize + spec.len - 1)
+        let vr = match (api, spec.len) {
+            (Api::Fmi3, _) => crate::fmi3::variables::value_reference(index).to_string(),
+            (Api::Fmi2, 1) => spec.vr.to_string(),
+            (Api::Fmi2, n) => format!("{}..{}", spec.vr, spec.vr as usize + n - 1),
         };
         let _ = writeln!(
             x,
@@ -125,7 +167,8 @@ pub fn index_html(info: &ModelInfo, prose: &str, platforms: &[&str]) -> String {
     );
     let _ = writeln!(x, "<h2>Platforms</h2>\n<ul>");
     for p in platforms {
-        let file = if p.starts_with("win") {
+        // FMI 2's win64, FMI 3's x86_64-windows.
+        let file = if p.starts_with("win") || p.ends_with("-windows") {
             format!("binaries/{p}/{id}.dll")
         } else {
             format!("binaries/{p}/{id}.so")

@@ -75,3 +75,50 @@ def test_documentation_and_licences_inside_the_fmu(model):
     for link in parser.links:
         if "://" not in link:
             assert f"documentation/{link}" in names, f"broken link {link}"
+
+
+FMI3_DIR = ROOT / "target" / "fmu3"
+# Every FMU of scripts/build-fmus: the paper's and both of each robot in robots.txt.
+ALL = MODELS + [f"{line.split()[0]}{role}"
+                for line in (ROOT / "robots" / "robots.txt").read_text().splitlines()
+                if line.strip() and not line.lstrip().startswith("#")
+                for role in ("Controller", "Plant")]
+
+
+@pytest.mark.parametrize("model", ALL)
+def test_the_fmi3_archive_documents_its_fmi3_interface_and_platforms(model):
+    """The FMI 3.0 archive's index.html (docs/fmi3.md) names that archive's variables as
+    its modelDescription.xml has them (arrays, Float64/Int32, the FMI 3 value references)
+    and its binaries/ folders, not the FMI 2 ones."""
+    with zipfile.ZipFile(FMI3_DIR / f"{model}.fmu") as fmu:
+        names = set(fmu.namelist())
+        md = etree.fromstring(fmu.read("modelDescription.xml"))
+        page = fmu.read("documentation/index.html").decode("utf-8")
+    parser = Text()
+    parser.feed(page)
+    parser.close()
+    assert md.get("fmiVersion") == "3.0"
+    assert "FMI 3.0 Co-Simulation FMU" in " ".join(parser.text)
+    rows = {}
+    for tr in page.split("<tr>")[1:]:
+        cells = [c.split("</td>")[0] for c in tr.split("<td>")[1:]]
+        if cells:
+            rows[cells[0].removeprefix("<code>").removesuffix("</code>")] = cells
+    variables = [v for v in md.find("ModelVariables")]
+    assert len(rows) == len(variables), model
+    for v in variables:
+        dims = v.findall("Dimension")
+        name = v.get("name") + (f"[{dims[0].get('start')}]" if dims else "")
+        assert name in rows, f"{model}: {name} undocumented"
+        cells = rows[name]
+        assert cells[2].split(" ")[0] == v.tag, (model, name)  # Float64, Int32
+        assert cells[5] == v.get("valueReference"), (model, name)
+        if v.get("unit"):
+            assert cells[3] == v.get("unit"), (model, name)
+    folders = {n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") == 2
+               and not n.endswith("/")}
+    assert folders and folders <= {"x86_64-linux", "x86_64-windows"}
+    for f in folders:
+        ext = "dll" if f.endswith("windows") else "so"
+        assert f"<code>binaries/{f}/{model}.{ext}</code>" in page
+    assert "binaries/linux64" not in page and "binaries/win64" not in page

@@ -3,7 +3,8 @@
 //! Usage: `package-fmus [--profile NAME] [--out DIR] [--platforms linux64,win64] [--host]
 //! [--write-descriptions]`, or `package-fmus --interface-tables` (the Markdown tables of
 //! docs/interface.md) (run by `scripts/build-fmus` after the cross builds). `--write-descriptions`
-//! also regenerates `modelDescription/*.xml`, which a test compares with the variable tables.
+//! also regenerates `modelDescription/*.xml` and the FMI 3.0 `modelDescription/fmi3/*.xml`,
+//! which a test compares with the variable tables.
 //!
 //! Each FMU gets `binaries/linux64/<id>.so` (from the glibc-2.17 build in
 //! `target/x86_64-unknown-linux-gnu/<profile>/`) and `binaries/win64/<id>.dll` (from
@@ -351,6 +352,13 @@ fn pack(
         std::fs::write(
             root.join("modelDescription").join(format!("{id}.xml")),
             &xml,
+        )?;
+        // The FMI 3.0 description beside it (docs/fmi3.md).
+        let fmi3_dir = root.join("modelDescription").join("fmi3");
+        std::fs::create_dir_all(&fmi3_dir)?;
+        std::fs::write(
+            fmi3_dir.join(format!("{id}.xml")),
+            fmi3::description::model_description(info),
         )?;
     }
     let prose = prose(id)?;

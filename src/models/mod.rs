@@ -80,6 +80,19 @@ mod tests {
              scripts/build-fmus --write-descriptions and review the diff",
             info.identifier
         );
+        // And its FMI 3.0 description (docs/fmi3.md), from the same table.
+        let path = format!(
+            "{}/modelDescription/fmi3/{}.xml",
+            env!("CARGO_MANIFEST_DIR"),
+            info.identifier
+        );
+        let checked_in = std::fs::read_to_string(&path).unwrap_or_default();
+        assert!(
+            checked_in == crate::fmi3::description::model_description(info),
+            "{path} has drifted from the variable table of {}: run \
+             scripts/build-fmus --write-descriptions and review the diff",
+            info.identifier
+        );
     }
 
     #[test]

@@ -3,7 +3,8 @@ robust_gk setting of the robustness study (python/ajfmu/robust_settings.py) with
 remedy, each set by its rule (robust_settings.REMEDY_RULES), on the 20 x 20 grid of
 python/ajfmu/robustness.py, through the native runner (docs/robustness.md, "Remedies").
 
-    PYTHONPATH=python .venv/bin/python -m ajfmu.remedy_study [--cases 1,2] [--settings ...]
+    PYTHONPATH=python .venv/bin/python -m ajfmu.remedy_study [--cases 1,2] [--laws 22,42]
+        [--settings ...]
 
 Settings:
 - robust_gk_det: robust_gk with det_J_hat_min from its rule;
@@ -75,6 +76,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="ajfmu remedy-study", description=__doc__.split("\n\n")[0])
     ap.add_argument("--cases", default="1,2")
     ap.add_argument("--settings", default="robust_gk_norm")
+    ap.add_argument("--laws", default="22,42")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--fmu-dir", default="target/fmu")
     a = ap.parse_args(argv)
@@ -82,10 +84,11 @@ def main(argv=None):
     rows = []
     t = time.time()
     for setting in a.settings.split(","):
-        runs = runs_of(setting, cases)
+        runs = runs_of(setting, cases, tuple(a.laws.split(",")))
         res = study_runs.run_study(
             runs, f"{a.fmu_dir}/AdaptiveJacobianController.fmu", f"{a.fmu_dir}/PlanarArmPlant.fmu",
-            robustness.OUT / "remedies" / f"{setting}-{a.cases.replace(',', '')}", a.jobs)
+            robustness.OUT / "remedies" / f"{setting}-{a.cases.replace(',', '')}"
+            f"{'' if a.laws == '22,42' else '-' + a.laws.replace(',', '')}", a.jobs)
         rows += table_rows(runs, res)
     print(f"det_J_hat_min = {rs.rule_det_floor():.4g} m2, kinematic_normalisation = "
           f"{rs.rule_normalisation():.4g} s2/rad2, Gamma_k (normalised rule) = "
@@ -96,7 +99,8 @@ def main(argv=None):
     print(f"({seconds:.0f} s)")
     robustness.OUT.mkdir(parents=True, exist_ok=True)
     TABLE.write_text(f"{table}\n\n(`PYTHONPATH=python .venv/bin/python -m ajfmu.remedy_study "
-                     f"--cases {a.cases} --settings {a.settings}`: {len(rows) * 400} runs in "
+                     f"--cases {a.cases} --settings {a.settings}"
+                     f"{'' if a.laws == '22,42' else ' --laws ' + a.laws}`: {len(rows) * 400} runs in "
                      f"{seconds:.0f} s)\n")
 
 

@@ -35,9 +35,10 @@ CASE = 2
 OUT = robustness.OUT / "remedies" / f"{SETTING}-{CASE}-{LAW}"
 SERIES = robustness.OUT / "remedies" / "gap-series"
 PERIOD = 2 * math.pi / CIRCLE["rate"]  # one revolution of the paper's circle (s)
-# The windows of the per-revolution RMS: one revolution ending just before each KT change
+# The windows of the per-revolution RMS: one revolution ending just before each KT change,
+# in the middle of the last two constant-KT stretches
 # of case 2 (t_KT1 = 5 s, t_KT2 = 13 s, python/ajfmu/cases.py) and ending at 20 s.
-WINDOW_ENDS = (5.0, 13.0, 20.0)
+WINDOW_ENDS = (5.0, 9.0, 13.0, 16.5, 20.0)
 PERCENTILES = (2, 25, 50, 75)
 
 
@@ -107,7 +108,7 @@ def main(argv=None):
     print(f"\none revolution = {PERIOD:.3f} s; RMS of |x - xd| over the revolution ending at "
           + ", ".join(f"{e:g} s" for e in WINDOW_ENDS) + " (KT changes at 5 s and 13 s)")
     print("| run | θ(0) (°) | outcome | \\|x - xd\\| at 20 s (mm) | RMS over the revolution "
-          "before 5 s / before 13 s / before 20 s (mm) | min / max \\|x - xd\\| over 16-20 s (mm) "
+          "ending at 5 / 9 / 13 / 16.5 / 20 s (mm) | min / max \\|x - xd\\| over 16-20 s (mm) "
           "| e at ω over 14-20 s: amplitude (mm), share of the mean square | ϕ̂k at 20 s (m) "
           "| min \\|det Ĵ\\| (m²) | min σmin(Ĵ) |")
     print("|---|---|---|---|---|---|---|---|---|---|")

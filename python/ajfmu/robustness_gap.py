@@ -101,6 +101,15 @@ def main(argv=None):
     print(f"RMSE over 15-20 s < 3 mm: {(late < 3).sum()}/{n}; of the converged "
           f"{(conv & (late >= 3)).sum()} have it >= 3 mm, of the misses {(~conv & (late < 3)).sum()} "
           "have it < 3 mm")
+    th = np.array([[math.degrees(r.plant["theta0[1]"]), math.degrees(r.plant["theta0[2]"])]
+                   for r in runs])
+    slow = ~conv & (err < 5.0)
+    region = (np.abs(th[:, 0]) >= 108 - 1e-6) & (th[:, 1] >= 45 - 1e-6) & (th[:, 1] <= 135 + 1e-6)
+    print(f"|x - xd| at 20 s in 2.35-2.55 mm: {np.sum((err >= 2.35) & (err <= 2.55))}/{n}; "
+          f"slow misses (3-5 mm) with |θ1(0)| >= 108° and θ2(0) in 45°-135°: "
+          f"{np.sum(slow & region)}/{np.sum(slow)}; |x - xd| at 20 s there: "
+          + " / ".join(f"{v:.2f}" for v in np.percentile(err[region], [0, 50, 100]))
+          + f" mm over its {np.sum(region)} poses")
     order = np.argsort(err)
     picks = sorted(set([int(order[round(p / 100 * (n - 1))]) for p in PERCENTILES]
                        + [i for i in range(n) if not conv[i]]), key=lambda i: err[i])

@@ -10,7 +10,11 @@ Settings:
 - robust_gk_det: robust_gk with det_J_hat_min from its rule;
 - robust_gk_norm: robust_gk with the normalised (24), kinematic_normalisation from its
   rule and Γk from the Γk rule applied to the normalised law;
-- robust_gk_norm_det: both.
+- robust_gk_norm_det: both;
+- robust_gk_norm_h0.1ms: robust_gk_norm at the paper controller's default step 0.1 ms
+  (its DefaultExperiment) instead of the robust setting's 1 ms, with the feedback gain
+  G = n Kr from the robust setting's own rule at that step (`gain_n`: the largest n whose
+  step-size bound is at least 2 h): n = 78 in case 1, 25 in case 2 (7 and 2 at 1 ms).
 Prints one markdown row per setting, law and case; the runs go to
 out/robustness/remedies/<setting>-<cases>/runs.csv (a rerun resumes through the sweep).
 """
@@ -26,7 +30,17 @@ SETTINGS = {
     "robust_gk_det": dict(det=True, norm=False),
     "robust_gk_norm": dict(det=False, norm=True),
     "robust_gk_norm_det": dict(det=True, norm=True),
+    "robust_gk_norm_h0.1ms": dict(det=False, norm=True, h=1e-4),
 }
+
+
+def gain_n(case, h):
+    """The robust setting's rule for n (robust_settings.robust_n) at the step h: the largest
+    n whose step-size bound with KT at the case's largest value is at least MARGIN h."""
+    n = 1
+    while rs.step_bound([3.5 * (n + 1)] * 2, rs.KT_MAX[case]) >= rs.MARGIN * h:
+        n += 1
+    return n
 
 
 def runs_of(setting, cases, laws=("22", "42")):
@@ -37,8 +51,15 @@ def runs_of(setting, cases, laws=("22", "42")):
             c, p = rs.robust_params(law, case, True, normalised=o["norm"])
             if o["det"]:
                 c["det_J_hat_min"] = rs.rule_det_floor()
+            h = o.get("h", rs.H_ROBUST)
+            if h != rs.H_ROBUST:
+                n = gain_n(case, h)
+                if law == "42":
+                    c.update({"Kr[1]": 3.5 * n, "Kr[2]": 3.5 * n})
+                else:
+                    c.update({"phi_a_hat0[1]": 1.0 - n, "phi_a_hat0[2]": 1.0 - n})
             for i, j, a, b in robustness.poses():
-                runs.append(Run(f"grid|{setting}|{law}|{case}|{i}|{j}", rs.H_ROBUST,
+                runs.append(Run(f"grid|{setting}|{law}|{case}|{i}|{j}", h,
                                 robustness.T_END, c, {**p, "theta0[1]": a, "theta0[2]": b}))
     return runs
 

@@ -27,6 +27,7 @@ import subprocess
 import numpy as np
 
 from ajfmu import remedy_study, robustness, study_runs
+from ajfmu import robust_settings as rs
 from ajfmu.gamma_k_rule import CIRCLE
 
 SETTING = "robust_gk_norm"
@@ -34,6 +35,8 @@ LAW = "22"
 CASE = 2
 OUT = robustness.OUT / "remedies" / f"{SETTING}-{CASE}-{LAW}"
 SERIES = robustness.OUT / "remedies" / "gap-series"
+GAIN_OUT = robustness.OUT / "remedies" / "gap-gain"
+H_DEFAULT = 1e-4  # the paper controller's default step (its DefaultExperiment)
 PERIOD = 2 * math.pi / CIRCLE["rate"]  # one revolution of the paper's circle (s)
 # The windows of the per-revolution RMS: one revolution ending just before each KT change,
 # in the middle of the last two constant-KT stretches
@@ -80,9 +83,27 @@ def circle_component(t, e, start=14.0, end=20.0):
     return amp, share
 
 
+def gain_probe(runs, picks, h):
+    """The runs `picks` again at the step h with G = n Kr from the same rule at h (the
+    loop gain the step-size check allows there): {index: summary}."""
+    n = remedy_study.gain_n(CASE, h)
+    probe = []
+    for i in picks:
+        r = runs[i]
+        c = {**r.controller, "phi_a_hat0[1]": 1.0 - n, "phi_a_hat0[2]": 1.0 - n}
+        probe.append(study_runs.Run(r.id + f"|h{h:g}", h, r.t_end, c, dict(r.plant)))
+    fmu = robustness.ROOT / "target" / "fmu"
+    res = study_runs.run_study(probe, fmu / "AdaptiveJacobianController.fmu",
+                               fmu / "PlanarArmPlant.fmu", GAIN_OUT, use_sweep=False)
+    return n, {i: res[p.id] for i, p in zip(picks, probe)}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="ajfmu.robustness_gap", description=__doc__.split("\n\n")[0])
     ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--gain-probe", action="store_true",
+                    help="also rerun the sampled runs at the FMU's default step 0.1 ms with the "
+                         "gain the same rule allows there (about 4 s of CPU per run)")
     a = ap.parse_args(argv)
     runs, res = grid(a.jobs)
     err = np.array([s["err_final_m"] for s in res]) * 1e3
@@ -135,6 +156,19 @@ def main(argv=None):
               + f" | {e[late_m].min():.2f} / {e[late_m].max():.2f} | {1e3 * amp:.2f}, "
               f"{100 * share:.0f} % | {phi} | "
               f"{np.min(np.abs(d['det_J_hat'])):.2g} | {np.min(d['sigma_min_J_hat']):.2g} |")
+
+    if a.gain_probe:
+        n, res_h = gain_probe(runs, picks, H_DEFAULT)
+        print(f"\nthe same runs at h = {H_DEFAULT * 1e3:g} ms with n = {n} (the rule at that step; "
+              f"n = {rs.robust_n(CASE)} at {rs.H_ROBUST * 1e3:g} ms):")
+        print("| run | θ(0) (°) | at 1 ms: \\|x - xd\\| at 20 s, RMSE 15-20 s (mm) | at 0.1 ms: outcome, "
+              "\\|x - xd\\| at 20 s, RMSE 15-20 s (mm), peak \\|u\\| (A) |")
+        print("|---|---|---|---|")
+        for i in picks:
+            s = res_h[i]
+            th = (math.degrees(runs[i].plant["theta0[1]"]), math.degrees(runs[i].plant["theta0[2]"]))
+            print(f"| {i} | {th[0]:.0f}, {th[1]:.0f} | {err[i]:.2f}, {late[i]:.2f} | {s['outcome']}, "
+                  f"{1e3 * s['err_final_m']:.2f}, {1e3 * s['rmse_late_m']:.2f}, {s['peak_u_A']:.3g} |")
 
 
 if __name__ == "__main__":

@@ -13,7 +13,7 @@ imports OMSimulator), in a subprocess per archive:
    passes with exit status 0 and none of them.
 2. **results**: the same archive through its Python API, `SSP(path).instantiate()`,
    `initialize()`, `simulate()` with nothing changed but where the results go (a CSV of
-   the coupled connectors every 1 ms, `setResultFile`, `setLoggingInterval`,
+   the coupled connectors after every step, `setResultFile`, `setLoggingInterval`,
    `addSignalsToResults`: recording only). The paper's archive runs case 1 (the bound
    sets) and case 2 (a copy of the archive whose SSD binds the case-2 sets: "edit the
    bindings", docs/ssp.md); x is compared with our driver under libcosim's Jacobi
@@ -47,7 +47,13 @@ SSP_DIR = REPO / "target" / "ssp"
 LOG_LINE = re.compile(r"^\s*(error|warning)\b", re.IGNORECASE)
 # The first steps of a generated pair compared with our Jacobi master (as test_ssp.py).
 COMPARE_STEPS = 200
-RECORD_DT = 1e-3
+# OMSimulator's logging interval (0: after every step; an interval > 0 samples at the first
+# step at least that long after the last sample, so with h = 0.1 ms the samples drift off
+# the 1 ms grid); the checks pick the 1 ms samples out (`on_grid`).
+LOGGING_INTERVAL = 0.0
+SAMPLE_DT = 1e-3
+# The signals recorded in the results run (OMSimulator names them <system>.<component>.<name>).
+SIGNALS = r".*\.(plant\.x|controller\.u|controller\.e)\[.*"
 
 # Runs inside OMSimulator's Python: argv = ssp, result csv, logging interval, regex.
 DRIVER = r"""
@@ -116,21 +122,30 @@ def read_result(path):
 
 
 def run_results(py, path, tmp):
-    """The archive through OMSimulator's Python API, the coupled connectors recorded every
-    RECORD_DT s: ({"time", "<component>.<connector>"}, output, problem lines)."""
+    """The archive through OMSimulator's Python API, x, u and e recorded after every step: ({"time", "<component>.<connector>"}, output, problem lines)."""
     result = Path(tmp) / (Path(path).stem + "_res.csv")
     r = subprocess.run([py, "-c", DRIVER, str(Path(path).resolve()), str(result),
-                        repr(RECORD_DT), r"model\.root\.(controller|plant)\..*"],
+                        repr(LOGGING_INTERVAL), SIGNALS],
                        cwd=tmp, capture_output=True, text=True)
     text = r.stdout + r.stderr
     if r.returncode != 0 or not result.exists():
         return None, text, problems(text) or [f"exit status {r.returncode}"]
     raw = read_result(result)
+    # A time it logs twice (at an event and at the logging interval): keep the last row.
+    t = raw["time"]
+    keep = np.append(t[1:] != t[:-1], True)
     out = {}
     for name, values in raw.items():
-        key = name.split("model.root.", 1)[-1] if name != "time" else "time"
-        out[key] = values
+        key = name.split(".", 1)[1] if name != "time" else "time"
+        out[key] = values[keep]
     return out, text, problems(text)
+
+
+def on_grid(run, dt=SAMPLE_DT):
+    """The samples of `run` at the multiples of dt."""
+    k = run["time"] / dt
+    keep = np.abs(k - np.round(k)) < 1e-6
+    return {name: values[keep] for name, values in run.items()}
 
 
 def rebind(path, case, tmp):
@@ -155,6 +170,7 @@ def check_paper(py, path, tmp):
         bad += [f"case {case} results run: {p}" for p in found]
         if run is None:
             continue
+        run = on_grid(run)
         values = ssp.parameter_set(path, case)
         t = run["time"]
         x = np.column_stack([run["plant.x[1]"], run["plant.x[2]"]])
@@ -182,25 +198,28 @@ def check_pair(py, path, tmp):
     bad = [f"results run: {p}" for p in found]
     if run is None:
         return [], bad
+    run = on_grid(run)
     s = ssp.system(path)
     h = s["osp_step"]
     t = run["time"]
     x = ssp.vector(run, "plant.x")
     u = ssp.vector(run, "controller.u")
     ours = ssp.jacobi(path, COMPARE_STEPS)
-    every = round(RECORD_DT / h)
+    every = round(SAMPLE_DT / h)
     k = COMPARE_STEPS // every + 1
     ox = ssp.vector(ours, "plant.x")[::every][:k]
     dx = float(np.max(np.abs(x[:k] - ox)))
+    du = float(np.max(np.abs(u[:k] - ssp.vector(ours, "controller.u")[::every][:k])))
     summary = ssp.tracking_summary(path, t, x, u, x[0])
     lines = [f"{len(t)} samples to t = {t[-1]:g} s (step {h:g} s); first {COMPARE_STEPS} steps: "
-             f"max |x - x_ours| {dx:.1e} m; |x - xd| at the end {1e3 * summary['e_end']:.4f} mm "
+             f"max |x - x_ours| {dx:.1e} m, |u - u_ours| {du:.1e}; |x - xd| at the end {1e3 * summary['e_end']:.4f} mm "
              f"(radius {1e3 * summary['radius']:.2f} mm); max |u_i| / u_max_i "
              f"{summary['u_ratio']:.2f}"]
     if t[-1] < s["stop"] - 1e-9:
         bad.append(f"stopped at t = {t[-1]:g} s")
-    if dx > 1e-9:
-        bad.append(f"first {COMPARE_STEPS} steps differ from our Jacobi master by {dx:.1e} m")
+    if dx > 1e-9 or du > 1e-9 * max(1.0, float(np.max(np.abs(u[:k])))):
+        bad.append(f"first {COMPARE_STEPS} steps differ from our Jacobi master: x by {dx:.1e} m, "
+                   f"u by {du:.1e}")
     if not (summary["finite"] and summary["e_end"] < 0.01 * summary["radius"]
             and summary["u_ratio"] <= 1.0):
         bad.append("did not converge (|x - xd| at the end >= 1 % of the radius, or |u| > u_max)")

@@ -487,6 +487,15 @@ def reused_note():
 # revolute joint without limits); the poses kept are those away from singularities of the
 # true arm: σmin(J) >= ARM_SINGULAR_RATIO σmax(J) at the start pose.
 ARM_POINTS = {2: 8, 3: 4}
+ARM_POINTS_DEFAULT = dict(ARM_POINTS)
+
+
+def arms_dir():
+    """The robots' sweep data: out/robustness/arms/, or arms-<N:G,...>/ for another grid
+    (`--arm-points`), so that a resumed sweep never mixes two grids."""
+    if ARM_POINTS == ARM_POINTS_DEFAULT:
+        return OUT / "arms"
+    return OUT / ("arms-" + ",".join(f"{n}:{g}" for n, g in sorted(ARM_POINTS.items())))
 ARM_SINGULAR_RATIO = 0.1
 ARM_BOX = 0.5
 ARM_RULES = (f"blend_time = {BLEND_TIME:g} s (the smooth start); the ϕ̂k box "
@@ -606,7 +615,7 @@ def run_arms(jobs):
     for name, robot in study_robots().items():
         runs = arm_runs(name)
         res = study_runs.run_study(runs, robot.controller_fmu, robot.plant_fmu,
-                                   OUT / "arms" / name, jobs)
+                                   arms_dir() / name, jobs)
         for r in runs:
             s = res[r.id]
             s["theta0"] = " ".join(repr(v) for k, v in r.plant.items() if k.startswith("theta0["))
@@ -946,10 +955,18 @@ def main(argv=None):
                     help="rebuild docs/robustness.md from out/robustness/runs.csv (and arms.csv)")
     ap.add_argument("--arms-only", action="store_true",
                     help="run only the robots' study (out/robustness/arms.csv), then the report")
+    ap.add_argument("--arm-points", metavar="N:G,...",
+                    help="points per joint of the robots' pose grid for N-joint arms (default "
+                         + ",".join(f"{n}:{g}" for n, g in sorted(ARM_POINTS.items()))
+                         + "): a reduced grid on a busy machine; its data go to "
+                         "out/robustness/arms-<N:G,...>/ and the report says so")
     ap.add_argument("--paper-only", action="store_true",
                     help="run only the paper arm's study (and the side experiment), then the "
                          "report (with the robots' section if out/robustness/arms.csv exists)")
     a = ap.parse_args(argv)
+    if a.arm_points:
+        ARM_POINTS.update({int(n): int(g) for n, g in
+                           (item.split(":") for item in a.arm_points.split(","))})
     t = OUT / "seconds.txt"
     if a.report_only:
         report(OUT / "runs.csv", float(t.read_text()) if t.exists() else math.nan)

@@ -25,6 +25,10 @@ COMMANDS = {
     "gamma-k-probe": ("gamma_k_probe", "the robustness study's side experiment on the gain"),
     "remedy-study": ("remedy_study", "the remedies of the kinematic adaptation over the "
                      "400-pose grid (docs/robustness.md, \"Remedies\")"),
+    "robustness-gap": ("robustness_gap", "what the misses of law (22) case 2 have in common "
+                       "(docs/robustness.md, \"The gap of (22) case 2\")"),
+    "omsimulator-check": ("ssp_omsimulator", "every target/ssp archive in OMSimulator with its "
+                          "defaults (scripts/omsimulator-check)"),
     "online-twin": ("online_twin", "the numpy twin of the online step-size check"),
     "step-modes": ("step_modes", "the step-size bound along the paper's runs"),
 }

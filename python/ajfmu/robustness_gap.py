@@ -99,7 +99,7 @@ def gain_probe(runs, picks, h):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="ajfmu.robustness_gap", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="ajfmu robustness-gap", description=__doc__.split("\n\n")[0])
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--gain-probe", action="store_true",
                     help="also rerun the sampled runs at the FMU's default step 0.1 ms with the "

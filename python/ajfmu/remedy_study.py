@@ -20,6 +20,7 @@ out/robustness/remedies/<setting>-<cases>/runs.csv (a rerun resumes through the 
 """
 import argparse
 import collections
+import functools
 import time
 
 from ajfmu import robust_settings as rs
@@ -34,6 +35,7 @@ SETTINGS = {
 }
 
 
+@functools.lru_cache(maxsize=None)
 def gain_n(case, h):
     """The robust setting's rule for n (robust_settings.robust_n) at the step h: the largest
     n whose step-size bound with KT at the case's largest value is at least MARGIN h."""

@@ -168,3 +168,27 @@ def test_generated_controller_has_the_remedies_off_by_default_and_refuses_bad_on
                                tmp_path, use_sweep=False)
     assert res["off"]["outcome"] != "diverged" and res["on"]["outcome"] != "diverged"
     assert res["on"]["rmse_x1_m"] != res["off"]["rmse_x1_m"]
+
+
+def test_the_default_step_setting_takes_its_gain_from_the_robust_rule():
+    """robust_gk_norm_h0.1ms (docs/robustness.md, "One remedy, by the same rule"): the
+    same rule as the robust setting's n (robust_settings.robust_n at 1 ms), applied at the
+    paper controller's default step 0.1 ms; every other start value as robust_gk_norm."""
+    from ajfmu import remedy_study
+    from ajfmu import robust_settings as rs
+    for case in (1, 2):
+        assert remedy_study.gain_n(case, rs.H_ROBUST) == rs.robust_n(case)
+        n = remedy_study.gain_n(case, 1e-4)
+        kt = rs.KT_MAX[case]
+        assert rs.step_bound([3.5 * n] * 2, kt) >= rs.MARGIN * 1e-4
+        assert rs.step_bound([3.5 * (n + 1)] * 2, kt) < rs.MARGIN * 1e-4
+        for law in ("22", "42"):
+            base = remedy_study.runs_of("robust_gk_norm", [case], (law,))
+            fast = remedy_study.runs_of("robust_gk_norm_h0.1ms", [case], (law,))
+            assert len(fast) == len(base) == 400
+            assert {r.h for r in fast} == {1e-4} and {r.h for r in base} == {rs.H_ROBUST}
+            gain = ({"Kr[1]": 3.5 * n, "Kr[2]": 3.5 * n} if law == "42"
+                    else {"phi_a_hat0[1]": 1.0 - n, "phi_a_hat0[2]": 1.0 - n})
+            for b, f in zip(base, fast):
+                assert f.controller == {**b.controller, **gain}
+                assert f.plant == b.plant

@@ -33,6 +33,7 @@ ROBOTS = {"Planar2R": "generated controller, paper's 2R (n = 2; set 8, step, get
           "Puma3": "generated controller, PUMA 560 3 joints (n = 3; set 12, step, get 3)",
           "Scara3": "generated controller, SCARA 3 axes (n = 3; set 12, step, get 3)"}
 MAX_ROBOT3_STEP_NS = 1000.0  # issue 12: the 3-DOF controller step at most 1 µs
+MAX_FMI3_RATIO = 1.1  # issue 21: the FMI 3 controller step at most 1.1x the FMI 2 one
 
 LAWS = [("controller_proposed", "controller, proposed law (22)"),
         ("controller_41", "controller, law (41)"),
@@ -134,13 +135,15 @@ def main():
     fm = json.loads(fm_path.read_text()) if fm_path.is_file() else None
     crit = {name: criterion(name) for name in
             ["controller_proposed", "controller_41", "controller_42", "floor_null", "plant",
-             "plant_canonical", "floor_null_plant_shape", "pythonfmu_proposed"]}
+             "plant_canonical", "floor_null_plant_shape", "pythonfmu_proposed",
+             "controller_proposed_fmi3"]}
     # Issue 12: the controllers generated from robots/ (benches/fmu_step/robots.rs), when
     # scripts/build-fmus has built them.
     for name in ROBOTS:
         crit[f"robot_controller_{name}"] = criterion(f"robot_controller_{name}")
     missing = [k for k, v in crit.items()
-               if v is None and k != "pythonfmu_proposed" and not k.startswith("robot_")]
+               if v is None and k not in ("pythonfmu_proposed", "controller_proposed_fmi3")
+               and not k.startswith("robot_")]
     if missing:
         sys.exit(f"criterion results missing: {missing} (run scripts/bench)")
 
@@ -228,6 +231,14 @@ def main():
             w(f"| Paper case (20 s, h = 1e-4 s) through fmpy ≤ {MAX_CASE_RATIO}x fmpy's floor "
               f"({label}) | {ratio(r['median'])} | {verdict(ok)}"
               + ("" if ok else f" by {r['median'] / MAX_CASE_RATIO:.2f}x (see §4)") + " |")
+    fmi3 = crit["controller_proposed_fmi3"]
+    if fmi3:
+        r3 = fmi3["median"] / c1["median"]
+        ok3 = r3 <= MAX_FMI3_RATIO
+        w(f"| Issue 21: the controller step through FMI 3 ≤ {MAX_FMI3_RATIO}x the FMI 2 one "
+          f"(proposed law, criterion) | {ratio(r3)} ({ns(fmi3['median'])} vs "
+          f"{ns(c1['median'])}) | {verdict(ok3)}"
+          + ("" if ok3 else f" by {r3 / MAX_FMI3_RATIO:.2f}x") + " |")
     sweep = report_sweep.load(TARGET)
     if sweep:
         out.extend(report_sweep.verdict_rows(sweep))
@@ -260,6 +271,10 @@ def main():
          None)]
     if py:
         rows.append(("pythonfmu_proposed", "pythonfmu controller, proposed law (22)",
+                     "floor_null"))
+    if crit["controller_proposed_fmi3"]:
+        rows.append(("controller_proposed_fmi3", "controller through FMI 3, proposed law "
+                     "(fmi3SetFloat64 of the 4 arrays, fmi3DoStep, fmi3GetFloat64 of u)",
                      "floor_null"))
     for name, label in ROBOTS.items():
         if crit[f"robot_controller_{name}"] is not None:
@@ -540,8 +555,9 @@ def main():
         w("")
         w("| FMU | Ir per step | x paper FMU |")
         w("|---|---|---|")
-        for key in ["AdaptiveJacobianController", "NullController", "Planar2RController",
-                    "Puma3Controller", "Scara3Controller"]:
+        for key in ["AdaptiveJacobianController", "AdaptiveJacobianController_fmi3",
+                    "NullController", "Planar2RController", "Puma3Controller",
+                    "Scara3Controller"]:
             if key in ir:
                 w(f"| {key} | {ir[key]:,} | {ir[key] / ir['AdaptiveJacobianController']:.2f} |")
         for key, label in [("paper_plant_canonical", "PlanarArmPlant"),

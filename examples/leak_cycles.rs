@@ -14,11 +14,19 @@
 //! each must be refused without reading the memory behind it, which valgrind would
 //! report as an invalid read.
 //!
+//!
+//! The same FMUs through FMI 3 (issue 21: target/fmu3/*.fmu, harness `fmi3::fmus`, the
+//! same binaries' `fmi3*` functions): [`cycle3`], CYCLES / 10 (at least 10) for each of
+//! the paper's controller and plant and 3 for every other FMU (cycle 0 takes every rare
+//! path; the layer under FMI 3 is the shared one the FMI 2 cycles run, what FMI 3 adds
+//! is instantiation, the array get/set and fmi3DoStep's outputs).
+//!
 //! Usage: leak_cycles [CYCLES (default 10000)] [STEPS per cycle (default 3)]
 
 use std::ffi::CString;
 use std::ptr::null;
 
+use harness::fmi3;
 use harness::*;
 
 fn cycle(fmu: &'static Fmu, i: usize, steps: usize) -> u32 {
@@ -120,6 +128,93 @@ fn stale_pointers(fmu: &'static Fmu, inst: &Instance) -> u32 {
     refused
 }
 
+/// One FMI 3 cycle of `fmu` (the FMI 2 [`cycle`]'s paths, in FMI 3 calls).
+fn cycle3(fmu: &'static fmi3::Fmu, i: usize, steps: usize) -> u32 {
+    let h = 1e-4;
+    let mut refused = 0;
+    if i.is_multiple_of(13) {
+        let log = LogSink::default();
+        let c = fmi3::instantiate(fmu, "leak", c"{not-the-token}".as_ptr(), false, &log);
+        assert!(c.is_null());
+        refused += 1;
+    }
+    let inst = fmi3::Instance::new(fmu, "leak", i.is_multiple_of(3));
+    if let Some((vr, _, bad)) = fmu.invalid_parameter().filter(|_| i.is_multiple_of(11)) {
+        assert_eq!(inst.set_f64(&[vr], &[bad]), fmi3::OK);
+        assert_eq!(inst.enter(0.0, None), fmi3::OK);
+        assert_eq!(inst.exit(), fmi3::ERROR);
+        assert_eq!(inst.reset(), fmi3::OK);
+    }
+    inst.initialize(0.0);
+    let (input, start) = fmu.probe_input();
+    let outputs = fmu.vrs_of(fmi3::Causality::Output, fmi3::BaseType::Real);
+    let mut t = 0.0;
+    for _ in 0..steps {
+        assert_eq!(inst.set_f64(&input, &start), fmi3::OK);
+        assert_eq!(inst.step(t, h), fmi3::OK);
+        assert!(inst.get_f64(&outputs).iter().all(|v| v.is_finite()));
+        t += h;
+    }
+    let mut s = inst.get_state();
+    assert_eq!(inst.step(t, h), fmi3::OK);
+    assert_eq!(inst.set_state(s), fmi3::OK);
+    if i.is_multiple_of(2) {
+        let bytes = inst.serialize(s);
+        let mut d = inst.deserialize(&bytes).expect("own state");
+        assert_eq!(inst.set_state(d), fmi3::OK);
+        assert_eq!(inst.free_state(&mut d), fmi3::OK);
+        assert_eq!(
+            inst.deserialize(&bytes[..bytes.len() / 2]),
+            Err(fmi3::ERROR)
+        );
+        refused += 1;
+    }
+    if !i.is_multiple_of(3) {
+        assert_eq!(inst.free_state(&mut s), fmi3::OK);
+    } // else: left for fmi3FreeInstance to free
+      // Refused: a step at the wrong time, a get with a wrong count (both logged).
+    assert_eq!(inst.step(t + 1.0, h), fmi3::ERROR);
+    assert_eq!(inst.get_f64_n(&outputs, 1).0, fmi3::ERROR);
+    refused += 2;
+    if i.is_multiple_of(7) && fmu.kind.discards_non_finite_inputs() {
+        let nan = vec![f64::NAN; start.len()];
+        assert_eq!(inst.set_f64(&input, &nan), fmi3::OK);
+        assert_eq!(inst.step(t, h), fmi3::DISCARD);
+        assert_eq!(inst.reset(), fmi3::OK);
+        inst.initialize(0.0);
+        assert_eq!(inst.step(0.0, h), fmi3::OK);
+    }
+    if i.is_multiple_of(10) {
+        // A freed instance and one of the other FMU: refused without being read.
+        let foreign = fmi3::Instance::new(fmu.other(), "foreign", false);
+        let freed = fmi3::Instance::new(fmu, "freed", true);
+        let freed_c = freed.c;
+        freed.free();
+        for c in [freed_c, foreign.c] {
+            let mut v = [0.0; 2];
+            // SAFETY: the FMU must refuse these pointers without reading through them.
+            unsafe {
+                assert_eq!(
+                    (fmu.api.fmi3DoStep)(
+                        c, 0.0, h, true, &mut false, &mut false, &mut false, &mut v[0]
+                    ),
+                    fmi3::ERROR
+                );
+                assert_eq!(
+                    (fmu.api.fmi3GetFloat64)(c, input.as_ptr(), 1, v.as_mut_ptr(), 1),
+                    fmi3::ERROR
+                );
+                assert_eq!((fmu.api.fmi3Reset)(c), fmi3::ERROR);
+                (fmu.api.fmi3FreeInstance)(c);
+            }
+            refused += 3;
+        }
+    }
+    assert_eq!(inst.terminate(), fmi3::OK);
+    inst.free();
+    refused
+}
+
 fn main() {
     let mut args = std::env::args().skip(1);
     let cycles: usize = args.next().map_or(10_000, |a| a.parse().expect("CYCLES"));
@@ -138,9 +233,22 @@ fn main() {
         }
         total += n;
     }
+    let fmi3_cycles = (cycles / 10).max(10);
+    for fmu in fmi3::fmus() {
+        let n = if fmu.robot.is_none() && fmu.kind != Kind::Null {
+            fmi3_cycles
+        } else {
+            3
+        };
+        for i in 0..n {
+            refused += cycle3(fmu, i, steps);
+        }
+        total += n;
+    }
     println!(
         "leak_cycles: {total} cycles over {} FMUs ({cycles} for each paper controller and \
-         plant, {} for each other; {steps} steps each, {refused} refused calls) in {:.1} s",
+         plant, {} for each other; then through FMI 3, {fmi3_cycles} and 3; {steps} steps \
+         each, {refused} refused calls) in {:.1} s",
         fmus().len(),
         (cycles / 500).max(10),
         start.elapsed().as_secs_f64()

@@ -31,6 +31,9 @@
 //! after the other (only the FMU NAME, e.g. `Puma3Controller`, with --only), for an
 //! instruction profile of each (issue 17): `valgrind --tool=callgrind
 //! --toggle-collect=*Replay*run*` with `--only`, Ir of the replay / N = Ir per step.
+//! `--only AdaptiveJacobianController_fmi3` replays the paper controller's steps through
+//! its FMI 3 archive (target/fmu3: the arrays set in one fmi3SetFloat64, fmi3DoStep, u
+//! got in one fmi3GetFloat64), for the FMI 3 / FMI 2 ratio of issue 21.
 
 use harness::bench as fmu;
 #[path = "../benches/fmu_step/robots.rs"]
@@ -195,6 +198,16 @@ fn robot_controllers(
         r.restart();
         let d = r.run(steps);
         println!("{name}: {:.1} ns/step", d.as_nanos() as f64 / steps as f64);
+    }
+    if wanted("AdaptiveJacobianController_fmi3") {
+        use fmu::Replayed;
+        let mut r = fmu::Replay3::new(fmu::fmi3_controller(), 1, rec.y[..steps].to_vec(), None);
+        r.restart();
+        let d = r.run(steps);
+        println!(
+            "AdaptiveJacobianController_fmi3: {:.1} ns/step",
+            d.as_nanos() as f64 / steps as f64
+        );
     }
     let dir = repo().join("target/fmu");
     for (name, urdf, tip, task, n) in robots::ROBOTS {

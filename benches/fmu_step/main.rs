@@ -9,6 +9,9 @@
 //!
 //! - controller (each law), NullController floor, pythonfmu controller: fmi2SetReal of
 //!   the 8 measured inputs, fmi2DoStep, fmi2GetReal of u (2 values);
+//! - the controller (proposed law) through FMI 3 (target/fmu3, issue 21):
+//!   fmi3SetFloat64 of the arrays theta, theta_dot, x, x_dot (8 values), fmi3DoStep,
+//!   fmi3GetFloat64 of u;
 //! - plant: fmi2SetReal of u (2), fmi2DoStep, fmi2GetReal of the 8 measured outputs,
 //!   with its default max_substep (2.5e-5 s: 4 RK4 sub-steps per step) and with the
 //!   project's canonical 1e-4 s (1 sub-step, python/ajfmu/cases.py); floor of the same
@@ -87,6 +90,19 @@ fn benches(crit: &mut Criterion) {
         }
     }
     let case1 = case1.unwrap();
+
+    // Issue 21: the proposed law's step through FMI 3, beside controller_proposed: the
+    // FMI 3 archive of the same build (target/fmu3, the same binary), the same inputs.
+    let controller3 = fmu::fmi3_controller();
+    let mut replay3 = fmu::Replay3::new(
+        controller3,
+        1,
+        case1.y.clone(),
+        Some((case1.u.clone(), 0.0)),
+    );
+    group.bench_function("controller_proposed_fmi3", |b| {
+        fmu::bench_replay(&mut replay3, b)
+    });
 
     let mut floor = Replay {
         fmu: &null,

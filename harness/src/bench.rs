@@ -297,35 +297,216 @@ impl<'a, const NI: usize, const NO: usize> Replay<'a, NI, NO> {
             self.k + n
         );
         self.k += n;
-        if let Some((expected, tol)) = &self.expected {
-            let want = &expected[self.k - 1];
-            for i in 0..NO {
-                let d = (out[i] - want[i]).abs() / want[i].abs().max(1.0);
-                assert!(
-                    d <= *tol,
-                    "step {}: output {i} = {} instead of {} (replay diverged)",
-                    self.k - 1,
-                    out[i],
-                    want[i]
-                );
-            }
-        }
+        check_replay(&self.expected, self.k, &out);
         elapsed
     }
 
     pub fn bench(&mut self, b: &mut Bencher) {
-        b.iter_custom(|iters| {
-            let mut elapsed = Duration::ZERO;
-            let mut remaining = iters as usize;
-            while remaining > 0 {
-                if self.instance.is_none() || self.k == self.inputs.len() {
-                    self.restart();
-                }
-                let n = remaining.min(self.inputs.len() - self.k);
-                elapsed += self.run(n);
-                remaining -= n;
+        bench_replay(self, b);
+    }
+}
+
+/// A replay that [`bench_replay`] can drive: restarted on a fresh instance when its
+/// inputs run out, `run(n)` timing n steps.
+pub trait Replayed {
+    fn started(&self) -> bool;
+    fn remaining(&self) -> usize;
+    fn restart(&mut self);
+    fn run(&mut self, n: usize) -> Duration;
+}
+
+impl<const NI: usize, const NO: usize> Replayed for Replay<'_, NI, NO> {
+    fn started(&self) -> bool {
+        self.instance.is_some()
+    }
+    fn remaining(&self) -> usize {
+        self.inputs.len() - self.k
+    }
+    fn restart(&mut self) {
+        Replay::restart(self)
+    }
+    fn run(&mut self, n: usize) -> Duration {
+        Replay::run(self, n)
+    }
+}
+
+/// Criterion's `iter_custom` over a replay: the iterations in chunks, each within the
+/// recording, the instance re-created (untimed) whenever the recording is used up.
+pub fn bench_replay(r: &mut impl Replayed, b: &mut Bencher) {
+    b.iter_custom(|iters| {
+        let mut elapsed = Duration::ZERO;
+        let mut remaining = iters as usize;
+        while remaining > 0 {
+            if !r.started() || r.remaining() == 0 {
+                r.restart();
             }
-            elapsed
-        });
+            let n = remaining.min(r.remaining());
+            elapsed += r.run(n);
+            remaining -= n;
+        }
+        elapsed
+    });
+}
+
+/// Panics unless the last outputs `out`, after step `k - 1`, match the recording within
+/// its relative tolerance (when the replay has one).
+fn check_replay<const NO: usize>(
+    expected: &Option<(Vec<[f64; NO]>, f64)>,
+    k: usize,
+    out: &[f64; NO],
+) {
+    if let Some((expected, tol)) = expected {
+        let want = &expected[k - 1];
+        for i in 0..NO {
+            let d = (out[i] - want[i]).abs() / want[i].abs().max(1.0);
+            assert!(
+                d <= *tol,
+                "step {}: output {i} = {} instead of {} (replay diverged)",
+                k - 1,
+                out[i],
+                want[i]
+            );
+        }
+    }
+}
+
+/// The controller's measured inputs, vector by vector (FMI 3 arrays).
+pub const MEASUREMENT_VECTORS: [&str; 4] = ["theta", "theta_dot", "x", "x_dot"];
+
+/// The paper controller's FMI 3 archive, target/fmu3/AdaptiveJacobianController.fmu, as
+/// it is (the benchmark measures the FMUs there, never rebuilds them), loaded once.
+pub fn fmi3_controller() -> &'static crate::fmi3::Fmu {
+    static FMU: std::sync::OnceLock<crate::fmi3::Fmu> = std::sync::OnceLock::new();
+    FMU.get_or_init(|| {
+        crate::fmi3::load_archive(
+            &repo().join("target/fmu3/AdaptiveJacobianController.fmu"),
+            crate::Kind::Controller,
+            None,
+        )
+    })
+}
+
+/// The controller's step through FMI 3 (issue 21), beside [`Replay`]'s FMI 2 one: the
+/// same recorded inputs, set as the four arrays theta, theta_dot, x, x_dot (8 values) in
+/// one fmi3SetFloat64, fmi3DoStep, fmi3GetFloat64 of the array u (2 values). The FMI 3
+/// archive is the one of the same build (target/fmu3, the same binary).
+pub struct Replay3 {
+    pub fmu: &'static crate::fmi3::Fmu,
+    /// The controller's `law` (1, 2, 3) and, for laws 2 and 3, the case-2 gains.
+    pub law: i32,
+    pub inputs: Vec<[f64; 8]>,
+    pub expected: Option<(Vec<[f64; 2]>, f64)>,
+    pub instance: Option<crate::fmi3::Instance>,
+    pub k: usize,
+    inputs_vr: Vec<u32>,
+    u_vr: Vec<u32>,
+}
+
+impl Replay3 {
+    pub fn new(
+        fmu: &'static crate::fmi3::Fmu,
+        law: i32,
+        inputs: Vec<[f64; 8]>,
+        expected: Option<(Vec<[f64; 2]>, f64)>,
+    ) -> Replay3 {
+        Replay3 {
+            inputs_vr: MEASUREMENT_VECTORS
+                .iter()
+                .flat_map(|n| fmu.vector(n))
+                .collect(),
+            u_vr: fmu.vector("u"),
+            fmu,
+            law,
+            inputs,
+            expected,
+            instance: None,
+            k: 0,
+        }
+    }
+}
+
+impl Replayed for Replay3 {
+    fn started(&self) -> bool {
+        self.instance.is_some()
+    }
+    fn remaining(&self) -> usize {
+        self.inputs.len() - self.k
+    }
+    fn restart(&mut self) {
+        use crate::fmi3::OK as OK3;
+        self.instance = None;
+        let fmu = self.fmu;
+        let i = crate::fmi3::Instance::new(fmu, "bench", false);
+        assert_eq!(i.set_i32(&[fmu.vr("law")], &[self.law]), OK3);
+        // The case-2 gains of the FMI 2 scalars ("Gamma_k[2]": element 2 of Gamma_k).
+        let mut arrays: Vec<(u32, Vec<f64>)> = Vec::new();
+        for (name, v) in Parameters::law(self.law).reals {
+            let (array, element) = name
+                .strip_suffix(']')
+                .and_then(|n| n.split_once('['))
+                .map_or((name.as_str(), 1), |(a, e)| (a, e.parse().unwrap()));
+            let vr = fmu.vr(array);
+            let k = arrays
+                .iter()
+                .position(|(a, _)| *a == vr)
+                .unwrap_or_else(|| {
+                    arrays.push((vr, fmu.by_vr(vr).start.clone()));
+                    arrays.len() - 1
+                });
+            arrays[k].1[element - 1] = v;
+        }
+        for (vr, values) in &arrays {
+            assert_eq!(i.set_f64(&[*vr], values), OK3);
+        }
+        assert_eq!(i.enter(0.0, None), OK3);
+        assert_eq!(i.set_f64(&self.inputs_vr, &self.inputs[0]), OK3);
+        assert_eq!(i.exit(), OK3);
+        self.instance = Some(i);
+        self.k = 0;
+    }
+    fn run(&mut self, n: usize) -> Duration {
+        let inst = self.instance.as_ref().unwrap();
+        let api = &self.fmu.api;
+        let c = inst.c;
+        let mut out = [0.0; 2];
+        let mut status = OK;
+        let (mut event, mut terminate, mut early, mut last) = (false, false, false, 0.0);
+        let start = Instant::now();
+        for k in self.k..self.k + n {
+            // SAFETY: live instance, arrays of the announced lengths.
+            unsafe {
+                status |=
+                    (api.fmi3SetFloat64)(c, self.inputs_vr.as_ptr(), 4, self.inputs[k].as_ptr(), 8);
+                status |= (api.fmi3DoStep)(
+                    c,
+                    k as f64 * H,
+                    H,
+                    true,
+                    &mut event,
+                    &mut terminate,
+                    &mut early,
+                    &mut last,
+                );
+                status |= (api.fmi3GetFloat64)(
+                    c,
+                    self.u_vr.as_ptr(),
+                    self.u_vr.len(),
+                    out.as_mut_ptr(),
+                    2,
+                );
+            }
+            black_box(&out);
+        }
+        let elapsed = start.elapsed();
+        assert_eq!(
+            status,
+            OK,
+            "an FMI 3 call failed in steps {}..{}",
+            self.k,
+            self.k + n
+        );
+        self.k += n;
+        check_replay(&self.expected, self.k, &out);
+        elapsed
     }
 }

@@ -3,6 +3,8 @@
 //! `scripts/build-fmus --dev` (cargo's incremental build
 //! of the FMU crates and the packer for the host, linux64; it repacks only what changed),
 //! so that an edit to src/ is always picked up and `cargo test` works on a fresh clone.
+//! The same build writes the FMI 3.0 archives (`target/fmu3/*.fmu`, the same binaries),
+//! which [`crate::fmi3::fmus`] loads after the same call.
 //! Cargo holds no lock while tests run, so the nested cargo build does not wait.
 //!
 //! `AJFMU_FMUS_FRESH=1` skips the build: scripts/test sets it after building the FMUs

@@ -77,25 +77,29 @@ impl<F: Copy> NonNull for Option<F> {
     type Fn = F;
 }
 
+/// `api!(sys, "FMI x.y"; name: TYPE, ...)`: the struct `Api` of the functions `name`, of
+/// the bindings' types `sys::TYPE` (fmi2FunctionTypes.h, fmi3FunctionTypes.h through
+/// `fmi-sys`), and `API_FUNCTIONS`, their C names. One macro for both versions (the FMI 3
+/// loader, [`fmi3`], invokes it in its module).
 macro_rules! api {
-    ($($name:ident: $ty:ident),* $(,)?) => {
-        /// Every function of the FMI 2.0 common and Co-Simulation API, resolved eagerly
-        /// from the FMU's shared library (a missing symbol fails the load).
+    ($sys:ident, $version:literal; $($name:ident: $ty:ident),* $(,)?) => {
+        #[doc = concat!("Every function of the ", $version, " common and Co-Simulation API, ")]
+        #[doc = "resolved eagerly from the FMU's shared library (a missing symbol fails the load)."]
         pub struct Api {
-            $(pub $name: <sys::$ty as NonNull>::Fn,)*
+            $(pub $name: <$sys::$ty as $crate::NonNull>::Fn,)*
         }
         /// The C names of the functions in [`Api`].
         pub const API_FUNCTIONS: &[&str] = &[$(stringify!($name)),*];
         impl Api {
             /// # Safety
-            /// `lib` must be an FMI 2.0 FMU's shared library.
-            unsafe fn load(lib: &Library) -> Api {
+            #[doc = concat!("`lib` must be an ", $version, " FMU's shared library.")]
+            pub(crate) unsafe fn load(lib: &libloading::Library) -> Api {
                 Api {
                     $($name: {
                         let symbol = concat!(stringify!($name), "\0");
-                        // SAFETY: the symbol has the standard's type (fmi2FunctionTypes.h).
-                        let f: sys::$ty = unsafe {
-                            *lib.get::<sys::$ty>(symbol.as_bytes()).unwrap_or_else(|e| {
+                        // SAFETY: the symbol has the standard's type (the bindings').
+                        let f: $sys::$ty = unsafe {
+                            *lib.get::<$sys::$ty>(symbol.as_bytes()).unwrap_or_else(|e| {
                                 panic!("{} is not exported: {e}", stringify!($name))
                             })
                         };
@@ -107,7 +111,10 @@ macro_rules! api {
     };
 }
 
+pub mod fmi3;
+
 api! {
+    sys, "FMI 2.0";
     fmi2GetTypesPlatform: fmi2GetTypesPlatformTYPE,
     fmi2GetVersion: fmi2GetVersionTYPE,
     fmi2SetDebugLogging: fmi2SetDebugLoggingTYPE,
@@ -156,6 +163,55 @@ pub enum Kind {
     /// inputs (the floor of the step benchmark). It checks nothing, so it never fails a
     /// step and never reaches the Error state (see [`Fmu::invalid_parameter`]).
     Null,
+}
+
+impl Kind {
+    /// The Real input vector the suites probe: theta of a controller, u of a plant
+    /// (FMI 2: its first scalar `theta[1]`; FMI 3: the array).
+    pub fn probe_input_name(self) -> &'static str {
+        match self {
+            Kind::Controller | Kind::Null => "theta",
+            Kind::Plant => "u",
+        }
+    }
+
+    /// The Real output vector the suites probe: u of a controller, theta of a plant.
+    pub fn probe_output_name(self) -> &'static str {
+        match self {
+            Kind::Controller | Kind::Null => "u",
+            Kind::Plant => "theta",
+        }
+    }
+
+    /// A fixed scalar Real parameter with a design rule and a value that breaks it
+    /// (exit of initialization then fails): alpha > 0 of a controller, max_substep > 0
+    /// of a plant; None for NullController (no parameters, so nothing a master does
+    /// puts it in the Error state).
+    pub fn invalid_parameter_rule(self) -> Option<(&'static str, f64)> {
+        match self {
+            Kind::Controller => Some(("alpha", -1.0)),
+            Kind::Plant => Some(("max_substep", 0.0)),
+            Kind::Null => None,
+        }
+    }
+
+    /// Whether a non-finite input makes a step return Discard: every FMU but
+    /// NullController, which reads no input.
+    pub fn discards_non_finite_inputs(self) -> bool {
+        self != Kind::Null
+    }
+
+    /// The modelIdentifier of another FMU of the project (its token, instances and FMU
+    /// states must be refused): the partner of the same loop, the paper controller for
+    /// NullController.
+    pub fn other_identifier(self, robot: Option<&str>) -> String {
+        match (self, robot) {
+            (Kind::Controller, None) => Plant::MODEL_IDENTIFIER.to_string(),
+            (Kind::Plant, None) | (Kind::Null, _) => Controller::MODEL_IDENTIFIER.to_string(),
+            (Kind::Controller, Some(r)) => format!("{r}Plant"),
+            (Kind::Plant, Some(r)) => format!("{r}Controller"),
+        }
+    }
 }
 
 /// One `<ScalarVariable>` of a packaged `modelDescription.xml`.
@@ -337,8 +393,10 @@ pub fn fmu_path(identifier: &str) -> PathBuf {
         .join(format!("{identifier}.fmu"))
 }
 
-/// Unpacks the FMU at `path` (panics with a message naming it if it cannot).
-pub fn unpack_archive(path: &Path) -> Unpacked {
+/// An archive unzipped into a temporary directory: the directory, its
+/// `modelDescription.xml` and the `modelIdentifier` of `<CoSimulation>` (the same
+/// attribute in FMI 2.0 and 3.0). Panics with a message naming the archive if it cannot.
+pub(crate) fn unzip(path: &Path) -> (tempfile::TempDir, String, String) {
     let file = std::fs::File::open(path).unwrap_or_else(|e| {
         panic!(
             "{}: {e}; build the FMUs with scripts/build-fmus (or scripts/build-fmus --dev)",
@@ -358,16 +416,51 @@ pub fn unpack_archive(path: &Path) -> Unpacked {
         .expect("modelDescription.xml at the root of the archive")
         .read_to_string(&mut model_description)
         .expect("readable modelDescription.xml");
-    let root = &model_description[model_description
-        .find("<fmiModelDescription")
-        .expect("<fmiModelDescription>")..];
-    let guid = attribute(root, "guid").expect("guid attribute").to_string();
     let cs = &model_description[model_description
         .find("<CoSimulation")
         .expect("<CoSimulation>")..];
     let identifier = attribute(cs, "modelIdentifier")
         .expect("modelIdentifier")
         .to_string();
+    (dir, model_description, identifier)
+}
+
+/// The attribute `name` of the root element `<fmiModelDescription>`.
+pub(crate) fn root_attribute<'a>(model_description: &'a str, name: &str) -> &'a str {
+    let root = &model_description[model_description
+        .find("<fmiModelDescription")
+        .expect("<fmiModelDescription>")..];
+    attribute(root, name).unwrap_or_else(|| panic!("no {name} attribute"))
+}
+
+/// Opens the unpacked binary of the platform the program runs on (scripts/test-win64
+/// runs the tests under wine against the win64 DLLs): `binaries/<folder>/<id>.so|dll`,
+/// where the folder is the FMI 2 one (`linux64`, `win64`) or, with `fmi3`, the FMI 3
+/// platform tuple of it (`x86_64-linux`, `x86_64-windows`).
+pub(crate) fn open_binary(dir: &Path, identifier: &str, fmi3: bool) -> Library {
+    let (platform, suffix) = if cfg!(windows) {
+        ("win64", "dll")
+    } else {
+        ("linux64", "so")
+    };
+    let folder = if fmi3 {
+        adaptive_jacobian_fmu::fmi3::platform_tuple(platform).expect("an FMI 3 platform")
+    } else {
+        platform
+    };
+    let binary = dir
+        .join("binaries")
+        .join(folder)
+        .join(format!("{identifier}.{suffix}"));
+    // SAFETY: loading the FMU's library runs no initialisers beyond Rust's std.
+    unsafe { Library::new(&binary) }
+        .unwrap_or_else(|e| panic!("dlopen of {}: {e}", binary.display()))
+}
+
+/// Unpacks the FMU at `path` (panics with a message naming it if it cannot).
+pub fn unpack_archive(path: &Path) -> Unpacked {
+    let (dir, model_description, identifier) = unzip(path);
+    let guid = root_attribute(&model_description, "guid").to_string();
     let variables = parse_scalars(&model_description);
     Unpacked {
         identifier,
@@ -388,21 +481,7 @@ pub fn load_archive(path: &Path) -> Loaded {
         .iter()
         .map(|v| (v.name.clone(), v.vr))
         .collect();
-    // The binary of the platform the program runs on (scripts/test-win64 runs the tests
-    // under wine against the win64 DLLs).
-    let (platform, suffix) = if cfg!(windows) {
-        ("win64", "dll")
-    } else {
-        ("linux64", "so")
-    };
-    let binary = dir
-        .path()
-        .join("binaries")
-        .join(platform)
-        .join(format!("{identifier}.{suffix}"));
-    // SAFETY: loading the FMU's library runs no initialisers beyond Rust's std.
-    let lib = unsafe { Library::new(&binary) }
-        .unwrap_or_else(|e| panic!("dlopen of {}: {e}", binary.display()));
+    let lib = open_binary(dir.path(), &identifier, false);
     // SAFETY: it is an FMI 2.0 FMU.
     let api = unsafe { Api::load(&lib) };
     let has_resources = dir.path().join("resources").is_dir();
@@ -578,51 +657,31 @@ impl Fmu {
     /// A Real input and its start value (what a refused fmi2SetReal probes with, and what
     /// a NaN is written to for a discarded step): theta[1] of a controller, u[1] of a plant.
     pub fn probe_input(&self) -> (u32, f64) {
-        let s = self.scalar(match self.kind {
-            Kind::Controller | Kind::Null => "theta[1]",
-            Kind::Plant => "u[1]",
-        });
+        let s = self.scalar(&format!("{}[1]", self.kind.probe_input_name()));
         (s.vr, s.start.unwrap_or(0.0))
     }
 
     /// A Real output: u[1] of a controller, theta[1] of a plant.
     pub fn probe_output(&self) -> u32 {
-        self.vr(match self.kind {
-            Kind::Controller | Kind::Null => "u[1]",
-            Kind::Plant => "theta[1]",
-        })
+        self.vr(&format!("{}[1]", self.kind.probe_output_name()))
     }
 
     /// A fixed Real parameter, its start value, and a value that breaks a design rule
-    /// (fmi2ExitInitializationMode then returns fmi2Error): alpha > 0 of a controller,
-    /// max_substep > 0 of a plant. None for NullController: it has no parameters, so
-    /// nothing a master does puts it in the Error state.
+    /// (fmi2ExitInitializationMode then returns fmi2Error), [`Kind::invalid_parameter_rule`].
     pub fn invalid_parameter(&self) -> Option<(u32, f64, f64)> {
-        let (name, bad) = match self.kind {
-            Kind::Controller => ("alpha", -1.0),
-            Kind::Plant => ("max_substep", 0.0),
-            Kind::Null => return None,
-        };
+        let (name, bad) = self.kind.invalid_parameter_rule()?;
         let s = self.scalar(name);
         Some((s.vr, s.start.expect("a parameter has a start"), bad))
     }
 
-    /// Whether a non-finite input makes fmi2DoStep return fmi2Discard (stepFailed):
-    /// every FMU but NullController, which reads no input.
+    /// Whether a non-finite input makes fmi2DoStep return fmi2Discard (stepFailed).
     pub fn discards_non_finite_inputs(&self) -> bool {
-        self.kind != Kind::Null
+        self.kind.discards_non_finite_inputs()
     }
 
-    /// Another FMU of the project (its GUID, components and FMU states must be refused):
-    /// the partner of the same loop, the paper controller for NullController.
+    /// Another FMU of the project ([`Kind::other_identifier`]).
     pub fn other(&self) -> &'static Fmu {
-        let name = match (self.kind, &self.robot) {
-            (Kind::Controller, None) => Plant::MODEL_IDENTIFIER.to_string(),
-            (Kind::Plant, None) | (Kind::Null, _) => Controller::MODEL_IDENTIFIER.to_string(),
-            (Kind::Controller, Some(r)) => format!("{r}Plant"),
-            (Kind::Plant, Some(r)) => format!("{r}Controller"),
-        };
-        fmu_named(&name)
+        fmu_named(&self.kind.other_identifier(self.robot.as_deref()))
     }
 
     /// The fmuResourceLocation argument for fmi2Instantiate (see `resource_location`).
@@ -675,7 +734,7 @@ impl LogSink {
     }
 }
 
-unsafe fn text(s: *const c_char) -> String {
+pub(crate) unsafe fn text(s: *const c_char) -> String {
     if s.is_null() {
         "<NULL>".into()
     } else {
@@ -971,17 +1030,21 @@ impl Instance {
     }
     /// SerializedFMUstateSize + SerializeFMUstate, asserted OK.
     pub fn serialize(&self, s: fmi2FMUstate) -> Vec<u8> {
-        let mut size = 0usize;
-        // SAFETY: as above.
-        let st = unsafe { (self.api().fmi2SerializedFMUstateSize)(self.c, s, &mut size) };
-        assert_eq!(st, OK, "fmi2SerializedFMUstateSize: {:?}", self.texts());
-        let mut bytes = vec![0u8; size];
-        // SAFETY: a buffer of `size` bytes.
-        let st = unsafe {
-            (self.api().fmi2SerializeFMUstate)(self.c, s, bytes.as_mut_ptr() as *mut c_char, size)
-        };
-        assert_eq!(st, OK, "fmi2SerializeFMUstate: {:?}", self.texts());
-        bytes
+        serialized(
+            // SAFETY: our component; any state pointer is checked by the FMU.
+            |size| unsafe { (self.api().fmi2SerializedFMUstateSize)(self.c, s, size) },
+            // SAFETY: a buffer of the length passed.
+            |bytes| unsafe {
+                (self.api().fmi2SerializeFMUstate)(
+                    self.c,
+                    s,
+                    bytes.as_mut_ptr() as *mut c_char,
+                    bytes.len(),
+                )
+            },
+            OK,
+            || self.texts(),
+        )
     }
     /// DeSerializeFMUstate into a new state.
     pub fn deserialize(&self, bytes: &[u8]) -> Result<fmi2FMUstate, u32> {
@@ -995,13 +1058,7 @@ impl Instance {
                 &mut s,
             )
         };
-        if st == OK {
-            assert!(!s.is_null());
-            Ok(s)
-        } else {
-            assert!(s.is_null(), "a refused deserialization wrote a state");
-            Err(st)
-        }
+        deserialized(st, s, OK)
     }
     /// Everything the instance holds (state machine state, every variable, the model's
     /// internal state, time, stop time, last successful time), as the serialized bytes
@@ -1045,7 +1102,11 @@ fn count(fmu: &Fmu, base: BaseType) -> u32 {
 
 /// The `<LogCategories>` of the packaged model description.
 pub fn declared_categories(fmu: &Fmu) -> Vec<String> {
-    let md = &fmu.model_description;
+    categories_of(&fmu.model_description)
+}
+
+/// The `<LogCategories>` of a model description (either version).
+pub(crate) fn categories_of(md: &str) -> Vec<String> {
     let Some(start) = md.find("<LogCategories>") else {
         return Vec::new();
     };
@@ -1055,6 +1116,44 @@ pub fn declared_categories(fmu: &Fmu) -> Vec<String> {
         .skip(1)
         .filter_map(|c| attribute(&format!(" {c}"), "name").map(str::to_string))
         .collect()
+}
+
+/// The bytes of an FMU state (either version): `size` asks its serialized size, `write`
+/// serializes it into a buffer of that size; both asserted `ok` (with `texts`, the log,
+/// in the message).
+pub(crate) fn serialized(
+    size: impl FnOnce(&mut usize) -> u32,
+    write: impl FnOnce(&mut [u8]) -> u32,
+    ok: u32,
+    texts: impl Fn() -> Vec<String>,
+) -> Vec<u8> {
+    let mut n = 0usize;
+    assert_eq!(
+        size(&mut n),
+        ok,
+        "the serialized FMU state size: {:?}",
+        texts()
+    );
+    let mut bytes = vec![0u8; n];
+    assert_eq!(
+        write(&mut bytes),
+        ok,
+        "the FMU state serialization: {:?}",
+        texts()
+    );
+    bytes
+}
+
+/// The result of a deserialization (either version) that returned `status` and wrote
+/// `state`: the state if `ok`, else the status (and nothing written).
+pub(crate) fn deserialized(status: u32, state: *mut c_void, ok: u32) -> Result<*mut c_void, u32> {
+    if status == ok {
+        assert!(!state.is_null());
+        Ok(state)
+    } else {
+        assert!(state.is_null(), "a refused deserialization wrote a state");
+        Err(status)
+    }
 }
 
 /// A closed loop of a controller FMU and a plant FMU, coupled here in Rust the same way

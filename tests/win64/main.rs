@@ -23,6 +23,8 @@ mod conformance_concurrency;
 mod conformance_fmu_state;
 #[path = "../conformance_state_machine.rs"]
 mod conformance_state_machine;
+#[path = "../fmi3_conformance.rs"]
+mod fmi3_conformance;
 #[path = "../fuzz_call_sequences.rs"]
 mod fuzz_call_sequences;
 #[path = "../masters_fmi_crate.rs"]

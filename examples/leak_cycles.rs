@@ -17,9 +17,11 @@
 //!
 //! The same FMUs through FMI 3 (issue 21: target/fmu3/*.fmu, harness `fmi3::fmus`, the
 //! same binaries' `fmi3*` functions): [`cycle3`], CYCLES / 10 (at least 10) for each of
-//! the paper's controller and plant and 3 for every other FMU (cycle 0 takes every rare
-//! path; the layer under FMI 3 is the shared one the FMI 2 cycles run, what FMI 3 adds
-//! is instantiation, the array get/set and fmi3DoStep's outputs).
+//! the paper's controller and plant and 1 for every other FMU (cycle 0, which takes every
+//! rare path; the FMI 3 functions are the same generic code for every model, which the
+//! paper pair's cycles run through every branch, and under FMI 3 is the shared layer the
+//! FMI 2 cycles check: what FMI 3 adds is instantiation, the array get/set and
+//! fmi3DoStep's outputs).
 //!
 //! Usage: leak_cycles [CYCLES (default 10000)] [STEPS per cycle (default 3)]
 
@@ -233,12 +235,13 @@ fn main() {
         }
         total += n;
     }
+    let fmi2_seconds = start.elapsed().as_secs_f64();
     let fmi3_cycles = (cycles / 10).max(10);
     for fmu in fmi3::fmus() {
         let n = if fmu.robot.is_none() && fmu.kind != Kind::Null {
             fmi3_cycles
         } else {
-            3
+            1
         };
         for i in 0..n {
             refused += cycle3(fmu, i, steps);
@@ -247,8 +250,8 @@ fn main() {
     }
     println!(
         "leak_cycles: {total} cycles over {} FMUs ({cycles} for each paper controller and \
-         plant, {} for each other; then through FMI 3, {fmi3_cycles} and 3; {steps} steps \
-         each, {refused} refused calls) in {:.1} s",
+         plant, {} for each other; then through FMI 3, {fmi3_cycles} and 1; {steps} steps \
+         each, {refused} refused calls) in {:.1} s (FMI 2: {fmi2_seconds:.1} s)",
         fmus().len(),
         (cycles / 500).max(10),
         start.elapsed().as_secs_f64()

@@ -18,7 +18,7 @@ use sys::{
 };
 
 use super::names::to_fmi3;
-use super::variables::{check_request, expand, variable, TIME_VR};
+use super::variables::{check_request, expand, expand_request, variable, TIME_VR};
 use crate::fmi2::abi::{null_argument, register, slice, slice_mut, status, string, with_instance};
 use crate::fmi2::instance::{allowed, Instance, Sink, States, Status};
 use crate::fmi2::model::Model;
@@ -237,6 +237,22 @@ pub unsafe fn get_float64<M: Model>(
         if let Err(s) = comp.instance.check_state(F, allowed::GET) {
             return s;
         }
+        // Without `time`: one pass over the references, one get of the scalars (the
+        // request of every step; docs/fmi3.md, the FMI 3 step against the FMI 2 one).
+        if !vrs.contains(&TIME_VR) {
+            let checked = expand_request(
+                comp.instance.info(),
+                F,
+                BaseType::Real,
+                vrs,
+                n_values,
+                &mut comp.scratch,
+            );
+            return match checked {
+                Ok(()) => comp.instance.get_real(&comp.scratch, values),
+                Err(message) => comp.instance.error(&message),
+            };
+        }
         let info = comp.instance.info().clone();
         if let Err(message) = check_request(&info, F, BaseType::Real, vrs, n_values, true) {
             return comp.instance.error(&message);
@@ -285,13 +301,19 @@ pub unsafe fn set_float64<M: Model>(
         if let Err(s) = comp.instance.check_state(F, allowed::SET) {
             return s;
         }
-        let info = comp.instance.info().clone();
-        if let Err(message) = check_request(&info, F, BaseType::Real, vrs, n_values, false) {
-            return comp.instance.error(&message);
+        // One pass over the references (the request of every step).
+        let checked = expand_request(
+            comp.instance.info(),
+            F,
+            BaseType::Real,
+            vrs,
+            n_values,
+            &mut comp.scratch,
+        );
+        match checked {
+            Ok(()) => comp.instance.set_real(&comp.scratch, values),
+            Err(message) => comp.instance.error(&message),
         }
-        comp.scratch.clear();
-        expand(&info, vrs, &mut comp.scratch);
-        comp.instance.set_real(&comp.scratch, values)
     })
 }
 

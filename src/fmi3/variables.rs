@@ -37,6 +37,33 @@ pub fn check_request(
     n_values: usize,
     time_allowed: bool,
 ) -> Result<(), String> {
+    request(info, function, base, vrs, n_values, time_allowed, None)
+}
+
+/// [`check_request`] (with `time` refused) and [`expand`] in one pass over `vrs`: the
+/// hot path of fmi3SetFloat64 and fmi3GetFloat64, which a master calls at every step.
+/// `out` is cleared first; on an error its content is unspecified.
+pub fn expand_request(
+    info: &ModelInfo,
+    function: &str,
+    base: BaseType,
+    vrs: &[u32],
+    n_values: usize,
+    out: &mut Vec<u32>,
+) -> Result<(), String> {
+    out.clear();
+    request(info, function, base, vrs, n_values, false, Some(out))
+}
+
+fn request(
+    info: &ModelInfo,
+    function: &str,
+    base: BaseType,
+    vrs: &[u32],
+    n_values: usize,
+    time_allowed: bool,
+    mut out: Option<&mut Vec<u32>>,
+) -> Result<(), String> {
     let mut elements = 0usize;
     for &vr in vrs {
         if vr == TIME_VR && base == BaseType::Real {
@@ -63,6 +90,9 @@ pub fn check_request(
             ));
         }
         elements += spec.len;
+        if let Some(out) = out.as_deref_mut() {
+            out.extend(spec.vr..spec.vr + spec.len as u32);
+        }
     }
     if elements != n_values {
         return Err(format!(
@@ -131,7 +161,20 @@ mod tests {
         assert!(check_request(info, f, BaseType::Real, &[past], 1, false)
             .unwrap_err()
             .contains(&format!("unknown value reference {past}")));
+        let mut out = vec![7];
+        assert_eq!(
+            expand_request(info, f, BaseType::Real, &[theta, l1], 3, &mut out),
+            Ok(())
+        );
+        let expanded = out.clone();
+        assert!(expand_request(info, f, BaseType::Real, &[TIME_VR], 1, &mut out).is_err());
         let mut out = Vec::new();
+        expand(info, &[theta, l1], &mut out);
+        assert_eq!(
+            out, expanded,
+            "one pass gives what check_request + expand give"
+        );
+        out.clear();
         expand(info, &[l1, TIME_VR, theta], &mut out);
         let spec = variable(info, theta).unwrap();
         let l1_spec = variable(info, l1).unwrap();

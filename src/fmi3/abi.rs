@@ -19,7 +19,9 @@ use sys::{
 
 use super::names::to_fmi3;
 use super::variables::{check_request, expand, expand_request, variable, TIME_VR};
-use crate::fmi2::abi::{null_argument, register, slice, slice_mut, status, string, with_instance};
+use crate::fmi2::abi::{
+    null_argument, register, slice, slice_mut, status, string, with_instance, Component,
+};
 use crate::fmi2::instance::{allowed, Instance, Sink, States, Status};
 use crate::fmi2::model::Model;
 use crate::fmi2::variables::BaseType;
@@ -240,17 +242,9 @@ pub unsafe fn get_float64<M: Model>(
         // Without `time`: one pass over the references, one get of the scalars (the
         // request of every step; docs/fmi3.md, the FMI 3 step against the FMI 2 one).
         if !vrs.contains(&TIME_VR) {
-            let checked = expand_request(
-                comp.instance.info(),
-                F,
-                BaseType::Real,
-                vrs,
-                n_values,
-                &mut comp.scratch,
-            );
-            return match checked {
+            return match expand_reals(comp, F, vrs, n_values) {
                 Ok(()) => comp.instance.get_real(&comp.scratch, values),
-                Err(message) => comp.instance.error(&message),
+                Err(refused) => refused,
             };
         }
         let info = comp.instance.info().clone();
@@ -279,6 +273,28 @@ pub unsafe fn get_float64<M: Model>(
     })
 }
 
+/// The Float64 request `vrs` (no `time`) checked and expanded into the component's
+/// scratch buffer, or the logged refusal.
+fn expand_reals<M: Model>(
+    comp: &mut Component<M>,
+    function: &str,
+    vrs: &[u32],
+    n_values: usize,
+) -> Result<(), Status> {
+    let info = comp.instance.info();
+    match expand_request(
+        info,
+        function,
+        BaseType::Real,
+        vrs,
+        n_values,
+        &mut comp.scratch,
+    ) {
+        Ok(()) => Ok(()),
+        Err(message) => Err(comp.instance.error(&message)),
+    }
+}
+
 /// `fmi3SetFloat64`: all or nothing, as `fmi2SetReal`.
 ///
 /// # Safety
@@ -302,17 +318,9 @@ pub unsafe fn set_float64<M: Model>(
             return s;
         }
         // One pass over the references (the request of every step).
-        let checked = expand_request(
-            comp.instance.info(),
-            F,
-            BaseType::Real,
-            vrs,
-            n_values,
-            &mut comp.scratch,
-        );
-        match checked {
+        match expand_reals(comp, F, vrs, n_values) {
             Ok(()) => comp.instance.set_real(&comp.scratch, values),
-            Err(message) => comp.instance.error(&message),
+            Err(refused) => refused,
         }
     })
 }

@@ -18,8 +18,10 @@ use sys::{
 };
 
 use super::names::to_fmi3;
-use super::variables::{check_request, expand, variable, TIME_VR};
-use crate::fmi2::abi::{null_argument, register, slice, slice_mut, status, string, with_instance};
+use super::variables::{check_request, expand, expand_request, variable, TIME_VR};
+use crate::fmi2::abi::{
+    null_argument, register, slice, slice_mut, status, string, with_instance, Component,
+};
 use crate::fmi2::instance::{allowed, Instance, Sink, States, Status};
 use crate::fmi2::model::Model;
 use crate::fmi2::variables::BaseType;
@@ -237,6 +239,14 @@ pub unsafe fn get_float64<M: Model>(
         if let Err(s) = comp.instance.check_state(F, allowed::GET) {
             return s;
         }
+        // Without `time`: one pass over the references, one get of the scalars (the
+        // request of every step; docs/fmi3.md, the FMI 3 step against the FMI 2 one).
+        if !vrs.contains(&TIME_VR) {
+            return match expand_reals(comp, F, vrs, n_values) {
+                Ok(()) => comp.instance.get_real(&comp.scratch, values),
+                Err(refused) => refused,
+            };
+        }
         let info = comp.instance.info().clone();
         if let Err(message) = check_request(&info, F, BaseType::Real, vrs, n_values, true) {
             return comp.instance.error(&message);
@@ -263,6 +273,28 @@ pub unsafe fn get_float64<M: Model>(
     })
 }
 
+/// The Float64 request `vrs` (no `time`) checked and expanded into the component's
+/// scratch buffer, or the logged refusal.
+fn expand_reals<M: Model>(
+    comp: &mut Component<M>,
+    function: &str,
+    vrs: &[u32],
+    n_values: usize,
+) -> Result<(), Status> {
+    let info = comp.instance.info();
+    match expand_request(
+        info,
+        function,
+        BaseType::Real,
+        vrs,
+        n_values,
+        &mut comp.scratch,
+    ) {
+        Ok(()) => Ok(()),
+        Err(message) => Err(comp.instance.error(&message)),
+    }
+}
+
 /// `fmi3SetFloat64`: all or nothing, as `fmi2SetReal`.
 ///
 /// # Safety
@@ -285,13 +317,11 @@ pub unsafe fn set_float64<M: Model>(
         if let Err(s) = comp.instance.check_state(F, allowed::SET) {
             return s;
         }
-        let info = comp.instance.info().clone();
-        if let Err(message) = check_request(&info, F, BaseType::Real, vrs, n_values, false) {
-            return comp.instance.error(&message);
+        // One pass over the references (the request of every step).
+        match expand_reals(comp, F, vrs, n_values) {
+            Ok(()) => comp.instance.set_real(&comp.scratch, values),
+            Err(refused) => refused,
         }
-        comp.scratch.clear();
-        expand(&info, vrs, &mut comp.scratch);
-        comp.instance.set_real(&comp.scratch, values)
     })
 }
 

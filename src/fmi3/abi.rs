@@ -18,7 +18,7 @@ use sys::{
 };
 
 use super::names::to_fmi3;
-use super::variables::{check_request, expand, expand_request, variable, TIME_VR};
+use super::variables::{check_request, entry, expand, variable, TIME_VR};
 use crate::fmi2::abi::{
     null_argument, register, slice, slice_mut, status, string, with_instance, Component,
 };
@@ -239,13 +239,14 @@ pub unsafe fn get_float64<M: Model>(
         if let Err(s) = comp.instance.check_state(F, allowed::GET) {
             return s;
         }
-        // Without `time`: one pass over the references, one get of the scalars (the
-        // request of every step; docs/fmi3.md, the FMI 3 step against the FMI 2 one).
+        // Without `time` (the request of every step): the request checked, then one copy
+        // per variable (docs/fmi3.md, the FMI 3 step against the FMI 2 one).
         if !vrs.contains(&TIME_VR) {
-            return match expand_reals(comp, F, vrs, n_values) {
-                Ok(()) => comp.instance.get_real(&comp.scratch, values),
-                Err(refused) => refused,
-            };
+            if let Err(refused) = check_reals(comp, F, vrs, n_values) {
+                return refused;
+            }
+            comp.instance.get_real_entries(entries(vrs), values);
+            return Status::Ok;
         }
         let info = comp.instance.info().clone();
         if let Err(message) = check_request(&info, F, BaseType::Real, vrs, n_values, true) {
@@ -273,26 +274,27 @@ pub unsafe fn get_float64<M: Model>(
     })
 }
 
-/// The Float64 request `vrs` (no `time`) checked and expanded into the component's
-/// scratch buffer, or the logged refusal.
-fn expand_reals<M: Model>(
+/// The Float64 request `vrs` (no `time`) checked, or the logged refusal.
+fn check_reals<M: Model>(
     comp: &mut Component<M>,
     function: &str,
     vrs: &[u32],
     n_values: usize,
 ) -> Result<(), Status> {
-    let info = comp.instance.info();
-    match expand_request(
-        info,
+    let checked = check_request(
+        comp.instance.info(),
         function,
         BaseType::Real,
         vrs,
         n_values,
-        &mut comp.scratch,
-    ) {
-        Ok(()) => Ok(()),
-        Err(message) => Err(comp.instance.error(&message)),
-    }
+        false,
+    );
+    checked.map_err(|message| comp.instance.error(&message))
+}
+
+/// The table entries of checked value references (none of them `time`).
+fn entries(vrs: &[u32]) -> impl Iterator<Item = usize> + Clone + '_ {
+    vrs.iter().map(|&vr| entry(vr))
 }
 
 /// `fmi3SetFloat64`: all or nothing, as `fmi2SetReal`.
@@ -317,9 +319,10 @@ pub unsafe fn set_float64<M: Model>(
         if let Err(s) = comp.instance.check_state(F, allowed::SET) {
             return s;
         }
-        // One pass over the references (the request of every step).
-        match expand_reals(comp, F, vrs, n_values) {
-            Ok(()) => comp.instance.set_real(&comp.scratch, values),
+        // The request checked, then the checks and the copy once per variable (the
+        // request of every step).
+        match check_reals(comp, F, vrs, n_values) {
+            Ok(()) => comp.instance.set_real_entries(F, entries(vrs), values),
             Err(refused) => refused,
         }
     })

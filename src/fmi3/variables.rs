@@ -17,12 +17,18 @@ pub const fn value_reference(index: usize) -> u32 {
     index as u32 + 1
 }
 
+/// The table index of an FMI 3 value reference other than `time` (the inverse of
+/// [`value_reference`]).
+pub const fn entry(vr: u32) -> usize {
+    vr as usize - 1
+}
+
 /// The table entry behind an FMI 3 value reference (`None` for `time` and unknown ones).
 pub fn variable(info: &ModelInfo, vr: u32) -> Option<&VarSpec> {
     if vr == TIME_VR {
         return None;
     }
-    info.variables.get(vr as usize - 1)
+    info.variables.get(entry(vr))
 }
 
 /// Why an FMI 3 get or set of `vrs` with `n_values` values of `base` cannot be done, if
@@ -36,33 +42,6 @@ pub fn check_request(
     vrs: &[u32],
     n_values: usize,
     time_allowed: bool,
-) -> Result<(), String> {
-    request(info, function, base, vrs, n_values, time_allowed, None)
-}
-
-/// [`check_request`] (with `time` refused) and [`expand`] in one pass over `vrs`: the
-/// hot path of fmi3SetFloat64 and fmi3GetFloat64, which a master calls at every step.
-/// `out` is cleared first; on an error its content is unspecified.
-pub fn expand_request(
-    info: &ModelInfo,
-    function: &str,
-    base: BaseType,
-    vrs: &[u32],
-    n_values: usize,
-    out: &mut Vec<u32>,
-) -> Result<(), String> {
-    out.clear();
-    request(info, function, base, vrs, n_values, false, Some(out))
-}
-
-fn request(
-    info: &ModelInfo,
-    function: &str,
-    base: BaseType,
-    vrs: &[u32],
-    n_values: usize,
-    time_allowed: bool,
-    mut out: Option<&mut Vec<u32>>,
 ) -> Result<(), String> {
     let mut elements = 0usize;
     for &vr in vrs {
@@ -90,9 +69,6 @@ fn request(
             ));
         }
         elements += spec.len;
-        if let Some(out) = out.as_deref_mut() {
-            out.extend(spec.vr..spec.vr + spec.len as u32);
-        }
     }
     if elements != n_values {
         return Err(format!(
@@ -161,20 +137,7 @@ mod tests {
         assert!(check_request(info, f, BaseType::Real, &[past], 1, false)
             .unwrap_err()
             .contains(&format!("unknown value reference {past}")));
-        let mut out = vec![7];
-        assert_eq!(
-            expand_request(info, f, BaseType::Real, &[theta, l1], 3, &mut out),
-            Ok(())
-        );
-        let expanded = out.clone();
-        assert!(expand_request(info, f, BaseType::Real, &[TIME_VR], 1, &mut out).is_err());
         let mut out = Vec::new();
-        expand(info, &[theta, l1], &mut out);
-        assert_eq!(
-            out, expanded,
-            "one pass gives what check_request + expand give"
-        );
-        out.clear();
         expand(info, &[l1, TIME_VR, theta], &mut out);
         let spec = variable(info, theta).unwrap();
         let l1_spec = variable(info, l1).unwrap();

@@ -169,6 +169,56 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
+    /// Gets whole Real variables of the table (FMI 3 arrays, `fmi3GetFloat64`): `entries`
+    /// are table indices, `values` receives their elements in order. The caller has
+    /// checked the state and the request (`fmi3::variables::check_request`: Real entries
+    /// whose sizes add up to `values.len()`), so this is one copy per variable, where
+    /// [`Self::get_real`] looks up every scalar (docs/fmi3.md, the FMI 3 step).
+    pub fn get_real_entries(&self, entries: impl Iterator<Item = usize>, values: &mut [f64]) {
+        let mut at = 0;
+        for entry in entries {
+            let spec = &self.layout.info.variables[entry];
+            let first = spec.vr as usize;
+            values[at..at + spec.len].copy_from_slice(&self.store.reals[first..first + spec.len]);
+            at += spec.len;
+        }
+    }
+
+    /// Sets whole Real variables of the table (FMI 3 arrays, `fmi3SetFloat64`), all or
+    /// nothing, with the checks of [`Self::set_real`] made once per variable: the elements
+    /// of one entry share its causality and variability, so the first element's verdict
+    /// (and message) is every element's. The caller has checked the state and the
+    /// request, as for [`Self::get_real_entries`].
+    pub fn set_real_entries(
+        &mut self,
+        function: &str,
+        entries: impl Iterator<Item = usize> + Clone,
+        values: &[f64],
+    ) -> Status {
+        for entry in entries.clone() {
+            let slot = Slot {
+                index: entry,
+                element: 0,
+            };
+            if let Some(why) = self.refuse_set(slot) {
+                let spec = self.layout.spec(slot);
+                let (name, vr, state) = (spec.element_name(0), spec.vr, self.state);
+                return self.error(&format!(
+                    "{function}: cannot set {name} (vr {vr}) in state {state:?}: {why}"
+                ));
+            }
+        }
+        let mut at = 0;
+        for entry in entries {
+            let spec = &self.layout.info.variables[entry];
+            let first = spec.vr as usize;
+            self.store.reals[first..first + spec.len].copy_from_slice(&values[at..at + spec.len]);
+            at += spec.len;
+        }
+        self.update_initial_outputs();
+        Status::Ok
+    }
+
     /// `fmi2GetInteger` (Enumerations included).
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Status {
         if let Err(s) = self.check_get("fmi2GetInteger", BaseType::Integer, vrs) {

@@ -168,7 +168,9 @@ mod tests {
                     v.name.starts_with("phi_") && v.name.ends_with("hat")
                         || v.name.starts_with("phi_d_hat")
                 })
-                .map(|v| &*v.name)
+                // A joint array of mixed units is one scalar `name[i]` per joint (the
+                // SCARA's friction estimates): the structure check names the array.
+                .map(|v| v.name.split('[').next().unwrap())
                 .collect();
             assert!(estimates.len() >= 3, "{urdf}: {estimates:?}");
             check_model_structure(&model_description(&c), &estimates);

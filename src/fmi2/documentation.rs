@@ -111,7 +111,7 @@ pub fn index_html_for(api: Api, info: &ModelInfo, prose: &str, platforms: &[&str
             x,
             "<tr><td><code>time</code></td><td>independent</td><td>Float64</td><td>s</td>\
              <td></td><td>{}</td><td>Simulation time</td></tr>",
-            crate::fmi3::variables::TIME_VR
+            super::variables::FMI3_TIME_VR
         );
     }
     for (index, spec) in info.variables.iter().enumerate() {
@@ -142,7 +142,7 @@ pub fn index_html_for(api: Api, info: &ModelInfo, prose: &str, platforms: &[&str
             (Causality::Local, _) => "local",
         };
         let vr = match (api, spec.len) {
-            (Api::Fmi3, _) => crate::fmi3::variables::value_reference(index).to_string(),
+            (Api::Fmi3, _) => super::variables::fmi3_value_reference(index).to_string(),
             (Api::Fmi2, 1) => spec.vr.to_string(),
             (Api::Fmi2, n) => format!("{}..{}", spec.vr, spec.vr as usize + n - 1),
         };

@@ -73,6 +73,23 @@ pub enum BaseType {
     Boolean,
 }
 
+/// FMI 3 value references (FMI 3.0 §2.4.7: unique over all variables), from the table
+/// alone: 0 is the independent variable `time`, the table's entry `k` (0-based) is `k + 1`.
+/// Defined here, beside the table, and re-exported by `crate::fmi3::variables`, so that the
+/// documentation page of either archive (src/fmi2/documentation.rs) can name them.
+pub const FMI3_TIME_VR: u32 = 0;
+
+/// The FMI 3 value reference of the table's entry `index` ([`FMI3_TIME_VR`]).
+pub const fn fmi3_value_reference(index: usize) -> u32 {
+    index as u32 + 1
+}
+
+/// The table index of an FMI 3 value reference other than `time` (the inverse of
+/// [`fmi3_value_reference`]).
+pub const fn fmi3_entry(vr: u32) -> usize {
+    vr as usize - 1
+}
+
 impl Kind {
     /// Which value-reference space (and which fmi2Get/Set family) the variable uses.
     pub const fn base_type(&self) -> BaseType {

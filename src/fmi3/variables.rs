@@ -9,19 +9,11 @@
 use crate::fmi2::model::ModelInfo;
 use crate::fmi2::variables::{BaseType, VarSpec};
 
-/// The value reference of the independent variable `time`.
-pub const TIME_VR: u32 = 0;
-
-/// The FMI 3 value reference of the table's entry `index`.
-pub const fn value_reference(index: usize) -> u32 {
-    index as u32 + 1
-}
-
-/// The table index of an FMI 3 value reference other than `time` (the inverse of
-/// [`value_reference`]).
-pub const fn entry(vr: u32) -> usize {
-    vr as usize - 1
-}
+// The numbering itself lives beside the table (src/fmi2/variables.rs), so that the FMI 2
+// layer's documentation page can name FMI 3 value references without an import cycle.
+pub use crate::fmi2::variables::{
+    fmi3_entry as entry, fmi3_value_reference as value_reference, FMI3_TIME_VR as TIME_VR,
+};
 
 /// The table entry behind an FMI 3 value reference (`None` for `time` and unknown ones).
 pub fn variable(info: &ModelInfo, vr: u32) -> Option<&VarSpec> {

@@ -1,6 +1,6 @@
 //! Property test: random call sequences with random arguments through the C ABI of every
 //! real FMU (harness `fmus`, taken in turn, sequence by sequence), bounded by wall time
-//! (FUZZ_SECONDS, default 45, split over the FMUs; FUZZ_SEED to replay a run: the
+//! (FUZZ_SECONDS of wall time, default 25, on every core, split over the FMUs; FUZZ_SEED to replay a run: the
 //! sequences are a function of the seed alone, only how many run depends on the time). The properties:
 //! - nothing crashes (a crash aborts the test binary; the seed is printed first,
 //!   straight to stderr so that it survives the abort);
@@ -20,6 +20,7 @@ use std::collections::BTreeMap;
 use std::ffi::{c_char, CString};
 use std::io::Write;
 use std::ptr::{null, null_mut};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use harness::*;
@@ -759,13 +760,16 @@ impl World {
     }
 }
 
+/// How often each function answered each status: (function, status) -> calls.
+type StatusCounts = BTreeMap<(&'static str, u32), u64>;
+
 #[test]
 fn random_call_sequences_never_crash() {
     let budget = Duration::from_secs_f64(
         std::env::var("FUZZ_SECONDS")
             .ok()
             .and_then(|s| s.trim().parse().ok())
-            .unwrap_or(45.0),
+            .unwrap_or(25.0),
     );
     let seed = seed_from_env_or_clock();
     // Straight to stderr (not captured by the test harness): visible even if a crash
@@ -777,24 +781,52 @@ fn random_call_sequences_never_crash() {
     );
     let fmus = fmus();
     let start = Instant::now();
+    // One worker per core: sequence k (seed + k, FMU k mod n) is taken by whichever worker
+    // is free, so the sequences are still a function of the seed alone and the budget, a
+    // wall time, fuzzes twice as many of them on two cores. The FMUs' instances are
+    // independent (tests/conformance_concurrency.rs), so sequences may run side by side.
+    let workers = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let next_sequence = AtomicU64::new(0);
+    let per_worker: Vec<(u64, u64, StatusCounts)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..workers)
+            .map(|_| {
+                scope.spawn(|| {
+                    let (mut sequences, mut calls) = (0u64, 0u64);
+                    let mut stats = BTreeMap::new();
+                    while start.elapsed() < budget {
+                        let k = next_sequence.fetch_add(1, Ordering::Relaxed);
+                        let fmu = &fmus[(k % fmus.len() as u64) as usize];
+                        let mut world = World::new(fmu, mix(seed.wrapping_add(k)));
+                        for _ in 0..OPS_PER_SEQUENCE {
+                            world.op();
+                            world.check_logs();
+                        }
+                        world.check_usable();
+                        world.check_logs();
+                        calls += world.calls;
+                        for (key, v) in std::mem::take(&mut world.stats) {
+                            *stats.entry(key).or_default() += v;
+                        }
+                        sequences += 1;
+                    }
+                    (sequences, calls, stats)
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("a fuzz worker panicked"))
+            .collect()
+    });
     let mut sequences = 0u64;
     let mut calls = 0u64;
-    let mut stats: BTreeMap<(&'static str, u32), u64> = BTreeMap::new();
-    while start.elapsed() < budget {
-        let fmu = &fmus[(sequences % fmus.len() as u64) as usize];
-        let sequence_seed = mix(seed.wrapping_add(sequences));
-        let mut world = World::new(fmu, sequence_seed);
-        for _ in 0..OPS_PER_SEQUENCE {
-            world.op();
-            world.check_logs();
+    let mut stats = StatusCounts::new();
+    for (worker_sequences, worker_calls, worker_stats) in per_worker {
+        sequences += worker_sequences;
+        calls += worker_calls;
+        for (key, v) in worker_stats {
+            *stats.entry(key).or_default() += v;
         }
-        world.check_usable();
-        world.check_logs();
-        calls += world.calls;
-        for (k, v) in std::mem::take(&mut world.stats) {
-            *stats.entry(k).or_default() += v;
-        }
-        sequences += 1;
     }
     // How often each function answered each status (OK, Warning, Discard, Error):
     // shows the sequences reach past the refusals.
@@ -821,7 +853,7 @@ fn random_call_sequences_never_crash() {
     }
     let _ = writeln!(
         std::io::stderr(),
-        "fuzz: {sequences} sequences, {calls} calls in {:.1} s, no crash",
+        "fuzz: {sequences} sequences, {calls} calls in {:.1} s on {workers} workers, no crash",
         start.elapsed().as_secs_f64()
     );
     assert!(

@@ -8,7 +8,7 @@
 //! Cargo holds no lock while tests run, so the nested cargo build does not wait.
 //!
 //! `AJFMU_FMUS_FRESH=1` skips the build: scripts/test sets it after building the FMUs
-//! itself (the shipped ones of `scripts/build-fmus`, fat LTO, zig, both platforms, which
+//! itself (the shipped ones of `scripts/build-fmus`, profile fmu-release, zig, both platforms, which
 //! the tests must then test, not rebuilt others over them), and scripts/test-win64 does
 //! (under wine the tests cannot run the build), and scripts/leak-check does (it checks
 //! the FMUs that are there, the shipped ones if scripts/build-fmus built them).

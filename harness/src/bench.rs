@@ -11,6 +11,8 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 pub use adaptive_jacobian_fmu::fmi2::abi::sys;
+// Criterion only where the benches are built (not for win64: Cargo.toml).
+#[cfg(feature = "criterion")]
 use criterion::Bencher;
 
 pub const H: f64 = 1e-4;
@@ -301,6 +303,7 @@ impl<'a, const NI: usize, const NO: usize> Replay<'a, NI, NO> {
         elapsed
     }
 
+    #[cfg(feature = "criterion")]
     pub fn bench(&mut self, b: &mut Bencher) {
         bench_replay(self, b);
     }
@@ -330,6 +333,7 @@ impl<const NI: usize, const NO: usize> Replayed for Replay<'_, NI, NO> {
     }
 }
 
+#[cfg(feature = "criterion")]
 /// Criterion's `iter_custom` over a replay: the iterations in chunks, each within the
 /// recording, the instance re-created (untimed) whenever the recording is used up.
 pub fn bench_replay(r: &mut impl Replayed, b: &mut Bencher) {

@@ -58,7 +58,10 @@ def test_fmu_build_and_test_build_plan_shared_units_alike(target):
     tests = planned_units(target, "-p", "adaptive-jacobian-fmu", "--no-default-features",
                           "--test", "win64", "--example", "fmi_crate_case1")
     names = {key[0].partition("@")[0] for key in tests}
-    assert {"nalgebra", "serde", "fmi", "criterion"} <= names  # the real graphs
+    assert {"nalgebra", "serde", "fmi"} <= names  # the real graphs
+    # Criterion (the benches) is a dev-dependency on the build machine only (Cargo.toml):
+    # the win64 test build leaves it and its dependencies out.
+    assert ("criterion" in names) == ("windows" not in target)
     shared = fmus.keys() & tests.keys()
     assert len(shared) == len(fmus), sorted(fmus.keys() - tests.keys(), key=str)
     differ = {key: (fmus[key], tests[key]) for key in shared if fmus[key] != tests[key]}

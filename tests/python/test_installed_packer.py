@@ -5,8 +5,8 @@ into the packer (build.rs), and that packer, run from another directory with an 
 description, resources and documentation are those of the source tree's packer (the
 binaries are the staged ones).
 
-Slow: the first run builds the packer and its dependencies in target/install (minutes on 2
-cores; later runs rebuild only what changed).
+Slow: it builds the packer in target/install, a copy of target/release on the first run, so
+that only the library and the packer compile, not their dependencies.
 """
 
 import os
@@ -30,9 +30,18 @@ def test_installed_packer_runs_outside_the_tree_without_tools(tmp_path):
                    capture_output=True)
     cargo = shutil.which("cargo")
     assert cargo, "cargo is needed to install the packer"
-    subprocess.run([cargo, "install", "--offline", "--quiet", "--path", REPO, "--bin",
-                    "package-fmus", "--root", tmp_path / "inst", "--target-dir",
-                    REPO / "target" / "install"],
+    # Its own target folder (the embedding build must not replace target/release's packer,
+    # which the other tests run), seeded from target/release on the first run: the
+    # dependencies are the same compilations, so only the library and the packer build
+    # (17 s against minutes for the dependencies on 2 cores; docs/testing.md).
+    install_dir = REPO / "target" / "install"
+    if not (install_dir / "release").exists():
+        install_dir.mkdir(parents=True, exist_ok=True)
+        subprocess.run(["cp", "-a", REPO / "target" / "release", install_dir / "release"],
+                       check=True)
+    subprocess.run([cargo, "install", "--offline", "--quiet", "--locked", "--path", REPO,
+                    "--bin", "package-fmus", "--root", tmp_path / "inst", "--target-dir",
+                    install_dir],
                    check=True, env={**os.environ, "AJFMU_EMBED": str(stage)})
     installed = tmp_path / "inst" / "bin" / "package-fmus"
     work = tmp_path / "work"

@@ -9,7 +9,7 @@
 //! import (`--fmi 3`; directory target/fmu3), runs N communication steps (default
 //! 20000 = 2 s at h = 1e-4 s) with the given coupling scheme (see case.rs) and writes the
 //! controller's u after each step to OUT.csv as `k,u1,u2`. (One example for both
-//! versions: each example is one more link of the win64 build.)
+//! versions: each example is one more fat-LTO link of the win64 build.)
 
 mod case;
 

@@ -2,7 +2,7 @@
 //! binary: what scripts/test-win64 runs under wine against the win64 DLLs. Each suite
 //! stays its own file (tests/<suite>.rs, its own binary on linux64 with `cargo test`);
 //! here they are modules, so that the win64 build links one test binary with the FMUs'
-//! profile (fmu-release: std is built once for the DLLs and the tests)
+//! profile (fat LTO, one codegen unit: std is built once for the DLLs and the tests)
 //! instead of one per suite. A suite added under tests/ that loads the FMUs
 //! (`use harness::...`, `mod common;`, `mod fresh;`, or it names target/fmu*) gets a line here;
 //! scripts/test-win64 fails, naming it, if one is missing.

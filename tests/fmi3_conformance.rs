@@ -9,7 +9,9 @@
 //!   refused in every state;
 //! - arguments: unknown value references, one of another type, `nValues` that is not the
 //!   number of elements, `time` in a set, NULL arrays; a NaN input discards the step,
-//!   naming the input;
+//!   naming the input, and the instance stays in Step Mode: with finite inputs again a
+//!   closed loop goes on as if the discarded step had never been tried; a step that asks
+//!   to terminate (a diverging plant) leaves only what ends or rewinds the run;
 //! - FMU state: serialized in one instance and restored in another, both continue bit
 //!   for bit; `fmi3Reset` gives a fresh instance;
 //! - concurrency: closed loops on threads give the sequential runs' outputs bit for bit;
@@ -26,40 +28,45 @@ use std::time::{Duration, Instant};
 use harness::fmi3::{
     self, sys, BaseType, Causality, Fmu, Instance, DISCARD, ERROR, FATAL, OK, WARNING,
 };
-use harness::Rng;
+use harness::{Kind, Rng};
 
 /// The states of FMI 3.0 §4.2 (Co-Simulation) an instance of these FMUs can be in.
 /// `Error` is Terminated entered through an fmi3Error of fmi3ExitInitializationMode
 /// (FMI 3.0 §2.3: an fmi3Error in the super state FMU State Setable moves the FMU to
-/// Terminated). `StepDiscarded` is the instance after fmi3DoStep returned fmi3Discard:
-/// FMI 3.0 has no such state (§4.2.2, fmi3DoStep: with fmi3Discard "the FMU is in the
-/// same state as before the call ... the computation may continue", i.e. Step Mode);
-/// this FMU keeps FMI 2.0.5's stepFailed there (docs/fmi3.md), the cells `d` of
-/// [`TABLE`].
+/// Terminated). `StepDiscarded` is Step Mode after fmi3DoStep returned fmi3Discard with
+/// terminateSimulation = false: FMI 3.0.2 §2.2.4 (fmi3Discard: "the FMU is in the same
+/// state as before the call ... the computation may continue") and §4.2.1 (fmi3DoStep)
+/// keep the instance in Step Mode, so every call of Step Mode is allowed there (the
+/// master has set the discarded input to a finite value again, as a master that goes on
+/// does). `StepTerminating` is Step Mode after a discarded step with terminateSimulation
+/// = true (a plant whose arm diverged): "the FMU requests to stop the simulation"
+/// (§4.2.1); FMI 3.0 gives no table for it, and these FMUs allow what ends or rewinds the
+/// run (gets, fmi3Terminate, fmi3Reset, the FMU-state functions, fmi3FreeInstance) and
+/// refuse a step or a set, logged (docs/fmi3.md, "The calls").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum S {
     Instantiated,
     InitializationMode,
     StepMode,
     StepDiscarded,
+    StepTerminating,
     Terminated,
     Error,
 }
 
-const STATES: [S; 6] = [
+const STATES: [S; 7] = [
     S::Instantiated,
     S::InitializationMode,
     S::StepMode,
     S::StepDiscarded,
+    S::StepTerminating,
     S::Terminated,
     S::Error,
 ];
 
 /// The allowed calls of FMI 3.0 §2.3 (common states) and §4.2 (Co-Simulation), for the
-/// functions these FMUs support, restricted to the states above. `x`: allowed; `.`: not;
-/// `d`: allowed by FMI 3.0 (Step Mode after fmi3Discard) but refused by this FMU, which
-/// keeps FMI 2's stepFailed there (a known deviation, docs/fmi3.md "Not done yet"): the
-/// suite checks the refusal is clean (fmi3Error, logged, nothing changed).
+/// functions these FMUs support, restricted to the states above. `x`: allowed; `.`: not.
+/// The column `stop` (StepTerminating) is these FMUs' rule, see [`S`].
 /// Sets follow the standard's conditions on the variable: in Instantiated and
 /// Initialization Mode a variable with initial = exact (the sets below use a fixed
 /// parameter there), in Step Mode inputs and tunable parameters only (the Int32
@@ -68,27 +75,27 @@ const STATES: [S; 6] = [
 /// and fmi3FreeInstance are allowed in the whole super state FMU State Setable.
 #[rustfmt::skip]
 const TABLE: &[(&str, &str)] = &[
-    //                                 inst init step disc term err
-    ("fmi3GetVersion",                " x    x    x    x    x    x"),
-    ("fmi3SetDebugLogging",           " x    x    x    x    x    x"),
-    ("fmi3FreeInstance",              " x    x    x    x    x    x"),
-    ("fmi3EnterInitializationMode",   " x    .    .    .    .    ."),
-    ("fmi3ExitInitializationMode",    " .    x    .    .    .    ."),
-    ("fmi3Terminate",                 " .    .    x    x    .    ."),
-    ("fmi3Reset",                     " x    x    x    x    x    x"),
-    ("fmi3GetFloat64",                " .    x    x    x    x    x"),
-    ("fmi3GetInt32",                  " .    x    x    x    x    x"),
-    ("fmi3GetFloat32",                " .    x    x    x    x    x"),
-    ("fmi3SetFloat64",                " x    x    x    d    .    ."),
-    ("fmi3SetInt32",                  " x    x    .    .    .    ."),
-    ("fmi3SetString",                 " x    x    x    d    .    ."),
-    ("fmi3GetFMUState",               " x    x    x    x    x    x"),
-    ("fmi3SetFMUState",               " x    x    x    x    x    x"),
-    ("fmi3FreeFMUState",              " x    x    x    x    x    x"),
-    ("fmi3SerializedFMUStateSize",    " x    x    x    x    x    x"),
-    ("fmi3SerializeFMUState",         " x    x    x    x    x    x"),
-    ("fmi3DeserializeFMUState",       " x    x    x    x    x    x"),
-    ("fmi3DoStep",                    " .    .    x    d    .    ."),
+    //                                 inst init step disc stop term err
+    ("fmi3GetVersion",                " x    x    x    x    x    x    x"),
+    ("fmi3SetDebugLogging",           " x    x    x    x    x    x    x"),
+    ("fmi3FreeInstance",              " x    x    x    x    x    x    x"),
+    ("fmi3EnterInitializationMode",   " x    .    .    .    .    .    ."),
+    ("fmi3ExitInitializationMode",    " .    x    .    .    .    .    ."),
+    ("fmi3Terminate",                 " .    .    x    x    x    .    ."),
+    ("fmi3Reset",                     " x    x    x    x    x    x    x"),
+    ("fmi3GetFloat64",                " .    x    x    x    x    x    x"),
+    ("fmi3GetInt32",                  " .    x    x    x    x    x    x"),
+    ("fmi3GetFloat32",                " .    x    x    x    x    x    x"),
+    ("fmi3SetFloat64",                " x    x    x    x    .    .    ."),
+    ("fmi3SetInt32",                  " x    x    .    .    .    .    ."),
+    ("fmi3SetString",                 " x    x    x    x    .    .    ."),
+    ("fmi3GetFMUState",               " x    x    x    x    x    x    x"),
+    ("fmi3SetFMUState",               " x    x    x    x    x    x    x"),
+    ("fmi3FreeFMUState",              " x    x    x    x    x    x    x"),
+    ("fmi3SerializedFMUStateSize",    " x    x    x    x    x    x    x"),
+    ("fmi3SerializeFMUState",         " x    x    x    x    x    x    x"),
+    ("fmi3DeserializeFMUState",       " x    x    x    x    x    x    x"),
+    ("fmi3DoStep",                    " .    .    x    x    .    .    ."),
 ];
 
 /// Functions the FMU must refuse in every state: their capability is declared false in
@@ -131,16 +138,34 @@ fn allowed(function: &str, fmu: &Fmu, state: S) -> bool {
 /// Below the controllers' step-size bound: steps return fmi3OK.
 const H: f64 = 1e-4;
 
-/// The states an instance of `fmu` can be put in (NullController: no discard, no error).
+/// A current so large that the arm's state is no longer finite within one step: the
+/// plant discards the step with terminateSimulation = true. (1e12 A is not enough for
+/// Planar2R in a running loop: its joints hit the hard stops of the URDF limits within
+/// the step, which zero the rates before the `max_joint_rate` check.)
+const DIVERGING_U: f64 = 1e300;
+
+/// The states an instance of `fmu` can be put in (NullController: no discard, no error;
+/// only a plant's step asks to terminate, when its arm diverges).
 fn states(fmu: &Fmu) -> Vec<S> {
     STATES
         .into_iter()
         .filter(|s| match s {
             S::StepDiscarded => fmu.kind.discards_non_finite_inputs(),
+            S::StepTerminating => fmu.kind == Kind::Plant,
             S::Error => fmu.invalid_parameter().is_some(),
             _ => true,
         })
         .collect()
+}
+
+/// What [`probe`] answers for an instance in `state`: Error is Terminated, and Step Mode
+/// after a discard is Step Mode.
+fn observed(state: S) -> S {
+    match state {
+        S::Error => S::Terminated,
+        S::StepDiscarded => S::StepMode,
+        other => other,
+    }
 }
 
 /// The first Int32 variable (a choice: its start is one of its items) and its start.
@@ -175,17 +200,29 @@ fn prepare(fmu: &'static Fmu, state: S) -> Prepared {
     match state {
         S::Instantiated => {}
         S::InitializationMode => assert_eq!(inst.enter(0.0, None), OK),
-        S::StepMode | S::StepDiscarded | S::Terminated => {
+        S::StepMode | S::StepDiscarded | S::StepTerminating | S::Terminated => {
             inst.initialize(0.0);
             for _ in 0..2 {
                 assert_eq!(inst.step(time, H), OK);
                 time += H;
             }
             if state == S::StepDiscarded {
-                let (vrs, mut values) = fmu.probe_input();
+                let (vrs, start) = fmu.probe_input();
+                let mut values = start.clone();
                 values[0] = f64::NAN;
                 assert_eq!(inst.set_f64(&vrs, &values), OK);
-                assert_eq!(inst.step(time, H), DISCARD, "{:?}", inst.texts());
+                let (s, o) = inst.step_outputs(time, H);
+                assert_eq!(s, DISCARD, "{:?}", inst.texts());
+                assert!(!o.terminate_simulation);
+                // The master goes on: the input finite again.
+                assert_eq!(inst.set_f64(&vrs, &start), OK, "{:?}", inst.texts());
+            } else if state == S::StepTerminating {
+                let (vrs, start) = fmu.probe_input();
+                assert_eq!(inst.set_f64(&vrs, &vec![DIVERGING_U; start.len()]), OK);
+                let (s, o) = inst.step_outputs(time, H);
+                assert_eq!(s, DISCARD, "{}: {:?}", fmu.identifier, inst.texts());
+                assert!(o.terminate_simulation, "{}", fmu.identifier);
+                assert_eq!(o.last_successful_time, time);
             } else if state == S::Terminated {
                 assert_eq!(inst.terminate(), OK);
             }
@@ -210,7 +247,8 @@ fn prepare(fmu: &'static Fmu, state: S) -> Prepared {
 
 /// The state the instance is in, told apart by calls that are refused (changing
 /// nothing) or harmless, and finally by fmi3Terminate (destructive). Error and
-/// Terminated answer alike (both are FMI 3's Terminated).
+/// Terminated answer alike (both are FMI 3's Terminated), and so do Step Mode and Step
+/// Mode after a discard ([`observed`]).
 fn probe(inst: &Instance) -> S {
     let fmu = inst.fmu;
     let out = fmu.probe_output();
@@ -222,7 +260,7 @@ fn probe(inst: &Instance) -> S {
         (false, true, false) => S::Instantiated,
         (true, true, false) => S::InitializationMode,
         (true, true, true) => S::StepMode,
-        (true, false, true) => S::StepDiscarded,
+        (true, false, true) => S::StepTerminating,
         (true, false, false) => S::Terminated,
         other => panic!("no state answers (get, set, terminate) = {other:?}"),
     }
@@ -368,8 +406,7 @@ fn after(function: &str, state: S) -> Option<S> {
         "fmi3ExitInitializationMode" => S::StepMode,
         "fmi3Terminate" => S::Terminated,
         "fmi3Reset" => S::Instantiated,
-        _ if state == S::Error => S::Terminated,
-        _ => state,
+        _ => observed(state),
     })
 }
 
@@ -429,11 +466,7 @@ fn check(fmu: &'static Fmu, function: &str, state: S) -> Result<(), String> {
         if p.inst.snapshot() != before {
             return Err(format!("{ctx}: a refused call changed the instance's data"));
         }
-        let expected = if state == S::Error {
-            S::Terminated
-        } else {
-            state
-        };
+        let expected = observed(state);
         let now = probe(&p.inst);
         if now != expected {
             return Err(format!(
@@ -690,13 +723,95 @@ fn a_non_finite_input_discards_the_step_naming_the_input() {
                 inst.texts()
             );
             inst.assert_log_well_formed();
-            // No second step (this FMU's stepFailed, where FMI 3.0 would continue in Step
-            // Mode: the deviation `d` of TABLE); reset and reuse work.
-            assert_eq!(inst.step(0.0, H), ERROR);
-            assert_eq!(inst.reset(), OK);
-            inst.initialize(0.0);
-            assert_eq!(inst.step(0.0, H), OK);
+            // Still Step Mode (FMI 3.0.2 §2.2.4, §4.2.1): the same call discards again, and
+            // with the input finite again the instance is the one that never saw the bad
+            // value (its FMU state bit for bit) and steps as that one does.
+            assert!(!o.terminate_simulation, "{}", fmu.identifier);
+            assert_eq!(inst.step(0.0, H), DISCARD, "{}", fmu.identifier);
+            let (_, start) = fmu.probe_input();
+            assert_eq!(inst.set_f64(&input, &start), OK, "{:?}", inst.texts());
+            let fresh = Instance::new(fmu, "nan", true);
+            fresh.initialize(0.0);
+            assert_eq!(fresh.set_f64(&input, &start), OK);
+            assert!(
+                inst.snapshot() == fresh.snapshot(),
+                "{}: the FMU state after the discard",
+                fmu.identifier
+            );
+            assert_eq!(
+                drive(&inst, 0.0, 5),
+                drive(&fresh, 0.0, 5),
+                "{}",
+                fmu.identifier
+            );
+            inst.assert_log_well_formed();
         }
+    }
+}
+
+/// A closed loop goes on after discarded steps (FMI 3.0.2 §2.2.4: "the computation may
+/// continue"): at step 30 the controller's theta and then the plant's u are NaN, both
+/// steps are discarded without terminateSimulation, the master sets the measured values
+/// again and the loop continues; the next 30 steps equal those of a loop that never
+/// saw the bad values, bit for bit. Then the plant's arm diverges under a huge current:
+/// terminateSimulation = true, a further step or set is refused naming it, and
+/// fmi3SetFMUState to the state before rewinds the plant into Step Mode, from where the
+/// run again equals the undisturbed one.
+#[test]
+fn a_closed_loop_goes_on_after_a_discarded_step_as_if_it_never_happened() {
+    const STEPS: usize = 60;
+    for (c, p) in fmi3::pairs() {
+        let who = format!("{} + {}", c.identifier, p.identifier);
+        let mut want = fmi3::ClosedLoop::of(c, p, "undisturbed");
+        want.initialize();
+        let want = want.run(STEPS);
+        let mut l = fmi3::ClosedLoop::of(c, p, "disturbed");
+        l.initialize();
+        let mut got = l.run(STEPS / 2);
+        let t = l.k as f64 * l.h;
+        let (theta, u) = (c.vector("theta"), p.vector("u"));
+        for (inst, vrs) in [(&l.ctrl, &theta), (&l.plant, &u)] {
+            let nan = vec![f64::NAN; inst.fmu.n_values(vrs)];
+            assert_eq!(inst.set_f64(vrs, &nan), OK);
+            let (s, o) = inst.step_outputs(t, l.h);
+            assert_eq!(s, DISCARD, "{who}: {:?}", inst.texts());
+            assert!(
+                !o.terminate_simulation && o.last_successful_time == t,
+                "{who}"
+            );
+        }
+        // The plant: a step under a diverging current asks to terminate.
+        let before = l.plant.get_state();
+        let n_u = p.n_values(&u);
+        assert_eq!(l.plant.set_f64(&u, &vec![DIVERGING_U; n_u]), OK);
+        let (s, o) = l.plant.step_outputs(t, l.h);
+        assert_eq!(s, DISCARD, "{who}: {:?}", l.plant.texts());
+        assert!(
+            o.terminate_simulation && o.last_successful_time == t,
+            "{who}"
+        );
+        l.plant.clear_log();
+        assert_eq!(l.plant.step(t, l.h), ERROR);
+        assert_eq!(l.plant.set_f64(&u, &vec![0.0; n_u]), ERROR);
+        let refusals = l.plant.texts();
+        assert!(
+            refusals.len() == 2
+                && refusals[0].contains("fmi3DoStep")
+                && refusals[1].contains("fmi3SetFloat64")
+                && refusals
+                    .iter()
+                    .all(|m| m.contains("terminateSimulation = true")),
+            "{who}: {refusals:?}"
+        );
+        l.plant.assert_log_well_formed();
+        let mut before = before;
+        assert_eq!(l.plant.set_state(before), OK);
+        assert_eq!(l.plant.free_state(&mut before), OK);
+        got.extend(l.run(STEPS - STEPS / 2));
+        assert!(
+            got == want,
+            "{who}: the run after the discarded steps differs"
+        );
     }
 }
 

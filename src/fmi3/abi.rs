@@ -206,6 +206,21 @@ pub unsafe fn do_step<M: Model>(
         let s = comp
             .instance
             .do_step(current_communication_point, communication_step_size);
+        if s == Status::Discard {
+            // FMI 3.0.2 §2.2.4, fmi3Discard: "The call was not successful and the FMU is
+            // in the same state as before the call. The output argument values are
+            // undefined, but the computation may continue. [...] Advanced importers may
+            // try alternative approaches to continue the simulation by calling the
+            // function with different arguments or calling another function"; §4.2.1,
+            // fmi3DoStep: it "can return with fmi3Discard, if the FMU is in the same state
+            // as before the call". So the instance stays in Step Mode (FMI 2.0.5 §4.2.3
+            // moves to stepFailed instead, which the FMI 2 layer keeps). Unless the model
+            // said it cannot go on: then terminateSimulation = true ("the FMU requests to
+            // stop the simulation", §4.2.1) and the instance accepts only what ends or
+            // rewinds the run (gets, fmi3Terminate, fmi3Reset, the FMU-state functions,
+            // fmi3FreeInstance); a further fmi3DoStep or set is refused with that reason.
+            comp.instance.continue_after_discard();
+        }
         // SAFETY: checked non-NULL; the importer provides the storage.
         unsafe {
             *event_handling_needed = false;

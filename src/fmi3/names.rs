@@ -27,7 +27,14 @@ const WORDS: &[(&str, &str)] = &[
         "FMI 3.0 §4.2, the Co-Simulation state machine",
     ),
     ("state StepComplete", "state StepMode"),
-    ("state StepFailed", "state StepDiscarded"),
+    // In FMI 3 an instance is in StepFailed only after a discarded step that set
+    // terminateSimulation (src/fmi3/abi.rs `do_step`); after any other discard it is back
+    // in Step Mode.
+    (
+        "state StepFailed",
+        "state StepMode after terminateSimulation = true (the model cannot go on: \
+         fmi3Terminate, fmi3Reset, or fmi3SetFMUState to an earlier state)",
+    ),
     ("fmi2", "fmi3"),
 ];
 
@@ -65,8 +72,9 @@ mod tests {
     fn the_shared_messages_read_in_fmi3_words() {
         assert_eq!(
             to_fmi3("fmi2DoStep is not allowed in state StepFailed (FMI 2.0.5 §4.2.4)"),
-            "fmi3DoStep is not allowed in state StepDiscarded (FMI 3.0 §4.2, the \
-             Co-Simulation state machine)"
+            "fmi3DoStep is not allowed in state StepMode after terminateSimulation = true \
+             (the model cannot go on: fmi3Terminate, fmi3Reset, or fmi3SetFMUState to an \
+             earlier state) (FMI 3.0 §4.2, the Co-Simulation state machine)"
         );
         assert_eq!(
             to_fmi3("fmi2SetReal: cannot set u[1]"),

@@ -304,8 +304,21 @@ def test_a_nan_input_discards_the_step_with_its_name(controller):
     assert "theta[1]" in last_error(c) and "not finite" in last_error(c)
     assert last.value == 0.0, "lastSuccessfulTime: the start"
     assert [f.value for f in flags] == [False, False, False]
-    assert status_of(c.fmu.doStep, 0.0, 1e-4) == ERROR
-    assert "state StepDiscarded" in last_error(c)
+    # Still in Step Mode (FMI 3.0.2 §2.2.4: "the FMU is in the same state as before the
+    # call ... the computation may continue"): the same step again is discarded again,
+    # and with theta finite the step is the one of an instance that never saw the NaN.
+    assert status_of(c.fmu.doStep, 0.0, 1e-4) == DISCARD
+    c.fmu.setFloat64([theta.valueReference], [0.1, 0.5])
+    c.do_step(0.0, 1e-4)
+    fresh = FMU3Component(fmu3("AdaptiveJacobianController"), instance_name="fresh")
+    try:
+        fresh.initialize()
+        fresh.fmu.setFloat64([theta.valueReference], [0.1, 0.5])
+        fresh.do_step(0.0, 1e-4)
+        u = c.variables["u"].valueReference
+        assert c.fmu.getFloat64([u], 2) == fresh.fmu.getFloat64([u], 2)
+    finally:
+        fresh.close()
 
 
 def steps(c, n, t0=0.0, h=1e-4):

@@ -279,6 +279,18 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    /// After a discarded step that did not ask to terminate, back to `StepComplete`:
+    /// FMI 3.0's Step Mode. Only the FMI 3 layer calls this (src/fmi3/abi.rs `do_step`,
+    /// which cites FMI 3.0.2 §2.2.4 and §4.2.1); the FMI 2 layer keeps FMI 2.0.5's
+    /// stepFailed (§4.2.3). The instance is then the one before the call: a discarded
+    /// step changes neither time nor `last_successful_time`, and the model leaves its
+    /// state and the store as they were ([`Model::do_step`]'s contract).
+    pub fn continue_after_discard(&mut self) {
+        if self.state == State::StepFailed && !self.terminate_requested {
+            self.state = State::StepComplete;
+        }
+    }
+
     pub(super) fn discard(&mut self, message: &str, terminate: bool) -> Status {
         self.state = State::StepFailed;
         self.terminate_requested = terminate;

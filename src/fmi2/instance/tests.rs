@@ -265,6 +265,35 @@ fn a_discarded_step_moves_to_step_failed_and_the_statuses_answer() {
 }
 
 #[test]
+fn after_a_discard_the_fmi3_layer_continues_unless_the_model_must_terminate() {
+    // Without terminate: back to StepComplete (FMI 3.0's Step Mode), at the same time,
+    // and the step with a finite input again is the step of an instance that never
+    // saw the bad one.
+    let (mut fresh, _) = initialized();
+    assert_eq!(fresh.set_real(&[h().x.vr], &[3.0]), Status::Ok);
+    assert_eq!(fresh.do_step(0.0, 0.1), Status::Ok);
+    let (mut i, _) = initialized();
+    assert_eq!(i.set_real(&[h().x.vr], &[f64::NAN]), Status::Ok);
+    assert_eq!(i.do_step(0.0, 0.1), Status::Discard);
+    i.continue_after_discard();
+    assert_eq!(i.state(), State::StepComplete);
+    assert_eq!((i.time(), i.last_successful_time()), (0.0, 0.0));
+    assert_eq!(i.set_real(&[h().x.vr], &[3.0]), Status::Ok);
+    assert_eq!(i.do_step(0.0, 0.1), Status::Ok);
+    assert_eq!(
+        (y(&mut i), i.model.steps),
+        (y(&mut fresh), fresh.model.steps)
+    );
+    // With terminate: it stays in StepFailed, where no step is allowed.
+    assert_eq!(i.set_real(&[h().x.vr], &[1e3]), Status::Ok);
+    assert_eq!(i.do_step(0.1, 0.1), Status::Discard);
+    i.continue_after_discard();
+    assert_eq!(i.state(), State::StepFailed);
+    assert!(i.terminate_requested());
+    assert_eq!(i.do_step(0.1, 0.1), Status::Error);
+}
+
+#[test]
 fn steps_must_continue_the_last_one_and_stay_before_the_stop_time() {
     let (mut i, _) = initialized();
     assert_eq!(i.do_step(0.0, 0.0), Status::Error);

@@ -301,13 +301,18 @@ fn third_party(root: &Path) -> std::io::Result<String> {
 /// under the FMI 3 platform tuples (`binaries/x86_64-linux/`, `binaries/x86_64-windows/`),
 /// the same licences and resources (issue 21: one binary serves both versions), and
 /// `documentation/index.html` generated for FMI 3 (its variables, value references and
-/// platform folders) from the same table and prose.
+/// platform folders) from the same table and prose, and the terminals of the closed
+/// loop's connectors (`terminalsAndIcons/terminalsAndIcons.xml`, src/fmi3/terminals.rs).
 fn fmi3_files(files: &[ArchiveFile], info: &ModelInfo, prose: &str) -> Vec<ArchiveFile> {
     let tuples: Vec<&str> = files
         .iter()
         .filter_map(|f| f.path.strip_prefix("binaries/")?.split_once('/'))
         .filter_map(|(platform, _)| fmi3::platform_tuple(platform))
         .collect();
+    let terminals = ArchiveFile {
+        path: fmi3::terminals::PATH.to_string(),
+        contents: fmi3::terminals::terminals_and_icons(info).into_bytes(),
+    };
     files
         .iter()
         .map(|f| {
@@ -330,6 +335,7 @@ fn fmi3_files(files: &[ArchiveFile], info: &ModelInfo, prose: &str) -> Vec<Archi
                 contents: f.contents.clone(),
             }
         })
+        .chain(std::iter::once(terminals))
         .collect()
 }
 

@@ -10,13 +10,16 @@
 //!   vector), its value reference, and the table's scalars it stands for;
 //! - [`names`]: the FMI 2 names in the shared layer's messages, said in FMI 3 words;
 //! - [`abi`]: the `extern "C"` functions, emitted by [`export_fmi3!`](crate::export_fmi3);
-//! - [`description`]: the FMI 3 `modelDescription.xml`, generated from the same table.
+//! - [`description`]: the FMI 3 `modelDescription.xml`, generated from the same table;
+//! - [`terminals`]: `terminalsAndIcons/terminalsAndIcons.xml`, a terminal per connector
+//!   of the closed loop, from the same table.
 
 #[allow(unsafe_code)]
 pub mod abi;
 pub mod description;
 mod export;
 pub mod names;
+pub mod terminals;
 pub mod variables;
 
 /// The FMI 3 platform tuple of an FMI 2 platform folder (FMI 3.0 §2.5.1.1).

@@ -84,10 +84,10 @@ pub const fn fmi3_value_reference(index: usize) -> u32 {
     index as u32 + 1
 }
 
-/// The table index of an FMI 3 value reference other than `time` (the inverse of
-/// [`fmi3_value_reference`]).
+/// The table index of an FMI 3 value reference (the inverse of
+/// [`fmi3_value_reference`]); `time` gives `usize::MAX`, which no table has.
 pub const fn fmi3_entry(vr: u32) -> usize {
-    vr as usize - 1
+    (vr as usize).wrapping_sub(1)
 }
 
 impl Kind {

@@ -254,8 +254,14 @@ pub unsafe fn get_float64<M: Model>(
         if let Err(s) = comp.instance.check_state(F, allowed::GET) {
             return s;
         }
-        // Without `time` (the request of every step): the request checked, then one copy
-        // per variable (docs/fmi3.md, the FMI 3 step against the FMI 2 one).
+        // The request of every step (Float64 variables, no `time`, nValues right):
+        // checked in one pass over the table's entries, then one copy per variable
+        // (docs/fmi3.md, the FMI 3 step against the FMI 2 one).
+        if comp.instance.real_elements(entries(vrs)) == Some(n_values) {
+            comp.instance.get_real_entries(entries(vrs), values);
+            return Status::Ok;
+        }
+        // Otherwise `time` is asked for, or the request is refused with its reason.
         if !vrs.contains(&TIME_VR) {
             if let Err(refused) = check_reals(comp, F, vrs, n_values) {
                 return refused;
@@ -307,7 +313,7 @@ fn check_reals<M: Model>(
     checked.map_err(|message| comp.instance.error(&message))
 }
 
-/// The table entries of checked value references (none of them `time`).
+/// The table entries of value references (`time`'s is none: `usize::MAX`).
 fn entries(vrs: &[u32]) -> impl Iterator<Item = usize> + Clone + '_ {
     vrs.iter().map(|&vr| entry(vr))
 }
@@ -334,8 +340,12 @@ pub unsafe fn set_float64<M: Model>(
         if let Err(s) = comp.instance.check_state(F, allowed::SET) {
             return s;
         }
-        // The request checked, then the checks and the copy once per variable (the
-        // request of every step).
+        // The request of every step checked in one pass (as in fmi3GetFloat64), then the
+        // settability and the copy once per variable.
+        if comp.instance.real_elements(entries(vrs)) == Some(n_values) {
+            return comp.instance.set_real_entries(F, entries(vrs), values);
+        }
+        // A refusal, explained.
         match check_reals(comp, F, vrs, n_values) {
             Ok(()) => comp.instance.set_real_entries(F, entries(vrs), values),
             Err(refused) => refused,

@@ -23,6 +23,17 @@ impl State {
     const fn bit(self) -> u8 {
         1 << (self as u8)
     }
+
+    /// Every state.
+    pub const ALL: [State; 7] = [
+        State::Instantiated,
+        State::InitializationMode,
+        State::StepComplete,
+        State::StepFailed,
+        State::Terminated,
+        State::Error,
+        State::Fatal,
+    ];
 }
 
 /// A set of states, as in the columns of the standard's table.
@@ -42,6 +53,16 @@ impl States {
     /// Is `state` in the set?
     pub const fn contains(self, state: State) -> bool {
         self.0 & state.bit() != 0
+    }
+
+    /// The states for which `rule` holds.
+    pub fn where_(rule: impl Fn(State) -> bool) -> States {
+        States(
+            State::ALL
+                .into_iter()
+                .filter(|&s| rule(s))
+                .fold(0, |bits, s| bits | s.bit()),
+        )
     }
 }
 

@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use super::{allowed, Instance, State, Status};
+use super::{allowed, Instance, State, States, Status};
 use crate::fmi2::model::{Model, ModelInfo, Store};
 use crate::fmi2::variables::{BaseType, Causality, EnumerationType, Kind, VarSpec, Variability};
 
@@ -14,6 +14,17 @@ pub(super) struct Slot {
     pub(super) element: usize,
 }
 
+/// A table entry as a whole (FMI 3 addresses arrays whole): where its elements are in
+/// the store, whether it is a Real, and where it may be set, decided once from the table
+/// so that a get or set looks at this and nothing else (docs/fmi3.md, "Speed").
+#[derive(Clone, Copy)]
+pub(super) struct Entry {
+    first: u32,
+    len: u32,
+    real: bool,
+    settable: States,
+}
+
 /// The variable table indexed by value reference, per base type.
 pub(super) struct Layout {
     /// The interface the slots index into.
@@ -21,6 +32,8 @@ pub(super) struct Layout {
     pub(super) real: Vec<Option<Slot>>,
     pub(super) integer: Vec<Option<Slot>>,
     pub(super) boolean: Vec<Option<Slot>>,
+    /// Per table entry, in table order.
+    pub(super) entries: Vec<Entry>,
     /// Value references of the Real inputs, checked for finiteness at every step.
     pub(super) real_inputs: Vec<u32>,
 }
@@ -32,6 +45,16 @@ impl Layout {
             real: vec![None; store.reals.len()],
             integer: vec![None; store.integers.len()],
             boolean: vec![None; store.booleans.len()],
+            entries: info
+                .variables
+                .iter()
+                .map(|spec| Entry {
+                    first: spec.vr,
+                    len: spec.len as u32,
+                    real: spec.kind.base_type() == BaseType::Real,
+                    settable: States::where_(|state| settable(spec, state)),
+                })
+                .collect(),
             real_inputs: Vec::new(),
         };
         for (index, spec) in info.variables.iter().enumerate() {
@@ -54,6 +77,41 @@ impl Layout {
 
     pub(super) fn spec(&self, slot: Slot) -> &VarSpec {
         &self.info.variables[slot.index]
+    }
+}
+
+/// May `spec` be set in `state`? FMI 2.0.5 §4.2.4's conditions on fmi2SetXXX.
+fn settable(spec: &VarSpec, state: State) -> bool {
+    match state {
+        // (1): variability != constant and initial = exact/approx: parameters. Inputs
+        // too: §4.2.4 lists them for initialization mode only, but fmpy's
+        // simulate_fmu (and other masters) set their start values here, and a value
+        // set early changes nothing the standard's order would not.
+        State::Instantiated => matches!(spec.causality, Causality::Parameter | Causality::Input),
+        // (3): initial = exact, or an input.
+        State::InitializationMode => {
+            matches!(spec.causality, Causality::Parameter | Causality::Input)
+        }
+        // (6): inputs and tunable parameters.
+        State::StepComplete => {
+            spec.causality == Causality::Input
+                || (spec.causality == Causality::Parameter
+                    && spec.variability == Variability::Tunable)
+        }
+        _ => false,
+    }
+}
+
+/// `dst.copy_from_slice(src)`, without the call to `memcpy` that a slice copy of unknown
+/// length compiles to, for the short vectors of the models (2 or 3 joints): there the
+/// call would cost more than the copy.
+#[inline(always)]
+fn copy_elements(dst: &mut [f64], src: &[f64]) {
+    match (dst, src) {
+        ([d0], [s0]) => *d0 = *s0,
+        ([d0, d1], [s0, s1]) => (*d0, *d1) = (*s0, *s1),
+        ([d0, d1, d2], [s0, s1, s2]) => (*d0, *d1, *d2) = (*s0, *s1, *s2),
+        (dst, src) => dst.copy_from_slice(src),
     }
 }
 
@@ -88,27 +146,7 @@ impl<M: Model> Instance<M> {
     /// Why variable `slot` may not be set now, if it may not.
     pub(super) fn refuse_set(&self, slot: Slot) -> Option<&'static str> {
         let spec = self.layout.spec(slot);
-        let settable = match self.state {
-            // (1): variability != constant and initial = exact/approx: parameters. Inputs
-            // too: §4.2.4 lists them for initialization mode only, but fmpy's
-            // simulate_fmu (and other masters) set their start values here, and a value
-            // set early changes nothing the standard's order would not.
-            State::Instantiated => {
-                matches!(spec.causality, Causality::Parameter | Causality::Input)
-            }
-            // (3): initial = exact, or an input.
-            State::InitializationMode => {
-                matches!(spec.causality, Causality::Parameter | Causality::Input)
-            }
-            // (6): inputs and tunable parameters.
-            State::StepComplete => {
-                spec.causality == Causality::Input
-                    || (spec.causality == Causality::Parameter
-                        && spec.variability == Variability::Tunable)
-            }
-            _ => false,
-        };
-        if settable {
+        if settable(spec, self.state) {
             return None;
         }
         Some(match (spec.causality, self.state) {
@@ -169,18 +207,38 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
+    /// The number of elements of the table entries `entries` if every one is a Real
+    /// entry of the table, else None (FMI 3: the request of a get or set checked in one
+    /// pass over [`Layout::entries`]; the caller explains a refusal, e.g. through
+    /// `fmi3::variables::check_request`).
+    #[inline]
+    pub fn real_elements(&self, entries: impl Iterator<Item = usize>) -> Option<usize> {
+        let mut n = 0;
+        for entry in entries {
+            let e = self.layout.entries.get(entry)?;
+            if !e.real {
+                return None;
+            }
+            n += e.len as usize;
+        }
+        Some(n)
+    }
+
     /// Gets whole Real variables of the table (FMI 3 arrays, `fmi3GetFloat64`): `entries`
     /// are table indices, `values` receives their elements in order. The caller has
-    /// checked the state and the request (`fmi3::variables::check_request`: Real entries
-    /// whose sizes add up to `values.len()`), so this is one copy per variable, where
+    /// checked the state and the request (Real entries whose sizes add up to
+    /// `values.len()`: [`Self::real_elements`]), so this is one copy per variable, where
     /// [`Self::get_real`] looks up every scalar (docs/fmi3.md, the FMI 3 step).
     pub fn get_real_entries(&self, entries: impl Iterator<Item = usize>, values: &mut [f64]) {
         let mut at = 0;
         for entry in entries {
-            let spec = &self.layout.info.variables[entry];
-            let first = spec.vr as usize;
-            values[at..at + spec.len].copy_from_slice(&self.store.reals[first..first + spec.len]);
-            at += spec.len;
+            let e = self.layout.entries[entry];
+            let (first, len) = (e.first as usize, e.len as usize);
+            copy_elements(
+                &mut values[at..at + len],
+                &self.store.reals[first..first + len],
+            );
+            at += len;
         }
     }
 
@@ -195,25 +253,33 @@ impl<M: Model> Instance<M> {
         entries: impl Iterator<Item = usize> + Clone,
         values: &[f64],
     ) -> Status {
+        let state = self.state;
         for entry in entries.clone() {
+            if self.layout.entries[entry].settable.contains(state) {
+                continue;
+            }
             let slot = Slot {
                 index: entry,
                 element: 0,
             };
-            if let Some(why) = self.refuse_set(slot) {
-                let spec = self.layout.spec(slot);
-                let (name, vr, state) = (spec.element_name(0), spec.vr, self.state);
-                return self.error(&format!(
-                    "{function}: cannot set {name} (vr {vr}) in state {state:?}: {why}"
-                ));
-            }
+            let why = self
+                .refuse_set(slot)
+                .unwrap_or("not settable in this state");
+            let spec = self.layout.spec(slot);
+            let (name, vr) = (spec.element_name(0), spec.vr);
+            return self.error(&format!(
+                "{function}: cannot set {name} (vr {vr}) in state {state:?}: {why}"
+            ));
         }
         let mut at = 0;
         for entry in entries {
-            let spec = &self.layout.info.variables[entry];
-            let first = spec.vr as usize;
-            self.store.reals[first..first + spec.len].copy_from_slice(&values[at..at + spec.len]);
-            at += spec.len;
+            let e = self.layout.entries[entry];
+            let (first, len) = (e.first as usize, e.len as usize);
+            copy_elements(
+                &mut self.store.reals[first..first + len],
+                &values[at..at + len],
+            );
+            at += len;
         }
         self.update_initial_outputs();
         Status::Ok

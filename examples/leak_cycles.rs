@@ -7,7 +7,8 @@
 //! building the chain from the URDF). The workload
 //! `scripts/leak-check` runs under valgrind to show that nothing leaks and no memory
 //! error happens. Every cycle also takes one of the less common paths (a refused call,
-//! a discarded step and fmi2Reset, an invalid parameter and the Error state, a refused
+//! a discarded step and fmi2Reset (FMI 3: a discarded step, the next step, then
+//! fmi3Reset), an invalid parameter and the Error state, a refused
 //! instantiation, FMU states left for fmi2FreeInstance to free, logging on). Every 10th
 //! cycle also passes pointers that are not live components of the FMU to every function
 //! of its API (freed, a second fmi2FreeInstance, the other FMU's component, an FMU state):
@@ -182,6 +183,9 @@ fn cycle3(fmu: &'static fmi3::Fmu, i: usize, steps: usize) -> u32 {
         let nan = vec![f64::NAN; start.len()];
         assert_eq!(inst.set_f64(&input, &nan), fmi3::OK);
         assert_eq!(inst.step(t, h), fmi3::DISCARD);
+        // Still Step Mode (FMI 3.0.2 §2.2.4): finite inputs again, and it goes on.
+        assert_eq!(inst.set_f64(&input, &start), fmi3::OK);
+        assert_eq!(inst.step(t, h), fmi3::OK);
         assert_eq!(inst.reset(), fmi3::OK);
         inst.initialize(0.0);
         assert_eq!(inst.step(0.0, h), fmi3::OK);

@@ -815,6 +815,70 @@ fn a_closed_loop_goes_on_after_a_discarded_step_as_if_it_never_happened() {
     }
 }
 
+/// A controller's first step discarded for a non-finite control-law output (finite
+/// inputs: huge joint and task rates, and x 1 µm off) changes nothing of the model (FMI 3.0.2
+/// §2.2.4: "the FMU is in the same state as before the call"): retried with the plant's
+/// measurement it is the step of a fresh instance, and so is the FMU state afterwards,
+/// bit for bit. (A generated controller latches the start of its reference at its first
+/// step, `circle_center_source = start`: the discarded step must not.)
+#[test]
+fn a_discarded_first_step_changes_nothing_of_the_controller() {
+    let names = ["theta", "theta_dot", "x", "x_dot"];
+    for (c, p) in fmi3::pairs() {
+        if c.kind != Kind::Controller {
+            continue;
+        }
+        let plant = Instance::new(p, "plant", false);
+        plant.initialize(0.0);
+        let p_vrs: Vec<u32> = names.iter().flat_map(|n| p.vector(n)).collect();
+        let c_vrs: Vec<u32> = names.iter().flat_map(|n| c.vector(n)).collect();
+        let y = plant.get_f64(&p_vrs);
+        let sizes: Vec<usize> = names.iter().map(|n| c.n_values(&c.vector(n))).collect();
+        let mut bad = y.clone();
+        let x_at = sizes[0] + sizes[1];
+        bad[sizes[0]..x_at].fill(1e300);
+        bad[x_at + sizes[2]..].fill(1e300);
+        bad[x_at] += 1e-6;
+        let [a, b] = ["retried", "fresh"].map(|name| {
+            // Logging on: the discard is logged (logStatusDiscard).
+            let inst = Instance::new(c, name, true);
+            // No current limit (0 = off): a generated controller would clip u.
+            for u_max in c
+                .variables
+                .iter()
+                .filter(|v| v.name.split('[').next() == Some("u_max"))
+            {
+                assert_eq!(inst.set_f64(&[u_max.vr], &vec![0.0; u_max.len]), OK);
+            }
+            assert_eq!(inst.enter(0.0, None), OK);
+            assert_eq!(inst.set_f64(&c_vrs, &y), OK);
+            assert_eq!(inst.exit(), OK, "{:?}", inst.texts());
+            inst
+        });
+        assert_eq!(a.set_f64(&c_vrs, &bad), OK);
+        assert_eq!(a.step(0.0, H), DISCARD, "{}: {:?}", c.identifier, a.texts());
+        assert!(
+            a.texts().iter().any(|m| m.contains("non-finite current")),
+            "{}: {:?}",
+            c.identifier,
+            a.texts()
+        );
+        assert_eq!(a.set_f64(&c_vrs, &y), OK);
+        assert!(
+            a.snapshot() == b.snapshot(),
+            "{}: the FMU state after the discarded step",
+            c.identifier
+        );
+        assert_eq!(a.step(0.0, H), b.step(0.0, H), "{}", c.identifier);
+        let outputs = c.vrs_of(Causality::Output, BaseType::Real);
+        let bits = |i: &Instance| -> Vec<u64> {
+            i.get_f64(&outputs).iter().map(|v| v.to_bits()).collect()
+        };
+        assert_eq!(bits(&a), bits(&b), "{}", c.identifier);
+        assert!(a.snapshot() == b.snapshot(), "{}", c.identifier);
+    }
+}
+
 /// Runs `n` steps of `inst` from `t0`, the probed input following a fixed signal; every
 /// Float64 output after each step, as bit patterns.
 fn drive(inst: &Instance, t0: f64, n: usize) -> Vec<Vec<u64>> {

@@ -1605,6 +1605,14 @@ impl<const N: usize> Model for RobotController<N> {
                 terminate: true,
             };
         };
+        // What the step changes before it knows whether its result is finite, put back if
+        // it is not (`Model::do_step`: a discarded step leaves the model as it was, so that
+        // an FMI 3 master may retry it, FMI 3.0.2 §2.2.4): the start latch (first step
+        // only) and the once-per-run notes.
+        let latch_before = config
+            .first_step_pending
+            .then_some((config, self.filter_state));
+        let notes_before = (self.checked_step, self.step_warned, self.limit_noted);
         let mut start_warned = false;
         if config.first_step_pending {
             if config.center_from_start {
@@ -1642,6 +1650,10 @@ impl<const N: usize> Model for RobotController<N> {
             && next.phi_d.iter().all(|v| v.is_finite())
             && next.phi_a.iter().all(|v| v.is_finite());
         if !finite {
+            if let Some((config, filter_state)) = latch_before {
+                (self.config, self.filter_state) = (Some(config), filter_state);
+            }
+            (self.checked_step, self.step_warned, self.limit_noted) = notes_before;
             return StepOutcome::Discard {
                 message: "the control law gives a non-finite current or estimate for these \
                           inputs (the state is unchanged)"

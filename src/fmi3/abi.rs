@@ -206,6 +206,21 @@ pub unsafe fn do_step<M: Model>(
         let s = comp
             .instance
             .do_step(current_communication_point, communication_step_size);
+        if s == Status::Discard {
+            // FMI 3.0.2 §2.2.4, fmi3Discard: "The call was not successful and the FMU is
+            // in the same state as before the call. The output argument values are
+            // undefined, but the computation may continue. [...] Advanced importers may
+            // try alternative approaches to continue the simulation by calling the
+            // function with different arguments or calling another function"; §4.2.1,
+            // fmi3DoStep: it "can return with fmi3Discard, if the FMU is in the same state
+            // as before the call". So the instance stays in Step Mode (FMI 2.0.5 §4.2.3
+            // moves to stepFailed instead, which the FMI 2 layer keeps). Unless the model
+            // said it cannot go on: then terminateSimulation = true ("the FMU requests to
+            // stop the simulation", §4.2.1) and the instance accepts only what ends or
+            // rewinds the run (gets, fmi3Terminate, fmi3Reset, the FMU-state functions,
+            // fmi3FreeInstance); a further fmi3DoStep or set is refused with that reason.
+            comp.instance.continue_after_discard();
+        }
         // SAFETY: checked non-NULL; the importer provides the storage.
         unsafe {
             *event_handling_needed = false;
@@ -239,8 +254,14 @@ pub unsafe fn get_float64<M: Model>(
         if let Err(s) = comp.instance.check_state(F, allowed::GET) {
             return s;
         }
-        // Without `time` (the request of every step): the request checked, then one copy
-        // per variable (docs/fmi3.md, the FMI 3 step against the FMI 2 one).
+        // The request of every step (Float64 variables, no `time`, nValues right):
+        // checked in one pass over the table's entries, then one copy per variable
+        // (docs/fmi3.md, the FMI 3 step against the FMI 2 one).
+        if comp.instance.real_elements(entries(vrs)) == Some(n_values) {
+            comp.instance.get_real_entries(entries(vrs), values);
+            return Status::Ok;
+        }
+        // Otherwise `time` is asked for, or the request is refused with its reason.
         if !vrs.contains(&TIME_VR) {
             if let Err(refused) = check_reals(comp, F, vrs, n_values) {
                 return refused;
@@ -292,7 +313,7 @@ fn check_reals<M: Model>(
     checked.map_err(|message| comp.instance.error(&message))
 }
 
-/// The table entries of checked value references (none of them `time`).
+/// The table entries of value references (`time`'s is none: `usize::MAX`).
 fn entries(vrs: &[u32]) -> impl Iterator<Item = usize> + Clone + '_ {
     vrs.iter().map(|&vr| entry(vr))
 }
@@ -319,8 +340,12 @@ pub unsafe fn set_float64<M: Model>(
         if let Err(s) = comp.instance.check_state(F, allowed::SET) {
             return s;
         }
-        // The request checked, then the checks and the copy once per variable (the
-        // request of every step).
+        // The request of every step checked in one pass (as in fmi3GetFloat64), then the
+        // settability and the copy once per variable.
+        if comp.instance.real_elements(entries(vrs)) == Some(n_values) {
+            return comp.instance.set_real_entries(F, entries(vrs), values);
+        }
+        // A refusal, explained.
         match check_reals(comp, F, vrs, n_values) {
             Ok(()) => comp.instance.set_real_entries(F, entries(vrs), values),
             Err(refused) => refused,

@@ -23,6 +23,17 @@ impl State {
     const fn bit(self) -> u8 {
         1 << (self as u8)
     }
+
+    /// Every state.
+    pub const ALL: [State; 7] = [
+        State::Instantiated,
+        State::InitializationMode,
+        State::StepComplete,
+        State::StepFailed,
+        State::Terminated,
+        State::Error,
+        State::Fatal,
+    ];
 }
 
 /// A set of states, as in the columns of the standard's table.
@@ -42,6 +53,16 @@ impl States {
     /// Is `state` in the set?
     pub const fn contains(self, state: State) -> bool {
         self.0 & state.bit() != 0
+    }
+
+    /// The states for which `rule` holds.
+    pub fn where_(rule: impl Fn(State) -> bool) -> States {
+        States(
+            State::ALL
+                .into_iter()
+                .filter(|&s| rule(s))
+                .fold(0, |bits, s| bits | s.bit()),
+        )
     }
 }
 
@@ -276,6 +297,18 @@ impl<M: Model> Instance<M> {
                 &format!("fmi2DoStep at t = {current}: {message}"),
                 terminate,
             ),
+        }
+    }
+
+    /// After a discarded step that did not ask to terminate, back to `StepComplete`:
+    /// FMI 3.0's Step Mode. Only the FMI 3 layer calls this (src/fmi3/abi.rs `do_step`,
+    /// which cites FMI 3.0.2 §2.2.4 and §4.2.1); the FMI 2 layer keeps FMI 2.0.5's
+    /// stepFailed (§4.2.3). The instance is then the one before the call: a discarded
+    /// step changes neither time nor `last_successful_time`, and the model leaves its
+    /// state and the store as they were ([`Model::do_step`]'s contract).
+    pub fn continue_after_discard(&mut self) {
+        if self.state == State::StepFailed && !self.terminate_requested {
+            self.state = State::StepComplete;
         }
     }
 

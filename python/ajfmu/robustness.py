@@ -483,20 +483,22 @@ def reused_note():
 
 # --- every robot of robots/robots.txt (issue 18) ----------------------------------------
 
-# Points per joint of the pose grid (over each joint's URDF position range, [-π, π) for a
-# revolute joint without limits); the poses kept are those away from singularities of the
-# true arm: σmin(J) >= ARM_SINGULAR_RATIO σmax(J) at the start pose.
-ARM_POINTS = {2: 8, 3: 4}
+# Points per joint of the candidate pose grid (over each joint's URDF position range,
+# [-π, π) for a revolute joint without limits), before the pose rule (ajfmu.pose_rule)
+# keeps those whose whole reference disc the nominal arm can follow. Odd for the 3-joint
+# arms so that the middle of every range is a candidate: with 4 points no candidate of
+# Scara3's quill (stroke [-0.2, 0] m) lies in [-0.12, -0.08] m, the only starts from which
+# its vertical circle (radius 0.08 m) stays in the stroke.
+ARM_POINTS = {2: 8, 3: 5}
 ARM_POINTS_DEFAULT = dict(ARM_POINTS)
 
 
 def arms_dir():
-    """The robots' sweep data: out/robustness/arms/, or arms-<N:G,...>/ for another grid
-    (`--arm-points`), so that a resumed sweep never mixes two grids."""
-    if ARM_POINTS == ARM_POINTS_DEFAULT:
-        return OUT / "arms"
-    return OUT / ("arms-" + ",".join(f"{n}:{g}" for n, g in sorted(ARM_POINTS.items())))
-ARM_SINGULAR_RATIO = 0.1
+    """The robots' sweep data: out/robustness/arms-<N:G,...>/ (the grid in the name, so that
+    a resumed sweep never mixes two grids)."""
+    return OUT / f"arms-{arm_grid_name()}"
+
+
 ARM_BOX = 0.5
 ARM_RULES = (f"blend_time = {BLEND_TIME:g} s (the smooth start); the ϕ̂k box "
              f"[ϕ̂k(0) - {ARM_BOX:g} |ϕ̂k(0)|, ϕ̂k(0) + {ARM_BOX:g} |ϕ̂k(0)|] per entry "
@@ -532,18 +534,17 @@ def chain_eval(urdf, tip, task, qs, options=()):
     return json.loads(out.stdout)
 
 
-def arm_poses(name):
-    """[(pose index, θ(0), x(0))]: the grid over the true arm's joint ranges, the poses
-    with σmin(J) >= ARM_SINGULAR_RATIO σmax(J) (chain-eval on the plant's URDF), x(0) its
-    true task position."""
+def arm_candidates(name):
+    """[(pose index, θ(0))]: the grid over the true arm's joint ranges (ARM_POINTS per
+    joint, θ_i = lo + (hi - lo)(k + 1/2)/points), before the pose rule."""
     import itertools
     from ajfmu.robots import ROBOTS
     robot = ROBOTS[name]
-    n = robot.n
-    probe = chain_eval(robot.plant_urdf, robot.tip, robot.task, [[0.0] * n], robot.options)
+    probe = chain_eval(robot.plant_urdf, robot.tip, robot.task, [[0.0] * robot.n],
+                       robot.options)
     joints = _urdf_joints(robot.plant_urdf)
     axes = []
-    g = ARM_POINTS[n]
+    g = ARM_POINTS[robot.n]
     for jn in probe["joints"]:
         kind, lo, hi = joints[jn]
         if lo is None:
@@ -551,14 +552,60 @@ def arm_poses(name):
                 raise ValueError(f"{robot.plant_urdf}: prismatic joint {jn} has no limits")
             lo, hi = -math.pi, math.pi
         axes.append([lo + (hi - lo) * (k + 0.5) / g for k in range(g)])
-    qs = [list(q) for q in itertools.product(*axes)]
-    states = chain_eval(robot.plant_urdf, robot.tip, robot.task, qs, robot.options)["states"]
+    return list(enumerate(list(q) for q in itertools.product(*axes)))
+
+
+_VERDICTS = {}
+
+
+def arm_pose_verdicts(name):
+    """[(pose index, θ(0), true x(0), verdict on the nominal arm, verdict on the true
+    arm)] for every candidate: ajfmu.pose_rule on the controller's circle, decided from the
+    nominal URDF (the verdict on the true arm, the plant's URDF with the circle centred on
+    its own x(0), is a diagnostic only, taken for the kept poses of the arms whose plant is
+    not the nominal arm; else None). x(0) from chain-eval on the plant's URDF."""
+    from ajfmu import pose_rule
+    from ajfmu.robots import ROBOTS
+    key = (name, tuple(sorted(ARM_POINTS.items())))
+    if key in _VERDICTS:
+        return _VERDICTS[key]
+    robot = ROBOTS[name]
+    cands = arm_candidates(name)
+    states = chain_eval(robot.plant_urdf, robot.tip, robot.task, [q for _, q in cands],
+                        robot.options)["states"]
+    radius, a, b = pose_rule.controller_circle(robot.controller_fmu)
+    nominal = pose_rule.NominalKinematics(robot)
+    true = (pose_rule.NominalKinematics(robot, robot.plant_urdf)
+            if robot.plant_urdf != robot.urdf else None)
     out = []
-    for k, (q, st) in enumerate(zip(qs, states)):
-        sv = np.linalg.svd(np.array(st["J"]), compute_uv=False)
-        if sv.min() >= ARM_SINGULAR_RATIO * sv.max():
-            out.append((k, q, st["x"]))
+    for (k, q), st in zip(cands, states):
+        v = pose_rule.check(nominal, q, radius, a, b)
+        vt = pose_rule.check(true, q, radius, a, b) if true and v.kept else None
+        out.append((k, q, st["x"], v, vt))
+    _VERDICTS[key] = out
     return out
+
+
+def first_arm_pose(name):
+    """The first candidate the pose rule keeps, (pose index, θ(0), x(0)), without
+    judging the rest of the grid."""
+    from ajfmu import pose_rule
+    from ajfmu.robots import ROBOTS
+    robot = ROBOTS[name]
+    radius, a, b = pose_rule.controller_circle(robot.controller_fmu)
+    nominal = pose_rule.NominalKinematics(robot)
+    for k, q in arm_candidates(name):
+        if pose_rule.check(nominal, q, radius, a, b).kept:
+            x = chain_eval(robot.plant_urdf, robot.tip, robot.task, [q],
+                           robot.options)["states"][0]["x"]
+            return k, q, x
+    raise ValueError(f"{name}: the pose rule keeps no candidate")
+
+
+def arm_poses(name):
+    """[(pose index, θ(0), x(0))]: the candidates the pose rule keeps (arm_pose_verdicts),
+    x(0) the true tip position."""
+    return [(k, q, x) for k, q, x, v, _ in arm_pose_verdicts(name) if v.kept]
 
 
 def arm_start_values(name):
@@ -610,7 +657,7 @@ def study_robots():
 def run_arms(jobs):
     """Runs every robot's pose grid; writes out/robustness/arms.csv (with the start pose
     and position of each run)."""
-    from ajfmu.robots import ROBOTS
+    t = time.time()
     rows = []
     for name, robot in study_robots().items():
         runs = arm_runs(name)
@@ -624,7 +671,31 @@ def run_arms(jobs):
             s["h"] = r.h
             rows.append(s)
     study_runs.write_summaries(rows, OUT / "arms.csv")
+    ARMS_RUN.write_text(f"{time.time() - t:.0f} {arm_grid_name()} {jobs}\n")
     return OUT / "arms.csv"
+
+
+ARMS_RUN = OUT / "arms_run.txt"  # wall seconds, grid and jobs of the last run_arms
+
+
+def arm_grid_name():
+    return ",".join(f"{n}:{g}" for n, g in sorted(ARM_POINTS.items()))
+
+
+def write_arm_pose_table(names, path=OUT / "arm_poses.csv"):
+    """Every candidate of every arm with the pose rule's verdict (raw data of the report's
+    pose table)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["arm", "pose", "theta0", "kept", "reason", "start_ratio", "min_ratio",
+                    "limit_joints", "true_arm_kept", "true_arm_reason"])
+        for name in names:
+            for k, q, _, v, vt in arm_pose_verdicts(name):
+                w.writerow([name, k, " ".join(repr(x) for x in q), v.kept, v.reason,
+                            f"{v.start_ratio:.4g}", f"{v.min_ratio:.4g}",
+                            " ".join(v.limit_joints), "" if vt is None else vt.kept,
+                            "" if vt is None else vt.reason])
 
 
 def arms_section(path):
@@ -695,23 +766,45 @@ def arms_section(path):
                          f"these runs median {np.median(sd):.2g}, against {np.median(sc):.2g} "
                          "along the converged ones" if sc else "")
     planar = planar_margins(by)
-    counts = {name: len(by[name].get("default", [])) for name in names}
-    grid_txt = ", ".join(f"{name} {counts[name]} of {ARM_POINTS[len(by[name]['default'][0]['theta0'].split())] ** len(by[name]['default'][0]['theta0'].split())}"
-                         for name in names)
-    return f"""## Every robot of robots/robots.txt
+    run_txt = "run time not recorded"
+    if ARMS_RUN.exists():
+        sec, grid, jobs = ARMS_RUN.read_text().split()
+        run_txt = (f"`scripts/robustness --arms-only --jobs {jobs}`"
+                   + (f" `--arm-points {grid}`" if grid != ",".join(
+                       f"{n}:{g}" for n, g in sorted(ARM_POINTS_DEFAULT.items())) else "")
+                   + f": {len(rows)} runs of {T_END:g} s in {float(sec):.0f} s wall on 2 cores "
+                   "shared with other work")
+    write_arm_pose_table(names)
+    from ajfmu import pose_rule
+    return f"""{ARMS_HEADING}
 
 The generated pairs (`<Name>Controller.fmu` from the nominal URDF, `<Name>Plant.fmu` from
 the true arm of robots/true/; UR5 and Panda3, the 3-joint sub-chains of the real arms, have
 no true arm there: their plant is the nominal arm), through the same runner and sweep
-(`scripts/robustness --arms-only`, python/ajfmu/robustness.py `run_arms`). Raw data:
-out/robustness/arms.csv.
+({run_txt}; python/ajfmu/robustness.py `run_arms`). Raw data: out/robustness/arms.csv (one
+row per run), out/robustness/arm_poses.csv (the pose rule's verdict on every candidate).
 
-Initial poses: a grid of {", ".join(f"{g} points per joint for {n} joints" for n, g in sorted(ARM_POINTS.items()))}
-over each joint's range in the true arm's URDF (θ_i = lo + (hi - lo)(k + 1/2)/points), θ̇(0) = 0,
-kept where the true arm is away from its singularities, σmin(J(θ(0))) ≥ {ARM_SINGULAR_RATIO:g} σmax(J(θ(0)))
-(chain-eval on the plant's URDF): {grid_txt} poses. The controller's circle is centred on each
-pose's true start position (as docs/robot-loops.md), so every start is on the reachable
-workspace.
+**Initial poses.** Candidates: a grid of {", ".join(f"{g} points per joint for {n} joints" for n, g in sorted(ARM_POINTS.items()))}
+over each joint's range in the URDF (θ_i = lo + (hi - lo)(k + 1/2)/points), θ̇(0) = 0
+(odd for 3 joints, so that the middle of each range is a candidate: with 4 points no
+candidate of Scara3's quill lies in the band from which its vertical circle stays in the
+stroke). A candidate is in the grid only if the nominal arm (the controller's URDF: the
+model a user has before any run) can follow the whole reference from it, decided by the
+rule of python/ajfmu/pose_rule.py before any run: the controller's circle is centred on
+the start position, and the reference (with the smooth start's blend, or with the jump
+without it) never leaves the disc of radius r about it (r = circle_radius of the FMU, the
+plane of circle_axis_a, circle_axis_b); inverse kinematics continued from θ(0) along
+{pose_rule.ANGLES} rays of that disc at {pose_rule.LEVELS} radii each (every point to
+{pose_rule.IK_TOL:g} m) must converge everywhere, stay inside every joint's URDF range, and keep
+σmin(J) ≥ {pose_rule.SINGULAR_RATIO:g} σmax(J) along the whole path, the start included (Pinocchio's J
+of the nominal chain). For a planar 2R arm this is the annulus |l1 - l2| + m_in ≤ d - r,
+d + r ≤ l1 + l2 - m_out (d the circle centre's distance from the base; m_in, m_out where
+σmin/σmax falls to {pose_rule.SINGULAR_RATIO:g}: 12 mm and 26 mm for the paper's arm), checked in
+tests/python/test_pose_rule.py against that closed form.
+
+{arm_pose_table(names)}
+
+{ARM_POSE_WHY}
 
 - **default**: every parameter at the FMUs' defaults (issue 22: the circle centred on the
   measured start, the current limit u_max from the URDF's `<limit effort>`) at their
@@ -725,12 +818,35 @@ workspace.
 
 **What the numbers say.** {"; ".join(n for n in notes if n) or "no run diverges"}.
 {planar}
-The pose rule looks at the start pose only; the reference circle (centred there) can leave
-the reachable workspace, or cross the singular set, when the start is within one circle
-radius of it; the robust options here (smooth start, ϕ̂k box) do not change that. Not
-done: a pose rule on the whole circle (σmin(J) ≥ ratio σmax(J) along the true arm's
-inverse kinematics of the circle).
 """
+
+
+def arm_pose_table(names):
+    """The pose rule's verdicts per arm (markdown)."""
+    from ajfmu import pose_rule
+    lines = ["| arm | candidates | kept | left out: " + " | left out: ".join(pose_rule.REASONS)
+             + " | kept poses the true arm passes too |",
+             "|---|---|---|" + "---|" * len(pose_rule.REASONS) + "---|"]
+    for name in names:
+        vs = arm_pose_verdicts(name)
+        kept = [vt for *_, v, vt in vs if v.kept]
+        cells = []
+        for reason in pose_rule.REASONS:
+            sel = [v for *_, v, _ in vs if v.reason == reason]
+            joints = collections.Counter(j for v in sel for j in v.limit_joints)
+            cells.append(f"{len(sel)}" + (" (" + ", ".join(f"{j}: {c}" for j, c in
+                                                            sorted(joints.items())) + ")"
+                                          if reason == pose_rule.LIMIT and joints else ""))
+        true_txt = ("- (the plant is the nominal arm)" if all(vt is None for vt in kept)
+                    else f"{sum(vt.kept for vt in kept)} of {len(kept)}")
+        lines.append(f"| {name} | {len(vs)} | {len(kept)} | " + " | ".join(cells)
+                     + f" | {true_txt} |")
+    return "\n".join(lines)
+
+
+# The reading of arm_pose_table's numbers (written after the rule was run; the numbers in
+# the table are generated from the rule).
+ARM_POSE_WHY = """(not yet written)"""
 
 
 def planar_margins(by):
@@ -945,6 +1061,24 @@ The paper setting at its start pose with only u_max = {U_MAX:g} A added:
     print(f"wrote {DOC}")
 
 
+ARMS_HEADING = "## Every robot of robots/robots.txt"
+
+
+def report_or_arms_section(seconds_file):
+    """The whole report from out/robustness/runs.csv (and arms.csv); without runs.csv (the
+    paper arm's study not run here), the robots' section alone, in place of the one in
+    docs/robustness.md (everything above it kept as it is)."""
+    if (OUT / "runs.csv").exists():
+        report(OUT / "runs.csv",
+               float(seconds_file.read_text()) if seconds_file.exists() else math.nan)
+        return
+    section = arms_section(OUT / "arms.csv")
+    text = DOC.read_text() if DOC.exists() else ""
+    head = text.split(ARMS_HEADING)[0].rstrip("\n")
+    DOC.write_text((head + "\n\n" if head else "") + section)
+    print(f"wrote the robots' section of {DOC}")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="scripts/robustness", description=__doc__.split("\n\n")[0])
     ap.add_argument("--jobs", type=int, default=2, help="sweep workers (default 2)")
@@ -969,13 +1103,10 @@ def main(argv=None):
                            (item.split(":") for item in a.arm_points.split(","))})
     t = OUT / "seconds.txt"
     if a.report_only:
-        report(OUT / "runs.csv", float(t.read_text()) if t.exists() else math.nan)
+        report_or_arms_section(t)
     elif a.arms_only:
         run_arms(a.jobs)
-        if (OUT / "runs.csv").exists():
-            report(OUT / "runs.csv", float(t.read_text()) if t.exists() else math.nan)
-        else:
-            print(arms_section(OUT / "arms.csv"))
+        report_or_arms_section(t)
     else:
         path, seconds = run(a.jobs, a.fmu_dir, a.reuse_paper_grid)
         if not a.paper_only:

@@ -14,12 +14,17 @@ from ajfmu import robot_loops, robots, robustness, study_runs
 from conftest import REPO
 
 
+@pytest.mark.slow  # the pose rule on every robot's candidate grid: about 45 s
 @pytest.mark.parametrize("name", sorted(robustness.study_robots()))
 def test_arm_poses_are_in_range_and_away_from_singularities(name):
-    """Every pose kept has σmin(J) >= ratio σmax(J) for Pinocchio's Jacobian of the true
-    arm, lies within its URDF limits, and its x(0) is the true tip position; the grid
-    keeps at least half (UR5's keeps all: test_arm_pose_filter_drops_poses)."""
+    """Every pose kept lies within the true arm's URDF limits, its x(0) is the true tip
+    position (Pinocchio), and, where the plant is the nominal arm, σmin(J) >= the pose
+    rule's ratio σmax(J) at the start for Pinocchio's Jacobian; the rule keeps some poses
+    of every arm and leaves some out (tests/python/test_pose_rule.py checks the rule
+    itself against closed forms)."""
     import pinocchio as pin
+
+    from ajfmu import pose_rule
 
     robot = robots.ROBOTS[name]
     model = pin.buildModelFromUrdf(str(robot.plant_urdf))
@@ -34,7 +39,7 @@ def test_arm_poses_are_in_range_and_away_from_singularities(name):
     m = len(robot.task)
     poses = robustness.arm_poses(name)
     total = robustness.ARM_POINTS[robot.n] ** robot.n
-    assert total // 2 <= len(poses) <= total
+    assert 0 < len(poses) < total
     for _, q, x in poses:
         q = np.array(q)
         assert np.all(q >= model.lowerPositionLimit) and np.all(q <= model.upperPositionLimit)
@@ -42,16 +47,9 @@ def test_arm_poses_are_in_range_and_away_from_singularities(name):
         pin.updateFramePlacements(model, data)
         j = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)[:m]
         sv = np.linalg.svd(j, compute_uv=False)
-        assert sv.min() >= robustness.ARM_SINGULAR_RATIO * sv.max() * (1 - 1e-9)
+        if robot.plant_urdf == robot.urdf:  # the rule judges the nominal arm
+            assert sv.min() >= pose_rule.SINGULAR_RATIO * sv.max() * (1 - 1e-9)
         assert np.allclose(x, data.oMf[frame].translation[:m], atol=1e-12)
-
-
-def test_arm_pose_filter_drops_poses():
-    """The singularity filter is exercised: it drops poses of the 2- and 3-joint arms whose
-    grids cross a singular set (Planar2R's θ2 = 0, Puma3's stretched elbow)."""
-    for name in ("Planar2R", "Puma3"):
-        robot = robots.ROBOTS[name]
-        assert len(robustness.arm_poses(name)) < robustness.ARM_POINTS[robot.n] ** robot.n
 
 
 def test_arm_box_contains_the_true_offsets():
@@ -160,7 +158,7 @@ def test_generated_controller_has_the_remedies_off_by_default_and_refuses_bad_on
         errors = "\n".join(m for s, cat, m in log.messages if cat == "logStatusError")
         assert name in errors and ">= 0" in errors, errors
         c.freeInstance()
-    k, q, x = robustness.arm_poses("Puma3")[0]
+    k, q, x = robustness.first_arm_pose("Puma3")
     plant = dict(zip(robots.vector_names("theta0", 3), q))
     on = {"det_J_hat_min": 1e-3, "kinematic_normalisation": 0.5}
     runs = [study_runs.Run("off", 1e-3, 1.0, {}, plant), study_runs.Run("on", 1e-3, 1.0, on, plant)]

@@ -68,13 +68,24 @@ class NominalKinematics:
     """x(θ) and J(θ) of a robot's chain (the packer's sub-chain of robots.txt) from Pinocchio:
     task rows of the tip frame's position and of its LOCAL_WORLD_ALIGNED Jacobian."""
 
-    def __init__(self, robot, urdf=None):
+    def __init__(self, robot, urdf=None, scale=1.0):
+        """`scale`: every joint's and the tip frame's offset (the translations of their
+        placements) times `scale`, the arms 1 - U and 1 + U of the packer's default-circle
+        rule (docs/robot-controller.md, "default circle"), up to the constant parts the
+        packer's ϕk leaves out."""
         from ajfmu import robots
         for flag in ("--base", "--tip-offset"):
             if flag in robot.options:
                 raise ValueError(f"{robot.name}: the pose rule does not model the packer "
                                  f"option {flag}")
         self.model, self.data, self.frame = robots.pinocchio_model(robot, urdf or robot.urdf)
+        if scale != 1.0:
+            for i in range(1, self.model.njoints):
+                self.model.jointPlacements[i].translation = (
+                    self.model.jointPlacements[i].translation * scale)
+            for f in self.model.frames:
+                f.placement.translation = f.placement.translation * scale
+            self.data = self.model.createData()
         if self.model.nq != robot.n or len(robot.task) != robot.n:
             raise ValueError(f"{robot.name}: the pose rule needs n = m joint coordinates "
                              f"(nq = {self.model.nq}, task {robot.task})")

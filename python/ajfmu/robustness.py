@@ -586,6 +586,37 @@ def arm_pose_verdicts(name):
     return out
 
 
+def phi_k_uncertainty(controller_fmu):
+    """U of a generated controller (resources/robot.json: the packer's
+    --phi-k-uncertainty)."""
+    import json
+    import zipfile
+    with zipfile.ZipFile(controller_fmu) as z:
+        return float(json.loads(z.read("resources/robot.json"))["phi_k_uncertainty"])
+
+
+_SCALED = {}
+
+
+def arm_pose_scaled_verdicts(name):
+    """{pose index: (verdict on the arm scaled 1 - U, on the arm scaled 1 + U)} for the
+    poses the rule keeps: the packer's default-circle rule checks these two arms beside
+    the nominal one (docs/robot-controller.md); a diagnostic of how far the kept poses
+    are from the rule's edges under the model's own stated uncertainty U."""
+    from ajfmu import pose_rule
+    from ajfmu.robots import ROBOTS
+    key = (name, tuple(sorted(ARM_POINTS.items())))
+    if key in _SCALED:
+        return _SCALED[key]
+    robot = ROBOTS[name]
+    u = phi_k_uncertainty(robot.controller_fmu)
+    radius, a, b = pose_rule.controller_circle(robot.controller_fmu)
+    arms = [pose_rule.NominalKinematics(robot, scale=s) for s in (1 - u, 1 + u)]
+    _SCALED[key] = {k: tuple(pose_rule.check(arm, q, radius, a, b) for arm in arms)
+                    for k, q, _ in arm_poses(name)}
+    return _SCALED[key]
+
+
 def first_arm_pose(name):
     """The first candidate the pose rule keeps, (pose index, θ(0), x(0)), without
     judging the rest of the grid."""
@@ -818,15 +849,22 @@ tests/python/test_pose_rule.py against that closed form.
 
 **What the numbers say.** {"; ".join(n for n in notes if n) or "no run diverges"}.
 {planar}
+The robust setting on the kept poses that the arms with offsets x (1 - U) and x (1 + U)
+pass too (the packer's default-circle rule checks those two arms beside the nominal one):
+{scaled_subset_text(by)}.
+
+{ARM_RESULT_WHY}
 """
 
 
 def arm_pose_table(names):
     """The pose rule's verdicts per arm (markdown)."""
     from ajfmu import pose_rule
+    from ajfmu.robots import ROBOTS
     lines = ["| arm | candidates | kept | left out: " + " | left out: ".join(pose_rule.REASONS)
-             + " | kept poses the true arm passes too |",
-             "|---|---|---|" + "---|" * len(pose_rule.REASONS) + "---|"]
+             + " | kept poses the true arm passes too | kept poses the arms with offsets "
+             "x (1 - U) and x (1 + U) pass too |",
+             "|---|---|---|" + "---|" * len(pose_rule.REASONS) + "---|---|"]
     for name in names:
         vs = arm_pose_verdicts(name)
         kept = [vt for *_, v, vt in vs if v.kept]
@@ -839,14 +877,33 @@ def arm_pose_table(names):
                                           if reason == pose_rule.LIMIT and joints else ""))
         true_txt = ("- (the plant is the nominal arm)" if all(vt is None for vt in kept)
                     else f"{sum(vt.kept for vt in kept)} of {len(kept)}")
+        scaled = arm_pose_scaled_verdicts(name)
+        u = phi_k_uncertainty(ROBOTS[name].controller_fmu)
+        both = sum(lo.kept and hi.kept for lo, hi in scaled.values())
         lines.append(f"| {name} | {len(vs)} | {len(kept)} | " + " | ".join(cells)
-                     + f" | {true_txt} |")
+                     + f" | {true_txt} | {both} of {len(kept)} (U = {u:g}) |")
     return "\n".join(lines)
+
+
+def scaled_subset_text(by):
+    """The robust setting's convergence on the kept poses that the arms scaled 1 -/+ U
+    pass too (arm_pose_scaled_verdicts), per arm, from the runs already made."""
+    out = []
+    for name in sorted(by):
+        scaled = arm_pose_scaled_verdicts(name)
+        sub = [r for r in by[name].get("robust", [])
+               if all(v.kept for v in scaled[int(r["id"].split("|")[3])])]
+        conv = sum(r["outcome"] == "converged" for r in sub)
+        out.append(f"{name} {conv}/{len(sub)} ({pct(conv, len(sub))})")
+    return ", ".join(out)
 
 
 # The reading of arm_pose_table's numbers (written after the rule was run; the numbers in
 # the table are generated from the rule).
 ARM_POSE_WHY = """(not yet written)"""
+
+# The reading of the robots' results (written after the runs; the numbers are generated).
+ARM_RESULT_WHY = """(not yet written)"""
 
 
 def planar_margins(by):

@@ -900,7 +900,32 @@ def scaled_subset_text(by):
 
 # The reading of arm_pose_table's numbers (written after the rule was run; the numbers in
 # the table are generated from the rule).
-ARM_POSE_WHY = """(not yet written)"""
+ARM_POSE_WHY = """What the rule leaves out is the arms' workspace geometry (each candidate's θ(0) and
+reason: out/robustness/arm_poses.csv; the singular joint angles below are the zeros of
+σmin/σmax of pose_rule.NominalKinematics over one joint, the others fixed):
+
+- Planar2R: the tip reaches an annulus of 0.117-0.737 m, its edges the singular elbow
+  angles θ2 = -9.5° (stretched; the tool's offset of 9.5°) and 170.5° (folded); the circle's
+  radius is 0.074 m. θ2(0) = -22.5° starts 13° from the stretched elbow (8 poses);
+  θ2(0) = 22.5° and 157.5° put the disc across the outer and the inner edge (16);
+  θ2(0) = -67.5° brings it within the 26 mm margin of the outer edge (8); the folded
+  θ2(0) = -157.5° with θ1(0) = ±157.5° swings θ1 past the URDF's ±π (2).
+- Scara3: the circle is vertical (circle_axis_a = z, radius 0.08 m) and the quill's stroke
+  is [-0.2, 0] m, so only the quill start -0.1 m of the five candidates keeps it in the
+  stroke (the 76 joint-limit poses, all on the quill); θ2(0) = 0 is the stretched arm
+  (25); at θ1(0) = -1.16, θ2(0) = 1.04 rad the circle's horizontal axis points outward
+  and the disc leaves the reach (5).
+- Puma3: the elbow is singular at q3 = -1.52 rad (stretched; q1 = 0, q2 = 0.3 rad); the
+  starts q3(0) = -1.885 and -0.942 rad lie 0.36 and 0.58 rad from it (all 25 of the first
+  start too close, all 25 of the second reach it along the disc); the other 28 of those two
+  reasons start at q3(0) = 1.885 (18), 0 (5) or 0.942 rad (5), near the arm's other
+  singular sets (σmin/σmax = 0 also at q3 = 1.01 and 1.62 rad for q1 = 0, q2 = 0.3 rad).
+  Every kept pose starts at q3(0) = 0 or 0.942 rad.
+- UR5: the elbow is singular at q3 = 0 (stretched; the 25 starts there) and nearly so
+  folded (σmin/σmax down to 0.035 near q3 = ±2.84 rad: 12 of the starts at ±2.513 rad).
+- Panda3: its elbow (panda_joint4) is singular near -0.47 rad (stretched, with the link
+  offsets); the candidates -0.37 and -0.97 rad are 0.1 and 0.5 rad from it (50 of the 55
+  starts too close); 5 more start at -2.772 rad, the folded end of the range."""
 
 # The reading of the robots' results (written after the runs; the numbers are generated).
 ARM_RESULT_WHY = """(not yet written)"""

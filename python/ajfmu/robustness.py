@@ -849,8 +849,8 @@ tests/python/test_pose_rule.py against that closed form.
 
 **What the numbers say.** {"; ".join(n for n in notes if n) or "no run diverges"}.
 {planar}
-The robust setting on the kept poses that the arms with offsets x (1 - U) and x (1 + U)
-pass too (the packer's default-circle rule checks those two arms beside the nominal one):
+Both settings on the kept poses that the arms with offsets x (1 - U) and x (1 + U) pass
+too (the packer's default-circle rule checks those two arms beside the nominal one):
 {scaled_subset_text(by)}.
 
 {ARM_RESULT_WHY}
@@ -886,16 +886,19 @@ def arm_pose_table(names):
 
 
 def scaled_subset_text(by):
-    """The robust setting's convergence on the kept poses that the arms scaled 1 -/+ U
-    pass too (arm_pose_scaled_verdicts), per arm, from the runs already made."""
+    """Both settings' convergence on the kept poses that the arms scaled 1 -/+ U pass too
+    (arm_pose_scaled_verdicts), per arm, from the runs already made."""
     out = []
     for name in sorted(by):
         scaled = arm_pose_scaled_verdicts(name)
-        sub = [r for r in by[name].get("robust", [])
-               if all(v.kept for v in scaled[int(r["id"].split("|")[3])])]
-        conv = sum(r["outcome"] == "converged" for r in sub)
-        out.append(f"{name} {conv}/{len(sub)} ({pct(conv, len(sub))})")
-    return ", ".join(out)
+        txt = []
+        for setting in ("default", "robust"):
+            sub = [r for r in by[name].get(setting, [])
+                   if all(v.kept for v in scaled[int(r["id"].split("|")[3])])]
+            conv = sum(r["outcome"] == "converged" for r in sub)
+            txt.append(f"{setting} {conv}/{len(sub)} ({pct(conv, len(sub))})")
+        out.append(f"{name} " + ", ".join(txt))
+    return "; ".join(out)
 
 
 # The reading of arm_pose_table's numbers (written after the rule was run; the numbers in
@@ -928,7 +931,26 @@ reason: out/robustness/arm_poses.csv; the singular joint angles below are the ze
   starts too close); 5 more start at -2.772 rad, the folded end of the range."""
 
 # The reading of the robots' results (written after the runs; the numbers are generated).
-ARM_RESULT_WHY = """(not yet written)"""
+ARM_RESULT_WHY = """**The misses, and a margin.** On the grid of the rule (the nominal arm), the target is
+met for Planar2R, Scara3 and UR5 (100 %) and missed for Panda3 (3 of 65 poses diverge,
+at t = 0.78-2.39 s, in both settings) and Puma3 (1 of 37 stays bounded, 3.15 and 3.80 mm
+at 20 s). All four start near a joint limit that the nominal disc just stays clear of
+(out/robustness/arm_poses.csv and `arm_pose_scaled_verdicts`): Panda3's three start with
+panda_joint4 at -2.77 rad, the folded end of its range [-3.07, -0.07] rad (with
+panda_joint2 at -1.41 rad), where the disc's path keeps σmin/σmax at only 0.10-0.12,
+and they diverge in the start transient, while the arm is not yet on the reference (what
+refused the step, the joint's stop or the plant's rate bound, was not examined); Puma3's starts at q = [0, -1.536, 0.942] rad, where the true arm
+(robots/true/, offsets 1/1.2 of the nominal) would take the shoulder out of its range
+along the disc, which the nominal model cannot see. The arm with offsets x (1 - U)
+leaves a joint range on all four (panda_joint4, shoulder): the rule with the packer's
+three arms (nominal, x (1 - U), x (1 + U), U = 0.3 from the FMUs' resources/robot.json;
+the packer's own test that an arm follows its default circle, docs/robot-controller.md,
+"default circle", written for issue 22) leaves every one of them out, and on the poses it
+keeps every arm converges in both settings (the line above). That rule was applied here
+after the runs of the nominal rule had been seen: its 100 % is a result on the same runs,
+not a prediction made before them; it costs 24 of Panda3's 65 kept poses, 7 of
+Planar2R's 30, 10 of Puma3's 37, 2 of Scara3's 12 and 23 of UR5's 88 (all of which but
+the four converge)."""
 
 
 def planar_margins(by):

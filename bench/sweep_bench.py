@@ -92,6 +92,9 @@ def case1_spec(grid=None):
     return spec
 
 
+ARM_T_END = 20.0  # s: section 4's runs (issue 18, item 5: "1000 Puma3 runs (20 s ...)")
+
+
 def arm_spec(name):
     """1000 runs of robot `name` (section 4 of the module doc)."""
     phases = np.linspace(0.0, 2 * np.pi, SHAPE["a"], endpoint=False)
@@ -101,11 +104,12 @@ def arm_spec(name):
 
     robot = ROBOTS[name]
     # issue 22's defaults (the circle centred on the measured start, the default current
-    # limit) with robot_loops' KT change, at the controller's default experiment
-    _, stop, h = robot_loops.default_experiment(robot.controller_fmu)
+    # limit) with robot_loops' KT change, at the controller's default step; 20 s as issue
+    # 18's item 5 asks (the default experiment's stop time is 60 s)
+    _, _, h = robot_loops.default_experiment(robot.controller_fmu)
     base = {f"plant.{k}": v for k, v in robot_loops.kt_change(robot.n).items()}
     return {"controller": str(robot.controller_fmu), "plant": str(robot.plant_fmu),
-            "h": h, "T": SHAPE["t_end"] or stop, "base": base,
+            "h": h, "T": SHAPE["t_end"] or ARM_T_END, "base": base,
             "grid": {"controller.circle_phase": [float(x) for x in phases],
                      "controller.circle_radius": [float(x) for x in radii]}}
 

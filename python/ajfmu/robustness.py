@@ -764,8 +764,10 @@ def arms_section(path):
                 f"{np.median(peaks):.3g} / {np.max(peaks):.3g} A | "
                 f"{min(sig):.2g} |" if sig else "- |")
             ax = axes[a, b]
-            xs = np.array([[float(v) for v in r["x0"].split()] for r in items])
-            col = [colors[o] for o in oc]
+            # the misses drawn last: poses of an axisymmetric arm share (radius, height)
+            shown = sorted(items, key=lambda r: r["outcome"] != "converged")
+            xs = np.array([[float(v) for v in r["x0"].split()] for r in shown])
+            col = [colors[r["outcome"]] for r in shown]
             # planar arms: x1, x2; spatial: the distance from the z axis against z
             if xs.shape[1] == 2:
                 ax.scatter(xs[:, 0], xs[:, 1], c=col, s=18)

@@ -9,7 +9,8 @@ workers; python/ajfmu/study_runs.py writes the runner spec, one case per run, an
 its rows into the study's metrics): the paper's AdaptiveJacobianController.fmu and
 PlanarArmPlant.fmu on a 20 x 20 pose grid, a step sweep and the current limit, and every
 robot of robots/robots.txt (<name>Controller.fmu, <name>Plant.fmu) on a grid of initial
-poses over its joint space away from singularities (`arm_poses`). Nothing here is tuned
+poses over its joint space, those from which the nominal arm can follow the controller's
+whole reference disc (`arm_poses`, the rule of ajfmu.pose_rule). Nothing here is tuned
 to the outcome: the robust settings are fixed by the rules in ajfmu.robust_settings
 (ROBUST_RULES) and ARM_RULES below before the grids are run.
 """

@@ -41,10 +41,13 @@ def annulus():
     idx = np.flatnonzero(ok)
     assert np.all(np.diff(idx) == 1), "σ ratio >= bound on one interval of ψ"
 
-    def edge(lo, hi):  # ratio_2r(lo) and ratio_2r(hi) on opposite sides of the bound
+    def above(p):
+        return ratio_2r(p) >= pose_rule.SINGULAR_RATIO
+
+    def edge(lo, hi):  # lo and hi on opposite sides of the bound
         for _ in range(60):
             mid = 0.5 * (lo + hi)
-            if (ratio_2r(mid) >= pose_rule.SINGULAR_RATIO) == (ratio_2r(lo) >= pose_rule.SINGULAR_RATIO):
+            if above(mid) == above(lo):
                 lo = mid
             else:
                 hi = mid

@@ -497,7 +497,8 @@ ARM_POINTS_DEFAULT = dict(ARM_POINTS)
 def arms_dir():
     """The robots' sweep data: out/robustness/arms-<N:G,...>/ (the grid in the name, so that
     a resumed sweep never mixes two grids)."""
-    return OUT / f"arms-{arm_grid_name()}"
+    rule = "" if ARM_POSE_RULE["rule"] == "nominal" else "-" + ARM_POSE_RULE["rule"]
+    return OUT / f"arms-{arm_grid_name()}{rule}"
 
 
 ARM_BOX = 0.5
@@ -614,7 +615,7 @@ def arm_pose_scaled_verdicts(name):
     radius, a, b = pose_rule.controller_circle(robot.controller_fmu)
     arms = [pose_rule.NominalKinematics(robot, scale=s) for s in (1 - u, 1 + u)]
     _SCALED[key] = {k: tuple(pose_rule.check(arm, q, radius, a, b) for arm in arms)
-                    for k, q, _ in arm_poses(name)}
+                    for k, q, _, v, _ in arm_pose_verdicts(name) if v.kept}
     return _SCALED[key]
 
 
@@ -634,10 +635,23 @@ def first_arm_pose(name):
     raise ValueError(f"{name}: the pose rule keeps no candidate")
 
 
+# The pose rule of the robots' grid (--pose-rule): "nominal", the rule of ajfmu.pose_rule on
+# the nominal arm; "three-arms", the same on the arms with offsets x (1 - U) and x (1 + U)
+# too (the packer's default-circle rule; proposed after the nominal rule's runs were seen,
+# docs/robustness.md).
+ARM_POSE_RULES = ("nominal", "three-arms")
+ARM_POSE_RULE = {"rule": "nominal"}
+
+
 def arm_poses(name):
-    """[(pose index, θ(0), x(0))]: the candidates the pose rule keeps (arm_pose_verdicts),
-    x(0) the true tip position."""
-    return [(k, q, x) for k, q, x, v, _ in arm_pose_verdicts(name) if v.kept]
+    """[(pose index, θ(0), x(0))]: the candidates the pose rule keeps (arm_pose_verdicts;
+    with ARM_POSE_RULE three-arms, those the scaled arms pass too), x(0) the true tip
+    position."""
+    kept = [(k, q, x) for k, q, x, v, _ in arm_pose_verdicts(name) if v.kept]
+    if ARM_POSE_RULE["rule"] == "three-arms":
+        scaled = arm_pose_scaled_verdicts(name)
+        kept = [p for p in kept if all(v.kept for v in scaled[p[0]])]
+    return kept
 
 
 def arm_start_values(name):
@@ -703,7 +717,8 @@ def run_arms(jobs):
             s["h"] = r.h
             rows.append(s)
     study_runs.write_summaries(rows, OUT / "arms.csv")
-    ARMS_RUN.write_text(f"{time.time() - t:.0f} {arm_grid_name()} {jobs}\n")
+    ARMS_RUN.write_text(f"{time.time() - t:.0f} {arm_grid_name()} {jobs} "
+                        f"{ARM_POSE_RULE['rule']}\n")
     return OUT / "arms.csv"
 
 
@@ -802,11 +817,13 @@ def arms_section(path):
     planar = planar_margins(by)
     run_txt = "run time not recorded"
     if ARMS_RUN.exists():
-        sec, grid, jobs = ARMS_RUN.read_text().split()
-        run_txt = (f"`scripts/robustness --arms-only --jobs {jobs}`"
-                   + (f" `--arm-points {grid}`" if grid != ",".join(
+        sec, grid, jobs, *rule = ARMS_RUN.read_text().split()
+        rule = rule[0] if rule else "nominal"
+        run_txt = (f"`scripts/robustness --arms-only --jobs {jobs}"
+                   + (f" --pose-rule {rule}" if rule != "nominal" else "")
+                   + (f" --arm-points {grid}" if grid != ",".join(
                        f"{n}:{g}" for n, g in sorted(ARM_POINTS_DEFAULT.items())) else "")
-                   + f": {len(rows)} runs of {T_END:g} s in {float(sec):.0f} s wall on 2 cores "
+                   + f"`: {len(rows)} runs of {T_END:g} s in {float(sec):.0f} s wall on 2 cores "
                    "shared with other work")
     write_arm_pose_table(names)
     from ajfmu import pose_rule
@@ -856,7 +873,7 @@ Both settings on the kept poses that the arms with offsets x (1 - U) and x (1 + 
 too (the packer's default-circle rule checks those two arms beside the nominal one):
 {scaled_subset_text(by)}.
 
-{ARM_RESULT_WHY}
+{ARM_RESULT_WHY if ARM_POSE_RULE["rule"] == "nominal" else ""}
 """
 
 
@@ -953,7 +970,8 @@ keeps every arm converges in both settings (the line above). That rule was appli
 after the runs of the nominal rule had been seen: its 100 % is a result on the same runs,
 not a prediction made before them; it costs 24 of Panda3's 65 kept poses, 7 of
 Planar2R's 30, 10 of Puma3's 37, 2 of Scara3's 12 and 23 of UR5's 88 (all of which but
-the four converge)."""
+the four converge). `scripts/robustness --arms-only --pose-rule three-arms` runs the grid
+of that rule alone (data in out/robustness/arms-2:8,3:5-three-arms/)."""
 
 
 def planar_margins(by):
@@ -1201,10 +1219,15 @@ def main(argv=None):
                          + ",".join(f"{n}:{g}" for n, g in sorted(ARM_POINTS.items()))
                          + "): a reduced grid on a busy machine; its data go to "
                          "out/robustness/arms-<N:G,...>/ and the report says so")
+    ap.add_argument("--pose-rule", choices=ARM_POSE_RULES, default="nominal",
+                    help="the robots' pose rule: the nominal arm (default), or also the arms "
+                         "with offsets x (1 -/+ U) (docs/robustness.md); its data go to "
+                         "out/robustness/arms-<grid>-three-arms/")
     ap.add_argument("--paper-only", action="store_true",
                     help="run only the paper arm's study (and the side experiment), then the "
                          "report (with the robots' section if out/robustness/arms.csv exists)")
     a = ap.parse_args(argv)
+    ARM_POSE_RULE["rule"] = a.pose_rule
     if a.arm_points:
         ARM_POINTS.update({int(n): int(g) for n, g in
                            (item.split(":") for item in a.arm_points.split(","))})

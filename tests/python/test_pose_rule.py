@@ -125,6 +125,34 @@ def test_study_grid_keeps_only_poses_the_rule_passes():
     assert [k for k, *_ in kept] == [k for k, q, x, v, _ in verdicts if v.kept]
 
 
+def test_scaled_arm_is_the_2r_closed_form_with_scaled_links():
+    """The arms of the three-arm rule (offsets x (1 -/+ U)): Planar2R scaled by s is the
+    2R arm with links s l1 and s l2e (tip and Jacobian), and the three-arm grid is the part
+    of the nominal grid that both scaled arms pass."""
+    robot = robots.ROBOTS["Planar2R"]
+    for s in (0.7, 1.3):
+        kin = pose_rule.NominalKinematics(robot, scale=s)
+        for q in ([0.3, 1.0], [-2.0, -0.4], [1.1, 2.9]):
+            t1, t12 = q[0], q[0] + q[1] + BETA
+            x = s * np.array([L1 * math.cos(t1) + L2E * math.cos(t12),
+                              L1 * math.sin(t1) + L2E * math.sin(t12)])
+            j = s * np.array([[-L1 * math.sin(t1) - L2E * math.sin(t12), -L2E * math.sin(t12)],
+                              [L1 * math.cos(t1) + L2E * math.cos(t12), L2E * math.cos(t12)]])
+            xk, jk = kin(np.array(q))
+            assert np.allclose(xk, x, atol=1e-12) and np.allclose(jk, j, atol=1e-12)
+    nominal = robustness.arm_poses("Planar2R")
+    scaled = robustness.arm_pose_scaled_verdicts("Planar2R")
+    saved = robustness.ARM_POSE_RULE["rule"]
+    robustness.ARM_POSE_RULE["rule"] = "three-arms"
+    try:
+        three = robustness.arm_poses("Planar2R")
+        assert robustness.arms_dir().name.endswith("-three-arms")
+    finally:
+        robustness.ARM_POSE_RULE["rule"] = saved
+    assert three == [p for p in nominal if all(v.kept for v in scaled[p[0]])]
+    assert 0 < len(three) < len(nominal)
+
+
 @pytest.mark.parametrize("bad", ["--base", "--tip-offset"])
 def test_rule_refuses_a_sub_chain_it_does_not_model(bad):
     robot = robots.ROBOTS["Planar2R"]

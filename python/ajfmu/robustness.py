@@ -958,8 +958,10 @@ at 20 s). All four start near a joint limit that the nominal disc just stays cle
 (out/robustness/arm_poses.csv and `arm_pose_scaled_verdicts`): Panda3's three start with
 panda_joint4 at -2.77 rad, the folded end of its range [-3.07, -0.07] rad (with
 panda_joint2 at -1.41 rad), where the disc's path keeps σmin/σmax at only 0.10-0.12,
-and they diverge in the start transient, while the arm is not yet on the reference (what
-refused the step, the joint's stop or the plant's rate bound, was not examined); Puma3's starts at q = [0, -1.536, 0.942] rad, where the true arm
+and they diverge in the start transient, while the arm is not yet on the reference: the
+plant discards a step (`plant: fmi2DoStep(0.779, 0.001): Discard` from ajfmu-run for the
+first; the plant discards on a joint rate beyond max_joint_rate, the URDF's velocity
+limit, or a non-finite state, and which of the two it was is not examined); Puma3's starts at q = [0, -1.536, 0.942] rad, where the true arm
 (robots/true/, offsets 1/1.2 of the nominal) would take the shoulder out of its range
 along the disc, which the nominal model cannot see. The arm with offsets x (1 - U)
 leaves a joint range on all four (panda_joint4, shoulder): the rule with the packer's

@@ -9,7 +9,8 @@ workers; python/ajfmu/study_runs.py writes the runner spec, one case per run, an
 its rows into the study's metrics): the paper's AdaptiveJacobianController.fmu and
 PlanarArmPlant.fmu on a 20 x 20 pose grid, a step sweep and the current limit, and every
 robot of robots/robots.txt (<name>Controller.fmu, <name>Plant.fmu) on a grid of initial
-poses over its joint space away from singularities (`arm_poses`). Nothing here is tuned
+poses over its joint space, those from which the nominal arm can follow the controller's
+whole reference disc (`arm_poses`, the rule of ajfmu.pose_rule). Nothing here is tuned
 to the outcome: the robust settings are fixed by the rules in ajfmu.robust_settings
 (ROBUST_RULES) and ARM_RULES below before the grids are run.
 """
@@ -483,20 +484,23 @@ def reused_note():
 
 # --- every robot of robots/robots.txt (issue 18) ----------------------------------------
 
-# Points per joint of the pose grid (over each joint's URDF position range, [-π, π) for a
-# revolute joint without limits); the poses kept are those away from singularities of the
-# true arm: σmin(J) >= ARM_SINGULAR_RATIO σmax(J) at the start pose.
-ARM_POINTS = {2: 8, 3: 4}
+# Points per joint of the candidate pose grid (over each joint's URDF position range,
+# [-π, π) for a revolute joint without limits), before the pose rule (ajfmu.pose_rule)
+# keeps those whose whole reference disc the nominal arm can follow. Odd for the 3-joint
+# arms so that the middle of every range is a candidate: with 4 points no candidate of
+# Scara3's quill (stroke [-0.2, 0] m) lies in [-0.12, -0.08] m, the only starts from which
+# its vertical circle (radius 0.08 m) stays in the stroke.
+ARM_POINTS = {2: 8, 3: 5}
 ARM_POINTS_DEFAULT = dict(ARM_POINTS)
 
 
 def arms_dir():
-    """The robots' sweep data: out/robustness/arms/, or arms-<N:G,...>/ for another grid
-    (`--arm-points`), so that a resumed sweep never mixes two grids."""
-    if ARM_POINTS == ARM_POINTS_DEFAULT:
-        return OUT / "arms"
-    return OUT / ("arms-" + ",".join(f"{n}:{g}" for n, g in sorted(ARM_POINTS.items())))
-ARM_SINGULAR_RATIO = 0.1
+    """The robots' sweep data: out/robustness/arms-<N:G,...>/ (the grid in the name, so that
+    a resumed sweep never mixes two grids)."""
+    rule = "" if ARM_POSE_RULE["rule"] == "nominal" else "-" + ARM_POSE_RULE["rule"]
+    return OUT / f"arms-{arm_grid_name()}{rule}"
+
+
 ARM_BOX = 0.5
 ARM_RULES = (f"blend_time = {BLEND_TIME:g} s (the smooth start); the ϕ̂k box "
              f"[ϕ̂k(0) - {ARM_BOX:g} |ϕ̂k(0)|, ϕ̂k(0) + {ARM_BOX:g} |ϕ̂k(0)|] per entry "
@@ -532,18 +536,17 @@ def chain_eval(urdf, tip, task, qs, options=()):
     return json.loads(out.stdout)
 
 
-def arm_poses(name):
-    """[(pose index, θ(0), x(0))]: the grid over the true arm's joint ranges, the poses
-    with σmin(J) >= ARM_SINGULAR_RATIO σmax(J) (chain-eval on the plant's URDF), x(0) its
-    true task position."""
+def arm_candidates(name):
+    """[(pose index, θ(0))]: the grid over the true arm's joint ranges (ARM_POINTS per
+    joint, θ_i = lo + (hi - lo)(k + 1/2)/points), before the pose rule."""
     import itertools
     from ajfmu.robots import ROBOTS
     robot = ROBOTS[name]
-    n = robot.n
-    probe = chain_eval(robot.plant_urdf, robot.tip, robot.task, [[0.0] * n], robot.options)
+    probe = chain_eval(robot.plant_urdf, robot.tip, robot.task, [[0.0] * robot.n],
+                       robot.options)
     joints = _urdf_joints(robot.plant_urdf)
     axes = []
-    g = ARM_POINTS[n]
+    g = ARM_POINTS[robot.n]
     for jn in probe["joints"]:
         kind, lo, hi = joints[jn]
         if lo is None:
@@ -551,14 +554,104 @@ def arm_poses(name):
                 raise ValueError(f"{robot.plant_urdf}: prismatic joint {jn} has no limits")
             lo, hi = -math.pi, math.pi
         axes.append([lo + (hi - lo) * (k + 0.5) / g for k in range(g)])
-    qs = [list(q) for q in itertools.product(*axes)]
-    states = chain_eval(robot.plant_urdf, robot.tip, robot.task, qs, robot.options)["states"]
+    return list(enumerate(list(q) for q in itertools.product(*axes)))
+
+
+_VERDICTS = {}
+
+
+def arm_pose_verdicts(name):
+    """[(pose index, θ(0), true x(0), verdict on the nominal arm, verdict on the true
+    arm)] for every candidate: ajfmu.pose_rule on the controller's circle, decided from the
+    nominal URDF (the verdict on the true arm, the plant's URDF with the circle centred on
+    its own x(0), is a diagnostic only, taken for the kept poses of the arms whose plant is
+    not the nominal arm; else None). x(0) from chain-eval on the plant's URDF."""
+    from ajfmu import pose_rule
+    from ajfmu.robots import ROBOTS
+    key = (name, tuple(sorted(ARM_POINTS.items())))
+    if key in _VERDICTS:
+        return _VERDICTS[key]
+    robot = ROBOTS[name]
+    cands = arm_candidates(name)
+    states = chain_eval(robot.plant_urdf, robot.tip, robot.task, [q for _, q in cands],
+                        robot.options)["states"]
+    radius, a, b = pose_rule.controller_circle(robot.controller_fmu)
+    nominal = pose_rule.NominalKinematics(robot)
+    true = (pose_rule.NominalKinematics(robot, robot.plant_urdf)
+            if robot.plant_urdf != robot.urdf else None)
     out = []
-    for k, (q, st) in enumerate(zip(qs, states)):
-        sv = np.linalg.svd(np.array(st["J"]), compute_uv=False)
-        if sv.min() >= ARM_SINGULAR_RATIO * sv.max():
-            out.append((k, q, st["x"]))
+    for (k, q), st in zip(cands, states):
+        v = pose_rule.check(nominal, q, radius, a, b)
+        vt = pose_rule.check(true, q, radius, a, b) if true and v.kept else None
+        out.append((k, q, st["x"], v, vt))
+    _VERDICTS[key] = out
     return out
+
+
+def phi_k_uncertainty(controller_fmu):
+    """U of a generated controller (resources/robot.json: the packer's
+    --phi-k-uncertainty)."""
+    import json
+    import zipfile
+    with zipfile.ZipFile(controller_fmu) as z:
+        return float(json.loads(z.read("resources/robot.json"))["phi_k_uncertainty"])
+
+
+_SCALED = {}
+
+
+def arm_pose_scaled_verdicts(name):
+    """{pose index: (verdict on the arm scaled 1 - U, on the arm scaled 1 + U)} for the
+    poses the rule keeps: the packer's default-circle rule checks these two arms beside
+    the nominal one (docs/robot-controller.md); a diagnostic of how far the kept poses
+    are from the rule's edges under the model's own stated uncertainty U."""
+    from ajfmu import pose_rule
+    from ajfmu.robots import ROBOTS
+    key = (name, tuple(sorted(ARM_POINTS.items())))
+    if key in _SCALED:
+        return _SCALED[key]
+    robot = ROBOTS[name]
+    u = phi_k_uncertainty(robot.controller_fmu)
+    radius, a, b = pose_rule.controller_circle(robot.controller_fmu)
+    arms = [pose_rule.NominalKinematics(robot, scale=s) for s in (1 - u, 1 + u)]
+    _SCALED[key] = {k: tuple(pose_rule.check(arm, q, radius, a, b) for arm in arms)
+                    for k, q, _, v, _ in arm_pose_verdicts(name) if v.kept}
+    return _SCALED[key]
+
+
+def first_arm_pose(name):
+    """The first candidate the pose rule keeps, (pose index, θ(0), x(0)), without
+    judging the rest of the grid."""
+    from ajfmu import pose_rule
+    from ajfmu.robots import ROBOTS
+    robot = ROBOTS[name]
+    radius, a, b = pose_rule.controller_circle(robot.controller_fmu)
+    nominal = pose_rule.NominalKinematics(robot)
+    for k, q in arm_candidates(name):
+        if pose_rule.check(nominal, q, radius, a, b).kept:
+            x = chain_eval(robot.plant_urdf, robot.tip, robot.task, [q],
+                           robot.options)["states"][0]["x"]
+            return k, q, x
+    raise ValueError(f"{name}: the pose rule keeps no candidate")
+
+
+# The pose rule of the robots' grid (--pose-rule): "nominal", the rule of ajfmu.pose_rule on
+# the nominal arm; "three-arms", the same on the arms with offsets x (1 - U) and x (1 + U)
+# too (the packer's default-circle rule; proposed after the nominal rule's runs were seen,
+# docs/robustness.md).
+ARM_POSE_RULES = ("nominal", "three-arms")
+ARM_POSE_RULE = {"rule": "nominal"}
+
+
+def arm_poses(name):
+    """[(pose index, θ(0), x(0))]: the candidates the pose rule keeps (arm_pose_verdicts;
+    with ARM_POSE_RULE three-arms, those the scaled arms pass too), x(0) the true tip
+    position."""
+    kept = [(k, q, x) for k, q, x, v, _ in arm_pose_verdicts(name) if v.kept]
+    if ARM_POSE_RULE["rule"] == "three-arms":
+        scaled = arm_pose_scaled_verdicts(name)
+        kept = [p for p in kept if all(v.kept for v in scaled[p[0]])]
+    return kept
 
 
 def arm_start_values(name):
@@ -610,7 +703,7 @@ def study_robots():
 def run_arms(jobs):
     """Runs every robot's pose grid; writes out/robustness/arms.csv (with the start pose
     and position of each run)."""
-    from ajfmu.robots import ROBOTS
+    t = time.time()
     rows = []
     for name, robot in study_robots().items():
         runs = arm_runs(name)
@@ -624,7 +717,32 @@ def run_arms(jobs):
             s["h"] = r.h
             rows.append(s)
     study_runs.write_summaries(rows, OUT / "arms.csv")
+    ARMS_RUN.write_text(f"{time.time() - t:.0f} {arm_grid_name()} {jobs} "
+                        f"{ARM_POSE_RULE['rule']}\n")
     return OUT / "arms.csv"
+
+
+ARMS_RUN = OUT / "arms_run.txt"  # wall seconds, grid and jobs of the last run_arms
+
+
+def arm_grid_name():
+    return ",".join(f"{n}:{g}" for n, g in sorted(ARM_POINTS.items()))
+
+
+def write_arm_pose_table(names, path=OUT / "arm_poses.csv"):
+    """Every candidate of every arm with the pose rule's verdict (raw data of the report's
+    pose table)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["arm", "pose", "theta0", "kept", "reason", "start_ratio", "min_ratio",
+                    "limit_joints", "true_arm_kept", "true_arm_reason"])
+        for name in names:
+            for k, q, _, v, vt in arm_pose_verdicts(name):
+                w.writerow([name, k, " ".join(repr(x) for x in q), v.kept, v.reason,
+                            f"{v.start_ratio:.4g}", f"{v.min_ratio:.4g}",
+                            " ".join(v.limit_joints), "" if vt is None else vt.kept,
+                            "" if vt is None else vt.reason])
 
 
 def arms_section(path):
@@ -662,8 +780,10 @@ def arms_section(path):
                 f"{np.median(peaks):.3g} / {np.max(peaks):.3g} A | "
                 f"{min(sig):.2g} |" if sig else "- |")
             ax = axes[a, b]
-            xs = np.array([[float(v) for v in r["x0"].split()] for r in items])
-            col = [colors[o] for o in oc]
+            # the misses drawn last: poses of an axisymmetric arm share (radius, height)
+            shown = sorted(items, key=lambda r: r["outcome"] != "converged")
+            xs = np.array([[float(v) for v in r["x0"].split()] for r in shown])
+            col = [colors[r["outcome"]] for r in shown]
             # planar arms: x1, x2; spatial: the distance from the z axis against z
             if xs.shape[1] == 2:
                 ax.scatter(xs[:, 0], xs[:, 1], c=col, s=18)
@@ -695,23 +815,47 @@ def arms_section(path):
                          f"these runs median {np.median(sd):.2g}, against {np.median(sc):.2g} "
                          "along the converged ones" if sc else "")
     planar = planar_margins(by)
-    counts = {name: len(by[name].get("default", [])) for name in names}
-    grid_txt = ", ".join(f"{name} {counts[name]} of {ARM_POINTS[len(by[name]['default'][0]['theta0'].split())] ** len(by[name]['default'][0]['theta0'].split())}"
-                         for name in names)
-    return f"""## Every robot of robots/robots.txt
+    run_txt = "run time not recorded"
+    if ARMS_RUN.exists():
+        sec, grid, jobs, *rule = ARMS_RUN.read_text().split()
+        rule = rule[0] if rule else "nominal"
+        run_txt = (f"`scripts/robustness --arms-only --jobs {jobs}"
+                   + (f" --pose-rule {rule}" if rule != "nominal" else "")
+                   + (f" --arm-points {grid}" if grid != ",".join(
+                       f"{n}:{g}" for n, g in sorted(ARM_POINTS_DEFAULT.items())) else "")
+                   + f"`: {len(rows)} runs of {T_END:g} s in {float(sec):.0f} s wall on 2 cores "
+                   "shared with other work")
+    write_arm_pose_table(names)
+    from ajfmu import pose_rule
+    return f"""{ARMS_HEADING}
 
 The generated pairs (`<Name>Controller.fmu` from the nominal URDF, `<Name>Plant.fmu` from
 the true arm of robots/true/; UR5 and Panda3, the 3-joint sub-chains of the real arms, have
 no true arm there: their plant is the nominal arm), through the same runner and sweep
-(`scripts/robustness --arms-only`, python/ajfmu/robustness.py `run_arms`). Raw data:
-out/robustness/arms.csv.
+({run_txt}; python/ajfmu/robustness.py `run_arms`). Raw data: out/robustness/arms.csv (one
+row per run), out/robustness/arm_poses.csv (the pose rule's verdict on every candidate).
 
-Initial poses: a grid of {", ".join(f"{g} points per joint for {n} joints" for n, g in sorted(ARM_POINTS.items()))}
-over each joint's range in the true arm's URDF (θ_i = lo + (hi - lo)(k + 1/2)/points), θ̇(0) = 0,
-kept where the true arm is away from its singularities, σmin(J(θ(0))) ≥ {ARM_SINGULAR_RATIO:g} σmax(J(θ(0)))
-(chain-eval on the plant's URDF): {grid_txt} poses. The controller's circle is centred on each
-pose's true start position (as docs/robot-loops.md), so every start is on the reachable
-workspace.
+**Initial poses.** Candidates: a grid of {", ".join(f"{g} points per joint for {n} joints" for n, g in sorted(ARM_POINTS.items()))}
+over each joint's range in the URDF (θ_i = lo + (hi - lo)(k + 1/2)/points), θ̇(0) = 0
+(odd for 3 joints, so that the middle of each range is a candidate: with 4 points no
+candidate of Scara3's quill lies in the band from which its vertical circle stays in the
+stroke). A candidate is in the grid only if the nominal arm (the controller's URDF: the
+model a user has before any run) can follow the whole reference from it, decided by the
+rule of python/ajfmu/pose_rule.py before any run: the controller's circle is centred on
+the start position, and the reference (with the smooth start's blend, or with the jump
+without it) never leaves the disc of radius r about it (r = circle_radius of the FMU, the
+plane of circle_axis_a, circle_axis_b); inverse kinematics continued from θ(0) along
+{pose_rule.ANGLES} rays of that disc at {pose_rule.LEVELS} radii each (every point to
+{pose_rule.IK_TOL:g} m) must converge everywhere, stay inside every joint's URDF range, and keep
+σmin(J) ≥ {pose_rule.SINGULAR_RATIO:g} σmax(J) along the whole path, the start included (Pinocchio's J
+of the nominal chain). For a planar 2R arm this is the annulus |l1 - l2| + m_in ≤ d - r,
+d + r ≤ l1 + l2 - m_out (d the circle centre's distance from the base; m_in, m_out where
+σmin/σmax falls to {pose_rule.SINGULAR_RATIO:g}: 12 mm and 26 mm for the paper's arm), checked in
+tests/python/test_pose_rule.py against that closed form.
+
+{arm_pose_table(names)}
+
+{ARM_POSE_WHY}
 
 - **default**: every parameter at the FMUs' defaults (issue 22: the circle centred on the
   measured start, the current limit u_max from the URDF's `<limit effort>`) at their
@@ -725,12 +869,111 @@ workspace.
 
 **What the numbers say.** {"; ".join(n for n in notes if n) or "no run diverges"}.
 {planar}
-The pose rule looks at the start pose only; the reference circle (centred there) can leave
-the reachable workspace, or cross the singular set, when the start is within one circle
-radius of it; the robust options here (smooth start, ϕ̂k box) do not change that. Not
-done: a pose rule on the whole circle (σmin(J) ≥ ratio σmax(J) along the true arm's
-inverse kinematics of the circle).
+Both settings on the kept poses that the arms with offsets x (1 - U) and x (1 + U) pass
+too (the packer's default-circle rule checks those two arms beside the nominal one):
+{scaled_subset_text(by)}.
+
+{ARM_RESULT_WHY if ARM_POSE_RULE["rule"] == "nominal" else ""}
 """
+
+
+def arm_pose_table(names):
+    """The pose rule's verdicts per arm (markdown)."""
+    from ajfmu import pose_rule
+    from ajfmu.robots import ROBOTS
+    lines = ["| arm | candidates | kept | left out: " + " | left out: ".join(pose_rule.REASONS)
+             + " | kept poses the true arm passes too | kept poses the arms with offsets "
+             "x (1 - U) and x (1 + U) pass too |",
+             "|---|---|---|" + "---|" * len(pose_rule.REASONS) + "---|---|"]
+    for name in names:
+        vs = arm_pose_verdicts(name)
+        kept = [vt for *_, v, vt in vs if v.kept]
+        cells = []
+        for reason in pose_rule.REASONS:
+            sel = [v for *_, v, _ in vs if v.reason == reason]
+            joints = collections.Counter(j for v in sel for j in v.limit_joints)
+            cells.append(f"{len(sel)}" + (" (" + ", ".join(f"{j}: {c}" for j, c in
+                                                            sorted(joints.items())) + ")"
+                                          if reason == pose_rule.LIMIT and joints else ""))
+        true_txt = ("- (the plant is the nominal arm)" if all(vt is None for vt in kept)
+                    else f"{sum(vt.kept for vt in kept)} of {len(kept)}")
+        scaled = arm_pose_scaled_verdicts(name)
+        u = phi_k_uncertainty(ROBOTS[name].controller_fmu)
+        both = sum(lo.kept and hi.kept for lo, hi in scaled.values())
+        lines.append(f"| {name} | {len(vs)} | {len(kept)} | " + " | ".join(cells)
+                     + f" | {true_txt} | {both} of {len(kept)} (U = {u:g}) |")
+    return "\n".join(lines)
+
+
+def scaled_subset_text(by):
+    """Both settings' convergence on the kept poses that the arms scaled 1 -/+ U pass too
+    (arm_pose_scaled_verdicts), per arm, from the runs already made."""
+    out = []
+    for name in sorted(by):
+        scaled = arm_pose_scaled_verdicts(name)
+        txt = []
+        for setting in ("default", "robust"):
+            sub = [r for r in by[name].get(setting, [])
+                   if all(v.kept for v in scaled[int(r["id"].split("|")[3])])]
+            conv = sum(r["outcome"] == "converged" for r in sub)
+            txt.append(f"{setting} {conv}/{len(sub)} ({pct(conv, len(sub))})")
+        out.append(f"{name} " + ", ".join(txt))
+    return "; ".join(out)
+
+
+# The reading of arm_pose_table's numbers (written after the rule was run; the numbers in
+# the table are generated from the rule).
+ARM_POSE_WHY = """What the rule leaves out is the arms' workspace geometry (each candidate's θ(0) and
+reason: out/robustness/arm_poses.csv; the singular joint angles below are the zeros of
+σmin/σmax of pose_rule.NominalKinematics over one joint, the others fixed):
+
+- Planar2R: the tip reaches an annulus of 0.117-0.737 m, its edges the singular elbow
+  angles θ2 = -9.5° (stretched; the tool's offset of 9.5°) and 170.5° (folded); the circle's
+  radius is 0.074 m. θ2(0) = -22.5° starts 13° from the stretched elbow (8 poses);
+  θ2(0) = 22.5° and 157.5° put the disc across the outer and the inner edge (16);
+  θ2(0) = -67.5° brings it within the 26 mm margin of the outer edge (8); the folded
+  θ2(0) = -157.5° with θ1(0) = ±157.5° swings θ1 past the URDF's ±π (2).
+- Scara3: the circle is vertical (circle_axis_a = z, radius 0.08 m) and the quill's stroke
+  is [-0.2, 0] m, so only the quill start -0.1 m of the five candidates keeps it in the
+  stroke (the 76 joint-limit poses, all on the quill); θ2(0) = 0 is the stretched arm
+  (25); at θ1(0) = -1.16, θ2(0) = 1.04 rad the circle's horizontal axis points outward
+  and the disc leaves the reach (5).
+- Puma3: the elbow is singular at q3 = -1.52 rad (stretched; q1 = 0, q2 = 0.3 rad); the
+  starts q3(0) = -1.885 and -0.942 rad lie 0.36 and 0.58 rad from it (all 25 of the first
+  start too close, all 25 of the second reach it along the disc); the other 28 of those two
+  reasons start at q3(0) = 1.885 (18), 0 (5) or 0.942 rad (5), near the arm's other
+  singular sets (σmin/σmax = 0 also at q3 = 1.01 and 1.62 rad for q1 = 0, q2 = 0.3 rad).
+  Every kept pose starts at q3(0) = 0 or 0.942 rad.
+- UR5: the elbow is singular at q3 = 0 (stretched; the 25 starts there) and nearly so
+  folded (σmin/σmax down to 0.035 near q3 = ±2.84 rad: 12 of the starts at ±2.513 rad).
+- Panda3: its elbow (panda_joint4) is singular near -0.47 rad (stretched, with the link
+  offsets); the candidates -0.37 and -0.97 rad are 0.1 and 0.5 rad from it (50 of the 55
+  starts too close); 5 more start at -2.772 rad, the folded end of the range."""
+
+# The reading of the robots' results (written after the runs; the numbers are generated).
+ARM_RESULT_WHY = """**The misses, and a margin.** On the grid of the rule (the nominal arm), the target is
+met for Planar2R, Scara3 and UR5 (100 %) and missed for Panda3 (3 of 65 poses diverge,
+at t = 0.78-2.39 s, in both settings) and Puma3 (1 of 37 stays bounded, 3.15 and 3.80 mm
+at 20 s). All four start near a joint limit that the nominal disc just stays clear of
+(out/robustness/arm_poses.csv and `arm_pose_scaled_verdicts`): Panda3's three start with
+panda_joint4 at -2.77 rad, the folded end of its range [-3.07, -0.07] rad (with
+panda_joint2 at -1.41 rad), where the disc's path keeps σmin/σmax at only 0.10-0.12,
+and they diverge in the start transient, while the arm is not yet on the reference: the
+plant discards a step (`plant: fmi2DoStep(0.779, 0.001): Discard` from ajfmu-run for the
+first; the plant discards on a joint rate beyond max_joint_rate, the URDF's velocity
+limit, or a non-finite state, and which of the two it was is not examined); Puma3's starts at q = [0, -1.536, 0.942] rad, where the true arm
+(robots/true/, offsets 1/1.2 of the nominal) would take the shoulder out of its range
+along the disc, which the nominal model cannot see. The arm with offsets x (1 - U)
+leaves a joint range on all four (panda_joint4, shoulder): the rule with the packer's
+three arms (nominal, x (1 - U), x (1 + U), U = 0.3 from the FMUs' resources/robot.json;
+the packer's own test that an arm follows its default circle, docs/robot-controller.md,
+"default circle", written for issue 22) leaves every one of them out, and on the poses it
+keeps every arm converges in both settings (the line above). That rule was applied here
+after the runs of the nominal rule had been seen: its 100 % is a result on the same runs,
+not a prediction made before them; it costs 24 of Panda3's 65 kept poses, 7 of
+Planar2R's 30, 10 of Puma3's 37, 2 of Scara3's 12 and 23 of UR5's 88 (all of which but
+the four converge). `scripts/robustness --arms-only --pose-rule three-arms` runs the grid
+of that rule alone (data in out/robustness/arms-2:8,3:5-three-arms/)."""
 
 
 def planar_margins(by):
@@ -945,6 +1188,24 @@ The paper setting at its start pose with only u_max = {U_MAX:g} A added:
     print(f"wrote {DOC}")
 
 
+ARMS_HEADING = "## Every robot of robots/robots.txt"
+
+
+def report_or_arms_section(seconds_file):
+    """The whole report from out/robustness/runs.csv (and arms.csv); without runs.csv (the
+    paper arm's study not run here), the robots' section alone, in place of the one in
+    docs/robustness.md (everything above it kept as it is)."""
+    if (OUT / "runs.csv").exists():
+        report(OUT / "runs.csv",
+               float(seconds_file.read_text()) if seconds_file.exists() else math.nan)
+        return
+    section = arms_section(OUT / "arms.csv")
+    text = DOC.read_text() if DOC.exists() else ""
+    head = text.split(ARMS_HEADING)[0].rstrip("\n")
+    DOC.write_text((head + "\n\n" if head else "") + section)
+    print(f"wrote the robots' section of {DOC}")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="scripts/robustness", description=__doc__.split("\n\n")[0])
     ap.add_argument("--jobs", type=int, default=2, help="sweep workers (default 2)")
@@ -960,22 +1221,24 @@ def main(argv=None):
                          + ",".join(f"{n}:{g}" for n, g in sorted(ARM_POINTS.items()))
                          + "): a reduced grid on a busy machine; its data go to "
                          "out/robustness/arms-<N:G,...>/ and the report says so")
+    ap.add_argument("--pose-rule", choices=ARM_POSE_RULES, default="nominal",
+                    help="the robots' pose rule: the nominal arm (default), or also the arms "
+                         "with offsets x (1 -/+ U) (docs/robustness.md); its data go to "
+                         "out/robustness/arms-<grid>-three-arms/")
     ap.add_argument("--paper-only", action="store_true",
                     help="run only the paper arm's study (and the side experiment), then the "
                          "report (with the robots' section if out/robustness/arms.csv exists)")
     a = ap.parse_args(argv)
+    ARM_POSE_RULE["rule"] = a.pose_rule
     if a.arm_points:
         ARM_POINTS.update({int(n): int(g) for n, g in
                            (item.split(":") for item in a.arm_points.split(","))})
     t = OUT / "seconds.txt"
     if a.report_only:
-        report(OUT / "runs.csv", float(t.read_text()) if t.exists() else math.nan)
+        report_or_arms_section(t)
     elif a.arms_only:
         run_arms(a.jobs)
-        if (OUT / "runs.csv").exists():
-            report(OUT / "runs.csv", float(t.read_text()) if t.exists() else math.nan)
-        else:
-            print(arms_section(OUT / "arms.csv"))
+        report_or_arms_section(t)
     else:
         path, seconds = run(a.jobs, a.fmu_dir, a.reuse_paper_grid)
         if not a.paper_only:
